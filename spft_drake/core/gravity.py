@@ -1,0 +1,244 @@
+"""Gravity compensation of the moving rigid system (the paper's eq. 13-16).
+
+Model: ``G f = F_ext + w [S_G; C x S_G]`` with ``S_G = R^T [0, 0, -1]``, the
+weight ``w`` (N) and barycenter ``C`` (m, in P) of platform + fixtures +
+component. Identification uses unloaded poses (F_ext = 0). Writing
+``m = w C`` makes the model linear in ``x = [w, m]``:
+
+    F_j = w S_Gj,        M_j = m x S_Gj = -[S_Gj]x m,
+
+which is the paper's eq. 15 solved jointly with the force equations, by
+weighted least squares (force and torque rows weighted by their own residual
+scatter). With tilts of a few degrees ``S_G`` stays close to -z, so ``m_z``
+(hence ``C_z``) enters only through the small tilt components and is much
+less well determined than ``C_x, C_y``; the report shows by how much.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from spft_drake.core.geometry import read_yaml
+from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.errors import SpftInputError
+from spft_drake.fileio import atomic_write_text
+
+MODEL_KINDS = ("paper",)
+
+
+def gravity_direction(q) -> np.ndarray:
+    """S_G = R^T [0, 0, -1] in P, shape (3,) or (n, 3)."""
+    q = np.asarray(q, dtype=float)
+    R = rotation_matrix(q[..., 3:])
+    return -R[..., 2, :]
+
+
+@dataclass(frozen=True)
+class GravityModel:
+    """The paper's gravity model of the moving rigid system.
+
+    Attributes:
+        weight: w, N.
+        barycenter: C in P, m.
+    """
+
+    weight: float
+    barycenter: np.ndarray
+    model: str = "paper"
+
+    def wrench(self, q) -> np.ndarray:
+        """w [S_G; C x S_G]: the gravity wrench at o1 in P, (6,) or (n, 6)."""
+        S = gravity_direction(q)
+        return self.weight * np.concatenate([S, np.cross(self.barycenter, S)], axis=-1)
+
+    def compensate(self, q, raw_wrench) -> np.ndarray:
+        """F_ext = G f - w [S_G; C x S_G] (eq. 13)."""
+        return np.asarray(raw_wrench, dtype=float) - self.wrench(q)
+
+
+@dataclass(frozen=True)
+class GravityIdentification:
+    """A gravity model with how well the data determined it.
+
+    Attributes:
+        model: The identified model.
+        n_poses: Number of poses used.
+        weight_std: Standard error of w, N.
+        barycenter_std: Standard errors of C, m.
+        residual_rms_force: RMS force residual over the poses, N.
+        residual_rms_torque: RMS torque residual over the poses, N·m.
+        condition_number: Of the column-normalised weighted design matrix.
+        residuals: Per-pose residual wrenches, shape (n, 6).
+    """
+
+    model: GravityModel
+    n_poses: int
+    weight_std: float
+    barycenter_std: np.ndarray
+    residual_rms_force: float
+    residual_rms_torque: float
+    condition_number: float
+    residuals: np.ndarray
+
+    def summary_lines(self) -> list[str]:
+        """A short human-readable report."""
+        C, sC = self.model.barycenter, self.barycenter_std
+        lines = [
+            f"gravity model ({self.model.model}) from {self.n_poses} poses",
+            f"  w   = {self.model.weight:12.3f} N    +- {self.weight_std:.3g} N",
+        ]
+        for k, axis in enumerate("xyz"):
+            lines.append(f"  C_{axis} = {C[k] * 1e3:12.3f} mm   +- {sC[k] * 1e3:.3g} mm")
+        weakest = int(np.argmax(sC))
+        ratio = sC[weakest] / max(np.min(sC), 1e-300)
+        lines.append(
+            f"  residual rms: force {self.residual_rms_force:.3g} N, torque {self.residual_rms_torque:.3g} N·m;"
+            f" condition {self.condition_number:.3g}"
+        )
+        lines.append(f"  C_{'xyz'[weakest]} is the least determined ({ratio:.1f}x the error of the best)")
+        return lines
+
+    def to_dict(self) -> dict:
+        return {
+            "model": self.model.model,
+            "weight": self.model.weight,
+            "barycenter": self.model.barycenter.tolist(),
+            "identification": {
+                "n_poses": self.n_poses,
+                "standard_errors": {"weight": self.weight_std, "barycenter": self.barycenter_std.tolist()},
+                "residual_rms": {"force": self.residual_rms_force, "torque": self.residual_rms_torque},
+                "condition_number": self.condition_number,
+            },
+        }
+
+
+def _design(S):
+    """Rows of the linear model for x = [w, m_x, m_y, m_z], shape (n, 6, 4)."""
+    n = S.shape[0]
+    A = np.zeros((n, 6, 4))
+    A[:, :3, 0] = S
+    # m x S = -S x m = -[S]x m
+    sx, sy, sz = S[:, 0], S[:, 1], S[:, 2]
+    A[:, 3, 2], A[:, 3, 3] = sz, -sy
+    A[:, 4, 1], A[:, 4, 3] = -sz, sx
+    A[:, 5, 1], A[:, 5, 2] = sy, -sx
+    return A
+
+
+def identify_gravity(poses, wrenches) -> GravityIdentification:
+    """Identify w and C from unloaded poses by least squares (eq. 15).
+
+    Args:
+        poses: Platform poses, shape (n, 6), n >= 3, with at least two tilts.
+        wrenches: Measured G f at those poses (no external load), shape (n, 6).
+
+    Returns:
+        The model with standard errors and residuals.
+
+    Raises:
+        ValueError: too few poses, non-finite data, or orientations that
+            leave the barycenter undetermined.
+    """
+    poses = np.asarray(poses, dtype=float)
+    wrenches = np.asarray(wrenches, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 6 or wrenches.shape != poses.shape:
+        raise ValueError(f"poses and wrenches must both be (n, 6), got {poses.shape} and {wrenches.shape}")
+    n = poses.shape[0]
+    if n < 3:
+        raise ValueError(f"need at least 3 poses to identify the gravity model, got {n}")
+    if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(wrenches))):
+        raise ValueError("poses and wrenches must be finite")
+    A = _design(gravity_direction(poses))
+    A_F, A_M = A[:, :3].reshape(-1, 4), A[:, 3:].reshape(-1, 4)
+    b_F, b_M = wrenches[:, :3].reshape(-1), wrenches[:, 3:].reshape(-1)
+
+    def solve(sF, sM):
+        Aw = np.vstack([A_F / sF, A_M / sM])
+        bw = np.concatenate([b_F / sF, b_M / sM])
+        scale = np.linalg.norm(Aw, axis=0)
+        x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
+        return x_s / scale, Aw, scale
+
+    # First pass with unit weights to size the residual scatter of each block,
+    # then the weighted fit. The floors keep a noiseless fit well posed.
+    x, _, _ = solve(1.0, 1.0)
+    dof_F, dof_M = max(3 * n - 1, 1), max(3 * n - 3, 1)
+    sF = max(np.linalg.norm(b_F - A_F @ x) / math.sqrt(dof_F), 1e-9)
+    sM = max(np.linalg.norm(b_M - A_M @ x) / math.sqrt(dof_M), 1e-9)
+    x, Aw, scale = solve(sF, sM)
+    singular = np.linalg.svd(Aw / scale, compute_uv=False)
+    cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    if not math.isfinite(cond) or cond > 1e8:
+        raise ValueError("the poses do not determine the barycenter: use poses with different tilts")
+    w, m = x[0], x[1:]
+    if not w > 0:
+        raise ValueError(f"identified weight {w:.6g} N is not positive: is the data unloaded and tension-positive?")
+    # Covariance of x from the weighted residual (chi^2 / dof), then the delta
+    # method for C = m / w.
+    r_w = np.concatenate([b_F / sF, b_M / sM]) - Aw @ x
+    dof = max(6 * n - 4, 1)
+    s2 = float(r_w @ r_w) / dof
+    cov = s2 * np.linalg.inv(Aw.T @ Aw)
+    C = m / w
+    Jc = np.hstack([-(m / w**2)[:, None], np.eye(3) / w])
+    cov_C = Jc @ cov @ Jc.T
+    model = GravityModel(weight=float(w), barycenter=C)
+    residuals = wrenches - model.wrench(poses)
+    return GravityIdentification(
+        model=model,
+        n_poses=n,
+        weight_std=float(math.sqrt(cov[0, 0])),
+        barycenter_std=np.sqrt(np.diag(cov_C)),
+        residual_rms_force=float(np.sqrt(np.mean(residuals[:, :3] ** 2))),
+        residual_rms_torque=float(np.sqrt(np.mean(residuals[:, 3:] ** 2))),
+        condition_number=cond,
+        residuals=residuals,
+    )
+
+
+def save_calibration(path: Path, identification: GravityIdentification | GravityModel) -> None:
+    """Write a calibration YAML file (atomically)."""
+    if isinstance(identification, GravityModel):
+        data = {"model": identification.model, "weight": identification.weight,
+                "barycenter": identification.barycenter.tolist()}
+    else:
+        data = identification.to_dict()
+    header = "# spft_drake gravity calibration (SI: weight in N, barycenter in m in the platform frame P)\n"
+    atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False))
+
+
+def load_calibration(path: Path) -> GravityModel:
+    """Read a calibration YAML file written by ``save_calibration`` (or by hand).
+
+    Raises:
+        SpftInputError: naming the file and field when it does not parse or a
+            value is missing or out of range.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise SpftInputError("expected a mapping with 'model', 'weight' and 'barycenter'", path=path)
+    model = data.get("model", "paper")
+    if model not in MODEL_KINDS:
+        raise SpftInputError(f"unknown model {model!r}; accepted: {', '.join(MODEL_KINDS)}", path=path, field="model")
+    if "weight" not in data:
+        raise SpftInputError("missing", path=path, field="weight")
+    w = data["weight"]
+    if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or not 0 < w <= 1e7:
+        raise SpftInputError(f"{w!r} is outside the accepted range (0, 1e7] N", path=path, field="weight")
+    if "barycenter" not in data:
+        raise SpftInputError("missing", path=path, field="barycenter")
+    try:
+        C = np.array(data["barycenter"], dtype=float)
+    except (TypeError, ValueError):
+        raise SpftInputError(f"expected three numbers (m), got {data['barycenter']!r}", path=path, field="barycenter")
+    if C.shape != (3,) or not np.all(np.isfinite(C)) or np.any(np.abs(C) > 100.0):
+        raise SpftInputError(
+            f"expected three finite numbers in [-100, 100] m, got {data['barycenter']!r}", path=path, field="barycenter"
+        )
+    return GravityModel(weight=float(w), barycenter=C, model=model)
