@@ -248,7 +248,9 @@ def load_platform(path: Path | str = REFERENCE_PLATFORM) -> PlatformGeometry:
         workspace=Workspace(translation=translation, rotation=np.radians(rotation_deg)),
         stroke=StrokeLimits(min_length=lmin, max_length=lmax),
         gravity=r.number("gravity", lo=0.0, hi=100.0, open_lo=True),
-        platform=RigidBodyMass(r.number("platform.mass", lo=0.0, hi=1e6, open_lo=True), r.array("platform.barycenter", (3,))),
+        platform=RigidBodyMass(
+            r.number("platform.mass", lo=0.0, hi=1e6, open_lo=True), r.array("platform.barycenter", (3,))
+        ),
         fixtures=RigidBodyMass(r.number("fixtures.mass", lo=0.0, hi=1e6), r.array("fixtures.barycenter", (3,))),
         legs=legs,
         source=str(path),

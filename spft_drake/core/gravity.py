@@ -161,6 +161,7 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
         Aw = np.vstack([A_F / sF, A_M / sM])
         bw = np.concatenate([b_F / sF, b_M / sM])
         scale = np.linalg.norm(Aw, axis=0)
+        scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
         x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
         return x_s / scale, Aw, scale
 
@@ -204,8 +205,11 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
 def save_calibration(path: Path, identification: GravityIdentification | GravityModel) -> None:
     """Write a calibration YAML file (atomically)."""
     if isinstance(identification, GravityModel):
-        data = {"model": identification.model, "weight": identification.weight,
-                "barycenter": identification.barycenter.tolist()}
+        data = {
+            "model": identification.model,
+            "weight": identification.weight,
+            "barycenter": identification.barycenter.tolist(),
+        }
     else:
         data = identification.to_dict()
     header = "# spft_drake gravity calibration (SI: weight in N, barycenter in m in the platform frame P)\n"

@@ -51,9 +51,7 @@ class IntentionThresholds:
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"IntentionThresholds.{name} must be a positive finite number, got {v!r}")
         if not (0 < self.release_fraction <= 1):
-            raise ValueError(
-                f"IntentionThresholds.release_fraction must be in (0, 1], got {self.release_fraction!r}"
-            )
+            raise ValueError(f"IntentionThresholds.release_fraction must be in (0, 1], got {self.release_fraction!r}")
 
 
 @dataclass(frozen=True)
