@@ -131,3 +131,22 @@ def test_bad_calibration_files_name_file_and_field(tmp_path, text, field):
         load_calibration(path)
     assert str(path) in str(e.value)
     assert e.value.field == field
+
+
+def test_standard_errors_stay_honest_with_load_cell_noise_through_G(geometry, truth):
+    # Realistic noise: independent load-cell noise mapped through G, which
+    # makes the six wrench components' noise unequal (Fz ~2x Fx, Fy) and
+    # correlated. The z-scores of the estimates must still be ~N(0, 1).
+    from spft_drake.core.wrench import screw_matrix
+
+    rng = np.random.default_rng(11)
+    poses = geometry.sample_workspace(18, rng)
+    G = screw_matrix(geometry, poses)
+    z = []
+    for _ in range(400):
+        noise = np.einsum("nij,nj->ni", G, rng.normal(0, 5.0, (18, 6)))
+        ident = identify_gravity(poses, truth.wrench(poses) + noise)
+        est = np.r_[ident.model.weight, ident.model.barycenter]
+        z.append((est - np.r_[truth.weight, truth.barycenter]) / np.r_[ident.weight_std, ident.barycenter_std])
+    z_std = np.std(z, axis=0, ddof=1)
+    assert np.all((z_std > 0.8) & (z_std < 1.25)), z_std

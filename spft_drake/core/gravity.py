@@ -29,6 +29,9 @@ from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text
 
 MODEL_KINDS = ("paper",)
+#: Least spread (rad, RMS) of the gravity directions in P over the poses for
+#: the barycenter to count as determined.
+MIN_TILT_SPREAD = 1e-3
 
 
 def gravity_direction(q) -> np.ndarray:
@@ -153,25 +156,38 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
         raise ValueError(f"need at least 3 poses to identify the gravity model, got {n}")
     if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(wrenches))):
         raise ValueError("poses and wrenches must be finite")
-    A = _design(gravity_direction(poses))
-    A_F, A_M = A[:, :3].reshape(-1, 4), A[:, 3:].reshape(-1, 4)
-    b_F, b_M = wrenches[:, :3].reshape(-1), wrenches[:, 3:].reshape(-1)
+    S = gravity_direction(poses)
+    # The barycenter (m = w C) is seen only through how S_G changes between
+    # poses: the component of m along a fixed S_G never shows in m x S_G. With
+    # too little spread of the gravity directions nothing determines it, and
+    # column scaling would hide that from a condition number, so test it here.
+    # (Two distinct directions suffice: tilting about one axis determines m.)
+    spread = float(np.linalg.svd(S - S.mean(axis=0), compute_uv=False)[0]) / math.sqrt(n)
+    if spread < MIN_TILT_SPREAD:
+        raise ValueError(
+            "the poses do not determine the barycenter: use poses with different tilts"
+            f" (their gravity directions spread by {spread:.2g} rad RMS, need {MIN_TILT_SPREAD:g})"
+        )
+    A = _design(S).reshape(-1, 4)
+    b = wrenches.reshape(-1)
 
-    def solve(sF, sM):
-        Aw = np.vstack([A_F / sF, A_M / sM])
-        bw = np.concatenate([b_F / sF, b_M / sM])
+    def solve(sigma):
+        weights = np.tile(1.0 / sigma, n)
+        Aw, bw = A * weights[:, None], b * weights
         scale = np.linalg.norm(Aw, axis=0)
         scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
         x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
-        return x_s / scale, Aw, scale
+        return x_s / scale, Aw, bw, scale
 
-    # First pass with unit weights to size the residual scatter of each block,
-    # then the weighted fit. The floors keep a noiseless fit well posed.
-    x, _, _ = solve(1.0, 1.0)
-    dof_F, dof_M = max(3 * n - 1, 1), max(3 * n - 3, 1)
-    sF = max(np.linalg.norm(b_F - A_F @ x) / math.sqrt(dof_F), 1e-9)
-    sM = max(np.linalg.norm(b_M - A_M @ x) / math.sqrt(dof_M), 1e-9)
-    x, Aw, scale = solve(sF, sM)
+    # First pass with unit weights to size the residual scatter of each of the
+    # six wrench components (their noise differs: through G, Fz is noisier
+    # than Fx, Fy), then the fit weighted by them. The floor keeps a
+    # noiseless fit well posed.
+    x, _, _, _ = solve(np.ones(6))
+    r = (b - A @ x).reshape(n, 6)
+    sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - 4 / 6, 1.0))
+    sigma = np.maximum(sigma, 1e-9 * max(1.0, float(np.abs(wrenches).max())))
+    x, Aw, bw, scale = solve(sigma)
     singular = np.linalg.svd(Aw / scale, compute_uv=False)
     cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
     if not math.isfinite(cond) or cond > 1e8:
@@ -181,7 +197,7 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
         raise ValueError(f"identified weight {w:.6g} N is not positive: is the data unloaded and tension-positive?")
     # Covariance of x from the weighted residual (chi^2 / dof), then the delta
     # method for C = m / w.
-    r_w = np.concatenate([b_F / sF, b_M / sM]) - Aw @ x
+    r_w = bw - Aw @ x
     dof = max(6 * n - 4, 1)
     s2 = float(r_w @ r_w) / dof
     cov = s2 * np.linalg.inv(Aw.T @ Aw)

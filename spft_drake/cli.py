@@ -1,0 +1,326 @@
+"""The offline command-line interface ``spft``: model, estimate, calibrate, precision, demo.
+
+Every command takes files and writes files; nothing here talks to Drake or a
+machine. The work is done by ``spft_drake.logs`` and the numeric core; this
+module only parses arguments, prints and picks the exit code: 0 on success,
+2 on bad input (one line on stderr naming file, row and field; an existing
+output file is left untouched, since outputs are written whole by a rename).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+
+from spft_drake import __version__
+from spft_drake.core.geometry import REFERENCE_PLATFORM, load_platform
+from spft_drake.core.gravity import load_calibration, save_calibration
+from spft_drake.core.precision import precision
+from spft_drake.core.wrench import screw_matrix
+from spft_drake.demo import DEMO_SEED, print_demo, run_demo
+from spft_drake.errors import SpftInputError
+from spft_drake.fileio import atomic_write_text
+from spft_drake.logs import (
+    DEFAULT_GROUP_TOLERANCE,
+    calibrate_log,
+    check_extra_columns,
+    estimate_log,
+    format_estimate_csv,
+    read_estimate_wrenches,
+    read_log,
+)
+
+EXIT_OK = 0
+EXIT_INPUT_ERROR = 2
+
+_LOG_FORMAT = (
+    "A log is a CSV file with a header naming t (s), l1..l6 (limb lengths, m) and f1..f6 (axial limb forces,"
+    " N, tension positive), in any order; other columns are carried through as text."
+)
+
+
+def _write_output(path: str | None, text: str) -> None:
+    """Write to a file atomically (temp file + rename), or to stdout when path is None."""
+    if path is None:
+        sys.stdout.write(text)
+        return
+    try:
+        atomic_write_text(Path(path), text)
+    except OSError as e:
+        raise SpftInputError(f"cannot write file: {e.strerror}", path=path)
+
+
+def _paragraphs(*texts: str) -> str:
+    """Help text: each paragraph wrapped, blank lines between (for RawDescriptionHelpFormatter)."""
+    return "\n\n".join(textwrap.fill(t, width=88) for t in texts)
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
+def _finite_json(value):
+    """JSON has no NaN: undefined figures (e.g. a direction of a zero force) become null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_json(v) for v in value]
+    return value
+
+
+def _print_json(data) -> None:
+    print(json.dumps(_finite_json(data), indent=2, allow_nan=False))
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def _cmd_model(args) -> int:
+    g = load_platform(args.model)
+    if args.json:
+        _print_json(g.to_dict())
+        return EXIT_OK
+    cond = np.linalg.cond(screw_matrix(g, g.home_pose))
+    t_mm = ", ".join(f"{v * 1e3:g}" for v in g.workspace.translation)
+    r_deg = ", ".join(f"{math.degrees(v):g}" for v in g.workspace.rotation)
+    lines = [
+        f"{g.name} ({g.source})",
+        f"  home pose        z = {g.nominal_height:g} m (x, y and angles 0); cond(G) there {cond:.3g}",
+        f"  workspace        +-[{t_mm}] mm, +-[{r_deg}] deg about home",
+        f"  stroke           {g.stroke.min_length:g} .. {g.stroke.max_length:g} m",
+        f"  platform         {g.platform.mass:g} kg ({g.platform.mass * g.gravity:.2f} N at g = {g.gravity:g}),"
+        f" barycenter {_vec(g.platform.barycenter)} m in P",
+        f"  fixtures         {g.fixtures.mass:g} kg, barycenter {_vec(g.fixtures.barycenter)} m in P",
+        f"  legs             cylinder {g.legs.cylinder_mass:g} kg, rod {g.legs.rod_mass:g} kg",
+    ]
+    print("\n".join(lines))
+    return EXIT_OK
+
+
+def _cmd_estimate(args) -> int:
+    geometry = load_platform(args.model)
+    gravity = load_calibration(Path(args.calibration)) if args.calibration else None
+    log = read_log(args.log, allow_nonfinite=True)
+    check_extra_columns(log)
+    est = estimate_log(geometry, log, gravity)
+    # The whole text is built before anything is written, so an error leaves
+    # no partial output, on stdout or in a file.
+    _write_output(args.output, format_estimate_csv(est))
+    comp = f" with {args.calibration}" if args.calibration else ""
+    print(f"spft estimate: {args.log}: {est.summary_line()}{comp}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_calibrate(args) -> int:
+    geometry = load_platform(args.model)
+    mm, deg = args.group_tolerance
+    if not (math.isfinite(mm) and math.isfinite(deg) and mm > 0 and deg > 0):
+        raise SpftInputError(f"expected two positive numbers (mm, deg), got {mm!r} {deg!r}", field="--group-tolerance")
+    if args.min_rows_per_pose < 1:
+        raise SpftInputError(f"expected an integer >= 1, got {args.min_rows_per_pose}", field="--min-rows-per-pose")
+    log = read_log(args.log)
+    cal = calibrate_log(
+        geometry, log, group_tolerance=(mm * 1e-3, math.radians(deg)), min_rows_per_pose=args.min_rows_per_pose
+    )
+    try:
+        save_calibration(Path(args.output), cal.identification)
+    except OSError as e:
+        raise SpftInputError(f"cannot write file: {e.strerror}", path=args.output)
+    print("\n".join(cal.summary_lines()))
+    print(f"wrote {args.output}")
+    return EXIT_OK
+
+
+def _cmd_precision(args) -> int:
+    expected = np.array(args.expected, dtype=float)
+    if not np.all(np.isfinite(expected)):
+        raise SpftInputError(f"expected six finite numbers, got {args.expected}", field="--expected")
+    data = read_estimate_wrenches(args.estimate)
+    n = data.wrenches.shape[0]
+    if n < 2:
+        raise SpftInputError(f"{n} rows with status ok; the precision figures need at least 2", path=data.path)
+    report = precision(data.wrenches, expected)
+    skipped = {k: v for k, v in data.status_counts.items() if k != "ok"}
+    note = ", ".join(f"{k} {v}" for k, v in skipped.items()) or "none"
+    print(f"spft precision: {data.path}: {n} ok rows used; skipped: {note}", file=sys.stderr)
+    if args.json:
+        _print_json(report.to_dict())
+    else:
+        unit = "paper units, torques in N·mm" if args.paper_units else "SI units"
+        print(f"precision of {n} measurements ({unit})")
+        print("\n".join(report.table_lines(paper_units=args.paper_units)))
+    return EXIT_OK
+
+
+def _cmd_demo(args) -> int:
+    if args.repeats < 2:
+        raise SpftInputError(f"expected an integer >= 2, got {args.repeats}", field="--repeats")
+    result = run_demo(model=args.model, seed=args.seed, repeats=args.repeats)
+    if args.json:
+        _print_json(result)
+    else:
+        print_demo(result)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``spft`` argument parser."""
+    parser = argparse.ArgumentParser(
+        prog="spft",
+        description="Offline tools of spft_drake: a Stewart platform as a six-axis force/torque sensor.",
+        epilog="Exit status: 0 on success, 2 on bad input (one line on stderr naming the file, row and field).",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add_model(p):
+        p.add_argument(
+            "--model",
+            default=str(REFERENCE_PLATFORM),
+            metavar="PATH",
+            help="platform model YAML (default: %(default)s)",
+        )
+
+    p = sub.add_parser("model", help="print the platform model", description="Print the loaded platform model.")
+    add_model(p)
+    p.add_argument("--json", action="store_true", help="print the model as JSON (SI units)")
+    p.set_defaults(func=_cmd_model)
+
+    p = sub.add_parser(
+        "estimate",
+        help="pose and wrench for every row of a log",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=_paragraphs(
+            "Forward kinematics + G f (+ gravity compensation with --calibration) for every row of a log.",
+            _LOG_FORMAT,
+            "Output columns: t, x, y, z, alpha, beta, gamma (m, rad), Fx, Fy, Fz, Mx, My, Mz (N, N*m, at o1 in"
+            " P), status, then the log's other columns. Every input row is written. status is ok,"
+            " outside_workspace (pose solved but outside the workspace box; pose and wrench are given),"
+            " no_convergence or stroke (no pose for these lengths; pose and wrench empty) or nonfinite.",
+            "Missing readings: a length or force cell that is NaN, inf or empty is a missing reading, not an"
+            " error: the row gets status nonfinite and an empty wrench (its pose is still given when only a"
+            " force is missing), and the rest of the log is estimated. Text that is not a number, a bad t,"
+            " a missing column or a malformed file is an error (exit 2, nothing written).",
+        ),
+    )
+    p.add_argument("log", metavar="LOG.csv", help="the log")
+    p.add_argument("--calibration", metavar="CAL.yaml", help="gravity calibration from 'spft calibrate'")
+    p.add_argument("-o", "--output", metavar="OUT.csv", help="output file (default: stdout)")
+    add_model(p)
+    p.set_defaults(func=_cmd_estimate)
+
+    default_mm, default_deg = DEFAULT_GROUP_TOLERANCE[0] * 1e3, math.degrees(DEFAULT_GROUP_TOLERANCE[1])
+    p = sub.add_parser(
+        "calibrate",
+        help="identify the gravity model from an unloaded log",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=_paragraphs(
+            "Identify the weight w and barycenter C of the moving rigid system (the paper's eq. 15) from a log"
+            " taken with no external load at several static poses.",
+            _LOG_FORMAT,
+            "Rows are grouped into poses by a 'pose_id' (else 'pose') column when there is one (same text,"
+            " same pose, anywhere in the log); otherwise consecutive rows whose poses agree with the group's"
+            " first row within --group-tolerance form one pose. Each pose's mean lengths and mean forces are"
+            " taken, then FK + G f of the means (one row per pose works too). Every cell must be a finite"
+            " number and every row's lengths must have a pose (exit 2 otherwise); at least 3 poses with"
+            " different tilts are needed.",
+        ),
+    )
+    p.add_argument("log", metavar="LOG.csv", help="the unloaded log")
+    p.add_argument("-o", "--output", metavar="CAL.yaml", required=True, help="calibration file to write")
+    p.add_argument(
+        "--group-tolerance",
+        nargs=2,
+        type=float,
+        metavar=("MM", "DEG"),
+        default=[default_mm, default_deg],
+        help="largest translation (mm) and angle (deg) difference within a pose (default: %(default)s)",
+    )
+    p.add_argument(
+        "--min-rows-per-pose",
+        type=int,
+        default=1,
+        metavar="N",
+        help="drop poses with fewer rows, e.g. transit rows between static poses (default: %(default)s)",
+    )
+    add_model(p)
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser(
+        "precision",
+        help="accuracy and repeatability of an estimate (paper section 3)",
+        description=(
+            "Accuracy and repeatability (the paper's section 3) of the rows of an 'spft estimate' output whose"
+            " status is ok, as repeated measurements of one expected wrench."
+        ),
+    )
+    p.add_argument("estimate", metavar="OUT.csv", help="output of 'spft estimate'")
+    p.add_argument(
+        "--expected",
+        nargs=6,
+        type=float,
+        required=True,
+        metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
+        help="the expected wrench at o1 in P (N, N*m)",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON (SI units)")
+    p.add_argument("--paper-units", action="store_true", help="torques in N*mm, as in the paper's tables")
+    p.set_defaults(func=_cmd_precision)
+
+    p = sub.add_parser(
+        "demo",
+        help="the paper's known-load experiment, simulated",
+        description=(
+            "The paper's known-load case (15 kg at a known point, home pose, g = 10) on the model platform,"
+            " with demo-only seeded noise: gravity identification from 18 unloaded poses, then FK + G f +"
+            " compensation on noisy repeats, compared with the expected wrench."
+        ),
+    )
+    add_model(p)
+    p.add_argument("--seed", type=int, default=DEMO_SEED, help="noise seed (default: %(default)s)")
+    p.add_argument("--repeats", type=int, default=1000, help="noisy repeats of the load (default: %(default)s)")
+    p.add_argument("--json", action="store_true", help="print the numbers as JSON (SI units)")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run ``spft``; returns the exit status (what tests call)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:
+        # argparse exits on --help (0) and on usage errors (2, message printed).
+        return e.code if isinstance(e.code, int) else EXIT_INPUT_ERROR
+    if args.command is None:
+        parser.print_usage(sys.stderr)
+        print("spft: error: a command is required", file=sys.stderr)
+        return EXIT_INPUT_ERROR
+    try:
+        return args.func(args)
+    except SpftInputError as e:
+        # One line, whatever the message held.
+        message = " ".join(str(e).split())
+        print(f"spft {args.command}: error: {message}", file=sys.stderr)
+        return EXIT_INPUT_ERROR
+    except BrokenPipeError:
+        # `spft estimate log.csv | head`: the reader left; stop quietly.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())
