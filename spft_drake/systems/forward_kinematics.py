@@ -1,0 +1,155 @@
+"""Forward kinematics as a LeafSystem: limb lengths -> platform pose (DESIGN.md 1).
+
+A thin wrapper over ``spft_drake.core.kinematics.forward_kinematics``, sampled
+by a periodic discrete update and warm-started from the pose it holds in its
+own state. Both outputs are the state itself (``DeclareStateOutputPort``), so
+reading them costs no Python call; the Newton solve runs once per sample.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from spft_drake.core.geometry import PlatformGeometry
+from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus, forward_kinematics
+
+#: Layout of the ``fk_status`` output port.
+FK_STATUS_VALID = 0  # 1.0 when X_BP was solved from this sample's lengths, else 0.0
+FK_STATUS_CODE = 1  # FK_STATUS_CODES[FkStatus] of this sample, or FK_STATUS_NO_SAMPLE
+FK_STATUS_ITERATIONS = 2  # Newton iterations this sample took
+FK_STATUS_RESIDUAL = 3  # max |l(X_BP) - l_measured| of this sample's solve, m (NaN if not evaluated)
+FK_STATUS_FAILURES = 4  # samples in a row that failed since the last good one (0 when valid)
+FK_STATUS_SIZE = 5
+
+#: Numeric code of each FK outcome, as carried by ``fk_status[FK_STATUS_CODE]``.
+FK_STATUS_CODES = {
+    FkStatus.OK: 0,
+    FkStatus.OUTSIDE_WORKSPACE: 1,
+    FkStatus.NO_CONVERGENCE: 2,
+    FkStatus.STROKE: 3,
+    FkStatus.NONFINITE: 4,
+}
+#: The FkStatus of each code.
+FK_STATUS_FROM_CODE = {code: status for status, code in FK_STATUS_CODES.items()}
+#: ``fk_status[FK_STATUS_CODE]`` before the first sample has been solved.
+FK_STATUS_NO_SAMPLE = -1
+
+# Outcomes whose pose solves the measured lengths (the offline chain's rule:
+# outside the workspace box is a controller's concern, not a wrong pose).
+_SOLVED = (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE)
+
+
+@dataclass
+class ForwardKinematicsConfig:
+    """Numbers of the forward kinematics system.
+
+    Attributes:
+        sample_period: Period of the solve, s (the estimator's rate).
+        tolerance: Accepted max |l(q) - l_measured|, m. 1 nm is 5e4 times
+            below the encoder resolution (0.05 mm) and keeps the pose within
+            1e-8 m and rad; against the core's tighter default
+            (``LENGTH_TOLERANCE``) it saves one Newton iteration per sample
+            while the platform moves at ordinary speeds.
+        max_iterations: Newton iteration limit per sample; bounds the worst
+            case cost of one sample.
+    """
+
+    sample_period: float = 1e-3
+    tolerance: float = 1e-9
+    max_iterations: int = MAX_ITERATIONS
+
+
+class ForwardKinematicsSystem(LeafSystem):
+    """Platform pose from the six measured limb lengths, by warm-started Newton.
+
+    .. pydrake_system::
+
+        name: ForwardKinematicsSystem
+        input_ports:
+        - limb_lengths_measured
+        output_ports:
+        - X_BP
+        - fk_status
+
+    ``limb_lengths_measured`` (6, m) is the station's encoder port.
+    ``X_BP`` (6) is the pose of P in B as [x, y, z, alpha, beta, gamma]
+    (m, rad; ``R = Rz(alpha) Ry(beta) Rx(gamma)``), not a RigidTransform.
+    ``fk_status`` (5) is [valid, code, iterations, residual, failures]; see
+    the ``FK_STATUS_*`` constants of this module.
+
+    Each sample (a periodic discrete update at ``config.sample_period``, plus
+    one at initialization) solves FK from the lengths, starting from the pose
+    in the state. On failure (no convergence, a length outside the stroke or
+    not finite) the state keeps the last good pose, so the next sample starts
+    from it, and ``X_BP`` keeps showing it; ``fk_status`` then says valid = 0,
+    the failure's code, and for how many samples the pose has not been
+    refreshed. Consumers that must not act on an old pose gate on
+    ``fk_status[FK_STATUS_VALID]``. The outputs are the state, so they lag
+    the lengths by one sample. Before the first sample ``X_BP`` is the home
+    pose with valid = 0 and code ``FK_STATUS_NO_SAMPLE``.
+    """
+
+    def __init__(self, geometry: PlatformGeometry, config: ForwardKinematicsConfig | None = None):
+        """Builds the system.
+
+        Args:
+            geometry: The platform (the estimator's nominal model).
+            config: Sample period and Newton settings; defaults if None.
+        """
+        super().__init__()
+        config = ForwardKinematicsConfig() if config is None else config
+        if not (math.isfinite(config.sample_period) and config.sample_period > 0):
+            raise ValueError(f"sample_period must be positive and finite, got {config.sample_period!r}")
+        if not (math.isfinite(config.tolerance) and config.tolerance > 0):
+            raise ValueError(f"tolerance must be positive and finite, got {config.tolerance!r}")
+        if int(config.max_iterations) != config.max_iterations or config.max_iterations < 1:
+            raise ValueError(f"max_iterations must be a positive integer, got {config.max_iterations!r}")
+        self._geometry = geometry
+        self._config = config
+        self._tolerance = float(config.tolerance)
+        self._max_iterations = int(config.max_iterations)
+
+        self._lengths_port = self.DeclareVectorInputPort("limb_lengths_measured", 6)
+        self._pose_index = self.DeclareDiscreteState(BasicVector(geometry.home_pose))
+        initial_status = np.zeros(FK_STATUS_SIZE)
+        initial_status[FK_STATUS_CODE] = FK_STATUS_NO_SAMPLE
+        initial_status[FK_STATUS_RESIDUAL] = math.nan
+        self._status_index = self.DeclareDiscreteState(BasicVector(initial_status))
+        self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
+        self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
+        self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
+        self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdatePose)
+        self.set_name("forward_kinematics")
+
+    @property
+    def config(self) -> ForwardKinematicsConfig:
+        return self._config
+
+    def _UpdatePose(self, context, discrete_state):
+        # discrete_state arrives holding the current state: a failed sample
+        # leaves the pose group untouched.
+        lengths = self._lengths_port.Eval(context)
+        q0 = context.get_discrete_state(self._pose_index).get_value()
+        fk = forward_kinematics(
+            self._geometry, lengths, q0, tolerance=self._tolerance, max_iterations=self._max_iterations
+        )
+        if fk.status in _SOLVED:
+            discrete_state.set_value(self._pose_index, fk.pose)
+            failures = 0.0
+        else:
+            status = context.get_discrete_state(self._status_index).get_value()
+            failures = status[FK_STATUS_FAILURES] + 1.0
+        discrete_state.set_value(
+            self._status_index,
+            np.array(
+                [
+                    1.0 if fk.status in _SOLVED else 0.0,
+                    FK_STATUS_CODES[fk.status],
+                    fk.iterations,
+                    fk.residual,
+                    failures,
+                ]
+            ),
+        )

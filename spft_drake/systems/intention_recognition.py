@@ -1,0 +1,173 @@
+"""Intention recognition as a LeafSystem: external wrench -> idle / translate / rotate.
+
+The decision per sample is ``spft_drake.core.intention.recognise_intention``
+(thresholds and hysteresis); this system adds the clock: a time debounce, so a
+push that hovers at a threshold does not make the motion chatter.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from spft_drake.core.intention import IDLE, Intention, IntentionThresholds, Motion, recognise_intention
+
+#: Layout of the ``intention`` output port.
+INTENTION_MOTION = 0  # Motion as a number: 0 idle, 1 translate, 2 rotate
+INTENTION_DIRECTION = slice(1, 4)  # unit vector in P along F (translate) or M (rotate); zeros when idle
+INTENTION_MAGNITUDE = 4  # |F| (N) or |M| (N·m) of the motion held; 0 when idle
+INTENTION_EXCESS = 5  # magnitude beyond the start threshold, >= 0
+INTENTION_SIZE = 6
+
+# Layout of the debounce state group: the motion waiting to take over, and
+# for how many consecutive samples recognise_intention has asked for it.
+_PENDING_MOTION = 0
+_PENDING_COUNT = 1
+
+_DEFAULT_THRESHOLDS = IntentionThresholds()
+
+
+def intention_to_vector(intention: Intention) -> np.ndarray:
+    """An Intention in the layout of the ``intention`` port."""
+    v = np.zeros(INTENTION_SIZE)
+    v[INTENTION_MOTION] = int(intention.motion)
+    v[INTENTION_DIRECTION] = intention.direction
+    v[INTENTION_MAGNITUDE] = intention.magnitude
+    v[INTENTION_EXCESS] = intention.excess
+    return v
+
+
+def intention_from_vector(v) -> Intention:
+    """The ``intention`` port's value as an Intention."""
+    v = np.asarray(v, dtype=float)
+    return Intention(
+        Motion(int(round(v[INTENTION_MOTION]))),
+        v[INTENTION_DIRECTION].copy(),
+        float(v[INTENTION_MAGNITUDE]),
+        float(v[INTENTION_EXCESS]),
+    )
+
+
+@dataclass
+class IntentionRecognitionConfig:
+    """Numbers of the intention recognition system.
+
+    Attributes:
+        sample_period: Period of the decision, s.
+        debounce_time: A change of motion takes effect only once asked for
+            by every sample over this long, s (rounded up to whole samples;
+            0 switches on the first sample). A non-finite wrench (sensor
+            fault) goes to idle at once.
+        force_threshold: Force magnitude that starts a translation, N.
+        torque_threshold: Torque magnitude that starts a rotation, N·m.
+        release_fraction: A motion ends below this fraction of its threshold.
+    """
+
+    sample_period: float = 1e-3
+    debounce_time: float = 0.02
+    force_threshold: float = _DEFAULT_THRESHOLDS.force
+    torque_threshold: float = _DEFAULT_THRESHOLDS.torque
+    release_fraction: float = _DEFAULT_THRESHOLDS.release_fraction
+
+    def thresholds(self) -> IntentionThresholds:
+        """The core's thresholds (validated there)."""
+        return IntentionThresholds(self.force_threshold, self.torque_threshold, self.release_fraction)
+
+
+class IntentionRecognitionSystem(LeafSystem):
+    """What the operator wants, from the compensated external wrench (the paper's 4.3).
+
+    .. pydrake_system::
+
+        name: IntentionRecognitionSystem
+        input_ports:
+        - external_wrench
+        output_ports:
+        - intention
+
+    ``external_wrench`` (6) is [F; M] (N, N·m) in P, gravity compensated.
+    ``intention`` (6) is [motion, direction (3), magnitude, excess]; see the
+    ``INTENTION_*`` constants and ``intention_from_vector``.
+
+    Every ``config.sample_period`` a periodic discrete update asks
+    ``recognise_intention`` for a decision, with the motion held as its
+    hysteresis memory. The held motion changes only when the same new
+    motion has been asked for by ``ceil(debounce_time / sample_period)``
+    consecutive samples (at least one). Meanwhile the output keeps the held
+    motion, with direction and magnitude of this sample's F (translate) or M
+    (rotate) and an excess beyond its threshold that is usually 0 by then;
+    idle stays all zeros. A non-finite wrench gives idle at once. The output
+    is the state, so it lags the input by one sample.
+    """
+
+    def __init__(self, config: IntentionRecognitionConfig | None = None):
+        """Builds the system.
+
+        Args:
+            config: Sample period, debounce time and thresholds; defaults if None.
+        """
+        super().__init__()
+        config = IntentionRecognitionConfig() if config is None else config
+        if not (math.isfinite(config.sample_period) and config.sample_period > 0):
+            raise ValueError(f"sample_period must be positive and finite, got {config.sample_period!r}")
+        if not (math.isfinite(config.debounce_time) and config.debounce_time >= 0):
+            raise ValueError(f"debounce_time must be finite and >= 0, got {config.debounce_time!r}")
+        self._config = config
+        self._thresholds = config.thresholds()
+        # The 1e-9 keeps 0.02 / 0.001 = 20.000000000000004 at 20 samples.
+        self._debounce_samples = max(1, math.ceil(config.debounce_time / config.sample_period - 1e-9))
+
+        self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
+        self._intention_index = self.DeclareDiscreteState(INTENTION_SIZE)
+        self._pending_index = self.DeclareDiscreteState(2)
+        self._intention_port = self.DeclareStateOutputPort("intention", self._intention_index)
+        self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdateIntention)
+        self.set_name("intention_recognition")
+
+    @property
+    def config(self) -> IntentionRecognitionConfig:
+        return self._config
+
+    @property
+    def thresholds(self) -> IntentionThresholds:
+        return self._thresholds
+
+    @property
+    def debounce_samples(self) -> int:
+        """Consecutive samples a new motion must be asked for before it takes over."""
+        return self._debounce_samples
+
+    def _UpdateIntention(self, context, discrete_state):
+        wrench = self._wrench_port.Eval(context)
+        held = Motion(int(context.get_discrete_state(self._intention_index).get_value()[INTENTION_MOTION]))
+        decision = recognise_intention(wrench, held, self._thresholds)
+        pending, count = held, 0
+        # A non-finite wrench (sensor fault) stops at once: no debounce.
+        if decision.motion is not held and np.all(np.isfinite(wrench)):
+            state = context.get_discrete_state(self._pending_index).get_value()
+            count = state[_PENDING_COUNT] + 1 if state[_PENDING_MOTION] == decision.motion else 1
+            pending = decision.motion
+            if count < self._debounce_samples:
+                decision = self._hold(held, wrench)
+            else:
+                count = 0
+        if decision.motion is Motion.IDLE:
+            intention = np.zeros(INTENTION_SIZE)
+        else:
+            d = decision.direction
+            intention = np.array([float(decision.motion), d[0], d[1], d[2], decision.magnitude, decision.excess])
+        discrete_state.set_value(self._intention_index, intention)
+        discrete_state.set_value(self._pending_index, np.array([float(pending), float(count)]))
+
+    def _hold(self, motion: Motion, wrench) -> Intention:
+        """The held motion, described from this sample's wrench."""
+        if motion is Motion.IDLE:
+            return IDLE
+        if motion is Motion.TRANSLATE:
+            v, threshold = wrench[:3], self._thresholds.force
+        else:
+            v, threshold = wrench[3:], self._thresholds.torque
+        magnitude = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        direction = v / magnitude if magnitude > 0 else np.zeros(3)
+        return Intention(motion, direction, magnitude, max(0.0, magnitude - threshold))

@@ -1,0 +1,202 @@
+"""ForwardKinematicsSystem alone: named ports, one sample at a time, failures."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
+from spft_drake.systems.forward_kinematics import (
+    FK_STATUS_CODE,
+    FK_STATUS_CODES,
+    FK_STATUS_FAILURES,
+    FK_STATUS_FROM_CODE,
+    FK_STATUS_ITERATIONS,
+    FK_STATUS_NO_SAMPLE,
+    FK_STATUS_RESIDUAL,
+    FK_STATUS_SIZE,
+    FK_STATUS_VALID,
+    ForwardKinematicsConfig,
+    ForwardKinematicsSystem,
+)
+
+
+def _sample(system, context):
+    """Apply one periodic sample (what the Simulator does at each period)."""
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+
+
+@pytest.fixture
+def fk(geometry):
+    system = ForwardKinematicsSystem(geometry)
+    context = system.CreateDefaultContext()
+    return system, context
+
+
+def _outputs(system, context):
+    return system.GetOutputPort("X_BP").Eval(context), system.GetOutputPort("fk_status").Eval(context)
+
+
+def test_ports_and_default_outputs(fk, geometry):
+    system, context = fk
+    assert system.get_name() == "forward_kinematics"
+    assert system.num_input_ports() == 1 and system.num_output_ports() == 2
+    assert system.GetInputPort("limb_lengths_measured").size() == 6
+    assert system.GetOutputPort("X_BP").size() == 6
+    pose, status = _outputs(system, context)
+    assert status.shape == (FK_STATUS_SIZE,)
+    np.testing.assert_array_equal(pose, geometry.home_pose)
+    assert status[FK_STATUS_VALID] == 0.0
+    assert status[FK_STATUS_CODE] == FK_STATUS_NO_SAMPLE
+    assert math.isnan(status[FK_STATUS_RESIDUAL])
+    # Outputs are state: they do not feed through from the lengths.
+    assert not system.HasDirectFeedthrough(0, 0) and not system.HasDirectFeedthrough(0, 1)
+    timing = system.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert timing.period_sec() == system.config.sample_period == 1e-3
+    assert timing.offset_sec() == 0.0
+
+
+def test_sample_matches_core(fk, geometry, rng):
+    system, context = fk
+    q0 = geometry.home_pose
+    for q in geometry.sample_workspace(20, rng):
+        lengths = inverse_kinematics(geometry, q)
+        system.GetInputPort("limb_lengths_measured").FixValue(context, lengths)
+        expected = forward_kinematics(geometry, lengths, q0, tolerance=system.config.tolerance)
+        _sample(system, context)
+        pose, status = _outputs(system, context)
+        # The same computation as the core, warm-started from the previous pose.
+        np.testing.assert_array_equal(pose, expected.pose)
+        np.testing.assert_allclose(pose, q, atol=1e-8)
+        assert status[FK_STATUS_VALID] == 1.0
+        assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is FkStatus.OK
+        assert status[FK_STATUS_ITERATIONS] == expected.iterations
+        assert status[FK_STATUS_RESIDUAL] == expected.residual <= system.config.tolerance
+        assert status[FK_STATUS_FAILURES] == 0
+        q0 = pose
+
+
+def test_warm_start_from_own_state(fk, geometry):
+    system, context = fk
+    q = geometry.home_pose + np.array([0.03, -0.02, 0.01, 0.05, -0.03, 0.02])
+    system.GetInputPort("limb_lengths_measured").FixValue(context, inverse_kinematics(geometry, q))
+    _sample(system, context)
+    cold = system.GetOutputPort("fk_status").Eval(context)[FK_STATUS_ITERATIONS]
+    # Next sample: the platform moved 10 um; the solve starts from the held pose.
+    q_next = q + 1e-5
+    system.GetInputPort("limb_lengths_measured").FixValue(context, inverse_kinematics(geometry, q_next))
+    _sample(system, context)
+    pose, status = _outputs(system, context)
+    warm = status[FK_STATUS_ITERATIONS]
+    assert warm == 1 < cold
+    np.testing.assert_allclose(pose, q_next, atol=1e-9)
+    # Unchanged lengths: nothing to iterate.
+    _sample(system, context)
+    assert system.GetOutputPort("fk_status").Eval(context)[FK_STATUS_ITERATIONS] == 0
+
+
+def test_default_tolerance_accuracy(geometry, rng):
+    """1e-9 m on the lengths keeps the pose within 1e-8 m and rad (the config's promise)."""
+    tol = ForwardKinematicsConfig().tolerance
+    worst = 0.0
+    for q in geometry.sample_workspace(200, rng):
+        start = q + rng.uniform(-5e-5, 5e-5, 6)  # an encoder step away
+        r = forward_kinematics(geometry, inverse_kinematics(geometry, q), start, tolerance=tol)
+        assert r.ok
+        worst = max(worst, np.abs(r.pose - q).max())
+    assert worst < 1e-8
+
+
+@pytest.mark.parametrize(
+    "bad, code",
+    [
+        (lambda l: np.where(np.arange(6) == 2, np.nan, l), FkStatus.NONFINITE),
+        (lambda l: l + np.where(np.arange(6) == 4, 1.0, 0.0), FkStatus.STROKE),
+    ],
+)
+def test_failure_keeps_last_good_pose_and_flags_it(fk, geometry, bad, code):
+    system, context = fk
+    q = geometry.home_pose + np.array([0.01, 0.02, -0.01, 0.02, 0.01, -0.03])
+    good = inverse_kinematics(geometry, q)
+    port = system.GetInputPort("limb_lengths_measured")
+    port.FixValue(context, good)
+    _sample(system, context)
+    good_pose = system.GetOutputPort("X_BP").Eval(context).copy()
+    port.FixValue(context, bad(good))
+    for k in (1, 2, 3):
+        _sample(system, context)
+        pose, status = _outputs(system, context)
+        np.testing.assert_array_equal(pose, good_pose)
+        assert status[FK_STATUS_VALID] == 0.0
+        assert status[FK_STATUS_CODE] == FK_STATUS_CODES[code]
+        assert status[FK_STATUS_FAILURES] == k
+    # Recovery: valid again, counter reset.
+    q2 = q + 1e-4
+    port.FixValue(context, inverse_kinematics(geometry, q2))
+    _sample(system, context)
+    pose, status = _outputs(system, context)
+    np.testing.assert_allclose(pose, q2, atol=1e-8)
+    assert status[FK_STATUS_VALID] == 1.0 and status[FK_STATUS_FAILURES] == 0
+
+
+def test_no_convergence_is_a_failure(geometry):
+    system = ForwardKinematicsSystem(geometry, ForwardKinematicsConfig(max_iterations=1))
+    context = system.CreateDefaultContext()
+    q = geometry.home_pose + np.array([0.04, -0.04, 0.04, 0.08, -0.08, 0.08])
+    system.GetInputPort("limb_lengths_measured").FixValue(context, inverse_kinematics(geometry, q))
+    _sample(system, context)
+    pose, status = _outputs(system, context)
+    np.testing.assert_array_equal(pose, geometry.home_pose)
+    assert status[FK_STATUS_VALID] == 0.0
+    assert status[FK_STATUS_CODE] == FK_STATUS_CODES[FkStatus.NO_CONVERGENCE]
+    assert status[FK_STATUS_ITERATIONS] == 1
+    assert status[FK_STATUS_RESIDUAL] > system.config.tolerance
+
+
+def test_outside_workspace_is_a_solved_pose(fk, geometry):
+    system, context = fk
+    q = geometry.home_pose + np.array([0.07, 0.0, 0.0, 0.0, 0.0, 0.0])  # beyond +-50 mm, inside the stroke
+    system.GetInputPort("limb_lengths_measured").FixValue(context, inverse_kinematics(geometry, q))
+    _sample(system, context)
+    pose, status = _outputs(system, context)
+    np.testing.assert_allclose(pose, q, atol=1e-8)
+    assert status[FK_STATUS_VALID] == 1.0
+    assert status[FK_STATUS_CODE] == FK_STATUS_CODES[FkStatus.OUTSIDE_WORKSPACE]
+
+
+def test_simulator_solves_at_initialization_and_each_period(geometry):
+    system = ForwardKinematicsSystem(geometry, ForwardKinematicsConfig(sample_period=0.01))
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    q = geometry.home_pose + np.array([0.0, 0.01, 0.0, 0.0, 0.0, 0.02])
+    port = system.GetInputPort("limb_lengths_measured")
+    port.FixValue(context, inverse_kinematics(geometry, q))
+    simulator.Initialize()
+    np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q, atol=1e-8)
+    q2 = q + 2e-3
+    port.FixValue(context, inverse_kinematics(geometry, q2))
+    simulator.AdvanceTo(0.005)  # the sample at t = 0 has seen q2, none since
+    np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q2, atol=1e-8)
+    q3 = q2 - 1e-3
+    port.FixValue(context, inverse_kinematics(geometry, q3))
+    simulator.AdvanceTo(0.009)
+    np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q2, atol=1e-8)
+    simulator.AdvanceTo(0.0101)
+    np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q3, atol=1e-8)
+
+
+def test_config_checks_and_yaml(geometry):
+    for bad in (
+        ForwardKinematicsConfig(sample_period=0.0),
+        ForwardKinematicsConfig(sample_period=math.inf),
+        ForwardKinematicsConfig(tolerance=-1e-9),
+        ForwardKinematicsConfig(max_iterations=0),
+        ForwardKinematicsConfig(max_iterations=2.5),
+    ):
+        with pytest.raises(ValueError):
+            ForwardKinematicsSystem(geometry, bad)
+    config = yaml_load_typed(schema=ForwardKinematicsConfig, data="sample_period: 0.002\nmax_iterations: 8\n")
+    assert config == ForwardKinematicsConfig(sample_period=0.002, max_iterations=8)
+    assert ForwardKinematicsSystem(geometry, config).GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 0.002

@@ -1,0 +1,181 @@
+"""IntentionRecognitionSystem alone: the core's decision, hysteresis and the time debounce."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.core.intention import Intention, Motion, recognise_intention
+from spft_drake.systems.intention_recognition import (
+    INTENTION_DIRECTION,
+    INTENTION_EXCESS,
+    INTENTION_MAGNITUDE,
+    INTENTION_MOTION,
+    INTENTION_SIZE,
+    IntentionRecognitionConfig,
+    IntentionRecognitionSystem,
+    intention_from_vector,
+    intention_to_vector,
+)
+
+
+def _w(force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)):
+    return np.concatenate([np.asarray(force, dtype=float), np.asarray(torque, dtype=float)])
+
+
+def _make(**config):
+    system = IntentionRecognitionSystem(IntentionRecognitionConfig(**config))
+    return system, system.CreateDefaultContext()
+
+
+def _run(system, context, wrenches):
+    """Feed one wrench per sample; return the motion output after each."""
+    port = system.GetInputPort("external_wrench")
+    out = system.GetOutputPort("intention")
+    motions = []
+    for w in wrenches:
+        port.FixValue(context, w)
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        motions.append(Motion(int(out.Eval(context)[INTENTION_MOTION])))
+    return motions
+
+
+def test_ports_defaults_and_idle_output():
+    system, context = _make()
+    assert system.get_name() == "intention_recognition"
+    assert system.GetInputPort("external_wrench").size() == 6
+    assert system.GetOutputPort("intention").size() == INTENTION_SIZE
+    assert not system.HasDirectFeedthrough(0, 0)
+    assert (system.thresholds.force, system.thresholds.torque) == (60.0, 25.0)
+    assert system.debounce_samples == 20  # 20 ms at 1 ms
+    np.testing.assert_array_equal(system.GetOutputPort("intention").Eval(context), np.zeros(INTENTION_SIZE))
+    assert system.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 1e-3
+
+
+def test_without_debounce_the_output_is_the_core_decision(rng):
+    system, context = _make(debounce_time=0.0)
+    assert system.debounce_samples == 1
+    previous = Motion.IDLE
+    for _ in range(300):
+        w = _w(rng.normal(0, 45.0, 3), rng.normal(0, 18.0, 3))
+        expected = recognise_intention(w, previous, system.thresholds)
+        assert _run(system, context, [w]) == [expected.motion]
+        got = intention_from_vector(system.GetOutputPort("intention").Eval(context))
+        np.testing.assert_allclose(got.direction, expected.direction, atol=1e-15)
+        assert got.magnitude == pytest.approx(expected.magnitude, abs=1e-12)
+        assert got.excess == pytest.approx(expected.excess, abs=1e-12)
+        previous = expected.motion
+
+
+def test_debounce_delays_a_start_by_the_debounce_time():
+    system, context = _make()  # 20 samples
+    push = _w([0, 0, 70.0])
+    motions = _run(system, context, [push] * 25)
+    assert motions[:19] == [Motion.IDLE] * 19
+    assert motions[19:] == [Motion.TRANSLATE] * 6
+    v = system.GetOutputPort("intention").Eval(context)
+    np.testing.assert_array_equal(v[INTENTION_DIRECTION], [0, 0, 1.0])
+    assert v[INTENTION_MAGNITUDE] == 70.0 and v[INTENTION_EXCESS] == 10.0
+
+
+def test_noise_at_the_threshold_does_not_chatter(rng):
+    # 61 N and 59 N alternating, with a few runs of 61 N shorter than the debounce.
+    pattern = []
+    for run in rng.integers(1, 19, 30):
+        pattern += [_w([61.0, 0, 0])] * int(run) + [_w([59.0, 0, 0])]
+    system, context = _make()
+    assert set(_run(system, context, pattern)) == {Motion.IDLE}
+    # The same sequence without the debounce starts moving (hysteresis then holds it).
+    system, context = _make(debounce_time=0.0)
+    assert _run(system, context, pattern)[0] is Motion.TRANSLATE
+
+
+def test_release_is_debounced_and_the_band_holds_with_zero_excess():
+    system, context = _make(debounce_time=0.005)  # 5 samples
+    assert _run(system, context, [_w([0, -80.0, 0])] * 5)[-1] is Motion.TRANSLATE
+    # Hysteresis band (48-60 N): keeps translating, excess 0.
+    assert _run(system, context, [_w([0, -50.0, 0])] * 50) == [Motion.TRANSLATE] * 50
+    v = system.GetOutputPort("intention").Eval(context)
+    assert v[INTENTION_EXCESS] == 0.0 and v[INTENTION_MAGNITUDE] == 50.0
+    np.testing.assert_array_equal(v[INTENTION_DIRECTION], [0, -1.0, 0])
+    # Let go: the held motion carries on 4 samples (with this sample's F, excess 0), then idle.
+    motions = _run(system, context, [_w([0, -10.0, 0])] * 6)
+    assert motions == [Motion.TRANSLATE] * 4 + [Motion.IDLE] * 2
+    # A glitch shorter than the debounce does not stop a motion.
+    system, context = _make(debounce_time=0.005)
+    _run(system, context, [_w([0, -80.0, 0])] * 5)
+    glitch = [_w([0, -80.0, 0])] * 3 + [_w()] * 4 + [_w([0, -80.0, 0])] * 3
+    assert set(_run(system, context, glitch)) == {Motion.TRANSLATE}
+
+
+def test_held_motion_output_during_a_pending_switch():
+    system, context = _make(debounce_time=0.003)  # 3 samples
+    _run(system, context, [_w([70.0, 0, 0])] * 3)
+    switch = _w([65.0, 0, 0], [0, 0, 50.0])  # rotation leads by more than the margin
+    assert recognise_intention(switch, Motion.TRANSLATE).motion is Motion.ROTATE
+    motions = _run(system, context, [switch] * 2)
+    assert motions == [Motion.TRANSLATE] * 2
+    held = intention_from_vector(system.GetOutputPort("intention").Eval(context))
+    np.testing.assert_array_equal(held.direction, [1.0, 0, 0])
+    assert held.magnitude == 65.0 and held.excess == 5.0
+    assert _run(system, context, [switch]) == [Motion.ROTATE]
+    v = system.GetOutputPort("intention").Eval(context)
+    np.testing.assert_array_equal(v[INTENTION_DIRECTION], [0, 0, 1.0])
+    assert v[INTENTION_EXCESS] == 25.0
+
+
+def test_non_finite_wrench_stops_at_once():
+    system, context = _make()
+    _run(system, context, [_w(torque=[0, 40.0, 0])] * 20)
+    assert _run(system, context, [_w(torque=[0, 40.0, 0])])[-1] is Motion.ROTATE
+    bad = _w(torque=[0, 40.0, 0])
+    bad[1] = math.nan
+    assert _run(system, context, [bad]) == [Motion.IDLE]
+    np.testing.assert_array_equal(system.GetOutputPort("intention").Eval(context), np.zeros(INTENTION_SIZE))
+    # And the debounce starts afresh afterwards.
+    assert _run(system, context, [_w(torque=[0, 40.0, 0])] * 19) == [Motion.IDLE] * 19
+
+
+def test_simulator_runs_the_periodic_update():
+    system = IntentionRecognitionSystem(IntentionRecognitionConfig(sample_period=0.002, debounce_time=0.01))
+    assert system.debounce_samples == 5
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    system.GetInputPort("external_wrench").FixValue(context, _w([0, 0, -100.0]))
+    out = system.GetOutputPort("intention")
+    simulator.AdvanceTo(0.0085)  # samples at 0, 2, 4, 6, 8 ms: the fifth switches
+    assert out.Eval(context)[INTENTION_MOTION] == int(Motion.TRANSLATE)
+    context2 = system.CreateDefaultContext()
+    simulator.reset_context(context2)
+    system.GetInputPort("external_wrench").FixValue(context2, _w([0, 0, -100.0]))
+    simulator.AdvanceTo(0.0075)
+    assert out.Eval(simulator.get_context())[INTENTION_MOTION] == int(Motion.IDLE)
+
+
+def test_vector_round_trip():
+    i = Intention(Motion.ROTATE, np.array([0.6, 0.0, -0.8]), 30.0, 5.0)
+    v = intention_to_vector(i)
+    np.testing.assert_array_equal(v, [2.0, 0.6, 0.0, -0.8, 30.0, 5.0])
+    back = intention_from_vector(v)
+    assert back.motion is Motion.ROTATE and back.magnitude == 30.0 and back.excess == 5.0
+    np.testing.assert_array_equal(back.direction, i.direction)
+
+
+def test_config_checks_and_yaml():
+    for bad in ({"sample_period": 0.0}, {"debounce_time": -0.01}, {"debounce_time": math.nan}):
+        with pytest.raises(ValueError):
+            _make(**bad)
+    with pytest.raises(ValueError, match="IntentionThresholds"):
+        _make(force_threshold=0.0)
+    with pytest.raises(ValueError, match="IntentionThresholds"):
+        _make(release_fraction=1.5)
+    config = yaml_load_typed(
+        schema=IntentionRecognitionConfig, data="debounce_time: 0.05\nforce_threshold: 80.0\ntorque_threshold: 30.0\n"
+    )
+    system = IntentionRecognitionSystem(config)
+    assert system.debounce_samples == 50
+    assert (system.thresholds.force, system.thresholds.torque, system.thresholds.release_fraction) == (80.0, 30.0, 0.8)
+    # Debounce rounds up to whole samples.
+    assert _make(debounce_time=0.0101)[0].debounce_samples == 11
