@@ -1,0 +1,70 @@
+"""An external wrench (operator's hand, hanging load) applied at a point of the platform."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from spft_drake.core.kinematics import rotation_matrix
+
+#: Layout of the ``external_wrench`` input: force (N) and couple (N·m), both
+#: expressed in B, and the point Q of application, in P (m).
+EXTERNAL_WRENCH_SIZE = 9
+
+
+class ExternalWrenchApplier(LeafSystem):
+    """Turns ``[F_B, M_B, p_PoQ_P]`` into a spatial force on the platform body.
+
+    The force F and couple M (expressed in B) act at the point Q of the rigid
+    system carried by the platform, given in P. An unconnected (or unfixed)
+    ``external_wrench`` input means no external load.
+
+    .. pydrake_system::
+
+        name: external_wrench_applier
+        input_ports:
+        - external_wrench
+        - platform_pose
+        output_ports:
+        - applied_spatial_forces
+        - external_wrench_true
+
+    ``external_wrench_true`` is the same load as the wrench [F; M] at o1,
+    expressed in P (the convention of ``G f``, DESIGN.md 1).
+    """
+
+    def __init__(self, platform_body):
+        super().__init__()
+        self.set_name("external_wrench_applier")
+        self._body_index = platform_body.index()
+        self._wrench_port = self.DeclareVectorInputPort("external_wrench", EXTERNAL_WRENCH_SIZE)
+        self._pose_port = self.DeclareVectorInputPort("platform_pose", 6)
+        self._forces_port = self.DeclareAbstractOutputPort(
+            "applied_spatial_forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._CalcSpatialForces,
+            prerequisites_of_calc={self.input_port_ticket(self._wrench_port.get_index())},
+        )
+        self._true_port = self.DeclareVectorOutputPort("external_wrench_true", 6, self._CalcTrueWrench)
+
+    def _wrench(self, context) -> np.ndarray:
+        if not self._wrench_port.HasValue(context):
+            return np.zeros(EXTERNAL_WRENCH_SIZE)
+        return self._wrench_port.Eval(context)
+
+    def _CalcSpatialForces(self, context, output: AbstractValue):
+        w = self._wrench(context)
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self._body_index
+        force.p_BoBq_B = w[6:9]
+        force.F_Bq_W = SpatialForce(w[3:6], w[0:3])
+        output.set_value([force])
+
+    def _CalcTrueWrench(self, context, output: BasicVector):
+        w = self._wrench(context)
+        R = rotation_matrix(self._pose_port.Eval(context)[3:])
+        F_P, M_P = R.T @ w[0:3], R.T @ w[3:6]
+        output.SetFromVector(np.concatenate([F_P, M_P + np.cross(w[6:9], F_P)]))

@@ -1,0 +1,92 @@
+"""The station scenario: what to build, loaded from YAML in ``diagrams/``."""
+
+import dataclasses
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from spft_drake import DIAGRAMS_DIR
+from spft_drake.systems.limb_sensors import LimbSensorConfig
+
+#: The default scenario.
+DEFAULT_SCENARIO = DIAGRAMS_DIR / "station.yaml"
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap")
+
+
+@dataclasses.dataclass
+class AsBuiltConfig:
+    """How the simulated machine differs from the nominal model (all zero: it does not).
+
+    Attributes:
+        joint_centre_std: Manufacturing error of every joint centre A_i, B_i,
+            per axis (m); a seeded Gaussian draw moves the as-built joints.
+        load_cell_offset_std: Seeded draw of each load cell's offset (N),
+            added to ``sensors.load_cell_offset``.
+        load_cell_gain_std: Seeded draw of each cell's relative gain error,
+            added to ``sensors.load_cell_gain_error``.
+        seed: Seed of these draws (made once, when the station is built).
+    """
+
+    joint_centre_std: float = 0.0
+    load_cell_offset_std: float = 0.0
+    load_cell_gain_std: float = 0.0
+    seed: int = 0
+
+
+@dataclasses.dataclass
+class VisualizationConfig:
+    """Meshcat drawing (used only when the station is given a Meshcat).
+
+    Attributes:
+        publish_period: Seconds between drawn frames.
+        newtons_per_meter: Length scale of wrench arrows.
+    """
+
+    publish_period: float = 1.0 / 32.0
+    newtons_per_meter: float = 500.0
+
+
+@dataclasses.dataclass
+class StationScenario:
+    """Everything ``MakeStewartStation`` needs.
+
+    Attributes:
+        platform: Geometry file, relative to ``models/`` (or absolute).
+        fixtures: Weld the assembly fixtures to the platform (1912.09 N moving
+            rigid system instead of 773.16 N).
+        payloads: Names of ``models/multibody.yaml`` payloads to weld to P.
+        initial_pose_offset: Initial pose minus the home pose (m, rad).
+        plant_config: Discrete SAP plant, 1 ms by default (DESIGN.md 4).
+        sensors: Encoder and load-cell figures.
+        as_built: Manufacturing errors of the simulated machine.
+        visualization: Meshcat drawing.
+    """
+
+    platform: str = "reference_platform.yaml"
+    fixtures: bool = False
+    payloads: list[str] = dataclasses.field(default_factory=list)
+    initial_pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
+    plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
+    sensors: LimbSensorConfig = dataclasses.field(default_factory=LimbSensorConfig)
+    as_built: AsBuiltConfig = dataclasses.field(default_factory=AsBuiltConfig)
+    visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
+
+
+def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:
+    """Load a scenario file, then apply YAML ``overrides`` on top of it.
+
+    Args:
+        filename: A scenario YAML file; None starts from the dataclass defaults.
+        overrides: YAML text whose keys replace those of the file (nested
+            keys merge), e.g. ``"sensors: {load_cell_noise_std: 0.0}"``.
+    """
+    scenario = StationScenario()
+    if filename is not None:
+        scenario = yaml_load_typed(schema=StationScenario, filename=str(filename), defaults=scenario)
+    if overrides:
+        scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
+    return scenario

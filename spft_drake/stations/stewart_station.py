@@ -1,0 +1,217 @@
+"""``MakeStewartStation``: the simulated Stewart platform with its limb sensors.
+
+The station is the plant side of DESIGN.md section 3. Its port contract is
+the one the hardware interface has too:
+
+=========================  ====  ====  ==========================================
+port                       dir   size  meaning
+=========================  ====  ====  ==========================================
+``limb_length_command``    in    6     commanded limb lengths, m
+``limb_lengths_measured``  out   6     encoder readings, m
+``limb_forces_measured``   out   6     load-cell readings, N, tension positive
+=========================  ====  ====  ==========================================
+
+Simulation-only ports (absent on hardware; estimators and controllers must
+not read them, only tests, evaluation and visualisation):
+
+- in ``external_wrench`` (9): ``[F_B, M_B, p_PoQ_P]``, a force and couple
+  (expressed in B) applied at point Q of the platform's rigid system (given
+  in P): the operator's hand, a hanging load. Unconnected means none.
+- out ``platform_pose_true`` (6): q = [x, y, z, alpha, beta, gamma] of P in B.
+- out ``external_wrench_true`` (6): that load as [F; M] at o1 in P.
+- out ``limb_lengths_true``, ``limb_forces_true`` (6 each): what ideal sensors
+  would read (rod-tip axial force, tension positive).
+- out ``actuator_forces_true`` (6): axial actuator force, tension positive.
+- out ``plant_state``: the MultibodyPlant state [q; v].
+- out ``query_object``: SceneGraph's query object.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+
+from spft_drake import MODELS_DIR
+from spft_drake.core.geometry import PlatformGeometry, load_platform
+from spft_drake.multibody import sdf_model
+from spft_drake.multibody.external_wrench import ExternalWrenchApplier
+from spft_drake.multibody.model_data import load_multibody_data
+from spft_drake.multibody.plant import (
+    add_stewart_platform,
+    find_stewart_model,
+    set_configuration,
+    set_default_configuration,
+)
+from spft_drake.multibody.readout import StewartPlantReadout
+from spft_drake.stations.scenario import StationScenario
+from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensors
+
+#: The port contract shared with hardware: name -> size.
+STATION_INPUT_PORTS = {"limb_length_command": 6}
+STATION_OUTPUT_PORTS = {"limb_lengths_measured": 6, "limb_forces_measured": 6}
+#: Ports only the simulated station has (size None: abstract, or sized by the model).
+SIMULATION_ONLY_INPUT_PORTS = {"external_wrench": 9}
+SIMULATION_ONLY_OUTPUT_PORTS = {
+    "platform_pose_true": 6,
+    "external_wrench_true": 6,
+    "limb_lengths_true": 6,
+    "limb_forces_true": 6,
+    "actuator_forces_true": 6,
+    "plant_state": None,
+    "query_object": None,
+}
+
+
+def is_simulation_only(port_name: str) -> bool:
+    """Whether a station port exists only in simulation (never read it in a controller)."""
+    return port_name in SIMULATION_ONLY_INPUT_PORTS or port_name in SIMULATION_ONLY_OUTPUT_PORTS
+
+
+def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
+    """The geometry the estimator is told (the scenario's platform file)."""
+    path = Path(scenario.platform)
+    return load_platform(path if path.is_absolute() else MODELS_DIR / path)
+
+
+def as_built_geometry(scenario: StationScenario) -> PlatformGeometry:
+    """The simulated machine's geometry: nominal plus the seeded joint-centre draw."""
+    nominal = nominal_geometry(scenario)
+    std = scenario.as_built.joint_centre_std
+    if std == 0:
+        return nominal
+    rng = np.random.default_rng([scenario.as_built.seed, 0])
+    return dataclasses.replace(
+        nominal, A=nominal.A + rng.normal(0.0, std, (6, 3)), B=nominal.B + rng.normal(0.0, std, (6, 3))
+    )
+
+
+def as_built_sensor_config(scenario: StationScenario) -> LimbSensorConfig:
+    """The sensor figures with the seeded as-built offset and gain draws added."""
+    ab = scenario.as_built
+    rng = np.random.default_rng([ab.seed, 1])
+    offset = np.asarray(scenario.sensors.load_cell_offset) + rng.normal(0.0, 1.0, 6) * ab.load_cell_offset_std
+    gain = np.asarray(scenario.sensors.load_cell_gain_error) + rng.normal(0.0, 1.0, 6) * ab.load_cell_gain_std
+    return dataclasses.replace(scenario.sensors, load_cell_offset=offset.tolist(), load_cell_gain_error=gain.tolist())
+
+
+def initial_pose(scenario: StationScenario) -> np.ndarray:
+    return nominal_geometry(scenario).home_pose + np.asarray(scenario.initial_pose_offset, dtype=float)
+
+
+def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = None) -> Diagram:
+    """Build the simulated station (see the module docstring for its ports).
+
+    Args:
+        scenario: What to build (``load_scenario``).
+        meshcat: If given, the platform and the true external wrench are drawn
+            there (``add_wrench_arrow`` draws more wrenches, e.g. an estimate).
+
+    Returns:
+        The Diagram, named ``stewart_station``. Its plant is the subsystem
+        named ``plant``; its default Context has the platform assembled at the
+        scenario's initial pose, at rest.
+    """
+    config = scenario.plant_config
+    if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
+        raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
+    geometry = as_built_geometry(scenario)
+    data = load_multibody_data()
+    attachments = [sdf_model.FIXTURES_SDF] if scenario.fixtures else []
+    for name in scenario.payloads:
+        if name not in data.payloads:
+            raise ValueError(f"unknown payload {name!r}; models/multibody.yaml has {sorted(data.payloads)}")
+        attachments.append(sdf_model.payload_file(name))
+    # The committed model unless the as-built joints differ from it.
+    platform_sdf = None
+    if scenario.as_built.joint_centre_std > 0:
+        platform_sdf = sdf_model.platform_sdf(geometry, data)
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=tuple(attachments))
+    plant.Finalize()
+    set_default_configuration(plant, model, initial_pose(scenario))
+
+    # limb_length_command -> PD desired state [l_cmd; 0] (actuators are in leg order).
+    actuators = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices(model.instance)]
+    assert actuators == [j.name() for j in model.prismatic_joints], actuators
+    mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([6, 6]))
+    zero_rate = builder.AddNamedSystem("zero_rate_command", ConstantVectorSource(np.zeros(6)))
+    builder.Connect(zero_rate.get_output_port(), mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(model.instance))
+    builder.ExportInput(mux.get_input_port(0), "limb_length_command")
+
+    readout = builder.AddSystem(StewartPlantReadout(plant, model))
+    builder.Connect(plant.get_state_output_port(), readout.GetInputPort("plant_state"))
+    builder.Connect(plant.get_reaction_forces_output_port(), readout.GetInputPort("reaction_forces"))
+    builder.Connect(plant.get_generalized_acceleration_output_port(), readout.GetInputPort("generalized_acceleration"))
+
+    applier = builder.AddSystem(ExternalWrenchApplier(model.platform))
+    builder.Connect(readout.GetOutputPort("platform_pose"), applier.GetInputPort("platform_pose"))
+    builder.Connect(applier.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
+    builder.ExportInput(applier.GetInputPort("external_wrench"), "external_wrench")
+
+    sensors = builder.AddSystem(LimbSensors(as_built_sensor_config(scenario)))
+    builder.Connect(readout.GetOutputPort("limb_lengths"), sensors.GetInputPort("limb_lengths_true"))
+    builder.Connect(readout.GetOutputPort("limb_forces"), sensors.GetInputPort("limb_forces_true"))
+
+    builder.ExportOutput(sensors.GetOutputPort("limb_lengths_measured"), "limb_lengths_measured")
+    builder.ExportOutput(sensors.GetOutputPort("limb_forces_measured"), "limb_forces_measured")
+    builder.ExportOutput(readout.GetOutputPort("platform_pose"), "platform_pose_true")
+    builder.ExportOutput(applier.GetOutputPort("external_wrench_true"), "external_wrench_true")
+    builder.ExportOutput(readout.GetOutputPort("limb_lengths"), "limb_lengths_true")
+    builder.ExportOutput(readout.GetOutputPort("limb_forces"), "limb_forces_true")
+    builder.ExportOutput(readout.GetOutputPort("actuator_forces"), "actuator_forces_true")
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+
+    if meshcat is not None:
+        from spft_drake.systems.meshcat_wrench import add_wrench_arrow
+
+        params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=scenario.visualization.publish_period)
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+        add_wrench_arrow(
+            builder,
+            meshcat,
+            applier.GetOutputPort("external_wrench_true"),
+            readout.GetOutputPort("platform_pose"),
+            name="external_wrench_true",
+            rgba=(0.9, 0.1, 0.1, 1.0),
+            newtons_per_meter=scenario.visualization.newtons_per_meter,
+            publish_period=scenario.visualization.publish_period,
+        )
+
+    diagram = builder.Build()
+    diagram.set_name("stewart_station")
+    return diagram
+
+
+def station_plant(station: Diagram):
+    """The station's MultibodyPlant (simulation only)."""
+    return station.GetSubsystemByName("plant")
+
+
+def set_station_pose(station: Diagram, context, scenario: StationScenario, q) -> None:
+    """Assemble the simulated platform at pose q, at rest, in a station Context."""
+    plant = station_plant(station)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetVelocities(plant_context, np.zeros(plant.num_velocities()))
+    set_configuration(plant, plant_context, find_stewart_model(plant, as_built_geometry(scenario)), q)
+
+
+def rigid_system_mass(scenario: StationScenario) -> tuple[float, np.ndarray]:
+    """Mass (kg) and barycenter (m, in P) of platform + fixtures + payloads, from the data files."""
+    geometry = nominal_geometry(scenario)
+    data = load_multibody_data()
+    parts = [(geometry.platform.mass, geometry.platform.barycenter)]
+    if scenario.fixtures:
+        parts.append((geometry.fixtures.mass, geometry.fixtures.barycenter))
+    parts += [(data.payloads[n].mass, np.asarray(data.payloads[n].barycenter)) for n in scenario.payloads]
+    mass = sum(m for m, _ in parts)
+    return mass, sum(m * np.asarray(c) for m, c in parts) / mass
