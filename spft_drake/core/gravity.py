@@ -56,6 +56,17 @@ class GravityModel:
 
     def wrench(self, q) -> np.ndarray:
         """w [S_G; C x S_G]: the gravity wrench at o1 in P, (6,) or (n, 6)."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            # Closed form for one sample (np.cross costs ~15 us on 3-vectors):
+            # S_G = -R^T e_z = [sin b, -cos b sin c, -cos b cos c].
+            sb, cb, sc, cc = math.sin(q[4]), math.cos(q[4]), math.sin(q[5]), math.cos(q[5])
+            sx, sy, sz = sb, -cb * sc, -cb * cc
+            cx, cy, cz = self.barycenter
+            w = self.weight
+            return np.array(
+                [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
+            )
         S = gravity_direction(q)
         return self.weight * np.concatenate([S, np.cross(self.barycenter, S)], axis=-1)
 

@@ -74,7 +74,13 @@ class Intention:
     excess: float
 
 
-IDLE = Intention(Motion.IDLE, np.zeros(3), 0.0, 0.0)
+def _frozen_zeros() -> np.ndarray:
+    z = np.zeros(3)
+    z.flags.writeable = False  # shared by every idle result: nobody may write into it
+    return z
+
+
+IDLE = Intention(Motion.IDLE, _frozen_zeros(), 0.0, 0.0)
 
 
 def recognise_intention(

@@ -27,6 +27,23 @@ def screw_matrix(geometry: PlatformGeometry, q) -> np.ndarray:
     return np.swapaxes(np.concatenate([S, _cross(geometry.A, S)], axis=-1), -1, -2)
 
 
+def _moment_map(geometry: PlatformGeometry) -> np.ndarray:
+    """H (6, 18) with [F; M] = H @ vec(V) for leg forces V_i (rows) at A_i: [[I ...], [[A_i]x ...]]."""
+    key = id(geometry)
+    hit = _MOMENT_MAP_CACHE.get(key)
+    if hit is not None and hit[0] is geometry:
+        return hit[1]
+    H = np.zeros((6, 18))
+    for i, (x, y, z) in enumerate(geometry.A):
+        H[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        H[3:, 3 * i : 3 * i + 3] = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]
+    _MOMENT_MAP_CACHE[key] = (geometry, H)
+    return H
+
+
+_MOMENT_MAP_CACHE: dict[int, tuple[PlatformGeometry, np.ndarray]] = {}
+
+
 def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
     """W = G(q) f (eq. 9): shape (6,) for one sample or (n, 6) for a batch.
 
@@ -35,8 +52,16 @@ def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
         q: Pose(s), (6,) or (n, 6).
         forces: Axial limb forces, tension positive (N), (6,) or (n, 6).
     """
+    forces = np.asarray(forces, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 1 and forces.ndim == 1:
+        # One sample sits in a 1 kHz loop: f_i S_i = (f_i / l_i) R^T L_i, then
+        # one matrix product sums forces and moments (4x cheaper than via G).
+        L, _, R = leg_vectors(geometry, q)
+        l = np.sqrt(np.einsum("ij,ij->i", L, L))
+        return _moment_map(geometry) @ ((forces / l)[:, None] * (L @ R)).ravel()
     G = screw_matrix(geometry, q)
-    return np.einsum("...ij,...j->...i", G, np.asarray(forces, dtype=float))
+    return np.einsum("...ij,...j->...i", G, forces)
 
 
 def limb_forces_for_wrench(geometry: PlatformGeometry, q, wrench) -> np.ndarray:
