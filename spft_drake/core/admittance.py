@@ -10,8 +10,6 @@ The set-point velocity is kept in B: ``v`` (m/s) for the origin of P and
 ``omega`` (rad/s) for its rotation.
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 
@@ -22,7 +20,7 @@ from spft_drake.core.intention import Intention, Motion
 from spft_drake.core.kinematics import angular_velocity_map, inverse_kinematics, rotation_matrix
 
 
-@dataclass(frozen=True)
+@dataclass
 class AdmittanceConfig:
     """Gains and limits of the admittance law.
 
@@ -46,6 +44,10 @@ class AdmittanceConfig:
     stroke_margin: float = 0.002
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""
         for name, value in vars(self).items():
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"AdmittanceConfig.{name} must be a positive finite number, got {value!r}")

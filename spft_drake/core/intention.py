@@ -13,8 +13,6 @@ the same hysteresis factor.
 The time debounce belongs to the LeafSystem that calls this (it has a clock).
 """
 
-from __future__ import annotations
-
 import enum
 import math
 from dataclasses import dataclass
@@ -30,7 +28,7 @@ class Motion(enum.IntEnum):
     ROTATE = 2
 
 
-@dataclass(frozen=True)
+@dataclass
 class IntentionThresholds:
     """Thresholds of the intention logic.
 
@@ -46,6 +44,10 @@ class IntentionThresholds:
     release_fraction: float = 0.8
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""
         for name in ("force", "torque"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):

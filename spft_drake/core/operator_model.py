@@ -10,8 +10,6 @@ most ``max_force`` / ``max_torque``. Reaction delay and tremor live in the
 LeafSystem that calls this; this function is the decision for one instant.
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 
@@ -21,7 +19,7 @@ from scipy.spatial.transform import Rotation
 from spft_drake.core.kinematics import rotation_matrix
 
 
-@dataclass(frozen=True)
+@dataclass
 class OperatorConfig:
     """How the simulated operator pushes.
 
