@@ -84,7 +84,8 @@ def test_estimate_round_trip_against_truth(tmp_path, geometry, rng):
     assert [r["status"] for r in rows] == ["ok"] * n
     assert [r["note"] for r in rows] == note
     np.testing.assert_allclose(_numbers(rows, POSE_COLUMNS), q, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(_numbers(rows, WRENCH_COLUMNS), W, rtol=0, atol=1e-6)  # FK promises 1e-9 m and rad: ~1e-7 N here
+    # FK promises 1e-9 m and rad: that is ~1e-7 N here.
+    np.testing.assert_allclose(_numbers(rows, WRENCH_COLUMNS), W, rtol=0, atol=1e-6)
 
     # Without a calibration the output is the raw G f: load plus weight.
     assert main(["estimate", str(log), "-o", str(out)]) == 0

@@ -179,3 +179,26 @@ def test_config_checks_and_yaml():
     assert (system.thresholds.force, system.thresholds.torque, system.thresholds.release_fraction) == (80.0, 30.0, 0.8)
     # Debounce rounds up to whole samples.
     assert _make(debounce_time=0.0101)[0].debounce_samples == 11
+
+
+def test_low_pass_filter_smooths_the_wrench_before_deciding():
+    config = IntentionRecognitionConfig(debounce_time=0.0, filter_time_constant=0.05)
+    system = IntentionRecognitionSystem(config)
+    context = system.CreateDefaultContext()
+    port = system.GetInputPort("external_wrench")
+    port.FixValue(context, np.array([100.0, 0, 0, 0, 0, 0]))
+    # A step of 100 N reaches 60 N after tau ln(100/40) = 45.8 ms of samples.
+    first_move = None
+    for k in range(200):
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        if first_move is None and system.GetOutputPort("intention").Eval(context)[0] == 1.0:
+            first_move = k + 1
+    expected = math.ceil(math.log(1 - 0.6) / math.log(math.exp(-0.001 / 0.05)))
+    assert first_move == expected
+    # A NaN sample goes idle at once and the filter restarts from zero.
+    port.FixValue(context, np.full(6, np.nan))
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert system.GetOutputPort("intention").Eval(context)[0] == 0.0
+    port.FixValue(context, np.array([100.0, 0, 0, 0, 0, 0]))
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert system.GetOutputPort("intention").Eval(context)[0] == 0.0

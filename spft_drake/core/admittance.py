@@ -77,7 +77,7 @@ def desired_velocity(intention: Intention, R_BP: np.ndarray, config: AdmittanceC
 
 def _limit_change(current: np.ndarray, target: np.ndarray, max_change: float) -> tuple[np.ndarray, bool]:
     d = target - current
-    n = float(np.linalg.norm(d))
+    n = math.sqrt(float(d.dot(d)))  # what np.linalg.norm computes for a 1-D array, without its overhead
     if n <= max_change:
         return target.copy(), False
     return current + d * (max_change / n), True
@@ -106,6 +106,26 @@ def admittance_step(
         box or the strokes (less the margin); a velocity component that would
         take it out is zeroed.
     """
+    q_new, v_new, flags, _ = admittance_step_with_lengths(geometry, q, velocity, intention, dt, config)
+    return q_new, v_new, flags
+
+
+def admittance_step_with_lengths(
+    geometry: PlatformGeometry,
+    q: np.ndarray,
+    velocity: np.ndarray,
+    intention: Intention,
+    dt: float,
+    config: AdmittanceConfig,
+) -> tuple[np.ndarray, np.ndarray, LimitFlags, np.ndarray]:
+    """``admittance_step`` that also returns the limb lengths of the new pose.
+
+    The stroke check computes them anyway, so a controller that commands
+    them (``inverse_kinematics(geometry, new pose)``) need not again.
+
+    Returns:
+        (new pose, new velocity, flags, limb lengths of the new pose, m).
+    """
     R = rotation_matrix(q[3:])
     target = desired_velocity(intention, R, config)
     speed_limited = intention.motion is not Motion.IDLE and (
@@ -117,28 +137,35 @@ def admittance_step(
     w, _ = _limit_change(velocity[3:], target[3:], config.max_angular_acceleration * dt)
     # Integrate: translation directly, rotation through the Euler-angle rates
     # (E is far from singular at tilts of a few degrees).
+    E = angular_velocity_map(q[3:])
+    angle_rates = np.linalg.solve(E, w)
     q_new = q.copy()
     q_new[:3] += v * dt
-    q_new[3:] += np.linalg.solve(angular_velocity_map(q[3:]), w) * dt
+    q_new[3:] += angle_rates * dt
     lo, hi = geometry.pose_bounds()
     clipped = np.clip(q_new, lo, hi)
     hit_workspace = bool(np.any(clipped != q_new))
     if hit_workspace:
         # Stop the motion into the wall; keep the motion along it.
-        rate = np.concatenate([v, np.linalg.solve(angular_velocity_map(q[3:]), w)])
+        rate = np.concatenate([v, angle_rates])
         rate[clipped != q_new] = 0.0
         v = rate[:3]
-        w = angular_velocity_map(q[3:]) @ rate[3:]
+        w = E @ rate[3:]
         q_new = clipped
-    if _stroke_violation(geometry, q_new, config.stroke_margin) > _stroke_violation(geometry, q, config.stroke_margin):
-        # Hold the last pose: this step would take a limb (further) outside
-        # its stroke less the margin.
-        return q.copy(), np.zeros(6), LimitFlags(speed_limited, hit_workspace, True)
-    return q_new, np.concatenate([v, w]), LimitFlags(speed_limited, hit_workspace, False)
+    lengths = inverse_kinematics(geometry, q_new)
+    violation = _stroke_violation(geometry, lengths, config.stroke_margin)
+    # Inside the strokes (the usual case) no step can be worse than the last
+    # one, so the last pose's lengths are needed only outside them.
+    if violation > 0.0:
+        old_lengths = inverse_kinematics(geometry, q)
+        if violation > _stroke_violation(geometry, old_lengths, config.stroke_margin):
+            # Hold the last pose: this step would take a limb (further)
+            # outside its stroke less the margin.
+            return q.copy(), np.zeros(6), LimitFlags(speed_limited, hit_workspace, True), old_lengths
+    return q_new, np.concatenate([v, w]), LimitFlags(speed_limited, hit_workspace, False), lengths
 
 
-def _stroke_violation(geometry: PlatformGeometry, q: np.ndarray, margin: float) -> float:
+def _stroke_violation(geometry: PlatformGeometry, lengths: np.ndarray, margin: float) -> float:
     """How far (m) the worst limb is outside [min + margin, max - margin]; 0 inside."""
-    lengths = inverse_kinematics(geometry, q)
     lo, hi = geometry.stroke.min_length + margin, geometry.stroke.max_length - margin
-    return float(max(0.0, np.max(lo - lengths), np.max(lengths - hi)))
+    return float(max(0.0, lo - lengths.min(), lengths.max() - hi))

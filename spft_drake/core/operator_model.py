@@ -57,7 +57,26 @@ def pose_error(q, q_target) -> tuple[np.ndarray, np.ndarray]:
     q, q_target = np.asarray(q, dtype=float), np.asarray(q_target, dtype=float)
     R, R_target = rotation_matrix(q[3:]), rotation_matrix(q_target[3:])
     # R_target = R_err R, with R_err expressed in B.
-    return q_target[:3] - q[:3], Rotation.from_matrix(R_target @ R.T).as_rotvec()
+    return q_target[:3] - q[:3], _rotation_vector(R_target @ R.T)
+
+
+def _rotation_vector(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis times angle, rad) of a rotation matrix.
+
+    Closed form below 120 degrees, where sin(angle) * axis (the skew part of R)
+    is accurate: a tenth of the cost of scipy's Rotation, which an operator
+    sampled at 1 kHz notices. scipy beyond, where the skew part loses the axis.
+    """
+    sx = 0.5 * (R[2, 1] - R[1, 2])
+    sy = 0.5 * (R[0, 2] - R[2, 0])
+    sz = 0.5 * (R[1, 0] - R[0, 1])
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    if c < -0.5:
+        return Rotation.from_matrix(R).as_rotvec()
+    s = math.sqrt(sx * sx + sy * sy + sz * sz)
+    # angle / sin(angle) -> 1 as the angle -> 0 (and 0 / 0 is no rotation).
+    k = math.atan2(s, c) / s if s > 0.0 else 1.0
+    return np.array([k * sx, k * sy, k * sz])
 
 
 def operator_wrench(q, q_target, config: OperatorConfig) -> tuple[np.ndarray, bool]:

@@ -62,6 +62,11 @@ class IntentionRecognitionConfig:
         force_threshold: Force magnitude that starts a translation, N.
         torque_threshold: Torque magnitude that starts a rotation, N·m.
         release_fraction: A motion ends below this fraction of its threshold.
+        filter_time_constant: First-order low-pass applied to the wrench
+            before deciding, s (0: none). Load-cell noise through G is
+            ~5-14 N per sample; unfiltered, its rectified part would turn
+            into speed in the admittance law even while the true push sits
+            in the hysteresis band. 50 ms cuts it ~10x at 1 kHz.
     """
 
     sample_period: float = 1e-3
@@ -69,6 +74,7 @@ class IntentionRecognitionConfig:
     force_threshold: float = _DEFAULT_THRESHOLDS.force
     torque_threshold: float = _DEFAULT_THRESHOLDS.torque
     release_fraction: float = _DEFAULT_THRESHOLDS.release_fraction
+    filter_time_constant: float = 0.0
 
     def thresholds(self) -> IntentionThresholds:
         """The core's thresholds (validated there)."""
@@ -98,7 +104,9 @@ class IntentionRecognitionSystem(LeafSystem):
     motion, with direction and magnitude of this sample's F (translate) or M
     (rotate) and an excess beyond its threshold that is usually 0 by then;
     idle stays all zeros. A non-finite wrench gives idle at once. The output
-    is the state, so it lags the input by one sample.
+    is the state, so it lags the input by one sample. With
+    ``filter_time_constant`` > 0 the decision sees the low-passed wrench
+    (kept in state; reset to zero by a non-finite sample).
     """
 
     def __init__(self, config: IntentionRecognitionConfig | None = None):
@@ -117,10 +125,16 @@ class IntentionRecognitionSystem(LeafSystem):
         self._thresholds = config.thresholds()
         # The 1e-9 keeps 0.02 / 0.001 = 20.000000000000004 at 20 samples.
         self._debounce_samples = max(1, math.ceil(config.debounce_time / config.sample_period - 1e-9))
+        tau = config.filter_time_constant
+        if not (math.isfinite(tau) and tau >= 0):
+            raise ValueError(f"filter_time_constant must be finite and >= 0, got {tau!r}")
+        # Exact discretisation of the first-order filter at the sample period.
+        self._filter_gain = 1.0 if tau == 0 else -math.expm1(-config.sample_period / tau)
 
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
         self._intention_index = self.DeclareDiscreteState(INTENTION_SIZE)
         self._pending_index = self.DeclareDiscreteState(2)
+        self._filtered_index = self.DeclareDiscreteState(6)
         self._intention_port = self.DeclareStateOutputPort("intention", self._intention_index)
         self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdateIntention)
         self.set_name("intention_recognition")
@@ -139,7 +153,17 @@ class IntentionRecognitionSystem(LeafSystem):
         return self._debounce_samples
 
     def _UpdateIntention(self, context, discrete_state):
-        wrench = self._wrench_port.Eval(context)
+        raw = self._wrench_port.Eval(context)
+        if self._filter_gain == 1.0:
+            wrench = raw
+        elif np.all(np.isfinite(raw)):
+            previous = context.get_discrete_state(self._filtered_index).get_value()
+            wrench = previous + self._filter_gain * (raw - previous)
+            discrete_state.set_value(self._filtered_index, wrench)
+        else:
+            # A sensor fault: idle now (below), and start the filter afresh from zero.
+            wrench = raw
+            discrete_state.set_value(self._filtered_index, np.zeros(6))
         held = Motion(int(context.get_discrete_state(self._intention_index).get_value()[INTENTION_MOTION]))
         decision = recognise_intention(wrench, held, self._thresholds)
         pending, count = held, 0

@@ -1,0 +1,162 @@
+"""The alignment controller as a LeafSystem: intention -> pose set-point -> limb length command.
+
+A thin wrapper over ``spft_drake.core.admittance`` (the motion law: speed
+grows with how far the push exceeds its threshold, bounded in speed and
+acceleration, kept inside the workspace box and the limb strokes), sampled by
+a periodic discrete update. It reads only signals derived from the station
+port contract (``intention`` and ``fk_status`` of the estimator chain), never
+a simulation-only port, so it runs unchanged against the hardware.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from spft_drake.core.admittance import AdmittanceConfig, admittance_step_with_lengths
+from spft_drake.core.geometry import PlatformGeometry
+from spft_drake.core.intention import IDLE, Motion
+from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
+from spft_drake.systems.intention_recognition import INTENTION_MOTION, INTENTION_SIZE, intention_from_vector
+
+#: Layout of the ``controller_status`` output port (each 1.0 or 0.0, for the last sample).
+CONTROLLER_STATUS_MOVING = 0  # the set-point velocity is not zero
+CONTROLLER_STATUS_SPEED_LIMITED = 1  # the push asks for more than the speed limit
+CONTROLLER_STATUS_WORKSPACE_LIMIT = 2  # the set-point was stopped at the workspace box
+CONTROLLER_STATUS_STROKE_LIMIT = 3  # the set-point was held back by a limb stroke (less the margin)
+CONTROLLER_STATUS_HOLDING_FOR_FK = 4  # fk_status says not valid: the intention is ignored
+CONTROLLER_STATUS_HELD = 5  # the hold input is > 0.5: the intention is ignored
+CONTROLLER_STATUS_SIZE = 6
+
+_MOTIONS = (float(Motion.TRANSLATE), float(Motion.ROTATE))
+
+
+@dataclass
+class AlignmentControllerConfig:
+    """Numbers of the alignment controller.
+
+    Attributes:
+        admittance: Gains and limits of the motion law.
+        period: Period of the set-point update, s.
+    """
+
+    admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    period: float = 1e-3
+
+
+class AlignmentController(LeafSystem):
+    """Moves the pose set-point the way the operator pushes, and commands its limb lengths.
+
+    .. pydrake_system::
+
+        name: alignment_controller
+        input_ports:
+        - intention
+        - fk_status
+        - hold (optional)
+        output_ports:
+        - limb_length_command
+        - pose_setpoint
+        - controller_status
+
+    ``intention`` (6) is the intention recognition's output [motion,
+    direction (3, in P), magnitude, excess]; ``fk_status`` (5) the forward
+    kinematics' status (only ``FK_STATUS_VALID`` is read); ``hold`` (1),
+    optional, holds the set-point while > 0.5 (a calibration run is driving
+    the platform), unconnected means not held. ``limb_length_command`` (6, m)
+    is ``inverse_kinematics(pose_setpoint)``; ``pose_setpoint`` (6) is
+    [x, y, z, alpha, beta, gamma] of P in B (m, rad); ``controller_status``
+    (6), see the ``CONTROLLER_STATUS_*`` constants.
+
+    Every ``config.period`` a periodic discrete update advances the set-point
+    pose and velocity (both in state) by ``admittance_step``. While held, or
+    while FK is not valid (the intention then comes from a wrench resolved at
+    an old pose: a controller never moves on one), the intention is taken as
+    idle: the set-point decelerates at the acceleration limit, then holds.
+    When the operator lets go the intention goes idle and the same happens.
+    The outputs are the state (no Python call to read them), so they lag the
+    inputs by one sample.
+    """
+
+    def __init__(
+        self,
+        geometry: PlatformGeometry,
+        config: AlignmentControllerConfig | None = None,
+        initial_pose=None,
+    ):
+        """Builds the system.
+
+        Args:
+            geometry: The platform (workspace box and strokes; the nominal model).
+            config: Motion law and period; defaults if None.
+            initial_pose: Set-point to start from (6,); the home pose if None.
+                It must lie inside the workspace box.
+
+        Raises:
+            ValueError: on a bad period or an initial pose outside the workspace.
+        """
+        super().__init__()
+        config = AlignmentControllerConfig() if config is None else config
+        if not (math.isfinite(config.period) and config.period > 0):
+            raise ValueError(f"period must be positive and finite, got {config.period!r}")
+        q0 = geometry.home_pose if initial_pose is None else np.asarray(initial_pose, dtype=float)
+        if q0.shape != (6,) or not np.all(np.isfinite(q0)) or not geometry.in_workspace(q0):
+            raise ValueError(f"initial_pose must be a finite pose (6,) inside the workspace box, got {initial_pose!r}")
+        # In the box exactly, so that at rest an idle step leaves the pose alone.
+        q0 = np.clip(q0, *geometry.pose_bounds())
+        self._geometry = geometry
+        self._config = config
+        self._admittance = config.admittance
+        self._period = float(config.period)
+        self._zero_status = np.zeros(CONTROLLER_STATUS_SIZE)
+
+        self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
+        self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
+        self._hold_port = self.DeclareVectorInputPort("hold", 1)
+        self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
+        self._velocity_index = self.DeclareDiscreteState(6)
+        self._command_index = self.DeclareDiscreteState(BasicVector(inverse_kinematics(geometry, q0)))
+        self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
+        self._command_port = self.DeclareStateOutputPort("limb_length_command", self._command_index)
+        self._setpoint_port = self.DeclareStateOutputPort("pose_setpoint", self._pose_index)
+        self._status_port = self.DeclareStateOutputPort("controller_status", self._status_index)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._UpdateSetpoint)
+        self.set_name("alignment_controller")
+
+    @property
+    def config(self) -> AlignmentControllerConfig:
+        return self._config
+
+    def _UpdateSetpoint(self, context, discrete_state):
+        # discrete_state arrives holding the current state: write only what changes.
+        held = self._hold_port.HasValue(context) and self._hold_port.Eval(context)[0] > 0.5
+        fk_invalid = not self._fk_status_port.Eval(context)[FK_STATUS_VALID] > 0.5
+        intention = IDLE
+        if not (held or fk_invalid):
+            v = self._intention_port.Eval(context)
+            # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
+            if v[INTENTION_MOTION] in _MOTIONS and np.all(np.isfinite(v)):
+                intention = intention_from_vector(v)
+        velocity = context.get_discrete_state(self._velocity_index).get_value()
+        if intention is IDLE and not velocity.any():
+            # At rest and asked for nothing: admittance_step would return the
+            # same pose (always inside the box and strokes), so skip it.
+            status = self._zero_status.copy()
+        else:
+            q = context.get_discrete_state(self._pose_index).get_value()
+            q_new, v_new, flags, lengths = admittance_step_with_lengths(
+                self._geometry, q, velocity, intention, self._period, self._admittance
+            )
+            discrete_state.set_value(self._pose_index, q_new)
+            discrete_state.set_value(self._velocity_index, v_new)
+            discrete_state.set_value(self._command_index, lengths)
+            status = np.zeros(CONTROLLER_STATUS_SIZE)
+            status[CONTROLLER_STATUS_MOVING] = float(v_new.any())
+            status[CONTROLLER_STATUS_SPEED_LIMITED] = float(flags.speed)
+            status[CONTROLLER_STATUS_WORKSPACE_LIMIT] = float(flags.workspace)
+            status[CONTROLLER_STATUS_STROKE_LIMIT] = float(flags.stroke)
+        status[CONTROLLER_STATUS_HOLDING_FOR_FK] = float(fk_invalid)
+        status[CONTROLLER_STATUS_HELD] = float(held)
+        discrete_state.set_value(self._status_index, status)
