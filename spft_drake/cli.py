@@ -172,6 +172,30 @@ def _cmd_demo(args) -> int:
     return EXIT_OK
 
 
+def _cmd_simulate(args) -> int:
+    # Drake is imported only here: the offline commands stay quick to start.
+    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.simulate import simulate
+
+    scenario = load_alignment_scenario(args.scenario, overrides=args.set)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+        print(f"spft simulate: Meshcat at {meshcat.web_url()} (runs at real time)", file=sys.stderr)
+    result = simulate(
+        scenario,
+        output_dir=args.output,
+        meshcat=meshcat,
+        record=not args.no_replay,
+        realtime_rate=1.0 if args.meshcat else 0.0,
+    )
+    if result.outputs:
+        print(f"spft simulate: wrote {len(result.outputs)} files to {args.output}", file=sys.stderr)
+    return EXIT_OK if result.summary["converged"] else EXIT_NOT_CONVERGED
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -293,7 +317,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=1000, help="noisy repeats of the load (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print the numbers as JSON (SI units)")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser(
+        "simulate",
+        help="closed-loop F/T-driven alignment on the simulated station",
+        description=(
+            "Calibrate the gravity model on the simulated station, then let a simulated operator push the"
+            " component to its target while the estimator and controller follow. Writes the Meshcat replay"
+            " (replay.html), plots (PNG), calibration.yaml, diagram.dot and summary.json to the output folder."
+            " Exit status 0 when aligned within the scenario's tolerances, 1 when not, 2 on bad input."
+        ),
+    )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(DEFAULT_ALIGNMENT_SCENARIO),
+        metavar="SCENARIO.yaml",
+        help="alignment scenario (default: %(default)s)",
+    )
+    p.add_argument("-o", "--output", default="out/simulate", metavar="DIR", help="output folder (default: %(default)s)")
+    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
+    p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
+    p.add_argument("--no-replay", action="store_true", help="do not record replay.html")
+    p.set_defaults(func=_cmd_simulate)
     return parser
+
+
+#: Exit status of ``spft simulate`` when the run ended without alignment.
+EXIT_NOT_CONVERGED = 1
+#: Written here to keep Drake out of the offline commands' import time.
+DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,209 @@
+"""``build_alignment_diagram``: station + estimator chain + calibration + controller (+ operator).
+
+The estimator chain, the calibration run and the controller read only the
+station port contract (``limb_lengths_measured``, ``limb_forces_measured``
+out; ``limb_length_command`` in). Only the simulated operator, the loggers of
+truth signals and Meshcat read simulation-only ports.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from spft_drake import DIAGRAMS_DIR
+from spft_drake.alignment.scenario import AlignmentScenario
+from spft_drake.core.calibration_poses import calibration_poses, tour_duration
+from spft_drake.core.gravity import GravityModel, load_calibration
+from spft_drake.stations.stewart_station import (
+    MakeStewartStation,
+    initial_pose,
+    nominal_geometry,
+    rigid_system_mass,
+)
+from spft_drake.systems.alignment_controller import AlignmentController
+from spft_drake.systems.calibration_run import CalibrationRun
+from spft_drake.systems.command_selector import CommandSelector
+from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
+from spft_drake.systems.gravity_compensation import GravityCompensationSystem
+from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
+from spft_drake.systems.simulated_operator import SimulatedOperator
+from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
+
+#: Logged signals: logger name -> (subsystem, output port, is simulation truth).
+LOGGED_SIGNALS = {
+    "pose_true": ("stewart_station", "platform_pose_true", True),
+    "wrench_true": ("stewart_station", "external_wrench_true", True),
+    "actuator_forces_true": ("stewart_station", "actuator_forces_true", True),
+    "limb_lengths_true": ("stewart_station", "limb_lengths_true", True),
+    "pose_estimated": ("forward_kinematics", "X_BP", False),
+    "fk_status": ("forward_kinematics", "fk_status", False),
+    "wrench_estimated": ("gravity_compensation", "external_wrench", False),
+    "intention": ("intention_recognition", "intention", False),
+    "pose_setpoint": ("alignment_controller", "pose_setpoint", False),
+    "controller_status": ("alignment_controller", "controller_status", False),
+    "operator_aligned": ("simulated_operator", "aligned", True),
+}
+
+
+def start_pose(scenario: AlignmentScenario) -> np.ndarray:
+    """Where alignment starts (the calibration run ends there)."""
+    return nominal_geometry(scenario.station).home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
+
+
+def target_pose(scenario: AlignmentScenario) -> np.ndarray:
+    """Where the operator wants the component."""
+    return nominal_geometry(scenario.station).home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
+
+
+def station_scenario(scenario: AlignmentScenario):
+    """The station as built: with no calibration run it starts at the start pose."""
+    if scenario.calibration.run:
+        return scenario.station
+    home = nominal_geometry(scenario.station).home_pose
+    return dataclasses.replace(scenario.station, initial_pose_offset=(start_pose(scenario) - home).tolist())
+
+
+def planned_calibration_time(scenario: AlignmentScenario) -> float:
+    """How long the calibration run takes (0 without one), s."""
+    if not scenario.calibration.run:
+        return 0.0
+    geometry = nominal_geometry(scenario.station)
+    timing = scenario.calibration.timing
+    poses = calibration_poses(geometry, scenario.calibration.n_poses)
+    moves = tour_duration(
+        poses,
+        initial_pose(scenario.station),
+        start_pose(scenario),
+        timing.max_speed,
+        timing.max_angular_speed,
+        min_duration=timing.min_move_time,
+    )
+    per_pose = timing.settle_samples * timing.period + timing.average_samples * timing.period
+    # A few samples of slack: the run waits for its first solvable measurement.
+    return moves + len(poses) * per_pose + 10 * timing.period
+
+
+def nominal_gravity_model(scenario: AlignmentScenario) -> GravityModel:
+    """The rigid system's weight and barycenter from the design data: the model in force until calibrated."""
+    mass, barycenter = rigid_system_mass(scenario.station)
+    geometry = nominal_geometry(scenario.station)
+    return GravityModel(weight=mass * geometry.gravity, barycenter=np.asarray(barycenter, dtype=float))
+
+
+def _calibration_file(scenario: AlignmentScenario) -> Path:
+    path = Path(scenario.calibration.file)
+    return path if path.is_absolute() else DIAGRAMS_DIR / path
+
+
+def build_alignment_diagram(
+    scenario: AlignmentScenario, *, meshcat: Meshcat | None = None, with_operator: bool = True
+) -> Diagram:
+    """Wire the alignment diagram.
+
+    Args:
+        scenario: What to build.
+        meshcat: Draw the platform, the true and the estimated external force.
+        with_operator: Add the simulated operator pushing on the component's
+            handle (False leaves the station's ``external_wrench`` input to the
+            caller: it is exported as the diagram's ``external_wrench`` input).
+
+    Returns:
+        The Diagram, named ``alignment``. Subsystems are found by name
+        (``forward_kinematics``, ``wrench_estimation``, ``gravity_compensation``,
+        ``intention_recognition``, ``alignment_controller``, ``calibration_run``,
+        ``simulated_operator``, ``stewart_station``); loggers are named
+        ``log_<signal>`` for each key of ``LOGGED_SIGNALS``.
+    """
+    geometry = nominal_geometry(scenario.station)
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeStewartStation(station_scenario(scenario), meshcat=meshcat))
+
+    fk = builder.AddSystem(ForwardKinematicsSystem(geometry, scenario.estimator.forward_kinematics))
+    wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
+    if scenario.calibration.run:
+        model = nominal_gravity_model(scenario)
+    else:
+        model = load_calibration(_calibration_file(scenario))
+    gravity = builder.AddSystem(GravityCompensationSystem(model, scenario.estimator.gravity_compensation))
+    intention = builder.AddSystem(IntentionRecognitionSystem(scenario.estimator.intention))
+    controller = builder.AddSystem(AlignmentController(geometry, scenario.controller, start_pose(scenario)))
+
+    lengths = station.GetOutputPort("limb_lengths_measured")
+    forces = station.GetOutputPort("limb_forces_measured")
+    builder.Connect(lengths, fk.GetInputPort("limb_lengths_measured"))
+    builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
+    builder.Connect(forces, wrench.GetInputPort("limb_forces_measured"))
+    builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
+    builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
+    builder.Connect(gravity.GetOutputPort("external_wrench"), intention.GetInputPort("external_wrench"))
+    builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
+    builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
+
+    command = station.GetInputPort("limb_length_command")
+    if scenario.calibration.run:
+        calibration = builder.AddSystem(
+            CalibrationRun(
+                geometry,
+                scenario.calibration.timing,
+                calibration_poses(geometry, scenario.calibration.n_poses),
+                final_pose=start_pose(scenario),
+                initial_pose=initial_pose(scenario.station),
+            )
+        )
+        builder.Connect(lengths, calibration.GetInputPort("limb_lengths_measured"))
+        builder.Connect(forces, calibration.GetInputPort("limb_forces_measured"))
+        builder.Connect(calibration.GetOutputPort("gravity_model_update"), gravity.GetInputPort("gravity_model_update"))
+        builder.Connect(calibration.GetOutputPort("calibration_active"), controller.GetInputPort("hold"))
+        selector = builder.AddSystem(CommandSelector())
+        builder.Connect(calibration.GetOutputPort("calibration_active"), selector.GetInputPort("calibration_active"))
+        builder.Connect(calibration.GetOutputPort("limb_length_command"), selector.GetInputPort("calibration_command"))
+        builder.Connect(controller.GetOutputPort("limb_length_command"), selector.GetInputPort("controller_command"))
+        builder.Connect(selector.GetOutputPort("limb_length_command"), command)
+    else:
+        builder.Connect(controller.GetOutputPort("limb_length_command"), command)
+
+    if with_operator:
+        operator = builder.AddSystem(
+            SimulatedOperator(
+                scenario.operator.behaviour,
+                target_pose(scenario),
+                scenario.operator.handle_point,
+                seed=scenario.operator.seed,
+                start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+            )
+        )
+        builder.Connect(station.GetOutputPort("platform_pose_true"), operator.GetInputPort("platform_pose_true"))
+        builder.Connect(operator.GetOutputPort("external_wrench"), station.GetInputPort("external_wrench"))
+    else:
+        builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
+
+    for name, (system_name, port_name, _) in LOGGED_SIGNALS.items():
+        if system_name == "simulated_operator" and not with_operator:
+            continue
+        system = {s.get_name(): s for s in (station, fk, gravity, intention, controller)}.get(system_name)
+        if system is None:
+            system = operator
+        logger = LogVectorOutput(system.GetOutputPort(port_name), builder, scenario.log_period)
+        logger.set_name(f"log_{name}")
+
+    if meshcat is not None:
+        from spft_drake.systems.meshcat_wrench import add_wrench_arrow
+
+        add_wrench_arrow(
+            builder,
+            meshcat,
+            gravity.GetOutputPort("external_wrench"),
+            fk.GetOutputPort("X_BP"),
+            name="external_wrench_estimated",
+            rgba=(0.1, 0.4, 0.95, 1.0),
+            newtons_per_meter=scenario.station.visualization.newtons_per_meter,
+            publish_period=scenario.station.visualization.publish_period,
+        )
+
+    diagram = builder.Build()
+    diagram.set_name("alignment")
+    return diagram

@@ -1,0 +1,121 @@
+"""The alignment run's figures of merit, from its logs (evaluation: reads simulation truth)."""
+
+import math
+
+import numpy as np
+
+from spft_drake.alignment.builder import target_pose
+from spft_drake.core.operator_model import pose_error
+from spft_drake.stations.stewart_station import nominal_geometry
+from spft_drake.systems.alignment_controller import (
+    CONTROLLER_STATUS_STROKE_LIMIT,
+    CONTROLLER_STATUS_WORKSPACE_LIMIT,
+)
+
+#: After the push falls below the release thresholds, the platform may take
+#: this long to decelerate (debounce + deceleration at the acceleration limit).
+QUIET_WINDOW = 0.5
+#: After calibration, the identified model takes effect within this long.
+MODEL_SETTLE = 0.3
+#: The true pose may sit this far outside the workspace box (PD sag at a wall).
+WORKSPACE_SLACK = 1e-4
+
+
+def pose_errors(poses, target) -> tuple[np.ndarray, np.ndarray]:
+    """Position error norms (m) and rotation angles (rad) of each pose to the target."""
+    errs = [pose_error(q, target) for q in poses]
+    return np.array([np.linalg.norm(dp) for dp, _ in errs]), np.array([np.linalg.norm(dr) for _, dr in errs])
+
+
+def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: float) -> dict:
+    """Summary of an alignment run.
+
+    Args:
+        scenario: The AlignmentScenario that ran.
+        logs: name -> (times, values) as ``simulate`` collects them.
+        t_start: When the operator started pushing, s.
+        t_calibration: When the calibration run ended, s.
+    """
+    geometry = nominal_geometry(scenario.station)
+    target = target_pose(scenario)
+    t, q_true = logs["pose_true"]
+    ep, er = pose_errors(q_true[-1:], target)
+    final_p, final_r = float(ep[0]), float(er[0])
+
+    t_al, aligned = logs["operator_aligned"]
+    after = (t_al >= t_start) & (aligned[:, 0] > 0.5)
+    time_to_align = float(t_al[np.argmax(after)] - t_start) if np.any(after) else None
+    operator_aligned_at_end = bool(aligned[-1, 0] > 0.5)
+
+    tw, w_true = logs["wrench_true"]
+    _, w_est = logs["wrench_estimated"]
+    sel = tw >= t_calibration + MODEL_SETTLE
+    err = w_est[sel] - w_true[sel]
+    f_err = np.linalg.norm(err[:, :3], axis=1)
+    m_err = np.linalg.norm(err[:, 3:], axis=1)
+
+    def _peak_rms(x):
+        return (float(np.max(x)), float(np.sqrt(np.mean(x**2)))) if x.size else (math.nan, math.nan)
+
+    limits = []
+    tc, status = logs["controller_status"]
+    during = tc >= t_calibration
+    if np.any(status[during, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5):
+        limits.append("workspace (set-point clamped)")
+    if np.any(status[during, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5):
+        limits.append("stroke (set-point held)")
+    if not np.all(geometry.in_workspace(q_true, tolerance=WORKSPACE_SLACK)):
+        limits.append("true pose left the workspace")
+    _, lengths = logs["limb_lengths_true"]
+    if np.any(lengths < geometry.stroke.min_length) or np.any(lengths > geometry.stroke.max_length):
+        limits.append("limb stroke exceeded")
+
+    # No motion below the thresholds: wherever the true push has stayed below
+    # the release thresholds for QUIET_WINDOW, the set-point must stand still.
+    thresholds = scenario.estimator.intention.thresholds()
+    ratio = np.maximum(
+        np.linalg.norm(w_true[:, :3], axis=1) / thresholds.force,
+        np.linalg.norm(w_true[:, 3:], axis=1) / thresholds.torque,
+    )
+    quiet = ratio < thresholds.release_fraction
+    window = max(1, int(round(QUIET_WINDOW / scenario.log_period)))
+    run = np.zeros(quiet.size, dtype=int)
+    for k in range(quiet.size):
+        run[k] = run[k - 1] + 1 if (quiet[k] and k > 0) else int(quiet[k])
+    ts, setpoint = logs["pose_setpoint"]
+    step = np.r_[0.0, np.linalg.norm(np.diff(setpoint[:, :3], axis=0), axis=1)]
+    n = min(step.size, run.size)
+    still = (run[:n] >= window) & (ts[:n] >= t_calibration)
+    creep = float(step[:n][still].max() / scenario.log_period) if np.any(still) else 0.0
+
+    _, actuator = logs["actuator_forces_true"]
+    f_peak, f_rms = _peak_rms(f_err)
+    m_peak, m_rms = _peak_rms(m_err)
+    return {
+        "converged": bool(
+            operator_aligned_at_end
+            and final_p <= scenario.position_tolerance
+            and final_r <= scenario.orientation_tolerance
+        ),
+        "final_position_error_mm": final_p * 1e3,
+        "final_orientation_error_deg": math.degrees(final_r),
+        "tolerance": {
+            "position_mm": scenario.position_tolerance * 1e3,
+            "orientation_deg": math.degrees(scenario.orientation_tolerance),
+        },
+        "time_to_align_s": time_to_align,
+        "operator_start_s": t_start,
+        "calibration_end_s": t_calibration,
+        "wrench_error": {
+            "force_peak_N": f_peak,
+            "force_rms_N": f_rms,
+            "torque_peak_Nm": m_peak,
+            "torque_rms_Nm": m_rms,
+        },
+        "max_limb_force_N": float(np.max(np.abs(actuator))),
+        "limits_hit": limits,
+        "motion_below_threshold": {
+            "max_setpoint_speed_m_per_s": creep,
+            "moved": bool(creep > 1e-9),
+        },
+    }

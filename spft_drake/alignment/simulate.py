@@ -1,0 +1,233 @@
+"""``simulate``: calibrate, then align, then write what happened.
+
+The library function behind ``spft simulate`` and ``make demo``. It runs the
+alignment diagram, shows progress, and writes into an output folder: the
+Meshcat replay (HTML), plots (PNG), the calibration file, a GraphViz picture
+of the diagram and a JSON summary.
+"""
+
+import json
+import math
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.alignment.builder import (
+    LOGGED_SIGNALS,
+    build_alignment_diagram,
+    nominal_gravity_model,
+    planned_calibration_time,
+    start_pose,
+    target_pose,
+)
+from spft_drake.alignment.metrics import alignment_metrics
+from spft_drake.alignment.plots import write_plots
+from spft_drake.alignment.scenario import AlignmentScenario
+from spft_drake.core.gravity import save_calibration
+from spft_drake.fileio import atomic_write_text
+from spft_drake.stations.stewart_station import nominal_geometry, rigid_system_mass
+
+#: Simulated seconds between progress lines and stop checks.
+_CHUNK = 0.1
+
+
+@dataclass
+class SimulationResult:
+    """What ``simulate`` produced.
+
+    Attributes:
+        summary: The JSON summary (also written to ``summary.json``).
+        logs: Logged signals: name -> (times (k,), values (k, size)).
+        outputs: Files written: role -> path.
+    """
+
+    summary: dict
+    logs: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+
+
+def _logs(diagram, context, with_operator: bool) -> dict:
+    out = {}
+    for name, (system_name, _, _) in LOGGED_SIGNALS.items():
+        if system_name == "simulated_operator" and not with_operator:
+            continue
+        sink = diagram.GetSubsystemByName(f"log_{name}")
+        log = sink.FindLog(context)
+        out[name] = (log.sample_times().copy(), log.data().T.copy())
+    return out
+
+
+def simulate(
+    scenario: AlignmentScenario,
+    *,
+    output_dir: Path | str | None = None,
+    meshcat=None,
+    record: bool = True,
+    realtime_rate: float = 0.0,
+    progress=print,
+) -> SimulationResult:
+    """Run calibration and alignment on the simulated station.
+
+    Args:
+        scenario: What to run.
+        output_dir: Where to write outputs; None writes nothing.
+        meshcat: A Meshcat to draw in live (``--meshcat``); with None and
+            ``record`` and an ``output_dir``, a headless Meshcat records the
+            replay.
+        record: Save the Meshcat replay as ``replay.html``.
+        realtime_rate: Pace the simulation to this multiple of the wall clock (0: as fast as it goes).
+        progress: Called with one line of text now and then (None: silent).
+
+    Returns:
+        The summary, the logs and the files written.
+    """
+    say = progress or (lambda _line: None)
+    out = Path(output_dir) if output_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    recording = meshcat is None and record and out is not None
+    if recording:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+    if meshcat is not None and recording:
+        meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
+
+    diagram = build_alignment_diagram(scenario, meshcat=meshcat)
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(realtime_rate)
+    context = simulator.get_mutable_context()
+    operator = diagram.GetSubsystemByName("simulated_operator")
+    calibration = diagram.GetSubsystemByName("calibration_run") if scenario.calibration.run else None
+    operator_context = operator.GetMyContextFromRoot(context)
+    t_calibration = planned_calibration_time(scenario)
+    t_start = t_calibration + scenario.operator.start_delay
+    t_end = t_start + scenario.max_alignment_time
+
+    home = nominal_geometry(scenario.station).home_pose
+    poses = f"({scenario.calibration.n_poses} poses) " if calibration is not None else ""
+    say(
+        f"spft simulate: calibration {poses}~{t_calibration:.1f} s, then alignment from"
+        f" {np.round(start_pose(scenario) - home, 4).tolist()} to {np.round(target_pose(scenario) - home, 4).tolist()}"
+        " (offsets from home, m and rad)"
+    )
+    wall0 = time.perf_counter()
+    simulator.Initialize()
+    aligned_since = None
+    next_report = 0.0
+    t = 0.0
+    while t < t_end - 1e-9:
+        t = min(t + _CHUNK, t_end)
+        simulator.AdvanceTo(t)
+        aligned = operator.GetOutputPort("aligned").Eval(operator_context)[0] > 0.5 and t > t_start
+        if aligned and aligned_since is None:
+            aligned_since = t
+            say(f"  t = {t:6.1f} s  operator: aligned, lets go")
+        elif not aligned:
+            aligned_since = None
+        if aligned_since is not None and t - aligned_since >= scenario.hold_after_aligned:
+            break
+        if t >= next_report:
+            next_report += 2.0
+            say("  " + _progress_line(diagram, context, calibration, t, t_start, scenario))
+    wall = time.perf_counter() - wall0
+    sim_time = context.get_time()
+    say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
+
+    logs = _logs(diagram, context, with_operator=True)
+    identification = (
+        calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
+    )
+    mass, barycenter = rigid_system_mass(scenario.station)
+    geometry = nominal_geometry(scenario.station)
+    summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
+    summary["real_time_factor"] = sim_time / wall
+    summary["simulated_time_s"] = sim_time
+    summary["wall_time_s"] = wall
+    summary["calibration"] = {
+        "ran": calibration is not None,
+        "true_weight_N": mass * geometry.gravity,
+        "true_barycenter_m": np.asarray(barycenter).tolist(),
+    }
+    if identification is not None:
+        summary["calibration"].update(identification.to_dict())
+    elif calibration is None:
+        model = nominal_gravity_model(scenario)
+        summary["calibration"]["note"] = f"loaded from {scenario.calibration.file}"
+        summary["calibration"]["nominal_weight_N"] = model.weight
+
+    result = SimulationResult(summary=summary, logs=logs)
+    if out is not None:
+        result.outputs.update(_write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording))
+    say(_summary_line(summary))
+    return result
+
+
+def _progress_line(diagram, context, calibration, t, t_start, scenario) -> str:
+    if calibration is not None and t < t_start:
+        cal_ctx = calibration.GetMyContextFromRoot(context)
+        p = calibration.GetOutputPort("calibration_progress").Eval(cal_ctx)
+        n = scenario.calibration.n_poses
+        return f"t = {t:6.1f} s  calibrating: pose {int(p[0]) + 1 if p[0] < n else 'done'}/{n}"
+    station = diagram.GetSubsystemByName("stewart_station")
+    q = station.GetOutputPort("platform_pose_true").Eval(station.GetMyContextFromRoot(context))
+    from spft_drake.core.operator_model import pose_error
+
+    dp, dr = pose_error(q, target_pose(scenario))
+    ep, er = np.linalg.norm(dp) * 1e3, math.degrees(np.linalg.norm(dr))
+    return f"t = {t:6.1f} s  aligning: error {ep:8.3f} mm, {er:7.4f} deg"
+
+
+def _summary_line(summary: dict) -> str:
+    verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
+    return (
+        f"{verdict}: final error {summary['final_position_error_mm']:.4f} mm, "
+        f"{summary['final_orientation_error_deg']:.5f} deg; time to align {summary['time_to_align_s']}; "
+        f"external-force estimate error peak {summary['wrench_error']['force_peak_N']:.1f} N "
+        f"(rms {summary['wrench_error']['force_rms_N']:.1f} N); limits hit: {summary['limits_hit'] or 'none'}"
+    )
+
+
+def _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording) -> dict:
+    files = {}
+    if identification is not None:
+        files["calibration"] = out / "calibration.yaml"
+        save_calibration(files["calibration"], identification)
+    files.update(write_plots(out, scenario, logs))
+    dot = out / "diagram.dot"
+    atomic_write_text(dot, diagram.GetGraphvizString(max_depth=1))
+    files["diagram_dot"] = dot
+    if shutil.which("dot"):
+        svg = out / "diagram.svg"
+        subprocess.run(["dot", "-Tsvg", str(dot), "-o", str(svg)], check=False, capture_output=True)
+        if svg.exists():
+            files["diagram_svg"] = svg
+    if recording and meshcat is not None:
+        from spft_drake.systems.meshcat_wrench import write_recording_html
+
+        files["replay"] = write_recording_html(meshcat, out / "replay.html")
+    summary["outputs"] = {k: str(v) for k, v in files.items()}
+    files["summary"] = out / "summary.json"
+    atomic_write_text(files["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
+    return files
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    return x
