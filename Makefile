@@ -29,6 +29,8 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_offline_chain.py
+	$(BIN)/python benchmarks/bench_station.py
+	$(BIN)/python benchmarks/bench_closed_loop.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -1,0 +1,108 @@
+"""Real-time factor of the whole closed loop (issue 4) next to the station alone, in one run.
+
+    .venv/bin/python benchmarks/bench_closed_loop.py [--seconds 3] [--repeats 3]
+
+Cases, all at the scenario's 1 ms step with Meshcat off:
+
+- "station alone": ``MakeStewartStation`` holding its pose, its two measured
+  ports logged at 1 kHz (the sensors sample every step, as when an
+  estimator reads them).
+- "closed loop, idle": the alignment diagram (FK, G f, gravity compensation
+  and intention at 1 kHz, controller at 1 kHz, loggers) with no push: every
+  system runs, nothing moves.
+- "closed loop, moving": the same with a 110 N push through o1 along +x, so
+  the controller's motion law and the plant's motion cost what they cost
+  during alignment.
+
+The calibration run is replaced by a calibration file, so the three cases
+simulate the same kind of seconds. The cases run interleaved, round after
+round, and each keeps its best round (the least disturbed on a shared
+machine). Not a test: it asserts nothing about time.
+"""
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from spft_drake.alignment.builder import build_alignment_diagram, nominal_gravity_model
+from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.core.calibration_poses import calibration_poses
+from spft_drake.core.gravity import identify_gravity, save_calibration
+from spft_drake.multibody.leg_statics import leg_weight_wrench
+from spft_drake.stations import MakeStewartStation
+from spft_drake.stations.stewart_station import nominal_geometry
+
+
+def _calibration_file(scenario, folder: Path) -> Path:
+    geometry = nominal_geometry(scenario.station)
+    poses = calibration_poses(geometry, 18)
+    wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
+    path = folder / "calibration.yaml"
+    save_calibration(path, identify_gravity(poses, wrenches))
+    return path
+
+
+def _station_alone(scenario):
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeStewartStation(scenario.station))
+    period = 1.0 / scenario.station.sensors.sample_rate
+    for name in ("limb_lengths_measured", "limb_forces_measured"):
+        LogVectorOutput(station.GetOutputPort(name), builder, period)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    command = station.GetInputPort("limb_length_command")
+    lengths = station.GetOutputPort("limb_lengths_true").Eval(station.GetMyContextFromRoot(context))
+    command.FixValue(station.GetMyMutableContextFromRoot(context), lengths.copy())
+    return diagram, context
+
+
+def _closed_loop(scenario, push: float):
+    diagram = build_alignment_diagram(scenario, with_operator=False)
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("external_wrench").FixValue(context, np.array([push, 0, 0, 0, 0, 0, 0, 0, 0.0]))
+    return diagram, context
+
+
+def _rtf(make, seconds: float) -> float:
+    diagram, context = make()
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(seconds)
+    return seconds / (time.perf_counter() - start)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per case")
+    parser.add_argument("--repeats", type=int, default=3, help="rounds; each case keeps its best")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        base = load_alignment_scenario()
+        cal = _calibration_file(base, Path(folder))
+        scenario = load_alignment_scenario(overrides=f"calibration: {{run: false, file: {cal}}}")
+        cases = {
+            "station alone": lambda: _station_alone(scenario),
+            "closed loop, idle": lambda: _closed_loop(scenario, 0.0),
+            "closed loop, moving": lambda: _closed_loop(scenario, 110.0),
+        }
+        best = dict.fromkeys(cases, 0.0)
+        for _ in range(args.repeats):
+            for name, make in cases.items():
+                best[name] = max(best[name], _rtf(make, args.seconds))
+    station = best["station alone"]
+    print(f"real-time factor, {args.seconds:g} s simulated at 1 ms, best of {args.repeats} (higher is faster)")
+    print(f"{'case':<22}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
+    for name, rtf in best.items():
+        print(f"{name:<22}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
+    print("targets (issue 4): closed loop >= 3x real time and >= 0.4 of the station alone")
+
+
+if __name__ == "__main__":
+    main()
