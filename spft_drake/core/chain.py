@@ -2,6 +2,14 @@
 
 FK (Newton) -> G f (eq. 9) -> optional gravity compensation (eq. 13), for one
 sample (warm-started from the previous one) or for a whole log at once.
+
+The wrench is computed from what FK already evaluated at the converged pose
+(leg vectors L_i, their lengths, R) rather than from the pose again: with
+S_i = R^T L_i / l_i,
+
+    G f = sum_i f_i [S_i; A_i x S_i],   F_ext = G f - w [S_G; C x S_G],  S_G = -R[2, :],
+
+and both sums are constant matrices applied to f_i S_i and to R[2, :].
 """
 
 from __future__ import annotations
@@ -12,8 +20,52 @@ import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import GravityModel
-from spft_drake.core.kinematics import FkResult, FkStatus, forward_kinematics, forward_kinematics_batch
-from spft_drake.core.wrench import leg_wrench
+from spft_drake.core.kinematics import FkResult, FkStatus, FkTrack, fk_solver
+
+# Samples per pass in estimate_batch (see kinematics._BATCH_CHUNK).
+_CHUNK = 2048
+
+
+def _skew(v) -> np.ndarray:
+    """[v]x, so that [v]x u = v x u."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+class _WrenchMap:
+    """G f and the gravity term as constant matrices for one platform and gravity model."""
+
+    def __init__(self, geometry: PlatformGeometry, gravity: GravityModel | None):
+        A = np.asarray(geometry.A, dtype=float)
+        blocks = [np.vstack([np.eye(3), _skew(a)]) for a in A]  # [I; [A_i]x], (6, 3) per leg
+        # Leg-major for one sample (f_i S_i flattened as (6, 3)), component-major
+        # for a batch (f_i S_i as (3, 6, n) flattened to (18, n)).
+        self.single = np.hstack(blocks)
+        self.batch = np.stack(blocks, axis=2).reshape(6, 18)
+        # -w [S_G; C x S_G] = w [I; [C]x] R[2, :]
+        self.gravity = None
+        if gravity is not None:
+            C = np.asarray(gravity.barycenter, dtype=float)
+            self.gravity = float(gravity.weight) * np.vstack([np.eye(3), _skew(C)])
+
+    def one(self, track: FkTrack, forces) -> np.ndarray:
+        """The wrench at the pose of ``track`` (6,)."""
+        R = track.rotation
+        fS = ((np.asarray(forces, dtype=float) / track.leg_lengths)[:, None] * track.leg_vectors) @ R
+        W = self.single @ fS.ravel()
+        if self.gravity is not None:
+            W += self.gravity @ R[2]
+        return W
+
+    def many(self, L, l, R, forces) -> np.ndarray:
+        """Wrenches (n, 6) from FkSolver.evaluate's (L, l, R) and forces (n, 6)."""
+        X = L * (forces.T / l)  # f_i n_i in B, (3, 6, n)
+        # R^T X per leg, in component-major order: fS[k] = sum_c R[c, k] X[c].
+        fS = R[0, :, None, :] * X[0] + R[1, :, None, :] * X[1] + R[2, :, None, :] * X[2]
+        W = self.batch @ fS.reshape(18, -1)
+        if self.gravity is not None:
+            W += self.gravity @ R[2]
+        return W.T
 
 
 @dataclass(frozen=True)
@@ -49,14 +101,19 @@ def estimate_batch(
     """
     lengths = np.asarray(lengths, dtype=float)
     forces = np.asarray(forces, dtype=float)
-    fk = forward_kinematics_batch(geometry, lengths)
+    if forces.shape != lengths.shape:
+        raise ValueError(f"forces must have the shape of lengths {lengths.shape}, got {forces.shape}")
+    solver = fk_solver(geometry)
+    fk = solver.solve_batch(lengths)
     wrenches = np.full(lengths.shape, np.nan)
-    solved = np.array([s in (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE) for s in fk.status], dtype=bool)
-    if np.any(solved):
-        W = leg_wrench(geometry, fk.poses[solved], forces[solved])
-        if gravity is not None:
-            W = gravity.compensate(fk.poses[solved], W)
-        wrenches[solved] = W
+    # The pose is finite exactly where FK found one (OK or OUTSIDE_WORKSPACE).
+    solved = np.flatnonzero(~np.isnan(fk.poses[:, 0]))
+    wrench_map = _WrenchMap(geometry, gravity)
+    # In chunks, like FK: cache-sized temporaries, single-threaded BLAS products.
+    for first in range(0, solved.size, _CHUNK):
+        rows = solved[first : first + _CHUNK]
+        L, l, R = solver.evaluate(fk.poses[rows])
+        wrenches[rows] = wrench_map.many(L, l, R, forces[rows])
     return ChainBatchResult(fk.poses, wrenches, fk.status)
 
 
@@ -64,24 +121,24 @@ class OfflineEstimator:
     """The chain for one sample at a time, warm-started from the last pose.
 
     A failed sample does not update the warm start; the next sample starts
-    from the last good pose (or the linearised guess if there is none).
+    from the last good pose (or the cold-start guess if there is none). Each
+    sample reuses the evaluation FK made at the last good pose and keeps its
+    Jacobian while that still converges fast: on a noisy 1 kHz log a sample
+    costs two length evaluations, and a fresh Jacobian for one in three.
     """
 
     def __init__(self, geometry: PlatformGeometry, gravity: GravityModel | None = None):
-        self._geometry = geometry
-        self._gravity = gravity
-        self._last_pose = None
+        self._solver = fk_solver(geometry)
+        self._wrench = _WrenchMap(geometry, gravity)
+        self._track: FkTrack | None = None
 
     def reset(self) -> None:
-        self._last_pose = None
+        self._track = None
 
     def estimate(self, lengths, forces) -> tuple[FkResult, np.ndarray]:
         """Returns (FK result, wrench); the wrench is NaN when FK failed."""
-        fk = forward_kinematics(self._geometry, lengths, self._last_pose)
-        if fk.status not in (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE):
+        fk, track = self._solver.solve_tracked(lengths, self._track)
+        if track is None:
             return fk, np.full(6, np.nan)
-        self._last_pose = fk.pose
-        W = leg_wrench(self._geometry, fk.pose, forces)
-        if self._gravity is not None:
-            W = self._gravity.compensate(fk.pose, W)
-        return fk, W
+        self._track = track
+        return fk, self._wrench.one(track, forces)
