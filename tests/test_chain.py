@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from spft_drake.core import kinematics
+from spft_drake.core import fk_solver
 from spft_drake.core.chain import OfflineEstimator, estimate_batch
 from spft_drake.core.gravity import GravityModel
 from spft_drake.core.kinematics import (
@@ -157,9 +157,9 @@ def test_batch_chunks_and_lapack_fallback_agree(geometry, rng, monkeypatch):
     assert np.all(reference.ok)
     # Chunks of 7 columns, and every sample through LAPACK instead of the
     # unpivoted elimination: same poses.
-    monkeypatch.setattr(kinematics, "_BATCH_CHUNK", 7)
+    monkeypatch.setattr(fk_solver, "_BATCH_CHUNK", 7)
     chunked = forward_kinematics_batch(geometry, lengths)
-    monkeypatch.setattr(kinematics, "_PIVOT_FLOOR", np.inf)
+    monkeypatch.setattr(fk_solver, "_PIVOT_FLOOR", np.inf)
     pivoted = forward_kinematics_batch(geometry, lengths)
     for result in (chunked, pivoted):
         assert np.all(result.ok)
@@ -219,7 +219,7 @@ def test_reset_gives_a_cold_start(geometry, model, rng):
 
 
 def test_a_kept_jacobian_that_does_not_contract_is_replaced(geometry):
-    solver = kinematics.fk_solver(geometry)
+    solver = fk_solver.fk_solver(geometry)
     _, track = solver.solve_tracked(inverse_kinematics(geometry, geometry.home_pose), None)
     # A chord step with the negated inverse goes the wrong way: the solver must
     # notice, take a fresh Jacobian and still land on the pose.
@@ -254,19 +254,19 @@ def test_batch_starts_and_iteration_limit(geometry, rng):
 def test_solvers_follow_the_geometry_numbers(geometry):
     from dataclasses import replace
 
-    for k in range(kinematics._SOLVER_CACHE_SIZE + 3):
+    for k in range(fk_solver._SOLVER_CACHE_SIZE + 3):
         other = replace(geometry, nominal_height=geometry.nominal_height + 0.001 * k)
         q = other.home_pose + np.r_[0.01, 0, 0, 0, 0.02, 0]
         fk = forward_kinematics(other, inverse_kinematics(other, q))
         assert fk.ok and np.abs(fk.pose - q).max() < 1e-9
-    assert len(kinematics._solvers) <= kinematics._SOLVER_CACHE_SIZE
+    assert len(fk_solver._solvers) <= fk_solver._SOLVER_CACHE_SIZE
 
 
 def test_batch_sample_without_a_step_stops_alone(geometry, rng, monkeypatch):
     q = geometry.sample_workspace(5, rng)
     lengths = inverse_kinematics(geometry, q)
     # Every sample through LAPACK, and LAPACK finds the first one singular.
-    monkeypatch.setattr(kinematics, "_PIVOT_FLOOR", np.inf)
+    monkeypatch.setattr(fk_solver, "_PIVOT_FLOOR", np.inf)
     real_solve, calls = np.linalg.solve, []
 
     def solve(J, r):
