@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.gravity import GravityModel, _design, gravity_direction
+from spft_drake.core.gravity import GravityModel, design_matrix, gravity_direction
 from spft_drake.core.kinematics import inverse_kinematics
 
 #: Default number of calibration poses (the paper's n = 18).
@@ -183,7 +183,7 @@ def predicted_standard_errors(poses, model: GravityModel, wrench_covariance) -> 
     if cov.shape in ((6,), (n, 6)):
         cov = np.einsum("...i,ij->...ij", np.broadcast_to(cov, (n, 6)) ** 2, np.eye(6))
     cov = np.broadcast_to(cov, (n, 6, 6))
-    A = _design(gravity_direction(poses))  # (n, 6, 4)
+    A = design_matrix(gravity_direction(poses))  # (n, 6, 4)
     sigma = np.sqrt(np.mean(np.diagonal(cov, axis1=1, axis2=2), axis=0))
     weights = 1.0 / sigma**2
     AtW = np.swapaxes(A, 1, 2) * weights  # (n, 4, 6)

@@ -131,7 +131,7 @@ class GravityIdentification:
         }
 
 
-def _design(S):
+def design_matrix(S):
     """Rows of the linear model for x = [w, m_x, m_y, m_z], shape (n, 6, 4)."""
     n = S.shape[0]
     A = np.zeros((n, 6, 4))
@@ -179,7 +179,7 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
             "the poses do not determine the barycenter: use poses with different tilts"
             f" (their gravity directions spread by {spread:.2g} rad RMS, need {MIN_TILT_SPREAD:g})"
         )
-    A = _design(S).reshape(-1, 4)
+    A = design_matrix(S).reshape(-1, 4)
     b = wrenches.reshape(-1)
 
     def solve(sigma):
