@@ -22,8 +22,13 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def write_plots(out: Path, scenario, logs: dict) -> dict:
-    """Write pose_error.png, wrench.png and intention.png into ``out``."""
+def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) -> dict:
+    """Write pose_error.png, wrench.png and intention.png into ``out``.
+
+    The wrench and intention plots start at ``t_alignment`` (after the
+    calibration run, whose moves and provisional gravity model would set
+    their scale); the pose-error plot shows the whole run.
+    """
     files = {}
     target = target_pose(scenario)
     t, q = logs["pose_true"]
@@ -40,11 +45,15 @@ def write_plots(out: Path, scenario, logs: dict) -> dict:
     for a in ax:
         a.grid(True, alpha=0.3)
         a.legend(loc="upper right")
-    ax[0].set_title("true pose minus target (error to go), in B")
+    for a in ax:
+        a.axvspan(0.0, t_alignment, color="0.9", zorder=0)
+    ax[0].set_title("target minus true pose (error to go), in B; shaded: calibration run")
     files["plot_pose_error"] = _save(fig, out / "pose_error.png")
 
     tw, w_true = logs["wrench_true"]
     te, w_est = logs["wrench_estimated"]
+    keep_w, keep_e = tw >= t_alignment, te >= t_alignment
+    tw, w_true, te, w_est = tw[keep_w], w_true[keep_w], te[keep_e], w_est[keep_e]
     names = ["Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)", "Mz (N·m)"]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for k in range(6):
@@ -60,6 +69,8 @@ def write_plots(out: Path, scenario, logs: dict) -> dict:
     files["plot_wrench"] = _save(fig, out / "wrench.png")
 
     ti, intention = logs["intention"]
+    keep_i = ti >= t_alignment
+    ti, intention = ti[keep_i], intention[keep_i]
     th = scenario.estimator.intention
     fig, ax = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
     ax[0].step(ti, intention[:, INTENTION_MOTION], where="post")

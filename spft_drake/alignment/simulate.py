@@ -25,7 +25,7 @@ from spft_drake.alignment.builder import (
     start_pose,
     target_pose,
 )
-from spft_drake.alignment.metrics import alignment_metrics
+from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.core.gravity import save_calibration
@@ -198,7 +198,7 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
     if identification is not None:
         files["calibration"] = out / "calibration.yaml"
         save_calibration(files["calibration"], identification)
-    files.update(write_plots(out, scenario, logs))
+    files.update(write_plots(out, scenario, logs, t_alignment=summary["calibration_end_s"] + MODEL_SETTLE))
     dot = out / "diagram.dot"
     atomic_write_text(dot, diagram.GetGraphvizString(max_depth=1))
     files["diagram_dot"] = dot
