@@ -16,8 +16,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The main job: calibrate, then align a component by hand on the simulated
+# station; outputs (replay.html, plots, summary.json) go to $(OUT)/demo.
 demo: $(STAMP)
-	$(BIN)/spft demo
+	$(BIN)/spft simulate diagrams/alignment.yaml -o $(OUT)/demo
 
 test: $(STAMP)
 	PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg \

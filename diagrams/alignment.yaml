@@ -17,7 +17,11 @@ estimator:
     force_threshold: 60.0
     torque_threshold: 25.0
     release_fraction: 0.8
-    filter_time_constant: 0.05
+    # Low-pass before deciding: 0.1 s leaves ~0.35 N (z: ~1 N) and ~0.23 N·m of
+    # the load cells' noise (5 N, 14 N, 3.3 N·m per 1 kHz sample), which the
+    # admittance turns into speed while the operator creeps up to the mark
+    # (in a reduced model of the loop, 0.05 s lands ~30 % further from it).
+    filter_time_constant: 0.1
 
 calibration:
   run: true
@@ -41,12 +45,29 @@ operator:
   start_delay: 0.5
   behaviour:
     period: 0.005
+    # Once let go, take hold again only beyond 2x the tolerances (0.08 mm,
+    # 0.008 deg: inside the acceptance below).
     regrip_factor: 2.0
     operator:
+      # Velocity tracking (spft_drake.core.operator_model.push_step): want
+      # min(max, error / approach_time) towards the target (not below the
+      # minimum), adjust the push integrally from the speed seen.
+      push_law: velocity_tracking
       max_force: 150.0
       max_torque: 40.0
-      min_force: 61.0
-      min_torque: 25.5
+      first_force: 60.0             # push on taking hold, about the threshold
+      first_torque: 25.0
+      approach_time: 1.5
+      max_approach_speed: 0.01      # 10 mm/s
+      min_approach_speed: 4.0e-4    # 0.4 mm/s
+      max_approach_angular_speed: 0.01745   # 1 deg/s
+      min_approach_angular_speed: 6.98e-4   # 0.04 deg/s
+      force_gain: 12000.0           # N/s per m/s short of the wanted speed
+      torque_gain: 1500.0           # N·m/s per rad/s
+      speed_time_constant: 0.05
+      anticipation: 0.17            # let go when about to reach the mark this far ahead
+      position_tolerance: 4.0e-5    # 0.04 mm
+      orientation_tolerance: 6.98e-5   # 0.004 deg
       reaction_delay: 0.15
       tremor_force: 1.0
       tremor_torque: 0.3

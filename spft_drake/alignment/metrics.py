@@ -43,8 +43,10 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
     final_p, final_r = float(ep[0]), float(er[0])
 
     t_al, aligned = logs["operator_aligned"]
-    after = (t_al >= t_start) & (aligned[:, 0] > 0.5)
-    time_to_align = float(t_al[np.argmax(after)] - t_start) if np.any(after) else None
+    # The last time the operator said aligned (after any regrip), not the first.
+    flag = (t_al >= t_start) & (aligned[:, 0] > 0.5)
+    rises = np.flatnonzero(flag & ~np.r_[False, flag[:-1]])
+    time_to_align = float(t_al[rises[-1]] - t_start) if rises.size and flag[-1] else None
     operator_aligned_at_end = bool(aligned[-1, 0] > 0.5)
 
     tw, w_true = logs["wrench_true"]

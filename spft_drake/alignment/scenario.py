@@ -172,8 +172,12 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
         raise SpftInputError("at least 3 poses are needed", path=path, field="calibration.n_poses")
     if not scenario.calibration.run and not scenario.calibration.file:
         raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
-    try:
-        scenario.controller.admittance.validate()
-        scenario.estimator.intention.thresholds()
-    except ValueError as e:
-        raise SpftInputError(str(e), path=path, field="controller/estimator")
+    for field, check in (
+        ("controller.admittance", scenario.controller.admittance.validate),
+        ("estimator.intention", scenario.estimator.intention.thresholds),
+        ("operator.behaviour.operator", scenario.operator.behaviour.operator.validate),
+    ):
+        try:
+            check()
+        except ValueError as e:
+            raise SpftInputError(str(e), path=path, field=field)

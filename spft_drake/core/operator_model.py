@@ -4,12 +4,53 @@ The operator wants the platform (and the component fixed to it) at a target
 pose. Seeing the remaining error, they first push the component towards the
 target position (a force through o1, with both hands, so it carries no moment
 about o1), then twist it about the remaining rotation axis (a pure torque),
-then let go. The push grows with the error, is at least ``min_force`` /
-``min_torque`` (a person pushes firmly enough to make the machine move) and at
-most ``max_force`` / ``max_torque``. Reaction delay and tremor live in the
-LeafSystem that calls this; this function is the decision for one instant.
+then let go. Two push laws:
+
+``velocity_tracking`` (the default, ``push_step``): a person does not push a
+fixed force; they push harder while the machine does not move and ease off
+as it approaches, watching its speed. Per sample of period T, translating
+(the twist is the same with the angles, the torques and their own figures):
+
+- error ``e = |dp|`` and direction ``u = dp / e`` from the pose they see;
+- the speed they want: ``v_d = clamp(e / approach_time, min_approach_speed,
+  max_approach_speed)``: the remaining distance in ``approach_time``, not too
+  fast, and not so slow that the last tenth of a millimetre takes forever;
+- the speed they see towards the target: ``v_s = v_seen . u`` (``v_seen``
+  their low-passed impression of the platform's velocity, from the poses
+  they see, so as late as those; see ``seen_velocity``);
+- the push magnitude, integrally: ``P <- clamp(P + T force_gain (v_d - v_s),
+  0, max_force)``. Standing still, the push grows at ``force_gain v_d``:
+  briskly far from the target, gently near it (a push that finds the
+  machine's breakaway point in a hurry would overshoot the last tenth of a
+  millimetre within the reaction delay); moving faster than wanted, it eases;
+- the push is ``F = P u``; it starts at ``first_force`` (about the threshold
+  a trained operator knows) each time they take hold;
+- they let go of the push once the error is within ``position_tolerance``
+  or the platform, at the velocity they see, is about to reach the target:
+  ``dp . (dp - anticipation v_seen) <= 0`` (a person lets go just before
+  the mark, knowing the machine carries on while they react), then twist
+  the same way, then let go for good. While twisting they go back to
+  pushing only if the position error has grown beyond ``regrip_factor``
+  times its tolerance; once let go they take hold again only if an error is
+  beyond ``regrip_factor`` times its tolerance both as it is and as
+  extrapolated over ``anticipation`` (they do not chase a platform still
+  gliding to the mark).
+
+The integral law needs no knowledge of the machine: it finds the push at
+which the platform moves as wanted, whatever the estimator's pose-dependent
+error adds to the push it reads or the thresholds take away, because the
+speed it watches is the truth.
+
+``proportional`` (``operator_wrench``, memoryless): the push grows with the
+error, is at least ``min_force`` / ``min_torque`` and at most ``max_force`` /
+``max_torque``. Kept for comparison: with the reaction delay and the
+estimator's error it overshoots or stalls.
+
+Reaction delay, tremor and the clock live in the LeafSystem that calls this;
+these functions are the decision for one sample.
 """
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -18,38 +59,148 @@ from scipy.spatial.transform import Rotation
 
 from spft_drake.core.kinematics import rotation_matrix
 
+#: Names of the push laws (``OperatorConfig.push_law``).
+VELOCITY_TRACKING = "velocity_tracking"
+PROPORTIONAL = "proportional"
+PUSH_LAWS = (VELOCITY_TRACKING, PROPORTIONAL)
+
 
 @dataclass
 class OperatorConfig:
     """How the simulated operator pushes.
 
     Attributes:
+        push_law: ``"velocity_tracking"`` (``push_step``) or
+            ``"proportional"`` (``operator_wrench``).
         max_force: Largest push, N.
         max_torque: Largest twist, N·m.
-        min_force: Push while any position error remains, N.
-        min_torque: Twist while any orientation error remains, N·m.
-        force_per_metre: Push per metre of position error, N/m.
-        torque_per_radian: Twist per radian of orientation error, N·m/rad.
-        position_tolerance: Let go of the push below this error, m.
-        orientation_tolerance: Let go of the twist below this error, rad.
+        min_force: Proportional law: push while any position error remains, N.
+        min_torque: Proportional law: twist while any orientation error remains, N·m.
+        force_per_metre: Proportional law: push per metre of position error, N/m.
+        torque_per_radian: Proportional law: twist per radian of orientation error, N·m/rad.
+        position_tolerance: Let go of the push below this error, m (both laws).
+        orientation_tolerance: Let go of the twist below this error, rad (both laws).
         reaction_delay: The operator acts on what they saw this long ago, s.
         tremor_force: RMS tremor added to a push, N.
         tremor_torque: RMS tremor added to a twist, N·m.
         tremor_time_constant: Correlation time of the tremor, s.
+        approach_time: Velocity tracking: the speed wanted is the remaining
+            error over this time, s.
+        max_approach_speed: Velocity tracking: fastest speed wanted, m/s.
+        min_approach_speed: Velocity tracking: slowest speed wanted while
+            pushing, m/s.
+        max_approach_angular_speed: Velocity tracking: fastest angular speed
+            wanted, rad/s.
+        min_approach_angular_speed: Velocity tracking: slowest angular speed
+            wanted while twisting, rad/s.
+        first_force: Velocity tracking: push on taking hold, N.
+        first_torque: Velocity tracking: twist on taking hold, N·m.
+        force_gain: Velocity tracking: rate of change of the push per m/s of
+            speed short of the wanted one, N/s per m/s.
+        torque_gain: Velocity tracking: rate of change of the twist per rad/s
+            of angular speed short of the wanted one, N·m/s per rad/s.
+        speed_time_constant: Velocity tracking: time constant of the
+            operator's impression of the platform's velocity (a first-order
+            low-pass of what they see), s.
+        anticipation: Velocity tracking: they let go once the platform,
+            moving on at the velocity they see, would reach the target within
+            this time (about the reaction delay: the machine carries on while
+            they react), s.
     """
 
+    push_law: str = VELOCITY_TRACKING
     max_force: float = 150.0
     max_torque: float = 40.0
     min_force: float = 64.0
     min_torque: float = 27.0
     force_per_metre: float = 4000.0
     torque_per_radian: float = 600.0
-    position_tolerance: float = 0.05e-3
-    orientation_tolerance: float = math.radians(0.005)
+    position_tolerance: float = 0.04e-3
+    orientation_tolerance: float = math.radians(0.004)
     reaction_delay: float = 0.15
     tremor_force: float = 1.0
     tremor_torque: float = 0.3
     tremor_time_constant: float = 0.05
+    approach_time: float = 1.5
+    max_approach_speed: float = 0.01
+    min_approach_speed: float = 0.4e-3
+    max_approach_angular_speed: float = math.radians(1.0)
+    min_approach_angular_speed: float = math.radians(0.04)
+    first_force: float = 60.0
+    first_torque: float = 25.0
+    force_gain: float = 12000.0
+    torque_gain: float = 1500.0
+    speed_time_constant: float = 0.05
+    anticipation: float = 0.17
+
+    def validate(self) -> None:
+        """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""
+        if self.push_law not in PUSH_LAWS:
+            raise ValueError(f"OperatorConfig.push_law must be one of {PUSH_LAWS}, got {self.push_law!r}")
+        positive = (
+            "max_force",
+            "max_torque",
+            "position_tolerance",
+            "orientation_tolerance",
+            "approach_time",
+            "max_approach_speed",
+            "min_approach_speed",
+            "max_approach_angular_speed",
+            "min_approach_angular_speed",
+            "force_gain",
+            "torque_gain",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"OperatorConfig.{name} must be a positive finite number, got {value!r}")
+        for name in (
+            "min_force",
+            "min_torque",
+            "force_per_metre",
+            "torque_per_radian",
+            "reaction_delay",
+            "tremor_force",
+            "tremor_torque",
+            "tremor_time_constant",
+            "first_force",
+            "first_torque",
+            "speed_time_constant",
+            "anticipation",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"OperatorConfig.{name} must be finite and >= 0, got {value!r}")
+        if self.min_approach_speed > self.max_approach_speed:
+            raise ValueError("OperatorConfig.min_approach_speed must not exceed max_approach_speed")
+        if self.min_approach_angular_speed > self.max_approach_angular_speed:
+            raise ValueError("OperatorConfig.min_approach_angular_speed must not exceed max_approach_angular_speed")
+        if self.first_force > self.max_force or self.first_torque > self.max_torque:
+            raise ValueError("OperatorConfig.first_force / first_torque must not exceed max_force / max_torque")
+
+
+class Phase(enum.IntEnum):
+    """What the operator is doing (velocity tracking); an int so a Drake state can hold it."""
+
+    GRIP = 0  # about to take hold: the next sample decides what comes first
+    TRANSLATE = 1  # pushing towards the target position
+    ROTATE = 2  # twisting about the remaining rotation
+    ALIGNED = 3  # hands off: the job is done
+
+
+@dataclass(frozen=True)
+class PushState:
+    """The operator's memory between samples (velocity tracking).
+
+    Attributes:
+        phase: What they are doing.
+        force: Magnitude of the push, N (meaningful while translating).
+        torque: Magnitude of the twist, N·m (meaningful while rotating).
+    """
+
+    phase: Phase = Phase.GRIP
+    force: float = 0.0
+    torque: float = 0.0
 
 
 def pose_error(q, q_target) -> tuple[np.ndarray, np.ndarray]:
@@ -79,8 +230,12 @@ def _rotation_vector(R: np.ndarray) -> np.ndarray:
     return np.array([k * sx, k * sy, k * sz])
 
 
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(float(v.dot(v)))
+
+
 def operator_wrench(q, q_target, config: OperatorConfig) -> tuple[np.ndarray, bool]:
-    """The wrench [F; M] at o1, in B, that the operator applies now.
+    """The proportional law: the wrench [F; M] at o1, in B, that the operator applies now.
 
     Args:
         q: Pose the operator sees (m, rad).
@@ -92,7 +247,7 @@ def operator_wrench(q, q_target, config: OperatorConfig) -> tuple[np.ndarray, bo
         tolerances, and the wrench is then zero (they let go).
     """
     dp, dr = pose_error(q, q_target)
-    ep, er = float(np.linalg.norm(dp)), float(np.linalg.norm(dr))
+    ep, er = _norm(dp), _norm(dr)
     wrench = np.zeros(6)
     if ep > config.position_tolerance:
         f = min(max(config.force_per_metre * ep, config.min_force), config.max_force)
@@ -103,3 +258,126 @@ def operator_wrench(q, q_target, config: OperatorConfig) -> tuple[np.ndarray, bo
         wrench[3:] = dr / er * m
         return wrench, False
     return wrench, True
+
+
+def seen_velocity(q_seen, q_seen_before, period: float) -> np.ndarray:
+    """The platform's velocity [v; omega] in B between two poses seen ``period`` apart.
+
+    ``v`` is the velocity of o1 (m/s), ``omega`` the angular velocity (rad/s,
+    the rotation vector of ``R R_before^T`` over the period).
+    """
+    dp, dr = pose_error(q_seen_before, q_seen)
+    return np.concatenate([dp, dr]) / period
+
+
+def wanted_speed(error: float, approach_time: float, min_speed: float, max_speed: float) -> float:
+    """``clamp(error / approach_time, min_speed, max_speed)``: the speed the operator wants."""
+    return min(max(error / approach_time, min_speed), max_speed)
+
+
+def update_push(push: float, wanted: float, seen: float, *, gain: float, max_push: float, period: float) -> float:
+    """One sample of the integral push law: ``clamp(push + period * gain * (wanted - seen), 0, max_push)``.
+
+    Args:
+        push: Magnitude of the push now (N or N·m).
+        wanted: Speed wanted towards the target (m/s or rad/s).
+        seen: Speed seen towards the target (negative: away from it).
+        gain: Rate of change of the push per unit of speed short of the wanted one.
+        max_push: Upper bound of the push.
+        period: Sample period, s.
+    """
+    return min(max(push + period * gain * (wanted - seen), 0.0), max_push)
+
+
+def _reaches(error: np.ndarray, velocity: np.ndarray, lookahead: float) -> bool:
+    """Whether moving at ``velocity`` for ``lookahead`` takes the error to or past zero (along itself)."""
+    return float(error.dot(error - lookahead * velocity)) <= 0.0
+
+
+def push_step(
+    state: PushState,
+    q_seen,
+    velocity_seen,
+    q_target,
+    config: OperatorConfig,
+    period: float,
+    regrip_factor: float,
+) -> tuple[PushState, np.ndarray]:
+    """One sample of the velocity-tracking operator (see the module docstring).
+
+    Args:
+        state: The operator's memory from the last sample.
+        q_seen: Pose the operator sees (m, rad).
+        velocity_seen: Their impression of the platform's velocity [v; omega]
+            in B (m/s, rad/s).
+        q_target: Where they want it.
+        config: How they push.
+        period: Time since the last sample, s.
+        regrip_factor: Once let go (or while twisting, for the position) they
+            take hold again only beyond this many tolerances of error.
+
+    Returns:
+        (new state, wrench [F; M] at o1 in B, zero when hands off). The
+        operator considers the job done while ``state.phase`` is ALIGNED.
+    """
+    dp, dr = pose_error(q_seen, q_target)
+    velocity_seen = np.asarray(velocity_seen, dtype=float)
+    v, w = velocity_seen[:3], velocity_seen[3:]
+    a = config.anticipation
+    ep, er = _norm(dp), _norm(dr)
+    tol_p, tol_r = config.position_tolerance, config.orientation_tolerance
+    # Done once within the tolerance or about to reach the mark; taking hold
+    # again only when an error is beyond the regrip band both as it is and as
+    # it will be (they do not chase a platform still gliding to the mark).
+    done_p = ep <= tol_p or _reaches(dp, v, a)
+    done_r = er <= tol_r or _reaches(dr, w, a)
+    off_p = ep > regrip_factor * tol_p and _norm(dp - a * v) > regrip_factor * tol_p
+    off_r = er > regrip_factor * tol_r and _norm(dr - a * w) > regrip_factor * tol_r
+    phase, force, torque = state.phase, state.force, state.torque
+
+    if phase is Phase.ALIGNED and (off_p or off_r):
+        phase = Phase.GRIP
+    if phase is Phase.GRIP:
+        if ep > tol_p:
+            phase, force = Phase.TRANSLATE, config.first_force
+        elif er > tol_r:
+            phase, torque = Phase.ROTATE, config.first_torque
+        else:
+            phase = Phase.ALIGNED
+    if phase is Phase.TRANSLATE and done_p:
+        if er > tol_r:
+            phase, torque = Phase.ROTATE, config.first_torque
+        else:
+            phase = Phase.ALIGNED
+    elif phase is Phase.ROTATE:
+        if off_p:
+            phase, force = Phase.TRANSLATE, config.first_force
+        elif done_r:
+            phase = Phase.ALIGNED
+
+    wrench = np.zeros(6)
+    if phase is Phase.TRANSLATE:
+        u = dp / ep
+        force = update_push(
+            force,
+            wanted_speed(ep, config.approach_time, config.min_approach_speed, config.max_approach_speed),
+            float(v.dot(u)),
+            gain=config.force_gain,
+            max_push=config.max_force,
+            period=period,
+        )
+        wrench[:3] = force * u
+    elif phase is Phase.ROTATE:
+        u = dr / er
+        torque = update_push(
+            torque,
+            wanted_speed(
+                er, config.approach_time, config.min_approach_angular_speed, config.max_approach_angular_speed
+            ),
+            float(w.dot(u)),
+            gain=config.torque_gain,
+            max_push=config.max_torque,
+            period=period,
+        )
+        wrench[3:] = torque * u
+    return PushState(phase, force, torque), wrench

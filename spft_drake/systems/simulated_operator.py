@@ -6,11 +6,13 @@ station's simulation-only ``external_wrench`` input. On hardware a person
 stands there instead; nothing in the estimator or the controller may read
 this system's ports.
 
-The decision for one instant is ``spft_drake.core.operator_model.operator_wrench``
-(push towards the remaining position error, then twist about the remaining
-rotation, then let go); this system adds what needs a clock and a memory: a
-reaction delay, a start time, tremor, letting go once aligned, and the hand's
-place on the component (the handle point Q).
+The decision for one sample is ``spft_drake.core.operator_model.push_step``
+(the velocity-tracking law: push towards the remaining position error with a
+magnitude adjusted from the speed they see, then twist, then let go) or, with
+``push_law: proportional``, ``operator_wrench``; this system adds what needs
+a clock and a memory: a reaction delay, the operator's impression of the
+platform's velocity, a start time, tremor, letting go once aligned, and the
+hand's place on the component (the handle point Q).
 """
 
 import math
@@ -20,7 +22,16 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from spft_drake.core.kinematics import rotation_matrix
-from spft_drake.core.operator_model import OperatorConfig, operator_wrench, pose_error
+from spft_drake.core.operator_model import (
+    PROPORTIONAL,
+    OperatorConfig,
+    Phase,
+    PushState,
+    operator_wrench,
+    pose_error,
+    push_step,
+    seen_velocity,
+)
 
 #: Layout of the ``external_wrench`` output (the station's ``external_wrench`` input).
 EXTERNAL_WRENCH_FORCE = slice(0, 3)  # F, N, expressed in B
@@ -37,7 +48,12 @@ INTENDED_WRENCH_SIZE = 6
 _SLOT = 0  # next ring-buffer slot to read (the oldest pose) and overwrite
 _TREMOR = slice(1, 7)  # tremor [force (3, N); torque (3, N·m)], in B
 _RNG = slice(7, 11)  # the PCG64 generator's 128-bit state as four exact 32-bit words
-_MEMORY_SIZE = 11
+_PHASE = 11  # core.operator_model.Phase (velocity tracking)
+_FORCE = 12  # push magnitude, N (velocity tracking)
+_TORQUE = 13  # twist magnitude, N·m (velocity tracking)
+_PREVIOUS_SEEN = slice(14, 20)  # the pose seen one sample ago (NaN: none yet)
+_VELOCITY_SEEN = slice(20, 26)  # the operator's impression of [v; omega] in B (m/s, rad/s)
+_MEMORY_SIZE = 26
 
 # Relative slack when checking that the delay is a whole number of periods.
 _WHOLE_SAMPLES_TOLERANCE = 1e-9
@@ -57,8 +73,10 @@ class SimulatedOperatorConfig:
         regrip_factor: Once aligned the operator lets go; they take hold again
             only if the position error grows beyond ``regrip_factor *
             position_tolerance`` or the orientation error beyond
-            ``regrip_factor * orientation_tolerance``. ``math.inf``: let go
-            for good.
+            ``regrip_factor * orientation_tolerance`` (velocity tracking: as
+            it is and as extrapolated over ``operator.anticipation``; while
+            twisting, a position error beyond it brings them back to
+            pushing). ``math.inf``: let go for good.
     """
 
     operator: OperatorConfig = field(default_factory=OperatorConfig)
@@ -125,7 +143,7 @@ class SimulatedOperator(LeafSystem):
     real component. ``external_wrench`` (9) is [F_B, M_B, p_PoQ_P] for the
     station's ``external_wrench`` input: force and couple (in B) at the handle
     point Q (in P). ``intended_wrench`` (6) is the same load as [F; M] at o1,
-    in B: what ``operator_wrench`` decided, tremor included; the station's
+    in B: what the push law decided, tremor included; the station's
     ``external_wrench_true`` is it expressed in P. ``aligned`` (1) is 1.0
     while the operator considers the job done and keeps their hands off.
 
@@ -134,10 +152,18 @@ class SimulatedOperator(LeafSystem):
     - reads the true pose into a ring buffer of ``delay_samples`` poses (in
       state) and acts on the pose seen ``reaction_delay`` ago. Until they have
       watched that long they do nothing.
+    - updates their impression of the platform's velocity (in state): the
+      difference of the last two poses seen (``seen_velocity``), low-passed
+      with ``operator.speed_time_constant`` (exact first-order
+      discretisation). It is as late as the poses they see.
     - does nothing before ``start_time`` (a calibration run comes first).
-    - otherwise asks ``operator_wrench`` what to do. Once it says aligned they
-      let go (``aligned`` = 1, zero wrench) and take hold again only if the
-      error grows beyond ``regrip_factor`` times a tolerance.
+    - otherwise asks the push law what to do. Velocity tracking
+      (``push_step``): the phase (take hold, translate, rotate, aligned) and
+      the push and twist magnitudes live in the Context; the law lets go
+      once aligned and takes hold again only if an error grows beyond
+      ``regrip_factor`` times its tolerance. Proportional
+      (``operator_wrench``): once it says aligned they let go (``aligned`` =
+      1, zero wrench) and take hold again the same way.
     - adds tremor while their hands are on the handle: first-order filtered
       Gaussian noise per axis (``tremor_coefficients``). The noise comes from
       a PCG64 generator seeded with ``seed`` whose 128-bit state lives in the
@@ -170,7 +196,8 @@ class SimulatedOperator(LeafSystem):
 
         Raises:
             ValueError: on a bad period, a delay that is not a whole number of
-                periods, negative tremor figures or a regrip factor <= 1.
+                periods, an operator figure out of range
+                (``OperatorConfig.validate``) or a regrip factor <= 1.
         """
         super().__init__()
         config = SimulatedOperatorConfig() if config is None else config
@@ -184,10 +211,7 @@ class SimulatedOperator(LeafSystem):
                 f"reaction_delay ({op.reaction_delay!r} s) must be >= 0 and a whole number of periods"
                 f" ({config.period!r} s)"
             )
-        for name in ("tremor_force", "tremor_torque", "tremor_time_constant"):
-            value = getattr(op, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"operator.{name} must be finite and >= 0, got {value!r}")
+        op.validate()
         if not config.regrip_factor > 1.0:
             raise ValueError(f"regrip_factor must be > 1 (math.inf: never), got {config.regrip_factor!r}")
         target = np.asarray(target_pose, dtype=float)
@@ -208,6 +232,9 @@ class SimulatedOperator(LeafSystem):
         self._tremor_a, self._tremor_b = tremor_coefficients(config)
         self._regrip_position = config.regrip_factor * op.position_tolerance
         self._regrip_orientation = config.regrip_factor * op.orientation_tolerance
+        self._proportional = op.push_law == PROPORTIONAL
+        tau = op.speed_time_constant
+        self._velocity_gain = 1.0 if tau == 0 else -math.expm1(-config.period / tau)
 
         self._pose_port = self.DeclareVectorInputPort("platform_pose_true", 6)
         # Poses not yet seen are NaN: no push on them.
@@ -221,6 +248,7 @@ class SimulatedOperator(LeafSystem):
         bit_state = generator.bit_generator.state
         self._inc = bit_state["state"]["inc"]
         memory[_RNG] = _pack128(bit_state["state"]["state"])
+        memory[_PREVIOUS_SEEN] = math.nan
         self._memory_index = self.DeclareDiscreteState(BasicVector(memory))
         # Scratch generator: reloaded from the Context at every sample, so it holds no state of its own.
         self._bitgen = np.random.PCG64()
@@ -267,20 +295,37 @@ class SimulatedOperator(LeafSystem):
             buffer[rows] = q_now
             memory[_SLOT] = (slot + 1) % self._delay_samples
         tremor = self._StepTremor(memory)
+        seen = bool(np.all(np.isfinite(q_seen)))
+        if seen:
+            previous = memory[_PREVIOUS_SEEN]
+            if np.all(np.isfinite(previous)):
+                velocity = memory[_VELOCITY_SEEN]
+                velocity += self._velocity_gain * (seen_velocity(q_seen, previous, self._config.period) - velocity)
+            memory[_PREVIOUS_SEEN] = q_seen
 
         was_aligned = context.get_discrete_state(self._aligned_index).get_value()[0] > 0.5
         aligned = was_aligned
         wrench = None  # hands off
-        if context.get_time() + 1e-9 >= self._start_time and np.all(np.isfinite(q_seen)):
-            if aligned:
-                dp, dr = pose_error(q_seen, self._target)
-                aligned = not (
-                    math.sqrt(dp.dot(dp)) > self._regrip_position or math.sqrt(dr.dot(dr)) > self._regrip_orientation
+        if context.get_time() + 1e-9 >= self._start_time and seen:
+            if self._proportional:
+                aligned, wrench = self._Proportional(q_seen, aligned)
+            else:
+                state = PushState(Phase(int(memory[_PHASE])), float(memory[_FORCE]), float(memory[_TORQUE]))
+                state, push = push_step(
+                    state,
+                    q_seen,
+                    memory[_VELOCITY_SEEN],
+                    self._target,
+                    self._operator,
+                    self._config.period,
+                    self._config.regrip_factor,
                 )
-            if not aligned:
-                push, aligned = operator_wrench(q_seen, self._target, self._operator)
-                if not aligned:
-                    wrench = push + tremor
+                memory[_PHASE], memory[_FORCE], memory[_TORQUE] = float(state.phase), state.force, state.torque
+                aligned = state.phase is Phase.ALIGNED
+                if state.phase in (Phase.TRANSLATE, Phase.ROTATE):
+                    wrench = push
+            if wrench is not None:
+                wrench = wrench + tremor
         if aligned != was_aligned:
             discrete_state.set_value(self._aligned_index, [1.0 if aligned else 0.0])
         if wrench is not None:
@@ -292,6 +337,18 @@ class SimulatedOperator(LeafSystem):
             # Letting go.
             discrete_state.set_value(self._intended_index, np.zeros(INTENDED_WRENCH_SIZE))
             discrete_state.set_value(self._wrench_index, self._idle_wrench)
+
+    def _Proportional(self, q_seen, aligned: bool) -> tuple[bool, np.ndarray | None]:
+        """The proportional law with the let-go latch: (aligned, push or None for hands off)."""
+        if aligned:
+            dp, dr = pose_error(q_seen, self._target)
+            aligned = not (
+                math.sqrt(dp.dot(dp)) > self._regrip_position or math.sqrt(dr.dot(dr)) > self._regrip_orientation
+            )
+        if aligned:
+            return True, None
+        push, aligned = operator_wrench(q_seen, self._target, self._operator)
+        return aligned, None if aligned else push
 
     def _StepTremor(self, memory: np.ndarray) -> np.ndarray:
         """Advances the tremor filter and its generator in ``memory`` (a view of the state); returns the tremor."""
