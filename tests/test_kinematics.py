@@ -112,3 +112,13 @@ def test_fk_never_returns_a_stale_pose(geometry):
     r = forward_kinematics(geometry, lengths, q0, max_iterations=3)
     assert not r.ok
     assert not np.allclose(r.pose, q0, equal_nan=False)
+
+
+def test_angle_rates_invert_the_angular_velocity_map(rng):
+    from spft_drake.core.kinematics import angle_rates_from_angular_velocity, angular_velocity_map
+
+    for _ in range(50):
+        angles = rng.uniform(-0.5, 0.5, 3)
+        rates = rng.normal(size=3)
+        omega = angular_velocity_map(angles) @ rates
+        np.testing.assert_allclose(angle_rates_from_angular_velocity(angles, omega), rates, atol=1e-12)

@@ -187,7 +187,8 @@ def _summary_line(summary: dict) -> str:
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
     return (
         f"{verdict}: final error {summary['final_position_error_mm']:.4f} mm, "
-        f"{summary['final_orientation_error_deg']:.5f} deg; time to align {summary['time_to_align_s']}; "
+        f"{summary['final_orientation_error_deg']:.5f} deg; time to align "
+        f"{'-' if summary['time_to_align_s'] is None else format(summary['time_to_align_s'], '.1f') + ' s'}; "
         f"external-force estimate error peak {summary['wrench_error']['force_peak_N']:.1f} N "
         f"(rms {summary['wrench_error']['force_rms_N']:.1f} N); limits hit: {summary['limits_hit'] or 'none'}"
     )

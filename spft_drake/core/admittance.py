@@ -17,7 +17,12 @@ import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Intention, Motion
-from spft_drake.core.kinematics import angular_velocity_map, inverse_kinematics, rotation_matrix
+from spft_drake.core.kinematics import (
+    angle_rates_from_angular_velocity,
+    angular_velocity_map,
+    inverse_kinematics,
+    rotation_matrix,
+)
 
 
 @dataclass
@@ -137,8 +142,7 @@ def admittance_step_with_lengths(
     w, _ = _limit_change(velocity[3:], target[3:], config.max_angular_acceleration * dt)
     # Integrate: translation directly, rotation through the Euler-angle rates
     # (E is far from singular at tilts of a few degrees).
-    E = angular_velocity_map(q[3:])
-    angle_rates = np.linalg.solve(E, w)
+    angle_rates = angle_rates_from_angular_velocity(q[3:], w)
     q_new = q.copy()
     q_new[:3] += v * dt
     q_new[3:] += angle_rates * dt
@@ -150,7 +154,7 @@ def admittance_step_with_lengths(
         rate = np.concatenate([v, angle_rates])
         rate[clipped != q_new] = 0.0
         v = rate[:3]
-        w = E @ rate[3:]
+        w = angular_velocity_map(q[3:]) @ rate[3:]
         q_new = clipped
     lengths = inverse_kinematics(geometry, q_new)
     violation = _stroke_violation(geometry, lengths, config.stroke_margin)

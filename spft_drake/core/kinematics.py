@@ -90,6 +90,20 @@ def angular_velocity_map(angles) -> np.ndarray:
     return E
 
 
+def angle_rates_from_angular_velocity(angles, omega_B) -> np.ndarray:
+    """[alpha', beta', gamma'] = E(angles)^-1 omega_B, in closed form (one sample).
+
+    From omega = alpha' e_z + beta' Rz e_y + gamma' Rz Ry e_x: gamma' =
+    (c_a w_x + s_a w_y) / c_b, beta' = c_a w_y - s_a w_x, alpha' = w_z + s_b gamma'.
+    Singular only at beta = +-90 deg, far outside any workspace here.
+    """
+    a, b = float(angles[0]), float(angles[1])
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    wx, wy, wz = float(omega_B[0]), float(omega_B[1]), float(omega_B[2])
+    gamma_rate = (ca * wx + sa * wy) / cb
+    return np.array([wz + sb * gamma_rate, ca * wy - sa * wx, gamma_rate])
+
+
 def pose_rate_to_twist(q) -> np.ndarray:
     """T(q) with twist_P = T @ q': [v; omega] of P, both expressed in P.
 
