@@ -1,11 +1,20 @@
 """Real-time factor of the simulated station holding a pose (issue 3), against the bare plant.
 
-    .venv/bin/python benchmarks/bench_station.py [--seconds 5] [--repeats 3]
+    .venv/bin/python benchmarks/bench_station.py [--seconds 5] [--repeats 5]
 
-Both hold the home pose of ``diagrams/station.yaml`` for the given simulated
-time at the scenario's 1 ms step. "bare plant" is the MultibodyPlant (and
-SceneGraph) with the PD desired state fixed: no readout, no sensors, no
-external-wrench system. Prints the best of the repeats. Not a test.
+All cases hold the home pose of ``diagrams/station.yaml`` for the given
+simulated time at the scenario's 1 ms step:
+
+- "bare plant": the MultibodyPlant (and SceneGraph) with the PD desired state
+  fixed: no readout, no sensors, no external-wrench system.
+- "station": ``MakeStewartStation`` with the command fixed and nothing reading
+  its outputs (the sensors still sample every 1 ms).
+- "station, outputs logged": the same with the two measured ports logged at
+  1 kHz (what an estimator reading them every step adds in the framework).
+
+The cases run interleaved, round after round, and each keeps its best round:
+on a shared machine the best of several runs is the least disturbed one, and
+interleaving lets the bare plant and the station see the same load. Not a test.
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.multibody.plant import add_stewart_platform, set_default_configuration
@@ -40,45 +50,65 @@ def _bare_plant(scenario):
     return diagram, context
 
 
-def _station(scenario):
-    station = MakeStewartStation(scenario)
-    context = station.CreateDefaultContext()
+def _station(scenario, *, logged: bool = False):
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeStewartStation(scenario))
+    if logged:
+        period = 1.0 / scenario.sensors.sample_rate
+        for name in ("limb_lengths_measured", "limb_forces_measured"):
+            LogVectorOutput(station.GetOutputPort(name), builder, period)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
     q = initial_pose(scenario)
-    station.GetInputPort("limb_length_command").FixValue(context, inverse_kinematics(nominal_geometry(scenario), q))
-    return station, context
+    station.GetInputPort("limb_length_command").FixValue(
+        station.GetMyMutableContextFromRoot(context), inverse_kinematics(nominal_geometry(scenario), q)
+    )
+    return diagram, context
 
 
-def real_time_factor(make, scenario, seconds: float, repeats: int) -> tuple[float, float]:
-    """Best (real-time factor, wall seconds) over the repeats."""
-    best = np.inf
+CASES = {
+    "bare plant (MultibodyPlant+SG)": _bare_plant,
+    "station": _station,
+    "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
+}
+
+
+def wall_time(make, scenario, seconds: float) -> float:
+    """Wall seconds of one run of ``seconds`` simulated (building and initialising not counted)."""
+    diagram, context = make(scenario)
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(seconds)
+    return time.perf_counter() - start
+
+
+def best_wall_times(scenario, seconds: float, repeats: int, cases=CASES) -> dict[str, float]:
+    """Best wall time of each case over ``repeats`` interleaved rounds."""
+    best = dict.fromkeys(cases, np.inf)
     for _ in range(repeats):
-        diagram, context = make(scenario)
-        simulator = Simulator(diagram, context)
-        simulator.Initialize()
-        start = time.perf_counter()
-        simulator.AdvanceTo(seconds)
-        best = min(best, time.perf_counter() - start)
-    return seconds / best, best
+        for name, make in cases.items():
+            best[name] = min(best[name], wall_time(make, scenario, seconds))
+    return best
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds (default 5)")
-    parser.add_argument("--repeats", type=int, default=3, help="runs per case, best kept (default 3)")
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds, best kept (default 5)")
     args = parser.parse_args(argv)
     scenario = load_scenario()
     h = scenario.plant_config.time_step
     steps = round(args.seconds / h)
     print(
-        f"hold the home pose for {args.seconds:g} s simulated at {h * 1e3:g} ms ({steps} steps), best of {args.repeats}"
+        f"hold the home pose for {args.seconds:g} s simulated at {h * 1e3:g} ms ({steps} steps), "
+        f"best of {args.repeats} interleaved rounds"
     )
     print(f"{'case':<32} {'wall s':>8} {'us/step':>8} {'real-time x':>12}")
-    results = {}
-    for name, make in (("bare plant (MultibodyPlant+SG)", _bare_plant), ("station (plant+readout+sensors)", _station)):
-        rtf, wall = real_time_factor(make, scenario, args.seconds, args.repeats)
-        results[name] = wall
-        print(f"{name:<32} {wall:8.3f} {wall / steps * 1e6:8.1f} {rtf:12.2f}")
-    bare, station = results.values()
+    best = best_wall_times(scenario, args.seconds, args.repeats)
+    for name, wall in best.items():
+        print(f"{name:<32} {wall:8.3f} {wall / steps * 1e6:8.1f} {args.seconds / wall:12.2f}")
+    bare, station = best["bare plant (MultibodyPlant+SG)"], best["station"]
     print(f"station overhead over the bare plant: {(station - bare) / steps * 1e6:.1f} us/step ({station / bare:.2f}x)")
     return 0
 

@@ -8,7 +8,13 @@ from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensors
+from spft_drake.systems.limb_sensors import (
+    DRAWS_PER_SAMPLE,
+    LimbSensorConfig,
+    LimbSensorModel,
+    LimbSensors,
+    SampleNoise,
+)
 
 LENGTHS = np.array([0.80001234, 0.81234567, 0.7999999, 0.8250251, 0.79997501, 0.8])
 FORCES = np.array([-130.0, -125.5, -140.25, 20.0, -150.0, 0.0])
@@ -150,6 +156,28 @@ def test_sample_rate_holds_between_samples():
     # 49 ms of 1 ms looks, samples every 10 ms: a new reading at 10, 20, 30, 40 ms only.
     assert changes.size == 4
     assert np.all(np.diff(changes) == 10)
+
+
+def test_sample_noise_is_one_seeded_stream_read_in_order_of_samples():
+    # Sample k uses normals 13k .. 13k+12 of PCG64(seed), however the rows are
+    # asked for (in order, out of order, across the memo's block boundaries).
+    config = LimbSensorConfig(encoder_noise_std=2e-5, load_cell_noise_std=4.0, load_cell_common_noise_std=3.0, seed=9)
+    rows = [0, 1, SampleNoise.BLOCK - 1, SampleNoise.BLOCK, 5 * SampleNoise.BLOCK + 7]
+    n = np.random.Generator(np.random.PCG64(config.seed)).standard_normal(DRAWS_PER_SAMPLE * (max(rows) + 1))
+    n = n.reshape(-1, DRAWS_PER_SAMPLE)
+    for order in (rows, rows[::-1]):
+        noise = SampleNoise(config)
+        for k in order:
+            encoder, load_cell, common = noise.row(k)
+            np.testing.assert_array_equal(encoder, 2e-5 * n[k, 0:6])
+            np.testing.assert_array_equal(load_cell, 4.0 * n[k, 6:12])
+            assert common == 3.0 * n[k, 12]
+
+
+def test_a_non_finite_length_reads_as_nan_instead_of_raising():
+    readings = LimbSensorModel(QUIET).measure(0, [np.nan, 0.8, np.inf, 0.8, 0.8, 0.8], FORCES)
+    assert np.isnan(readings[0]) and np.isinf(readings[2]) and readings[1] == pytest.approx(0.8)
+    np.testing.assert_array_equal(readings[6:], FORCES)
 
 
 @pytest.mark.parametrize("bad", [{"sample_rate": 0.0}, {"encoder_resolution": -1.0}, {"load_cell_offset": [0.0]}])

@@ -8,6 +8,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 from spft_drake.core.wrench import leg_wrench, screw_matrix, wrench_of_force_at_point
+from spft_drake.multibody import sdf_model
+from spft_drake.multibody.external_wrench import ExternalWrenchApplier
 from spft_drake.multibody.leg_statics import gravity_wrench, leg_weight_wrench
 from spft_drake.stations import (
     SIMULATION_ONLY_INPUT_PORTS,
@@ -30,7 +32,9 @@ from spft_drake.stations.stewart_station import (
     nominal_geometry,
     rigid_system_mass,
     set_station_pose,
+    station_plant,
 )
+from spft_drake.systems.limb_sensors import LimbSensorModel
 
 QUIET = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0}\n"
 # Paper 4.1: 15 kg hung at this point of P, g = 10 m/s^2.
@@ -86,7 +90,7 @@ def test_port_contract(quiet_station):
         assert is_simulation_only(name)
     # Every subsystem is named (logs and GraphViz read like the design).
     names = [s.get_name() for s in station.GetSystems()]
-    assert {"plant", "limb_sensors", "stewart_plant_readout", "external_wrench_applier"} <= set(names)
+    assert {"plant", "plant_signals", "stewart_plant_io", "limb_readings_split"} <= set(names)
     assert all(n and not n.startswith("drake/") for n in names), names
 
 
@@ -253,3 +257,81 @@ def test_same_seed_same_readings():
         context = _hold(station, scenario, nominal_geometry(scenario).home_pose, seconds=0.02)
         runs.append(station.GetOutputPort("limb_forces_measured").Eval(context).copy())
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_stop():
+    # The sensors compute the rod-tip force in their own sample event (from the
+    # net actuation away from the stroke limits, from the reactions near them);
+    # the truth port always reads the reactions. Noise-free and unquantised,
+    # a sample taken at t_k from the plant state x_k must equal the truth at x_k.
+    scenario = load_scenario(
+        overrides="sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}"
+    )
+    geometry = nominal_geometry(scenario)
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeStewartStation(scenario))
+    names = ("limb_lengths_measured", "limb_forces_measured", "limb_lengths_true", "limb_forces_true")
+    logs = {n: LogVectorOutput(station.GetOutputPort(n), builder, 1e-3) for n in names}
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    station_context = station.GetMyMutableContextFromRoot(context)
+    q = geometry.home_pose + np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.0])
+    set_station_pose(station, context, scenario, q)
+    command = inverse_kinematics(geometry, q)
+    command[0] = geometry.stroke.max_length + 0.2  # leg 1 runs into its end stop
+    station.GetInputPort("limb_length_command").FixValue(station_context, command)
+    station.GetInputPort("external_wrench").FixValue(station_context, [30.0, -20.0, -50.0, 0, 0, 0, 0.2, 0.1, 0.05])
+    Simulator(diagram, context).AdvanceTo(0.3)
+    data = {n: log.FindLog(context).data().T for n, log in logs.items()}
+    lengths = data["limb_lengths_true"]
+    assert np.max(lengths[:, 0]) > geometry.stroke.max_length - 1e-5  # at the stop
+    assert np.max(np.abs(np.diff(lengths[:, 0]))) > 1e-3  # and moving fast on the way there
+    # Sample and truth at each 1 ms log read the same plant outputs.
+    np.testing.assert_array_equal(data["limb_lengths_measured"], lengths)
+    np.testing.assert_allclose(data["limb_forces_measured"], data["limb_forces_true"], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("resolution", [5e-5, 0.0])
+def test_the_per_sample_fast_path_gives_the_same_doubles_as_the_general_one(resolution):
+    # StewartPlantIO samples through LegReadout.make_sampler (one loop); it must be
+    # exactly LimbSensorModel.measure applied to LegReadout.lengths_and_tip_forces.
+    scenario = load_scenario(
+        overrides="fixtures: true\n"
+        f"sensors: {{encoder_resolution: {resolution}, encoder_noise_std: 2.0e-5, seed: 4,"
+        " load_cell_offset: [1.0, -2.0, 0.5, 0.0, 3.0, -0.25], load_cell_gain_error: [0.01, 0, 0, 0.05, 0, -0.1]}\n"
+    )
+    station = MakeStewartStation(scenario)
+    io = station.GetSubsystemByName("stewart_plant_io")
+    sensors = LimbSensorModel(io.sensor_config)
+    sampler = io.legs.make_sampler(sensors)
+    geometry = nominal_geometry(scenario)
+    context = station.CreateDefaultContext()
+    q = geometry.home_pose + np.array([0.02, -0.01, 0.03, 0.05, -0.04, 0.03])
+    station.GetInputPort("limb_length_command").FixValue(context, inverse_kinematics(geometry, q))
+    simulator = Simulator(station, context)
+    for k, t in enumerate((0.003, 0.02, 0.05)):  # in motion towards q
+        simulator.AdvanceTo(t)
+        s = io.GetInputPort("plant_signals").Eval(io.GetMyContextFromRoot(context)).tolist()
+        fast = sampler(s, 1000 + k)
+        assert fast == sensors.measure(1000 + k, *io.legs.lengths_and_tip_forces(s))
+
+
+def test_standalone_external_wrench_applier():
+    # For other plants; the station folds the same conversion into StewartPlantIO.
+    station = MakeStewartStation(load_scenario(overrides=QUIET))
+    platform = station_plant(station).GetBodyByName(sdf_model.PLATFORM_BODY)
+    applier = ExternalWrenchApplier(platform)
+    context = applier.CreateDefaultContext()
+    w = np.array([30.0, -20.0, 10.0, 5.0, -8.0, 12.0, -0.2, 0.25, 0.3])
+    q = np.array([0.01, -0.02, 0.75, 0.05, -0.03, 0.04])
+    applier.GetInputPort("platform_pose").FixValue(context, q)
+    (none,) = applier.GetOutputPort("applied_spatial_forces").Eval(context)
+    assert none.body_index == platform.index() and np.all(none.F_Bq_W.get_coeffs() == 0)
+    applier.GetInputPort("external_wrench").FixValue(context, w)
+    (force,) = applier.GetOutputPort("applied_spatial_forces").Eval(context)
+    np.testing.assert_array_equal(force.p_BoBq_B, w[6:9])
+    np.testing.assert_array_equal(force.F_Bq_W.translational(), w[0:3])
+    np.testing.assert_array_equal(force.F_Bq_W.rotational(), w[3:6])
+    R = rotation_matrix(q[3:])
+    expected = wrench_of_force_at_point(R.T @ w[0:3], w[6:9]) + np.concatenate([[0, 0, 0], R.T @ w[3:6]])
+    np.testing.assert_allclose(applier.GetOutputPort("external_wrench_true").Eval(context), expected, atol=1e-12)

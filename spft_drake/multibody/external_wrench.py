@@ -15,12 +15,35 @@ from spft_drake.core.kinematics import rotation_matrix
 EXTERNAL_WRENCH_SIZE = 9
 
 
+def applied_spatial_forces(body_index, wrench) -> list[ExternallyAppliedSpatialForce]:
+    """``[F_B, M_B, p_PoQ_P]`` as the plant's applied spatial force on the platform body (frame P).
+
+    A linear repacking (no pose needed): the plant takes the point in the
+    body frame and the spatial force in the world frame (B).
+    """
+    w = np.asarray(wrench, dtype=float)
+    force = ExternallyAppliedSpatialForce()
+    force.body_index = body_index
+    force.p_BoBq_B = w[6:9]
+    force.F_Bq_W = SpatialForce(w[3:6], w[0:3])
+    return [force]
+
+
+def true_wrench(wrench, platform_pose) -> np.ndarray:
+    """``[F_B, M_B, p_PoQ_P]`` as the wrench [F; M] at o1 expressed in P (the convention of ``G f``)."""
+    w = np.asarray(wrench, dtype=float)
+    R = rotation_matrix(np.asarray(platform_pose, dtype=float)[3:])
+    F_P, M_P = R.T @ w[0:3], R.T @ w[3:6]
+    return np.concatenate([F_P, M_P + np.cross(w[6:9], F_P)])
+
+
 class ExternalWrenchApplier(LeafSystem):
     """Turns ``[F_B, M_B, p_PoQ_P]`` into a spatial force on the platform body.
 
     The force F and couple M (expressed in B) act at the point Q of the rigid
     system carried by the platform, given in P. An unconnected (or unfixed)
-    ``external_wrench`` input means no external load.
+    ``external_wrench`` input means no external load. The spatial force is
+    recomputed only when the input changes.
 
     .. pydrake_system::
 
@@ -33,7 +56,9 @@ class ExternalWrenchApplier(LeafSystem):
         - external_wrench_true
 
     ``external_wrench_true`` is the same load as the wrench [F; M] at o1,
-    expressed in P (the convention of ``G f``, DESIGN.md 1).
+    expressed in P (the convention of ``G f``, DESIGN.md 1). The simulated
+    station folds this into ``readout.StewartPlantIO`` (one Python system
+    instead of three); this one serves any other plant.
     """
 
     def __init__(self, platform_body):
@@ -42,13 +67,19 @@ class ExternalWrenchApplier(LeafSystem):
         self._body_index = platform_body.index()
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", EXTERNAL_WRENCH_SIZE)
         self._pose_port = self.DeclareVectorInputPort("platform_pose", 6)
+        wrench = {self._wrench_port.ticket()}
         self._forces_port = self.DeclareAbstractOutputPort(
             "applied_spatial_forces",
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
             self._CalcSpatialForces,
-            prerequisites_of_calc={self.input_port_ticket(self._wrench_port.get_index())},
+            prerequisites_of_calc=wrench,
         )
-        self._true_port = self.DeclareVectorOutputPort("external_wrench_true", 6, self._CalcTrueWrench)
+        self._true_port = self.DeclareVectorOutputPort(
+            "external_wrench_true",
+            6,
+            self._CalcTrueWrench,
+            prerequisites_of_calc=wrench | {self._pose_port.ticket()},
+        )
 
     def _wrench(self, context) -> np.ndarray:
         if not self._wrench_port.HasValue(context):
@@ -56,15 +87,7 @@ class ExternalWrenchApplier(LeafSystem):
         return self._wrench_port.Eval(context)
 
     def _CalcSpatialForces(self, context, output: AbstractValue):
-        w = self._wrench(context)
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = self._body_index
-        force.p_BoBq_B = w[6:9]
-        force.F_Bq_W = SpatialForce(w[3:6], w[0:3])
-        output.set_value([force])
+        output.set_value(applied_spatial_forces(self._body_index, self._wrench(context)))
 
     def _CalcTrueWrench(self, context, output: BasicVector):
-        w = self._wrench(context)
-        R = rotation_matrix(self._pose_port.Eval(context)[3:])
-        F_P, M_P = R.T @ w[0:3], R.T @ w[3:6]
-        output.SetFromVector(np.concatenate([F_P, M_P + np.cross(w[6:9], F_P)]))
+        output.SetFromVector(true_wrench(self._wrench(context), self._pose_port.Eval(context)))

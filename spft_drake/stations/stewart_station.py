@@ -24,6 +24,12 @@ not read them, only tests, evaluation and visualisation):
 - out ``actuator_forces_true`` (6): axial actuator force, tension positive.
 - out ``plant_state``: the MultibodyPlant state [q; v].
 - out ``query_object``: SceneGraph's query object.
+
+Cost per step on top of the plant (``benchmarks/bench_station.py``): one
+Python call per sensor sample (``readout.StewartPlantIO``); the measured
+ports are discrete state, so reading them runs no Python. Each ``*_true``
+port runs Python only when evaluated (log them at a coarse period), and the
+external wrench is converted only when its input changes.
 """
 
 from __future__ import annotations
@@ -35,12 +41,11 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
 
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
 from spft_drake.multibody import sdf_model
-from spft_drake.multibody.external_wrench import ExternalWrenchApplier
 from spft_drake.multibody.model_data import load_multibody_data
 from spft_drake.multibody.plant import (
     add_stewart_platform,
@@ -48,9 +53,9 @@ from spft_drake.multibody.plant import (
     set_configuration,
     set_default_configuration,
 )
-from spft_drake.multibody.readout import StewartPlantReadout
+from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals
 from spft_drake.stations.scenario import StationScenario
-from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensors
+from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 #: The port contract shared with hardware: name -> size.
 STATION_INPUT_PORTS = {"limb_length_command": 6}
@@ -147,27 +152,26 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
     builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(model.instance))
     builder.ExportInput(mux.get_input_port(0), "limb_length_command")
 
-    readout = builder.AddSystem(StewartPlantReadout(plant, model))
-    builder.Connect(plant.get_state_output_port(), readout.GetInputPort("plant_state"))
-    builder.Connect(plant.get_reaction_forces_output_port(), readout.GetInputPort("reaction_forces"))
-    builder.Connect(plant.get_generalized_acceleration_output_port(), readout.GetInputPort("generalized_acceleration"))
+    # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
+    # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
+    io = builder.AddSystem(StewartPlantIO(plant, model, as_built_sensor_config(scenario)))
+    builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
+    builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
+    builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
+    builder.ExportInput(io.GetInputPort("external_wrench"), "external_wrench")
+    split = builder.AddNamedSystem("limb_readings_split", Demultiplexer([6, 6, 1]))
+    builder.Connect(io.GetOutputPort("limb_readings_measured"), split.get_input_port())
 
-    applier = builder.AddSystem(ExternalWrenchApplier(model.platform))
-    builder.Connect(readout.GetOutputPort("platform_pose"), applier.GetInputPort("platform_pose"))
-    builder.Connect(applier.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
-    builder.ExportInput(applier.GetInputPort("external_wrench"), "external_wrench")
-
-    sensors = builder.AddSystem(LimbSensors(as_built_sensor_config(scenario)))
-    builder.Connect(readout.GetOutputPort("limb_lengths"), sensors.GetInputPort("limb_lengths_true"))
-    builder.Connect(readout.GetOutputPort("limb_forces"), sensors.GetInputPort("limb_forces_true"))
-
-    builder.ExportOutput(sensors.GetOutputPort("limb_lengths_measured"), "limb_lengths_measured")
-    builder.ExportOutput(sensors.GetOutputPort("limb_forces_measured"), "limb_forces_measured")
-    builder.ExportOutput(readout.GetOutputPort("platform_pose"), "platform_pose_true")
-    builder.ExportOutput(applier.GetOutputPort("external_wrench_true"), "external_wrench_true")
-    builder.ExportOutput(readout.GetOutputPort("limb_lengths"), "limb_lengths_true")
-    builder.ExportOutput(readout.GetOutputPort("limb_forces"), "limb_forces_true")
-    builder.ExportOutput(readout.GetOutputPort("actuator_forces"), "actuator_forces_true")
+    builder.ExportOutput(split.get_output_port(0), "limb_lengths_measured")
+    builder.ExportOutput(split.get_output_port(1), "limb_forces_measured")
+    for name in (
+        "platform_pose_true",
+        "external_wrench_true",
+        "limb_lengths_true",
+        "limb_forces_true",
+        "actuator_forces_true",
+    ):
+        builder.ExportOutput(io.GetOutputPort(name), name)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
@@ -179,8 +183,8 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
         add_wrench_arrow(
             builder,
             meshcat,
-            applier.GetOutputPort("external_wrench_true"),
-            readout.GetOutputPort("platform_pose"),
+            io.GetOutputPort("external_wrench_true"),
+            io.GetOutputPort("platform_pose_true"),
             name="external_wrench_true",
             rgba=(0.9, 0.1, 0.1, 1.0),
             newtons_per_meter=scenario.visualization.newtons_per_meter,

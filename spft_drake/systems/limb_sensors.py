@@ -1,9 +1,10 @@
 """Limb encoders and load cells: sampled, quantised, noisy, with offset and gain error."""
 
 import dataclasses
+import threading
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 
 @dataclasses.dataclass
@@ -60,13 +61,123 @@ def measure_forces(config: LimbSensorConfig, forces, noise, common_noise: float)
     )
 
 
-def _pack128(x: int) -> np.ndarray:
-    """A 128-bit integer as four 32-bit words, each exact in a double."""
-    return np.array([(x >> (32 * k)) & 0xFFFFFFFF for k in range(4)], dtype=float)
+#: Standard normals each sample draws: six encoders, six load cells, one common-mode.
+DRAWS_PER_SAMPLE = 13
 
 
-def _unpack128(words) -> int:
-    return sum(int(w) << (32 * k) for k, w in enumerate(words))
+class SampleNoise:
+    """The noise of sample k, a pure function of (config, k).
+
+    Sample k gets standard normals ``13 k .. 13 k + 12`` of the stream of a
+    PCG64 generator seeded with ``config.seed``: n_0..5 for the encoders,
+    n_6..11 for the load cells, n_12 common to all cells. ``row(k)`` returns
+    them already in the sensor model's terms:
+
+    - ``encoder[i] = sigma_e n_i``, added to the length before quantisation;
+    - ``load_cell[i] = sigma n_(6+i)`` and ``common = sigma_c n_12``, added
+      (with the offset, in ``measure_forces``' order) to ``(1 + gain_i) f_i``.
+
+    Rows are drawn a block at a time and memoised (a few blocks at most,
+    redrawn on demand from the block's stored generator state), so a sample
+    costs a list lookup instead of a generator reload. The memo caches a pure
+    function: which Contexts asked before cannot change a row.
+    """
+
+    BLOCK = 1024
+    KEEP = 4
+
+    def __init__(self, config: LimbSensorConfig):
+        self._encoder_std = config.encoder_noise_std
+        self._load_cell_std = config.load_cell_noise_std
+        self._common_std = config.load_cell_common_noise_std
+        self._bitgen = np.random.PCG64(config.seed)
+        self._gen = np.random.Generator(self._bitgen)
+        self._starts = [self._bitgen.state]  # generator state at the start of block b
+        self._blocks: dict[int, list[tuple[list[float], list[float], float]]] = {}
+        self._lock = threading.Lock()
+
+    def row(self, k: int) -> tuple[list[float], list[float], float]:
+        """(encoder, load_cell, common) noise of sample k."""
+        b, i = divmod(k, self.BLOCK)
+        block = self._blocks.get(b)
+        if block is None:
+            block = self._make(b)
+        return block[i]
+
+    def _make(self, b: int):
+        with self._lock:
+            while len(self._starts) <= b:  # walk the stream up to block b (once)
+                self._draw(len(self._starts) - 1)
+            block = self._draw(b)
+            if len(self._blocks) >= self.KEEP:
+                del self._blocks[next(iter(self._blocks))]
+            self._blocks[b] = block
+            return block
+
+    def _draw(self, b: int):
+        self._bitgen.state = self._starts[b]
+        n = self._gen.standard_normal((self.BLOCK, DRAWS_PER_SAMPLE))
+        if len(self._starts) == b + 1:
+            self._starts.append(self._bitgen.state)
+        encoder = (self._encoder_std * n[:, 0:6]).tolist()
+        load_cell = (self._load_cell_std * n[:, 6:12]).tolist()
+        common = (self._common_std * n[:, 12]).tolist()
+        return list(zip(encoder, load_cell, common, strict=True))
+
+
+class LimbSensorModel:
+    """``measure_lengths`` and ``measure_forces`` for one sample, on plain floats.
+
+    ``measure(k, lengths, forces)`` applies sample k's noise
+    (``SampleNoise.row(k)``): the same readings as the numpy functions, in
+    a few microseconds (six floats per sensor kind: plain Python beats numpy
+    here). Shared by ``LimbSensors`` and the station's
+    ``readout.StewartPlantIO``.
+    """
+
+    def __init__(self, config: LimbSensorConfig):
+        self._config = config
+        self._noise = SampleNoise(config)
+        self._resolution = config.encoder_resolution
+        self._gain = (1.0 + np.asarray(config.load_cell_gain_error, dtype=float)).tolist()
+        self._offset = np.asarray(config.load_cell_offset, dtype=float).tolist()
+
+    @property
+    def config(self) -> LimbSensorConfig:
+        return self._config
+
+    @property
+    def resolution(self) -> float:
+        return self._resolution
+
+    @property
+    def gain(self) -> list[float]:
+        """1 + gain error, per cell."""
+        return self._gain
+
+    @property
+    def offset(self) -> list[float]:
+        return self._offset
+
+    def noise(self, k: int) -> tuple[list[float], list[float], float]:
+        """Sample k's (encoder, load_cell, common) noise (``SampleNoise.row``)."""
+        return self._noise.row(k)
+
+    def measure(self, k: int, lengths, forces) -> list[float]:
+        """Sample k's readings: six encoder lengths (m) then six load-cell forces (N)."""
+        encoder, load_cell, common = self._noise.row(k)
+        res = self._resolution
+        try:
+            if res > 0:
+                readings = [res * round((l + e) / res) for l, e in zip(lengths, encoder, strict=True)]
+            else:
+                readings = [l + e for l, e in zip(lengths, encoder, strict=True)]
+        except (ValueError, OverflowError):  # a non-finite length: let numpy carry the nan / inf through
+            readings = measure_lengths(self._config, np.add(lengths, encoder), np.zeros(6)).tolist()
+        readings += [
+            g * f + o + e + common for g, f, o, e in zip(self._gain, forces, self._offset, load_cell, strict=True)
+        ]
+        return readings
 
 
 class LimbSensors(LeafSystem):
@@ -74,11 +185,12 @@ class LimbSensors(LeafSystem):
 
     Every 1/sample_rate seconds (and once at initialisation) the system reads
     the true limb lengths and limb forces, applies ``measure_lengths`` and
-    ``measure_forces`` with fresh standard-normal draws, and holds the result.
-    Noise comes from a PCG64 generator whose 128-bit state lives in the
-    Context (a discrete state group of four exact 32-bit words, advanced by
-    each sample): readings are a function of the seed and the inputs only,
-    and a cloned Context carries its own generator.
+    ``measure_forces`` with that sample's standard-normal draws
+    (``LimbSensorModel``), and holds the result in discrete state; the
+    measured outputs are those state groups (reading them runs no Python).
+    The noise of sample k is ``SampleNoise.row(k)`` and the sample count k
+    lives in the Context: readings are a function of the seed and the inputs
+    only, and a cloned Context carries its own place in the stream.
 
     .. pydrake_system::
 
@@ -90,60 +202,36 @@ class LimbSensors(LeafSystem):
         - limb_lengths_measured
         - limb_forces_measured
 
-    Units: m for lengths, N (tension positive) for forces.
+    Units: m for lengths, N (tension positive) for forces. The simulated
+    station does not use this system: its ``readout.StewartPlantIO`` applies
+    the same ``LimbSensorModel`` to the plant directly.
     """
 
     def __init__(self, config: LimbSensorConfig):
         super().__init__()
         self.set_name("limb_sensors")
-        self._config = config
+        self._model = LimbSensorModel(config)
         self._lengths_in = self.DeclareVectorInputPort("limb_lengths_true", 6)
         self._forces_in = self.DeclareVectorInputPort("limb_forces_true", 6)
-        self._readings = self.DeclareDiscreteState(12)
-        # The PCG64 generator's 128-bit state, as four exact 32-bit words (its
-        # increment depends on the seed only and never changes).
-        seeded = np.random.PCG64(config.seed).state
-        self._inc = seeded["state"]["inc"]
-        self._rng_state = self.DeclareDiscreteState(_pack128(seeded["state"]["state"]))
-        # Scratch generator: reloaded from the Context at every sample, so it holds no state of its own.
-        self._bitgen = np.random.PCG64()
-        self._gen = np.random.Generator(self._bitgen)
-        period = 1.0 / config.sample_rate
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Sample)
+        self._lengths_state = self.DeclareDiscreteState(6)
+        self._forces_state = self.DeclareDiscreteState(6)
+        self._count_state = self.DeclareDiscreteState(1)  # samples taken so far
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / config.sample_rate, 0.0, self._Sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._Sample)
-        self._lengths_out = self.DeclareVectorOutputPort(
-            "limb_lengths_measured",
-            6,
-            self._CalcLengths,
-            prerequisites_of_calc={self.discrete_state_ticket(self._readings)},
-        )
-        self._forces_out = self.DeclareVectorOutputPort(
-            "limb_forces_measured",
-            6,
-            self._CalcForces,
-            prerequisites_of_calc={self.discrete_state_ticket(self._readings)},
-        )
+        self._lengths_out = self.DeclareStateOutputPort("limb_lengths_measured", self._lengths_state)
+        self._forces_out = self.DeclareStateOutputPort("limb_forces_measured", self._forces_state)
 
     @property
     def config(self) -> LimbSensorConfig:
-        return self._config
+        return self._model.config
 
     def _Sample(self, context, discrete_state):
-        rng = context.get_discrete_state(self._rng_state).value()
-        self._bitgen.state = {
-            "bit_generator": "PCG64",
-            "state": {"state": _unpack128(rng), "inc": self._inc},
-            "has_uint32": 0,
-            "uinteger": 0,
-        }
-        noise = self._gen.standard_normal(13)
-        lengths = measure_lengths(self._config, self._lengths_in.Eval(context), noise[0:6])
-        forces = measure_forces(self._config, self._forces_in.Eval(context), noise[6:12], noise[12])
-        discrete_state.get_mutable_vector(self._readings).SetFromVector(np.concatenate([lengths, forces]))
-        discrete_state.get_mutable_vector(self._rng_state).SetFromVector(_pack128(self._bitgen.state["state"]["state"]))
-
-    def _CalcLengths(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._readings).value()[0:6])
-
-    def _CalcForces(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._readings).value()[6:12])
+        # discrete_state arrives holding the current values (Drake's contract for update handlers).
+        count = discrete_state.get_mutable_value(self._count_state)
+        k = int(count[0])
+        count[0] = k + 1.0
+        readings = self._model.measure(
+            k, self._lengths_in.Eval(context).tolist(), self._forces_in.Eval(context).tolist()
+        )
+        discrete_state.get_mutable_value(self._lengths_state)[:] = readings[0:6]
+        discrete_state.get_mutable_value(self._forces_state)[:] = readings[6:12]
