@@ -45,7 +45,9 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Mult
 
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
+from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
 from spft_drake.multibody import sdf_model
+from spft_drake.multibody.leg_statics import actuator_force_from_tip, gravity_wrench, static_tip_forces
 from spft_drake.multibody.model_data import load_multibody_data
 from spft_drake.multibody.plant import (
     add_stewart_platform,
@@ -109,6 +111,23 @@ def initial_pose(scenario: StationScenario) -> np.ndarray:
     return nominal_geometry(scenario).home_pose + np.asarray(scenario.initial_pose_offset, dtype=float)
 
 
+def settled_pose(scenario: StationScenario, geometry: PlatformGeometry, kp: float) -> np.ndarray:
+    """Where the platform rests when the legs are commanded to the initial pose.
+
+    The in-plant PD holds each leg at ``l = l_cmd + f_act / kp`` (tension
+    positive ``f_act``), so under its load the platform sits a few tens of
+    micrometres below the commanded pose. Starting the simulation there, at
+    rest, avoids a start-up transient of several hundred newtons in the load
+    cells while the legs take up the weight.
+    """
+    q_cmd = initial_pose(scenario)
+    mass, barycenter = rigid_system_mass(scenario)
+    load = gravity_wrench(mass, barycenter, q_cmd, geometry.gravity)
+    f_actuator = actuator_force_from_tip(geometry, q_cmd, static_tip_forces(geometry, q_cmd, load))
+    fk = forward_kinematics(geometry, inverse_kinematics(geometry, q_cmd) + f_actuator / kp, q_cmd)
+    return fk.pose if fk.status in (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE) else q_cmd
+
+
 def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = None) -> Diagram:
     """Build the simulated station (see the module docstring for its ports).
 
@@ -141,7 +160,7 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
     plant, scene_graph = AddMultibodyPlant(config, builder)
     model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=tuple(attachments))
     plant.Finalize()
-    set_default_configuration(plant, model, initial_pose(scenario))
+    set_default_configuration(plant, model, settled_pose(scenario, geometry, data.leg.kp))
 
     # limb_length_command -> PD desired state [l_cmd; 0] (actuators are in leg order).
     actuators = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices(model.instance)]

@@ -13,7 +13,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus, forward_kinematics
+from spft_drake.core.fk_solver import fk_solver
+from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus
 
 #: Layout of the ``fk_status`` output port.
 FK_STATUS_VALID = 0  # 1.0 when X_BP was solved from this sample's lengths, else 0.0
@@ -107,6 +108,8 @@ class ForwardKinematicsSystem(LeafSystem):
         if int(config.max_iterations) != config.max_iterations or config.max_iterations < 1:
             raise ValueError(f"max_iterations must be a positive integer, got {config.max_iterations!r}")
         self._geometry = geometry
+        # The core's solver for this geometry, held so each sample skips the cache look-up.
+        self._solver = fk_solver(geometry)
         self._config = config
         self._tolerance = float(config.tolerance)
         self._max_iterations = int(config.max_iterations)
@@ -132,9 +135,7 @@ class ForwardKinematicsSystem(LeafSystem):
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
         q0 = context.get_discrete_state(self._pose_index).get_value()
-        fk = forward_kinematics(
-            self._geometry, lengths, q0, tolerance=self._tolerance, max_iterations=self._max_iterations
-        )
+        fk = self._solver.solve(lengths, q0, tolerance=self._tolerance, max_iterations=self._max_iterations)
         if fk.status in _SOLVED:
             discrete_state.set_value(self._pose_index, fk.pose)
             failures = 0.0
