@@ -45,6 +45,7 @@ payloads:
     barycenter: [0.302874, -0.175192, 0.08964]
     size: [0.12, 0.12, 0.12]
   off_axis_component:
+    # A box standing on the platform's top face (z = 0.08 m in P).
     mass: 120.0
     barycenter: [0.12, 0.08, 0.45]
-    size: [0.8, 0.4, 0.3]
+    size: [0.8, 0.4, 0.74]
