@@ -29,6 +29,7 @@ from spft_drake.stations.noise_budget import (
 from spft_drake.stations.stewart_station import (
     as_built_geometry,
     as_built_sensor_config,
+    initial_pose,
     nominal_geometry,
     rigid_system_mass,
     set_station_pose,
@@ -286,9 +287,11 @@ def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_sto
     lengths = data["limb_lengths_true"]
     assert np.max(lengths[:, 0]) > geometry.stroke.max_length - 1e-5  # at the stop
     assert np.max(np.abs(np.diff(lengths[:, 0]))) > 1e-3  # and moving fast on the way there
-    # Sample and truth at each 1 ms log read the same plant outputs.
+    # Sample and truth at each 1 ms log read the same plant outputs. (At t = 0
+    # the plant has not stepped and its sampled outputs are zero: the forces
+    # read then are the resting statics, so the comparison starts at 1 ms.)
     np.testing.assert_array_equal(data["limb_lengths_measured"], lengths)
-    np.testing.assert_allclose(data["limb_forces_measured"], data["limb_forces_true"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(data["limb_forces_measured"][1:], data["limb_forces_true"][1:], rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("resolution", [5e-5, 0.0])
@@ -335,3 +338,29 @@ def test_standalone_external_wrench_applier():
     R = rotation_matrix(q[3:])
     expected = wrench_of_force_at_point(R.T @ w[0:3], w[6:9]) + np.concatenate([[0, 0, 0], R.T @ w[3:6]])
     np.testing.assert_allclose(applier.GetOutputPort("external_wrench_true").Eval(context), expected, atol=1e-12)
+
+
+def test_the_station_starts_at_rest_under_its_load():
+    # The platform starts pre-sagged by the PD's static deflection, and the
+    # load cells read the resting load from the first instant: no start-up
+    # transient for an estimator to mistake for a push.
+    scenario = load_scenario(
+        overrides="payloads: [off_axis_component]\n"
+        "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}"
+    )
+    station = MakeStewartStation(scenario)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    geometry = nominal_geometry(scenario)
+    station.GetInputPort("limb_length_command").FixValue(context, inverse_kinematics(geometry, initial_pose(scenario)))
+    simulator.Initialize()
+    f0 = station.GetOutputPort("limb_forces_measured").Eval(context).copy()
+    q0 = station.GetOutputPort("platform_pose_true").Eval(context).copy()
+    simulator.AdvanceTo(0.05)
+    f1 = station.GetOutputPort("limb_forces_measured").Eval(context)
+    q1 = station.GetOutputPort("platform_pose_true").Eval(context)
+    assert np.all(f0 < 0)
+    np.testing.assert_allclose(f0, f1, rtol=0, atol=0.5)
+    np.testing.assert_allclose(q0, q1, rtol=0, atol=1e-6)
+    # And the sag is what the PD's stiffness predicts: tens of micrometres below the command.
+    assert 5e-6 < initial_pose(scenario)[2] - q0[2] < 1e-4

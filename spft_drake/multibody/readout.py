@@ -263,7 +263,20 @@ class StewartPlantIO(LeafSystem):
     truth describe the same state.
     """
 
-    def __init__(self, plant: MultibodyPlant, model: StewartModel, sensors: LimbSensorConfig):
+    def __init__(self, plant: MultibodyPlant, model: StewartModel, sensors: LimbSensorConfig, initial_truth=None):
+        """Builds the system.
+
+        Args:
+            plant: The finalized plant.
+            model: The Stewart model in it.
+            sensors: Encoder and load-cell figures.
+            initial_truth: (lengths, tip forces) of the platform resting at
+                its initial pose, from statics. The plant's sampled outputs
+                (net actuation, accelerations, reactions) are zero until its
+                first step, so a sample at initialization would read the legs
+                as unloaded; with this it reads these tip forces instead (and
+                the lengths from the state, as always). None: sample as usual.
+        """
         super().__init__()
         self.set_name("stewart_plant_io")
         self._legs = LegReadout(plant, model)
@@ -276,9 +289,10 @@ class StewartPlantIO(LeafSystem):
         )
         self._wrench_in = self.DeclareVectorInputPort("external_wrench", EXTERNAL_WRENCH_SIZE)
 
+        self._initial_forces = None if initial_truth is None else [float(f) for f in initial_truth[1]]
         self._readings = self.DeclareDiscreteState(13)  # six lengths, six forces, samples taken
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / sensors.sample_rate, 0.0, self._Sample)
-        self.DeclareInitializationDiscreteUpdateEvent(self._Sample)
+        self.DeclareInitializationDiscreteUpdateEvent(self._InitialSample)
         self.DeclareStateOutputPort("limb_readings_measured", self._readings)
 
         signals, reactions = {self._signals_in.ticket()}, {self._reactions_in.ticket()}
@@ -322,6 +336,14 @@ class StewartPlantIO(LeafSystem):
             )
             measured = self._sensors.measure(k, *truth)
         readings[:] = measured + [k + 1.0]
+
+    def _InitialSample(self, context, discrete_state):
+        if self._initial_forces is None:
+            self._Sample(context, discrete_state)
+            return
+        lengths = self._legs.lengths(self._signals_in.Eval(context))
+        readings = discrete_state.get_mutable_value(self._readings)
+        readings[:] = self._sensors.measure(0, list(lengths), self._initial_forces) + [1.0]
 
     def _wrench(self, context) -> np.ndarray:
         if not self._wrench_in.HasValue(context):

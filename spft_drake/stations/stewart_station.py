@@ -128,6 +128,14 @@ def settled_pose(scenario: StationScenario, geometry: PlatformGeometry, kp: floa
     return fk.pose if fk.status in (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE) else q_cmd
 
 
+def resting_truth(scenario: StationScenario, geometry: PlatformGeometry, kp: float):
+    """(limb lengths, rod-tip forces) of the platform resting at ``settled_pose``, from statics."""
+    q = settled_pose(scenario, geometry, kp)
+    mass, barycenter = rigid_system_mass(scenario)
+    load = gravity_wrench(mass, barycenter, q, geometry.gravity)
+    return inverse_kinematics(geometry, q), static_tip_forces(geometry, q, load)
+
+
 def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = None) -> Diagram:
     """Build the simulated station (see the module docstring for its ports).
 
@@ -173,7 +181,11 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
 
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
-    io = builder.AddSystem(StewartPlantIO(plant, model, as_built_sensor_config(scenario)))
+    io = builder.AddSystem(
+        StewartPlantIO(
+            plant, model, as_built_sensor_config(scenario), initial_truth=resting_truth(scenario, geometry, data.leg.kp)
+        )
+    )
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
     builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
