@@ -11,7 +11,10 @@ estimator:
   forward_kinematics: {sample_period: 0.001}
   gravity_compensation: {model_update_period: 0.1}
   intention:
-    sample_period: 0.001
+    # A push is decided at 200 Hz: ample for a person's hand (the reaction
+    # delay is 150 ms), and the compensated wrench, computed only when read,
+    # then costs a fifth of what it would at the estimator's 1 kHz.
+    sample_period: 0.005
     debounce_time: 0.02
     # Thresholds of the paper (section 4.3).
     force_threshold: 60.0
