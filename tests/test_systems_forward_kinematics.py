@@ -200,3 +200,43 @@ def test_config_checks_and_yaml(geometry):
     config = yaml_load_typed(schema=ForwardKinematicsConfig, data="sample_period: 0.002\nmax_iterations: 8\n")
     assert config == ForwardKinematicsConfig(sample_period=0.002, max_iterations=8)
     assert ForwardKinematicsSystem(geometry, config).GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 0.002
+
+
+def test_every_sample_is_the_core_solve_from_the_pose_in_state(fk, geometry):
+    """What the system keeps between samples (the last lengths, the solver's
+    evaluation at the last pose) changes only its cost: repeated lengths,
+    lengths back after a failure, and a pose set from outside all give the
+    core's solve from the pose in state."""
+    system, context = fk
+    port = system.GetInputPort("limb_lengths_measured")
+    q = geometry.home_pose + np.array([0.01, -0.02, 0.01, 0.02, -0.01, 0.03])
+    good = inverse_kinematics(geometry, q)
+    stroke = good + np.where(np.arange(6) == 1, 1.0, 0.0)
+    other = inverse_kinematics(geometry, q + 2e-5)
+    elsewhere = geometry.home_pose + np.array([0.02, 0.0, 0.0, 0.0, 0.01, 0.0])
+    for lengths, set_pose in [
+        (good, None),
+        (good, None),
+        (other, None),
+        (stroke, None),
+        (other, None),
+        (other, elsewhere),
+        (other, None),
+        (good, None),
+    ]:
+        if set_pose is not None:
+            context.SetDiscreteState(0, set_pose)
+        q0 = system.GetOutputPort("X_BP").Eval(context).copy()
+        expected = forward_kinematics(geometry, lengths, q0, tolerance=system.config.tolerance)
+        port.FixValue(context, lengths)
+        _sample(system, context)
+        pose, status = _outputs(system, context)
+        if expected.ok:
+            np.testing.assert_array_equal(pose, expected.pose)
+            assert status[FK_STATUS_VALID] == 1.0 and status[FK_STATUS_FAILURES] == 0
+            assert status[FK_STATUS_RESIDUAL] == expected.residual
+        else:
+            np.testing.assert_array_equal(pose, q0)
+            assert status[FK_STATUS_VALID] == 0.0
+        assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is expected.status
+        assert status[FK_STATUS_ITERATIONS] == expected.iterations

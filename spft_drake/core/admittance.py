@@ -18,10 +18,7 @@ import numpy as np
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Intention, Motion
 from spft_drake.core.kinematics import (
-    angle_rates_from_angular_velocity,
-    angular_velocity_map,
     inverse_kinematics,
-    rotation_matrix,
 )
 
 
@@ -80,14 +77,6 @@ def desired_velocity(intention: Intention, R_BP: np.ndarray, config: AdmittanceC
     return out
 
 
-def _limit_change(current: np.ndarray, target: np.ndarray, max_change: float) -> tuple[np.ndarray, bool]:
-    d = target - current
-    n = math.sqrt(float(d.dot(d)))  # what np.linalg.norm computes for a 1-D array, without its overhead
-    if n <= max_change:
-        return target.copy(), False
-    return current + d * (max_change / n), True
-
-
 def admittance_step(
     geometry: PlatformGeometry,
     q: np.ndarray,
@@ -131,45 +120,133 @@ def admittance_step_with_lengths(
     Returns:
         (new pose, new velocity, flags, limb lengths of the new pose, m).
     """
-    R = rotation_matrix(q[3:])
-    target = desired_velocity(intention, R, config)
-    speed_limited = intention.motion is not Motion.IDLE and (
-        config.translation_gain * intention.excess > config.max_speed
-        if intention.motion is Motion.TRANSLATE
-        else config.rotation_gain * intention.excess > config.max_angular_speed
+    q = np.asarray(q, dtype=float)
+    motion = int(intention.motion)
+    direction = intention.direction.tolist() if motion else None
+    q_new, v_new, flags, lengths = AdmittanceStepper(geometry, dt, config).step(
+        q, np.asarray(velocity, dtype=float).tolist(), motion, direction, float(intention.excess)
     )
-    v, _ = _limit_change(velocity[:3], target[:3], config.max_acceleration * dt)
-    w, _ = _limit_change(velocity[3:], target[3:], config.max_angular_acceleration * dt)
-    # Integrate: translation directly, rotation through the Euler-angle rates
-    # (E is far from singular at tilts of a few degrees).
-    angle_rates = angle_rates_from_angular_velocity(q[3:], w)
-    q_new = q.copy()
-    q_new[:3] += v * dt
-    q_new[3:] += angle_rates * dt
-    lo, hi = geometry.pose_bounds()
-    clipped = np.clip(q_new, lo, hi)
-    hit_workspace = bool(np.any(clipped != q_new))
-    if hit_workspace:
-        # Stop the motion into the wall; keep the motion along it.
-        rate = np.concatenate([v, angle_rates])
-        rate[clipped != q_new] = 0.0
-        v = rate[:3]
-        w = angular_velocity_map(q[3:]) @ rate[3:]
-        q_new = clipped
-    lengths = inverse_kinematics(geometry, q_new)
-    violation = _stroke_violation(geometry, lengths, config.stroke_margin)
-    # Inside the strokes (the usual case) no step can be worse than the last
-    # one, so the last pose's lengths are needed only outside them.
-    if violation > 0.0:
-        old_lengths = inverse_kinematics(geometry, q)
-        if violation > _stroke_violation(geometry, old_lengths, config.stroke_margin):
-            # Hold the last pose: this step would take a limb (further)
-            # outside its stroke less the margin.
-            return q.copy(), np.zeros(6), LimitFlags(speed_limited, hit_workspace, True), old_lengths
-    return q_new, np.concatenate([v, w]), LimitFlags(speed_limited, hit_workspace, False), lengths
+    return q_new, v_new, LimitFlags(*flags), lengths
 
 
 def _stroke_violation(geometry: PlatformGeometry, lengths: np.ndarray, margin: float) -> float:
     """How far (m) the worst limb is outside [min + margin, max - margin]; 0 inside."""
     lo, hi = geometry.stroke.min_length + margin, geometry.stroke.max_length - margin
     return float(max(0.0, lo - lengths.min(), lengths.max() - hi))
+
+
+class AdmittanceStepper:
+    """``admittance_step_with_lengths`` for one geometry and period, in plain float arithmetic.
+
+    The same law, step for step, for a controller that calls it every
+    millisecond: at this size each small numpy call costs about a microsecond
+    whatever it does, so the motion law is written out on floats and only the
+    limb lengths are ``inverse_kinematics`` itself. ``admittance_step`` and
+    ``admittance_step_with_lengths`` are this, so all three agree exactly.
+    """
+
+    def __init__(self, geometry: PlatformGeometry, dt: float, config: AdmittanceConfig):
+        lo, hi = geometry.pose_bounds()
+        self._lo = [float(v) for v in lo]
+        self._hi = [float(v) for v in hi]
+        self._dt = float(dt)
+        self._tg, self._rg = float(config.translation_gain), float(config.rotation_gain)
+        self._vmax, self._wmax = float(config.max_speed), float(config.max_angular_speed)
+        self._dv = float(config.max_acceleration) * self._dt
+        self._dw = float(config.max_angular_acceleration) * self._dt
+        self._smin = float(geometry.stroke.min_length + config.stroke_margin)
+        self._smax = float(geometry.stroke.max_length - config.stroke_margin)
+        self._geometry = geometry
+        self._A, self._B = geometry.A, geometry.B
+
+    def _lengths(self, q_list, q: np.ndarray) -> np.ndarray:
+        """``inverse_kinematics(geometry, q)``, the same numpy operations without its checks (bit for bit)."""
+        _, _, _, a, b, c = q_list
+        ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+        R = np.array(
+            [
+                [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
+                [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
+                [-sb, cb * sc, cb * cc],
+            ]
+        )
+        L = self._A @ R.T + (q[None, :3] - self._B)
+        return np.sqrt(np.einsum("...ij,...ij->...i", L, L))
+
+    def _violation(self, lengths: np.ndarray) -> float:
+        values = lengths.tolist()
+        return max(0.0, self._smin - min(values), max(values) - self._smax)
+
+    def step(self, q: np.ndarray, velocity, motion: int, direction, excess: float):
+        """One period of the law.
+
+        Args:
+            q: Set-point pose (6,).
+            velocity: Set-point velocity [v; omega] in B, 6 floats.
+            motion: ``int(Motion)``.
+            direction: Unit vector in P (3 floats); ignored when idle.
+            excess: Push beyond its threshold; ignored when idle.
+
+        Returns:
+            (new pose (6,) array, new velocity (6,) array, (speed, workspace,
+            stroke) flags, limb lengths of the new pose (6,) array).
+        """
+        x, y, z, a, b, c = q.tolist()
+        v0, v1, v2, w0, w1, w2 = velocity
+        ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+        t0 = t1 = t2 = u0 = u1 = u2 = 0.0
+        speed_limited = False
+        if motion == Motion.TRANSLATE or motion == Motion.ROTATE:
+            cc, sc = math.cos(c), math.sin(c)
+            d0, d1, d2 = direction
+            # R d, R = Rz(a) Ry(b) Rx(c) as in rotation_matrix().
+            r0 = ca * cb * d0 + (ca * sb * sc - sa * cc) * d1 + (ca * sb * cc + sa * sc) * d2
+            r1 = sa * cb * d0 + (sa * sb * sc + ca * cc) * d1 + (sa * sb * cc - ca * sc) * d2
+            r2 = -sb * d0 + cb * sc * d1 + cb * cc * d2
+            if motion == Motion.TRANSLATE:
+                ask = self._tg * excess
+                s = min(ask, self._vmax)
+                speed_limited = ask > self._vmax
+                t0, t1, t2 = r0 * s, r1 * s, r2 * s
+            else:
+                ask = self._rg * excess
+                s = min(ask, self._wmax)
+                speed_limited = ask > self._wmax
+                u0, u1, u2 = r0 * s, r1 * s, r2 * s
+        v0, v1, v2 = _limit_change3(v0, v1, v2, t0, t1, t2, self._dv)
+        w0, w1, w2 = _limit_change3(w0, w1, w2, u0, u1, u2, self._dw)
+        # angle_rates_from_angular_velocity, written out.
+        gamma_rate = (ca * w0 + sa * w1) / cb
+        rates = [v0, v1, v2, w2 + sb * gamma_rate, ca * w1 - sa * w0, gamma_rate]
+        dt = self._dt
+        q_list = [x, y, z, a, b, c]
+        new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=True)]
+        clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=True)]
+        hit_workspace = clipped != new
+        if hit_workspace:
+            # Stop the motion into the wall; keep the motion along it.
+            rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+            v0, v1, v2 = rates[:3]
+            ar, br, gr = rates[3:]
+            # angular_velocity_map(q[3:]) @ rates.
+            w0 = -sa * br + ca * cb * gr
+            w1 = ca * br + sa * cb * gr
+            w2 = ar - sb * gr
+        q_new = np.array(clipped)
+        lengths = self._lengths(clipped, q_new)
+        violation = self._violation(lengths)
+        if violation > 0.0:
+            old_lengths = inverse_kinematics(self._geometry, q)
+            if violation > self._violation(old_lengths):
+                return q.copy(), np.zeros(6), (speed_limited, hit_workspace, True), old_lengths
+        return q_new, np.array((v0, v1, v2, w0, w1, w2)), (speed_limited, hit_workspace, False), lengths
+
+
+def _limit_change3(c0, c1, c2, t0, t1, t2, max_change):
+    """Move (c0, c1, c2) towards (t0, t1, t2) by at most max_change (Euclidean)."""
+    d0, d1, d2 = t0 - c0, t1 - c1, t2 - c2
+    n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if n <= max_change:
+        return t0, t1, t2
+    k = max_change / n
+    return c0 + d0 * k, c1 + d1 * k, c2 + d2 * k

@@ -395,6 +395,43 @@ class FkSolver:
         )
         return self._finish(code, q, iteration, residual)
 
+    def solve_warm(self, lengths, q0, evaluation, *, tolerance: float, max_iterations: int):
+        """``solve(lengths, q0)`` for a sampled system, with q0's evaluation kept from the last solve.
+
+        The same computation as ``solve`` (bit for bit), less what a 1 kHz
+        caller already has: ``evaluation`` is what the solve that found q0
+        returned as its third item, [q0, L, l, frame] (None: evaluate here),
+        and no FkResult is built.
+
+        Args:
+            lengths: Measured limb lengths, a (6,) float array, m.
+            q0: The start (6,).
+            evaluation: q0's evaluation (42,), or None.
+            tolerance: Accepted max |l(q) - lengths|, m.
+            max_iterations: Newton iteration limit.
+
+        Returns:
+            (status, pose, its evaluation (42,), iterations, residual); pose
+            and evaluation are None unless the status is OK or OUTSIDE_WORKSPACE.
+        """
+        code = self._precheck_one(lengths)
+        if code != _OK:
+            return _STATUS[code], None, None, 0, math.nan
+        q = np.array(q0, dtype=float)
+        if evaluation is None:
+            if not self._usable_start(q):
+                q = self._guess(lengths)
+            evaluation = self._evaluate(q)
+        else:
+            evaluation = (evaluation[6:24].reshape(6, 3), evaluation[24:30], evaluation[30:].reshape(4, 3))
+        code, q, evaluation, _, iteration, residual = self._newton(
+            lengths, q, evaluation, None, tolerance, max_iterations
+        )
+        if code != _OK:
+            return _STATUS[code], None, None, iteration, residual
+        L, l, T = evaluation
+        return _STATUS[self._status(q)], q, np.concatenate((q, L.ravel(), l, T.ravel())), iteration, residual
+
     def solve_tracked(
         self,
         lengths,

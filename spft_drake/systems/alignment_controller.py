@@ -14,12 +14,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from spft_drake.core.admittance import AdmittanceConfig, admittance_step_with_lengths
+from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.intention import IDLE, Motion
+from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
-from spft_drake.systems.intention_recognition import INTENTION_MOTION, INTENTION_SIZE, intention_from_vector
+from spft_drake.systems.intention_recognition import (
+    INTENTION_DIRECTION,
+    INTENTION_EXCESS,
+    INTENTION_MOTION,
+    INTENTION_SIZE,
+)
 
 #: Layout of the ``controller_status`` output port (each 1.0 or 0.0, for the last sample).
 CONTROLLER_STATUS_MOVING = 0  # the set-point velocity is not zero
@@ -110,7 +115,7 @@ class AlignmentController(LeafSystem):
         self._config = config
         self._admittance = config.admittance
         self._period = float(config.period)
-        self._zero_status = np.zeros(CONTROLLER_STATUS_SIZE)
+        self._stepper = AdmittanceStepper(geometry, self._period, config.admittance)
 
         self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
         self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
@@ -133,30 +138,29 @@ class AlignmentController(LeafSystem):
         # discrete_state arrives holding the current state: write only what changes.
         held = self._hold_port.HasValue(context) and self._hold_port.Eval(context)[0] > 0.5
         fk_invalid = not self._fk_status_port.Eval(context)[FK_STATUS_VALID] > 0.5
-        intention = IDLE
+        motion = 0
         if not (held or fk_invalid):
-            v = self._intention_port.Eval(context)
+            v = self._intention_port.Eval(context).tolist()
             # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
-            if v[INTENTION_MOTION] in _MOTIONS and np.all(np.isfinite(v)):
-                intention = intention_from_vector(v)
-        velocity = context.get_discrete_state(self._velocity_index).get_value()
-        if intention is IDLE and not velocity.any():
+            if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
+                motion = int(round(v[INTENTION_MOTION]))
+        velocity = context.get_discrete_state(self._velocity_index).get_value().tolist()
+        if not motion and not any(velocity):
             # At rest and asked for nothing: admittance_step would return the
             # same pose (always inside the box and strokes), so skip it.
-            status = self._zero_status.copy()
+            moving = speed = workspace = stroke = False
         else:
             q = context.get_discrete_state(self._pose_index).get_value()
-            q_new, v_new, flags, lengths = admittance_step_with_lengths(
-                self._geometry, q, velocity, intention, self._period, self._admittance
+            q_new, v_new, (speed, workspace, stroke), lengths = self._stepper.step(
+                q, velocity, motion, v[INTENTION_DIRECTION] if motion else None, v[INTENTION_EXCESS] if motion else 0.0
             )
             discrete_state.set_value(self._pose_index, q_new)
             discrete_state.set_value(self._velocity_index, v_new)
             discrete_state.set_value(self._command_index, lengths)
-            status = np.zeros(CONTROLLER_STATUS_SIZE)
-            status[CONTROLLER_STATUS_MOVING] = float(v_new.any())
-            status[CONTROLLER_STATUS_SPEED_LIMITED] = float(flags.speed)
-            status[CONTROLLER_STATUS_WORKSPACE_LIMIT] = float(flags.workspace)
-            status[CONTROLLER_STATUS_STROKE_LIMIT] = float(flags.stroke)
-        status[CONTROLLER_STATUS_HOLDING_FOR_FK] = float(fk_invalid)
-        status[CONTROLLER_STATUS_HELD] = float(held)
-        discrete_state.set_value(self._status_index, status)
+            moving = v_new.any()
+        status = (float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held))
+        if status != self._last_status(context):
+            discrete_state.set_value(self._status_index, np.array(status))
+
+    def _last_status(self, context) -> tuple:
+        return tuple(context.get_discrete_state(self._status_index).get_value().tolist())

@@ -4,6 +4,9 @@ A thin wrapper over ``spft_drake.core.kinematics.forward_kinematics``, sampled
 by a periodic discrete update and warm-started from the pose it holds in its
 own state. Both outputs are the state itself (``DeclareStateOutputPort``), so
 reading them costs no Python call; the Newton solve runs once per sample.
+The state also keeps the lengths the pose was solved from and the solver's
+evaluation at that pose: the sample is the core's solve all the same, only
+cheaper (a repeated sample costs no solve, a new one one evaluation less).
 """
 
 import math
@@ -12,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.fk_solver import fk_solver
+from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus
 
 #: Layout of the ``fk_status`` output port.
@@ -36,10 +39,6 @@ FK_STATUS_CODES = {
 FK_STATUS_FROM_CODE = {code: status for status, code in FK_STATUS_CODES.items()}
 #: ``fk_status[FK_STATUS_CODE]`` before the first sample has been solved.
 FK_STATUS_NO_SAMPLE = -1
-
-# Outcomes whose pose solves the measured lengths (the offline chain's rule:
-# outside the workspace box is a controller's concern, not a wrong pose).
-_SOLVED = (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE)
 
 
 @dataclass
@@ -120,6 +119,11 @@ class ForwardKinematicsSystem(LeafSystem):
         initial_status[FK_STATUS_CODE] = FK_STATUS_NO_SAMPLE
         initial_status[FK_STATUS_RESIDUAL] = math.nan
         self._status_index = self.DeclareDiscreteState(BasicVector(initial_status))
+        # The lengths the pose in state was solved from, and what the solver
+        # evaluated at that pose [pose, L, l, frame] (NaN: none yet). The solve
+        # uses the evaluation only while its pose is the one in state.
+        self._solved_lengths_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
+        self._evaluation_index = self.DeclareDiscreteState(BasicVector(np.full(42, math.nan)))
         self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
@@ -135,22 +139,34 @@ class ForwardKinematicsSystem(LeafSystem):
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
         q0 = context.get_discrete_state(self._pose_index).get_value()
-        fk = self._solver.solve(lengths, q0, tolerance=self._tolerance, max_iterations=self._max_iterations)
-        if fk.status in _SOLVED:
-            discrete_state.set_value(self._pose_index, fk.pose)
+        evaluation = context.get_discrete_state(self._evaluation_index).get_value()
+        if evaluation[:6].tolist() != q0.tolist():
+            evaluation = None  # the pose in state is not the last solve's (set from outside)
+        status = context.get_discrete_state(self._status_index).get_value()
+        if (
+            evaluation is not None
+            and status[FK_STATUS_VALID] == 1.0
+            and lengths.tolist() == context.get_discrete_state(self._solved_lengths_index).get_value().tolist()
+        ):
+            # The lengths the pose in state was solved from, again (encoders
+            # at rest): Newton would stop at once, with the same pose, code
+            # and residual, after 0 iterations.
+            if status[FK_STATUS_ITERATIONS] != 0.0:
+                status = status.copy()
+                status[FK_STATUS_ITERATIONS] = 0.0
+                discrete_state.set_value(self._status_index, status)
+            return
+        code, pose, evaluation, iterations, residual = self._solver.solve_warm(
+            lengths, q0, evaluation, tolerance=self._tolerance, max_iterations=self._max_iterations
+        )
+        if pose is not None:
+            discrete_state.set_value(self._pose_index, pose)
+            discrete_state.set_value(self._solved_lengths_index, lengths)
+            discrete_state.set_value(self._evaluation_index, evaluation)
             failures = 0.0
         else:
-            status = context.get_discrete_state(self._status_index).get_value()
             failures = status[FK_STATUS_FAILURES] + 1.0
         discrete_state.set_value(
             self._status_index,
-            np.array(
-                [
-                    1.0 if fk.status in _SOLVED else 0.0,
-                    FK_STATUS_CODES[fk.status],
-                    fk.iterations,
-                    fk.residual,
-                    failures,
-                ]
-            ),
+            np.array([0.0 if pose is None else 1.0, FK_STATUS_CODES[code], iterations, residual, failures]),
         )
