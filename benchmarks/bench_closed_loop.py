@@ -13,6 +13,9 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "closed loop, moving": the same with a 110 N push through o1 along +x, so
   the controller's motion law and the plant's motion cost what they cost
   during alignment.
+- "moving + demo loggers": the same with the loggers ``spft simulate`` adds
+  for its summary and plots (truth signals every 5 ms): evaluation cost, not
+  part of the loop a machine would run.
 
 The calibration run is replaced by a calibration file, so the three cases
 simulate the same kind of seconds. The cases run interleaved, round after
@@ -62,8 +65,8 @@ def _station_alone(scenario):
     return diagram, context
 
 
-def _closed_loop(scenario, push: float):
-    diagram = build_alignment_diagram(scenario, with_operator=False)
+def _closed_loop(scenario, push: float, loggers: bool = False):
+    diagram = build_alignment_diagram(scenario, with_operator=False, with_loggers=loggers)
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("external_wrench").FixValue(context, np.array([push, 0, 0, 0, 0, 0, 0, 0, 0.0]))
     return diagram, context
@@ -91,6 +94,7 @@ def main():
             "station alone": lambda: _station_alone(scenario),
             "closed loop, idle": lambda: _closed_loop(scenario, 0.0),
             "closed loop, moving": lambda: _closed_loop(scenario, 110.0),
+            "moving + demo loggers": lambda: _closed_loop(scenario, 110.0, loggers=True),
         }
         best = dict.fromkeys(cases, 0.0)
         for _ in range(args.repeats):
@@ -98,9 +102,9 @@ def main():
                 best[name] = max(best[name], _rtf(make, args.seconds))
     station = best["station alone"]
     print(f"real-time factor, {args.seconds:g} s simulated at 1 ms, best of {args.repeats} (higher is faster)")
-    print(f"{'case':<22}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
+    print(f"{'case':<24}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
     for name, rtf in best.items():
-        print(f"{name:<22}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
+        print(f"{name:<24}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
     print("targets (issue 4): closed loop >= 3x real time and >= 0.4 of the station alone")
 
 

@@ -37,7 +37,7 @@ from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
 LOGGED_SIGNALS = {
     "pose_true": ("stewart_station", "platform_pose_true", True),
     "wrench_true": ("stewart_station", "external_wrench_true", True),
-    "actuator_forces_true": ("stewart_station", "actuator_forces_true", True),
+    "limb_forces_measured": ("stewart_station", "limb_forces_measured", False),
     "limb_lengths_true": ("stewart_station", "limb_lengths_true", True),
     "pose_estimated": ("forward_kinematics", "X_BP", False),
     "fk_status": ("forward_kinematics", "fk_status", False),
@@ -100,7 +100,11 @@ def _calibration_file(scenario: AlignmentScenario) -> Path:
 
 
 def build_alignment_diagram(
-    scenario: AlignmentScenario, *, meshcat: Meshcat | None = None, with_operator: bool = True
+    scenario: AlignmentScenario,
+    *,
+    meshcat: Meshcat | None = None,
+    with_operator: bool = True,
+    with_loggers: bool = True,
 ) -> Diagram:
     """Wire the alignment diagram.
 
@@ -110,6 +114,9 @@ def build_alignment_diagram(
         with_operator: Add the simulated operator pushing on the component's
             handle (False leaves the station's ``external_wrench`` input to the
             caller: it is exported as the diagram's ``external_wrench`` input).
+        with_loggers: Log ``LOGGED_SIGNALS`` every ``scenario.log_period``
+            (what ``simulate`` evaluates). The truth signals among them cost
+            Python time on each log; a diagram driving a machine has none.
 
     Returns:
         The Diagram, named ``alignment``. Subsystems are found by name
@@ -181,7 +188,7 @@ def build_alignment_diagram(
     else:
         builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
 
-    for name, (system_name, port_name, _) in LOGGED_SIGNALS.items():
+    for name, (system_name, port_name, _) in LOGGED_SIGNALS.items() if with_loggers else ():
         if system_name == "simulated_operator" and not with_operator:
             continue
         system = {s.get_name(): s for s in (station, fk, gravity, intention, controller)}.get(system_name)

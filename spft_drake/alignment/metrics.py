@@ -90,7 +90,7 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
     still = (run[:n] >= window) & (ts[:n] >= t_calibration)
     creep = float(step[:n][still].max() / scenario.log_period) if np.any(still) else 0.0
 
-    _, actuator = logs["actuator_forces_true"]
+    _, load_cells = logs["limb_forces_measured"]
     f_peak, f_rms = _peak_rms(f_err)
     m_peak, m_rms = _peak_rms(m_err)
     return {
@@ -114,7 +114,8 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
             "torque_peak_Nm": m_peak,
             "torque_rms_Nm": m_rms,
         },
-        "max_limb_force_N": float(np.max(np.abs(actuator))),
+        # The largest load-cell reading (what the machine's own cells would show).
+        "max_limb_force_N": float(np.max(np.abs(load_cells))),
         "limits_hit": limits,
         "motion_below_threshold": {
             "max_setpoint_speed_m_per_s": creep,
