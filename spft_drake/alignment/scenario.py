@@ -131,7 +131,7 @@ def load_alignment_scenario(
             scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
         except Exception as e:
             raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path="<overrides>")
-    validate(scenario, path=filename)
+    validate(scenario, path=f"{filename} with overrides" if overrides else filename)
     return scenario
 
 
