@@ -67,16 +67,6 @@ class LimitFlags:
         return np.array([self.speed, self.workspace, self.stroke], dtype=float)
 
 
-def desired_velocity(intention: Intention, R_BP: np.ndarray, config: AdmittanceConfig) -> np.ndarray:
-    """[v; omega] in B that the intention asks for, before acceleration limits."""
-    out = np.zeros(6)
-    if intention.motion is Motion.TRANSLATE:
-        out[:3] = (R_BP @ intention.direction) * min(config.translation_gain * intention.excess, config.max_speed)
-    elif intention.motion is Motion.ROTATE:
-        out[3:] = (R_BP @ intention.direction) * min(config.rotation_gain * intention.excess, config.max_angular_speed)
-    return out
-
-
 def admittance_step(
     geometry: PlatformGeometry,
     q: np.ndarray,
