@@ -119,12 +119,6 @@ def admittance_step_with_lengths(
     return q_new, v_new, LimitFlags(*flags), lengths
 
 
-def _stroke_violation(geometry: PlatformGeometry, lengths: np.ndarray, margin: float) -> float:
-    """How far (m) the worst limb is outside [min + margin, max - margin]; 0 inside."""
-    lo, hi = geometry.stroke.min_length + margin, geometry.stroke.max_length - margin
-    return float(max(0.0, lo - lengths.min(), lengths.max() - hi))
-
-
 class AdmittanceStepper:
     """``admittance_step_with_lengths`` for one geometry and period, in plain float arithmetic.
 
