@@ -167,8 +167,8 @@ class SimulatedOperator(LeafSystem):
     - adds tremor while their hands are on the handle: first-order filtered
       Gaussian noise per axis (``tremor_coefficients``). The noise comes from
       a PCG64 generator seeded with ``seed`` whose 128-bit state lives in the
-      Context (four exact 32-bit words), as in ``limb_sensors``: a run is a
-      function of the seed and the inputs only.
+      Context (four exact 32-bit words): a run is a function of the seed and
+      the inputs only, and a cloned Context carries on identically.
     - applies the wrench at the handle point: the couple is corrected for the
       lever arm at the pose read now (``wrench_at_point``), so the wrench at
       o1 is the intended one while the platform moves no more than it does in
