@@ -132,13 +132,13 @@ def test_model_update_input_is_latched_only_when_valid(geometry):
 
 def test_recomputes_only_when_inputs_or_model_change(geometry, monkeypatch):
     calls = []
-    real = gravity_compensation.gravity_direction
+    real = gravity_compensation.weight_wrench
 
-    def counting(q):
+    def counting(*args):
         calls.append(1)
-        return real(q)
+        return real(*args)
 
-    monkeypatch.setattr(gravity_compensation, "gravity_direction", counting)
+    monkeypatch.setattr(gravity_compensation, "weight_wrench", counting)
     system = GravityCompensationSystem(MODEL)
     context = system.CreateDefaultContext()
     _fix(system, context, np.ones(6), geometry.home_pose)

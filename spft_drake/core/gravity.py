@@ -41,6 +41,23 @@ def gravity_direction(q) -> np.ndarray:
     return -R[..., 2, :]
 
 
+def weight_wrench(weight: float, barycenter, q) -> np.ndarray:
+    """w [S_G; C x S_G]: a weight w (N) at barycenter C (m, in P) as a wrench at o1 in P, (6,) or (n, 6)."""
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 1:
+        # Closed form for one sample, which runs in 1 kHz loops (np.cross costs
+        # ~15 us on 3-vectors): S_G = -R^T e_z = [sin b, -cos b sin c, -cos b cos c].
+        sb, cb, sc, cc = math.sin(q[4]), math.cos(q[4]), math.sin(q[5]), math.cos(q[5])
+        sx, sy, sz = sb, -cb * sc, -cb * cc
+        cx, cy, cz = barycenter
+        w = weight
+        return np.array(
+            [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
+        )
+    S = gravity_direction(q)
+    return weight * np.concatenate([S, np.cross(np.asarray(barycenter, dtype=float), S)], axis=-1)
+
+
 @dataclass(frozen=True)
 class GravityModel:
     """The paper's gravity model of the moving rigid system.
@@ -56,19 +73,7 @@ class GravityModel:
 
     def wrench(self, q) -> np.ndarray:
         """w [S_G; C x S_G]: the gravity wrench at o1 in P, (6,) or (n, 6)."""
-        q = np.asarray(q, dtype=float)
-        if q.ndim == 1:
-            # Closed form for one sample (np.cross costs ~15 us on 3-vectors):
-            # S_G = -R^T e_z = [sin b, -cos b sin c, -cos b cos c].
-            sb, cb, sc, cc = math.sin(q[4]), math.cos(q[4]), math.sin(q[5]), math.cos(q[5])
-            sx, sy, sz = sb, -cb * sc, -cb * cc
-            cx, cy, cz = self.barycenter
-            w = self.weight
-            return np.array(
-                [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
-            )
-        S = gravity_direction(q)
-        return self.weight * np.concatenate([S, np.cross(self.barycenter, S)], axis=-1)
+        return weight_wrench(self.weight, self.barycenter, q)
 
     def compensate(self, q, raw_wrench) -> np.ndarray:
         """F_ext = G f - w [S_G; C x S_G] (eq. 13)."""

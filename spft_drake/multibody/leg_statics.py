@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
+from spft_drake.core.gravity import weight_wrench
 from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 from spft_drake.core.wrench import leg_directions, screw_matrix
 
@@ -80,5 +81,4 @@ def static_tip_forces(geometry: PlatformGeometry, q, load_wrench, gravity: float
 
 def gravity_wrench(mass: float, barycenter, q, gravity: float) -> np.ndarray:
     """[F; C x F] at o1 in P of a mass at barycenter C (in P), at pose q."""
-    F = -mass * gravity * rotation_matrix(np.asarray(q, dtype=float)[3:])[2, :]
-    return np.concatenate([F, np.cross(barycenter, F)])
+    return weight_wrench(mass * gravity, barycenter, q)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from spft_drake.core.gravity import GravityModel, gravity_direction, load_calibration
+from spft_drake.core.gravity import GravityModel, load_calibration, weight_wrench
 
 #: Layout of the ``gravity_model`` output (and of the state): [w (N), C_x, C_y, C_z (m, in P)].
 GRAVITY_MODEL_SIZE = 4
@@ -136,23 +136,8 @@ class GravityCompensationSystem(LeafSystem):
         context.SetDiscreteState(int(self._model_index), gravity_model_to_vector(model))
 
     def _CalcExternalWrench(self, context, output):
-        W = self._raw_port.Eval(context)
-        w, cx, cy, cz = context.get_discrete_state(self._model_index).get_value()
-        sx, sy, sz = gravity_direction(self._pose_port.Eval(context))
-        # w [S_G; C x S_G], written out: np.cross costs ~15 us on 3-vectors.
-        output.set_value(
-            W
-            - np.array(
-                [
-                    w * sx,
-                    w * sy,
-                    w * sz,
-                    w * (cy * sz - cz * sy),
-                    w * (cz * sx - cx * sz),
-                    w * (cx * sy - cy * sx),
-                ]
-            )
-        )
+        w, cx, cy, cz = context.get_discrete_state(self._model_index).get_value().tolist()
+        output.set_value(self._raw_port.Eval(context) - weight_wrench(w, (cx, cy, cz), self._pose_port.Eval(context)))
 
     def _LatchModelUpdate(self, context, discrete_state):
         if not self._update_port.HasValue(context):
