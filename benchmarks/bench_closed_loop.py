@@ -7,9 +7,11 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "station alone": ``MakeStewartStation`` holding its pose, its two measured
   ports logged at 1 kHz (the sensors sample every step, as when an
   estimator reads them).
-- "closed loop, idle": the alignment diagram (FK, G f, gravity compensation
-  and intention at 1 kHz, controller at 1 kHz, loggers) with no push: every
-  system runs, nothing moves.
+- "closed loop, idle": the alignment diagram as ``diagrams/alignment.yaml``
+  sets its rates (FK at 1 kHz; G f, gravity compensation and intention
+  at 200 Hz, as the intention samples them; the motion law at 200 Hz, with
+  the C++ ``command_ramp`` giving the station a 1 kHz command) with no
+  push: every system runs, nothing moves.
 - "closed loop, moving": the same with a 110 N push through o1 along +x, so
   the controller's motion law and the plant's motion cost what they cost
   during alignment.

@@ -32,7 +32,8 @@ calibration:
   timing: {settle_time: 0.3, average_time: 0.2, max_speed: 0.04, max_angular_speed: 0.1}
 
 controller:
-  period: 0.001
+  period: 0.005                 # the motion law at the intention's rate; a 1 kHz ramp between
+  command_period: 0.001
   admittance:
     translation_gain: 2.5e-4      # m/s per N beyond the threshold
     rotation_gain: 2.0e-3         # rad/s per N·m beyond the threshold

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
 from spft_drake.core.admittance import AdmittanceConfig, admittance_step
 from spft_drake.core.geometry import StrokeLimits
@@ -23,6 +24,7 @@ from spft_drake.systems.alignment_controller import (
     AlignmentController,
     AlignmentControllerConfig,
 )
+from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import intention_to_vector
 
@@ -83,7 +85,7 @@ def test_ports_and_initial_outputs(geometry):
     inputs = {system.get_input_port(i).get_name(): system.get_input_port(i).size() for i in range(3)}
     assert inputs == {"intention": 6, "fk_status": FK_STATUS_SIZE, "hold": 1}
     names = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
-    assert names == ["limb_length_command", "pose_setpoint", "controller_status"]
+    assert names == ["limb_length_command", "pose_setpoint", "controller_status", "limb_length_step"]
     assert system.GetOutputPort("controller_status").size() == CONTROLLER_STATUS_SIZE
     # A controller reads only the port contract's derived signals.
     assert not any(is_simulation_only(name) for name in inputs)
@@ -95,6 +97,7 @@ def test_ports_and_initial_outputs(geometry):
     np.testing.assert_array_equal(pose, q0)
     np.testing.assert_array_equal(command, inverse_kinematics(geometry, q0))
     np.testing.assert_array_equal(status, np.zeros(CONTROLLER_STATUS_SIZE))
+    np.testing.assert_array_equal(system.GetOutputPort("limb_length_step").Eval(context), np.zeros(6))
 
 
 def test_follows_the_core_motion_law_and_commands_its_ik(geometry, rng):
@@ -278,5 +281,65 @@ def test_bad_arguments_are_rejected(geometry):
         AlignmentController(geometry, None, [0.0] * 5)
     with pytest.raises(ValueError, match="period"):
         AlignmentController(geometry, AlignmentControllerConfig(period=0.0))
+    with pytest.raises(ValueError, match="whole number of command periods"):
+        AlignmentController(geometry, AlignmentControllerConfig(period=0.0045, command_period=0.001))
+    with pytest.raises(ValueError, match="command_period"):
+        AlignmentController(geometry, AlignmentControllerConfig(command_period=math.nan))
     # The corner itself is fine.
     AlignmentController(geometry, None, lo)
+
+
+def _controller_and_ramp(geometry, period, command_period):
+    """The controller at ``period`` feeding a command ramp at ``command_period``, in one diagram."""
+    builder = DiagramBuilder()
+    config = AlignmentControllerConfig(admittance=ADMITTANCE, period=period, command_period=command_period)
+    controller = builder.AddSystem(AlignmentController(geometry, config))
+    ramp = builder.AddSystem(command_ramp(inverse_kinematics(geometry, geometry.home_pose), command_period))
+    builder.Connect(controller.GetOutputPort("limb_length_step"), ramp.get_input_port())
+    builder.ExportInput(controller.GetInputPort("intention"), "intention")
+    builder.ExportInput(controller.GetInputPort("fk_status"), "fk_status")
+    builder.ExportOutput(controller.GetOutputPort("limb_length_command"), "controller_command")
+    builder.ExportOutput(ramp.get_output_port(), "ramp_command")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("fk_status").FixValue(context, FK_VALID)
+    return diagram, context
+
+
+def test_the_ramp_spreads_each_command_change_evenly_and_lands_on_it(geometry):
+    period, command_period = 5e-3, 1e-3
+    diagram, context = _controller_and_ramp(geometry, period, command_period)
+    simulator = Simulator(diagram, context)
+    pushes = [push([1.0, 0.5, 0.2], 40.0)] * 30 + [IDLE] * 200  # speed up, then stop and hold
+    ramp, commands = [], []
+    for k, intention in enumerate(pushes):
+        diagram.GetInputPort("intention").FixValue(context, intention_to_vector(intention))
+        for j in range(5):
+            # On the 1 ms grid as Drake computes it (k * 5e-3 + 5e-3 can be 1 ulp past it).
+            simulator.AdvanceTo((5 * k + j + 1) * command_period)
+            ramp.append(diagram.GetOutputPort("ramp_command").Eval(context).copy())
+        commands.append(diagram.GetOutputPort("controller_command").Eval(context).copy())
+    ramp, commands = np.array(ramp), np.array(commands)
+    # After the update at t_k the controller commands c_k; the ramp is there one
+    # command period after the next update, t_(k+1) + 1 ms, i.e. sample 5 (k + 1) of ramp.
+    np.testing.assert_allclose(ramp[5:-5:5], commands[:-2], rtol=0, atol=1e-14)
+    # In between it moves in equal steps (first differences constant within each update).
+    steps = np.diff(ramp, axis=0)
+    for k in range(1, len(pushes) - 2):
+        block = steps[5 * k : 5 * k + 5]
+        np.testing.assert_allclose(block, np.broadcast_to(block[0], block.shape), rtol=0, atol=1e-15)
+    assert np.abs(steps).max() > 1e-6  # it did move
+    # Let go: the command holds, on the controller's last command.
+    np.testing.assert_array_equal(steps[-50:], 0.0)
+    np.testing.assert_allclose(ramp[-1], commands[-1], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(
+        commands[-1],
+        inverse_kinematics(
+            geometry,
+            diagram.GetSubsystemByName("alignment_controller")
+            .GetOutputPort("pose_setpoint")
+            .Eval(diagram.GetSubsystemByName("alignment_controller").GetMyContextFromRoot(context)),
+        ),
+        rtol=0,
+        atol=0,
+    )

@@ -25,6 +25,7 @@ from spft_drake.stations.stewart_station import (
     rigid_system_mass,
 )
 from spft_drake.systems.alignment_controller import AlignmentController
+from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_selector import CommandSelector
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
@@ -121,7 +122,7 @@ def build_alignment_diagram(
     Returns:
         The Diagram, named ``alignment``. Subsystems are found by name
         (``forward_kinematics``, ``wrench_estimation``, ``gravity_compensation``,
-        ``intention_recognition``, ``alignment_controller``, ``calibration_run``,
+        ``intention_recognition``, ``alignment_controller``, ``command_ramp``, ``calibration_run``,
         ``simulated_operator``, ``stewart_station``); loggers are named
         ``log_<signal>`` for each key of ``LOGGED_SIGNALS``.
     """
@@ -138,6 +139,13 @@ def build_alignment_diagram(
     gravity = builder.AddSystem(GravityCompensationSystem(model, scenario.estimator.gravity_compensation))
     intention = builder.AddSystem(IntentionRecognitionSystem(scenario.estimator.intention))
     controller = builder.AddSystem(AlignmentController(geometry, scenario.controller, start_pose(scenario)))
+    ramp = builder.AddSystem(
+        command_ramp(
+            controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext()),
+            scenario.controller.command_period,
+        )
+    )
+    builder.Connect(controller.GetOutputPort("limb_length_step"), ramp.get_input_port())
 
     lengths = station.GetOutputPort("limb_lengths_measured")
     forces = station.GetOutputPort("limb_forces_measured")
@@ -168,10 +176,10 @@ def build_alignment_diagram(
         selector = builder.AddSystem(CommandSelector())
         builder.Connect(calibration.GetOutputPort("calibration_active"), selector.GetInputPort("calibration_active"))
         builder.Connect(calibration.GetOutputPort("limb_length_command"), selector.GetInputPort("calibration_command"))
-        builder.Connect(controller.GetOutputPort("limb_length_command"), selector.GetInputPort("controller_command"))
+        builder.Connect(ramp.get_output_port(), selector.GetInputPort("controller_command"))
         builder.Connect(selector.GetOutputPort("limb_length_command"), command)
     else:
-        builder.Connect(controller.GetOutputPort("limb_length_command"), command)
+        builder.Connect(ramp.get_output_port(), command)
 
     if with_operator:
         operator = builder.AddSystem(

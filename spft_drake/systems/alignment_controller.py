@@ -44,11 +44,17 @@ class AlignmentControllerConfig:
 
     Attributes:
         admittance: Gains and limits of the motion law.
-        period: Period of the set-point update, s.
+        period: Period of the set-point update, s: a whole number of
+            ``command_period``.
+        command_period: Period at which the station takes limb-length
+            commands, s. Between two set-point updates the ``limb_length_step``
+            output spreads the change of the command evenly over the
+            ``period / command_period`` command periods (see ``command_ramp``).
     """
 
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
     period: float = 1e-3
+    command_period: float = 1e-3
 
 
 class AlignmentController(LeafSystem):
@@ -65,6 +71,7 @@ class AlignmentController(LeafSystem):
         - limb_length_command
         - pose_setpoint
         - controller_status
+        - limb_length_step
 
     ``intention`` (6) is the intention recognition's output [motion,
     direction (3, in P), magnitude, excess]; ``fk_status`` (5) the forward
@@ -73,7 +80,11 @@ class AlignmentController(LeafSystem):
     the platform), unconnected means not held. ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)``; ``pose_setpoint`` (6) is
     [x, y, z, alpha, beta, gamma] of P in B (m, rad); ``controller_status``
-    (6), see the ``CONTROLLER_STATUS_*`` constants.
+    (6), see the ``CONTROLLER_STATUS_*`` constants. ``limb_length_step`` (6,
+    m) is the last update's change of ``limb_length_command`` divided by
+    ``period / command_period``: what a ``command_ramp`` adds each command
+    period to reach the new command by the next update, so the machine sees
+    a smooth 1 kHz command while the motion law runs at ``period``.
 
     Every ``config.period`` a periodic discrete update advances the set-point
     pose and velocity (both in state) by ``admittance_step``. While held, or
@@ -106,6 +117,13 @@ class AlignmentController(LeafSystem):
         config = AlignmentControllerConfig() if config is None else config
         if not (math.isfinite(config.period) and config.period > 0):
             raise ValueError(f"period must be positive and finite, got {config.period!r}")
+        if not (math.isfinite(config.command_period) and config.command_period > 0):
+            raise ValueError(f"command_period must be positive and finite, got {config.command_period!r}")
+        substeps = round(config.period / config.command_period)
+        if substeps < 1 or abs(substeps * config.command_period - config.period) > 1e-9 * config.period:
+            raise ValueError(
+                f"period ({config.period!r} s) must be a whole number of command periods ({config.command_period!r} s)"
+            )
         q0 = geometry.home_pose if initial_pose is None else np.asarray(initial_pose, dtype=float)
         if q0.shape != (6,) or not np.all(np.isfinite(q0)) or not geometry.in_workspace(q0):
             raise ValueError(f"initial_pose must be a finite pose (6,) inside the workspace box, got {initial_pose!r}")
@@ -116,6 +134,7 @@ class AlignmentController(LeafSystem):
         self._admittance = config.admittance
         self._period = float(config.period)
         self._stepper = AdmittanceStepper(geometry, self._period, config.admittance)
+        self._substeps = float(substeps)
 
         self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
         self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
@@ -124,9 +143,11 @@ class AlignmentController(LeafSystem):
         self._velocity_index = self.DeclareDiscreteState(6)
         self._command_index = self.DeclareDiscreteState(BasicVector(inverse_kinematics(geometry, q0)))
         self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
+        self._step_index = self.DeclareDiscreteState(6)
         self._command_port = self.DeclareStateOutputPort("limb_length_command", self._command_index)
         self._setpoint_port = self.DeclareStateOutputPort("pose_setpoint", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("controller_status", self._status_index)
+        self.DeclareStateOutputPort("limb_length_step", self._step_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._UpdateSetpoint)
         self.set_name("alignment_controller")
 
@@ -149,6 +170,8 @@ class AlignmentController(LeafSystem):
             # At rest and asked for nothing: admittance_step would return the
             # same pose (always inside the box and strokes), so skip it.
             moving = speed = workspace = stroke = False
+            if any(context.get_discrete_state(self._step_index).get_value().tolist()):
+                discrete_state.set_value(self._step_index, np.zeros(6))
         else:
             q = context.get_discrete_state(self._pose_index).get_value()
             q_new, v_new, (speed, workspace, stroke), lengths = self._stepper.step(
@@ -156,7 +179,9 @@ class AlignmentController(LeafSystem):
             )
             discrete_state.set_value(self._pose_index, q_new)
             discrete_state.set_value(self._velocity_index, v_new)
+            old = context.get_discrete_state(self._command_index).get_value()
             discrete_state.set_value(self._command_index, lengths)
+            discrete_state.set_value(self._step_index, (lengths - old) / self._substeps)
             moving = v_new.any()
         status = (float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held))
         if status != self._last_status(context):
