@@ -340,6 +340,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
     p.add_argument("--no-replay", action="store_true", help="do not record replay.html")
     p.set_defaults(func=_cmd_simulate)
+
+    # Commands of other packages, each registering its own parsers.
+    from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
+    from spft_drake.hardware.cli import add_parsers as add_hardware_parsers
+
+    add_experiment_parsers(sub)
+    add_hardware_parsers(sub)
     return parser
 
 

@@ -149,12 +149,15 @@ def design_matrix(S):
     return A
 
 
-def identify_gravity(poses, wrenches) -> GravityIdentification:
+def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) -> GravityIdentification:
     """Identify w and C from unloaded poses by least squares (eq. 15).
 
     Args:
         poses: Platform poses, shape (n, 6), n >= 3, with at least two tilts.
         wrenches: Measured G f at those poses (no external load), shape (n, 6).
+        model: Which gravity model, one of ``MODEL_KINDS``.
+        geometry: The platform model (PlatformGeometry); needed by models
+            other than "paper".
 
     Returns:
         The model with standard errors and residuals.
@@ -163,6 +166,8 @@ def identify_gravity(poses, wrenches) -> GravityIdentification:
         ValueError: too few poses, non-finite data, or orientations that
             leave the barycenter undetermined.
     """
+    if model not in MODEL_KINDS:
+        raise ValueError(f"unknown gravity model {model!r}; accepted: {', '.join(MODEL_KINDS)}")
     poses = np.asarray(poses, dtype=float)
     wrenches = np.asarray(wrenches, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or wrenches.shape != poses.shape:

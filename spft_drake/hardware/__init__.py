@@ -1,0 +1,1 @@
+"""The station over LCM: a hardware station with the station port contract, fake hardware, watchdog."""
