@@ -12,6 +12,10 @@ weighted least squares (force and torque rows weighted by their own residual
 scatter). With tilts of a few degrees ``S_G`` stays close to -z, so ``m_z``
 (hence ``C_z``) enters only through the small tilt components and is much
 less well determined than ``C_x, C_y``; the report shows by how much.
+
+``model="extended"`` adds the legs' weight and the load-cell offsets
+(``spft_drake.core.gravity_extended``): eight more linear parameters, fitted
+the same way from the same unloaded poses.
 """
 
 from __future__ import annotations
@@ -23,12 +27,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from spft_drake.core.geometry import read_yaml
+from spft_drake.core import gravity_extended
+from spft_drake.core.geometry import PlatformGeometry, read_yaml
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text
 
-MODEL_KINDS = ("paper",)
+MODEL_KINDS = ("paper", "extended")
 #: Least spread (rad, RMS) of the gravity directions in P over the poses for
 #: the barycenter to count as determined.
 MIN_TILT_SPREAD = 1e-3
@@ -60,24 +65,61 @@ def weight_wrench(weight: float, barycenter, q) -> np.ndarray:
 
 @dataclass(frozen=True)
 class GravityModel:
-    """The paper's gravity model of the moving rigid system.
+    """The gravity model of the moving rigid system: the paper's, or extended.
 
     Attributes:
         weight: w, N.
         barycenter: C in P, m.
+        model: "paper" (eq. 13-16: w and C only) or "extended" (also the
+            legs' weight and the load-cell offsets, see ``gravity_extended``).
+        leg_parameters: [p_c (N·m), p_r (N)] of the legs; extended only.
+        load_cell_offsets: o (6,), N, tension positive; extended only.
+        geometry: The platform model the extended terms are computed on
+            (needed by "extended", ignored by "paper").
     """
 
     weight: float
     barycenter: np.ndarray
     model: str = "paper"
+    leg_parameters: np.ndarray | None = None
+    load_cell_offsets: np.ndarray | None = None
+    geometry: PlatformGeometry | None = None
+
+    def __post_init__(self):
+        if self.model not in MODEL_KINDS:
+            raise ValueError(f"unknown gravity model {self.model!r}; accepted: {', '.join(MODEL_KINDS)}")
+        if self.model == "extended":
+            if self.geometry is None:
+                raise ValueError("an extended gravity model needs the platform geometry")
+            legs = np.zeros(2) if self.leg_parameters is None else np.asarray(self.leg_parameters, dtype=float)
+            offsets = np.zeros(6) if self.load_cell_offsets is None else np.asarray(self.load_cell_offsets, float)
+            if legs.shape != (2,) or offsets.shape != (6,):
+                raise ValueError(f"leg_parameters must be (2,) and load_cell_offsets (6,), got {legs} and {offsets}")
+            object.__setattr__(self, "leg_parameters", legs)
+            object.__setattr__(self, "load_cell_offsets", offsets)
 
     def wrench(self, q) -> np.ndarray:
-        """w [S_G; C x S_G]: the gravity wrench at o1 in P, (6,) or (n, 6)."""
-        return weight_wrench(self.weight, self.barycenter, q)
+        """The unloaded ``G f`` this model predicts at pose(s) q, at o1 in P: (6,) or (n, 6).
+
+        Paper: ``w [S_G; C x S_G]``; extended adds the legs' lateral forces
+        and ``G(q) o``.
+        """
+        gravity = weight_wrench(self.weight, self.barycenter, q)
+        if self.model == "paper":
+            return gravity
+        return gravity + gravity_extended.extended_wrench(self.geometry, q, self.leg_parameters, self.load_cell_offsets)
 
     def compensate(self, q, raw_wrench) -> np.ndarray:
-        """F_ext = G f - w [S_G; C x S_G] (eq. 13)."""
+        """F_ext = G f - (the model's unloaded G f) (eq. 13)."""
         return np.asarray(raw_wrench, dtype=float) - self.wrench(q)
+
+    def parameters(self) -> np.ndarray:
+        """x = [w, w C, p_c, p_r, o] (12,), zeros for what the paper model lacks."""
+        x = np.zeros(gravity_extended.N_PARAMETERS)
+        x[0], x[1:4] = self.weight, self.weight * np.asarray(self.barycenter, dtype=float)
+        if self.model == "extended":
+            x[4:6], x[6:] = self.leg_parameters, self.load_cell_offsets
+        return x
 
 
 @dataclass(frozen=True)
@@ -93,6 +135,15 @@ class GravityIdentification:
         residual_rms_torque: RMS torque residual over the poses, N·m.
         condition_number: Of the column-normalised weighted design matrix.
         residuals: Per-pose residual wrenches, shape (n, 6).
+        parameter_names: Names of the fitted parameters x (``gravity_extended.PARAMETER_NAMES``, the
+            first four for the paper model).
+        parameters: x, SI.
+        parameter_std: Standard errors of x.
+        prediction_std: Largest standard error of the predicted unloaded
+            wrench over the calibration poses and the workspace box's corners:
+            (force magnitude, N; largest torque component, N·m).
+        collinear: Groups of parameters the poses cannot separate (each a
+            tuple of names, the nearly dependent direction of the design).
     """
 
     model: GravityModel
@@ -103,6 +154,11 @@ class GravityIdentification:
     residual_rms_torque: float
     condition_number: float
     residuals: np.ndarray
+    parameter_names: tuple = ()
+    parameters: np.ndarray | None = None
+    parameter_std: np.ndarray | None = None
+    prediction_std: tuple = (math.nan, math.nan)
+    collinear: tuple = ()
 
     def summary_lines(self) -> list[str]:
         """A short human-readable report."""
@@ -113,6 +169,13 @@ class GravityIdentification:
         ]
         for k, axis in enumerate("xyz"):
             lines.append(f"  C_{axis} = {C[k] * 1e3:12.3f} mm   +- {sC[k] * 1e3:.3g} mm")
+        if self.model.model == "extended":
+            p, sp = self.parameters, self.parameter_std
+            lines.append(f"  legs: p_c = {p[4]:.3f} N·m +- {sp[4]:.3g}, p_r = {p[5]:.3f} N +- {sp[5]:.3g}")
+            lines.append(
+                "  load-cell offsets (N): "
+                + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+            )
         weakest = int(np.argmax(sC))
         ratio = sC[weakest] / max(np.min(sC), 1e-300)
         lines.append(
@@ -120,20 +183,42 @@ class GravityIdentification:
             f" condition {self.condition_number:.3g}"
         )
         lines.append(f"  C_{'xyz'[weakest]} is the least determined ({ratio:.1f}x the error of the best)")
+        for group in self.collinear:
+            lines.append(
+                f"  nearly collinear, not separated by these poses: {', '.join(group)} (lumped: their sum"
+                " effect is fitted, each alone is uncertain)"
+            )
+        force_std, torque_std = self.prediction_std
+        if math.isfinite(force_std):
+            lines.append(
+                f"  predicted unloaded wrench over the workspace: +- {force_std:.3g} N, +- {torque_std:.3g} N·m"
+                " (1 sigma, worst pose)"
+            )
         return lines
 
     def to_dict(self) -> dict:
-        return {
+        data = {
             "model": self.model.model,
             "weight": self.model.weight,
             "barycenter": self.model.barycenter.tolist(),
-            "identification": {
-                "n_poses": self.n_poses,
-                "standard_errors": {"weight": self.weight_std, "barycenter": self.barycenter_std.tolist()},
-                "residual_rms": {"force": self.residual_rms_force, "torque": self.residual_rms_torque},
-                "condition_number": self.condition_number,
-            },
         }
+        identification = {
+            "n_poses": self.n_poses,
+            "standard_errors": {"weight": self.weight_std, "barycenter": self.barycenter_std.tolist()},
+            "residual_rms": {"force": self.residual_rms_force, "torque": self.residual_rms_torque},
+            "condition_number": self.condition_number,
+        }
+        if self.model.model == "extended":
+            data["leg_parameters"] = self.model.leg_parameters.tolist()
+            data["load_cell_offsets"] = self.model.load_cell_offsets.tolist()
+            identification["standard_errors"]["leg_parameters"] = self.parameter_std[4:6].tolist()
+            identification["standard_errors"]["load_cell_offsets"] = self.parameter_std[6:].tolist()
+        if math.isfinite(self.prediction_std[0]):
+            identification["prediction_std"] = {"force": self.prediction_std[0], "torque": self.prediction_std[1]}
+        if self.collinear:
+            identification["collinear"] = [list(group) for group in self.collinear]
+        data["identification"] = identification
+        return data
 
 
 def design_matrix(S):
@@ -149,15 +234,27 @@ def design_matrix(S):
     return A
 
 
+def _design(model: str, geometry, poses) -> np.ndarray:
+    paper = design_matrix(gravity_direction(poses))
+    return paper if model == "paper" else gravity_extended.design_matrix(geometry, poses, paper)
+
+
+#: A singular direction of the scaled design below this fraction of the
+#: largest singular value is reported as a collinear group.
+COLLINEAR_RATIO = 1e-2
+
+
 def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) -> GravityIdentification:
-    """Identify w and C from unloaded poses by least squares (eq. 15).
+    """Identify the gravity model from unloaded poses by weighted least squares (eq. 15).
 
     Args:
-        poses: Platform poses, shape (n, 6), n >= 3, with at least two tilts.
+        poses: Platform poses, shape (n, 6), with at least two tilts; n >= 3
+            (the extended model's 12 parameters then leave 6 degrees of freedom).
         wrenches: Measured G f at those poses (no external load), shape (n, 6).
         model: Which gravity model, one of ``MODEL_KINDS``.
-        geometry: The platform model (PlatformGeometry); needed by models
-            other than "paper".
+        geometry: The platform model (PlatformGeometry); needed by
+            "extended", and used by both to size the prediction error over
+            the workspace box.
 
     Returns:
         The model with standard errors and residuals.
@@ -168,13 +265,16 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
     """
     if model not in MODEL_KINDS:
         raise ValueError(f"unknown gravity model {model!r}; accepted: {', '.join(MODEL_KINDS)}")
+    if model == "extended" and geometry is None:
+        raise ValueError("the extended gravity model needs the platform geometry")
     poses = np.asarray(poses, dtype=float)
     wrenches = np.asarray(wrenches, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or wrenches.shape != poses.shape:
         raise ValueError(f"poses and wrenches must both be (n, 6), got {poses.shape} and {wrenches.shape}")
     n = poses.shape[0]
+    k = 4 if model == "paper" else gravity_extended.N_PARAMETERS
     if n < 3:
-        raise ValueError(f"need at least 3 poses to identify the gravity model, got {n}")
+        raise ValueError(f"need at least 3 poses to identify the {model} gravity model, got {n}")
     if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(wrenches))):
         raise ValueError("poses and wrenches must be finite")
     S = gravity_direction(poses)
@@ -189,7 +289,7 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
             "the poses do not determine the barycenter: use poses with different tilts"
             f" (their gravity directions spread by {spread:.2g} rad RMS, need {MIN_TILT_SPREAD:g})"
         )
-    A = design_matrix(S).reshape(-1, 4)
+    A = _design(model, geometry, poses).reshape(-1, k)
     b = wrenches.reshape(-1)
 
     def solve(sigma):
@@ -206,29 +306,56 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
     # noiseless fit well posed.
     x, _, _, _ = solve(np.ones(6))
     r = (b - A @ x).reshape(n, 6)
-    sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - 4 / 6, 1.0))
+    sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
     sigma = np.maximum(sigma, 1e-9 * max(1.0, float(np.abs(wrenches).max())))
     x, Aw, bw, scale = solve(sigma)
-    singular = np.linalg.svd(Aw / scale, compute_uv=False)
+    _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=False)
     cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
     if not math.isfinite(cond) or cond > 1e8:
         raise ValueError("the poses do not determine the barycenter: use poses with different tilts")
-    w, m = x[0], x[1:]
+    w, m = x[0], x[1:4]
     if not w > 0:
         raise ValueError(f"identified weight {w:.6g} N is not positive: is the data unloaded and tension-positive?")
     # Covariance of x from the weighted residual (chi^2 / dof), then the delta
     # method for C = m / w.
     r_w = bw - Aw @ x
-    dof = max(6 * n - 4, 1)
+    dof = max(6 * n - k, 1)
     s2 = float(r_w @ r_w) / dof
     cov = s2 * np.linalg.inv(Aw.T @ Aw)
     C = m / w
-    Jc = np.hstack([-(m / w**2)[:, None], np.eye(3) / w])
+    Jc = np.hstack([-(m / w**2)[:, None], np.eye(3) / w, np.zeros((3, k - 4))])
     cov_C = Jc @ cov @ Jc.T
-    model = GravityModel(weight=float(w), barycenter=C)
-    residuals = wrenches - model.wrench(poses)
+    names = gravity_extended.PARAMETER_NAMES[:k]
+    if model == "paper":
+        identified = GravityModel(weight=float(w), barycenter=C)
+    else:
+        identified = GravityModel(
+            weight=float(w),
+            barycenter=C,
+            model="extended",
+            leg_parameters=x[4:6].copy(),
+            load_cell_offsets=x[6:].copy(),
+            geometry=geometry,
+        )
+    collinear = tuple(
+        tuple(names[j] for j in np.flatnonzero(np.abs(v) > 0.3))
+        for s_k, v in zip(singular, Vt, strict=True)
+        if s_k < COLLINEAR_RATIO * singular[0]
+    )
+    prediction_std = (math.nan, math.nan)
+    check = poses
+    if geometry is not None:
+        lo, hi = geometry.pose_bounds()
+        corners = np.array([[(lo, hi)[(c >> j) & 1][j] for j in range(6)] for c in range(64)])
+        check = np.vstack([poses, corners])
+    rows = _design(model, geometry, check)  # (m, 6, k)
+    pred_cov = np.einsum("nik,kl,njl->nij", rows, cov, rows)
+    force_std = np.sqrt(np.trace(pred_cov[:, :3, :3], axis1=1, axis2=2))
+    torque_std = np.sqrt(np.diagonal(pred_cov[:, 3:, 3:], axis1=1, axis2=2))
+    prediction_std = (float(force_std.max()), float(torque_std.max()))
+    residuals = wrenches - identified.wrench(poses)
     return GravityIdentification(
-        model=model,
+        model=identified,
         n_poses=n,
         weight_std=float(math.sqrt(cov[0, 0])),
         barycenter_std=np.sqrt(np.diag(cov_C)),
@@ -236,29 +363,56 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
         residual_rms_torque=float(np.sqrt(np.mean(residuals[:, 3:] ** 2))),
         condition_number=cond,
         residuals=residuals,
+        parameter_names=names,
+        parameters=x.copy(),
+        parameter_std=np.sqrt(np.diag(cov)),
+        prediction_std=prediction_std,
+        collinear=collinear,
     )
 
 
 def save_calibration(path: Path, identification: GravityIdentification | GravityModel) -> None:
     """Write a calibration YAML file (atomically)."""
     if isinstance(identification, GravityModel):
-        data = {
-            "model": identification.model,
-            "weight": identification.weight,
-            "barycenter": identification.barycenter.tolist(),
-        }
+        model = identification
+        data = {"model": model.model, "weight": model.weight, "barycenter": model.barycenter.tolist()}
+        if model.model == "extended":
+            data["leg_parameters"] = model.leg_parameters.tolist()
+            data["load_cell_offsets"] = model.load_cell_offsets.tolist()
     else:
         data = identification.to_dict()
-    header = "# spft_drake gravity calibration (SI: weight in N, barycenter in m in the platform frame P)\n"
-    atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False))
+    header = (
+        "# spft_drake gravity calibration (SI: weight in N, barycenter in m in the platform frame P;"
+        " extended: leg_parameters [p_c N·m, p_r N], load_cell_offsets N)\n"
+    )
+    atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
 
 
-def load_calibration(path: Path) -> GravityModel:
+def _numbers(data: dict, key: str, size: int, limit: float, unit: str, path: Path) -> np.ndarray:
+    if key not in data:
+        raise SpftInputError("missing", path=path, field=key)
+    try:
+        values = np.array(data[key], dtype=float)
+    except (TypeError, ValueError):
+        raise SpftInputError(f"expected {size} numbers ({unit}), got {data[key]!r}", path=path, field=key) from None
+    if values.shape != (size,) or not np.all(np.isfinite(values)) or np.any(np.abs(values) > limit):
+        raise SpftInputError(
+            f"expected {size} finite numbers in [-{limit:g}, {limit:g}] {unit}, got {data[key]!r}", path=path, field=key
+        )
+    return values
+
+
+def load_calibration(path: Path, geometry: PlatformGeometry | None = None) -> GravityModel:
     """Read a calibration YAML file written by ``save_calibration`` (or by hand).
+
+    Args:
+        path: The file.
+        geometry: The platform model; needed to read an "extended" model.
 
     Raises:
         SpftInputError: naming the file and field when it does not parse or a
-            value is missing or out of range.
+            value is missing or out of range, or when an extended model is
+            read without a geometry.
     """
     path = Path(path)
     data = read_yaml(path)
@@ -272,14 +426,16 @@ def load_calibration(path: Path) -> GravityModel:
     w = data["weight"]
     if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or not 0 < w <= 1e7:
         raise SpftInputError(f"{w!r} is outside the accepted range (0, 1e7] N", path=path, field="weight")
-    if "barycenter" not in data:
-        raise SpftInputError("missing", path=path, field="barycenter")
-    try:
-        C = np.array(data["barycenter"], dtype=float)
-    except (TypeError, ValueError):
-        raise SpftInputError(f"expected three numbers (m), got {data['barycenter']!r}", path=path, field="barycenter")
-    if C.shape != (3,) or not np.all(np.isfinite(C)) or np.any(np.abs(C) > 100.0):
-        raise SpftInputError(
-            f"expected three finite numbers in [-100, 100] m, got {data['barycenter']!r}", path=path, field="barycenter"
-        )
-    return GravityModel(weight=float(w), barycenter=C, model=model)
+    C = _numbers(data, "barycenter", 3, 100.0, "m", path)
+    if model == "paper":
+        return GravityModel(weight=float(w), barycenter=C, model=model)
+    if geometry is None:
+        raise SpftInputError("an extended gravity model needs the platform model to be read with", path=path)
+    return GravityModel(
+        weight=float(w),
+        barycenter=C,
+        model=model,
+        leg_parameters=_numbers(data, "leg_parameters", 2, 1e6, "N·m, N", path),
+        load_cell_offsets=_numbers(data, "load_cell_offsets", 6, 1e6, "N", path),
+        geometry=geometry,
+    )

@@ -27,30 +27,24 @@ import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import weight_wrench
-from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
+from spft_drake.core.gravity_extended import leg_basis, true_leg_parameters
+from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.core.wrench import leg_directions, screw_matrix
 
 
 def leg_weight_wrench(geometry: PlatformGeometry, q, gravity: float | None = None) -> np.ndarray:
     """sum_i [F_lat_i; A_i x F_lat_i] at o1 in P (N, N·m), shape (6,) or (n, 6).
 
+    The extended gravity model's leg term (``core.gravity_extended.leg_basis``)
+    with the geometry's true leg masses: one formula, which the station
+    tests check against Drake's plant.
+
     Args:
         geometry: The platform (its leg masses are used).
         q: Pose(s), (6,) or (n, 6).
         gravity: Gravitational acceleration, m/s^2; the geometry's by default.
     """
-    g = geometry.gravity if gravity is None else gravity
-    q = np.asarray(q, dtype=float)
-    lm = geometry.legs
-    l = inverse_kinematics(geometry, q)
-    m_eff = (
-        lm.cylinder_mass * lm.cylinder_barycenter_from_base + lm.rod_mass * (l - lm.rod_barycenter_from_platform)
-    ) / l
-    S = leg_directions(geometry, q)
-    g_P = -g * rotation_matrix(q[..., 3:])[..., 2, :]  # R^T [0, 0, -g]
-    g_perp = g_P[..., None, :] - np.einsum("...ij,...j->...i", S, g_P)[..., None] * S
-    F = m_eff[..., None] * g_perp
-    return np.concatenate([F.sum(axis=-2), np.cross(geometry.A, F).sum(axis=-2)], axis=-1)
+    return leg_basis(geometry, q) @ true_leg_parameters(geometry, gravity)
 
 
 def leg_axial_up(geometry: PlatformGeometry, q) -> np.ndarray:
