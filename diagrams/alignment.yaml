@@ -29,6 +29,10 @@ estimator:
 calibration:
   run: true
   n_poses: 18
+  # The paper's model (w, C) leaves the legs' weight in the compensated
+  # wrench (tens of N, pose-dependent); the extended model fits it too, and
+  # the load-cell offsets, from the same 18 unloaded poses.
+  gravity_model: extended
   timing: {settle_time: 0.3, average_time: 0.2, max_speed: 0.04, max_angular_speed: 0.1}
 
 controller:

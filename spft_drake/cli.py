@@ -21,7 +21,7 @@ import numpy as np
 
 from spft_drake import __version__
 from spft_drake.core.geometry import REFERENCE_PLATFORM, load_platform
-from spft_drake.core.gravity import load_calibration, save_calibration
+from spft_drake.core.gravity import MODEL_KINDS, load_calibration, save_calibration
 from spft_drake.core.precision import precision
 from spft_drake.core.wrench import screw_matrix
 from spft_drake.demo import DEMO_SEED, print_demo, run_demo
@@ -108,7 +108,7 @@ def _cmd_model(args) -> int:
 
 def _cmd_estimate(args) -> int:
     geometry = load_platform(args.model)
-    gravity = load_calibration(Path(args.calibration)) if args.calibration else None
+    gravity = load_calibration(Path(args.calibration), geometry) if args.calibration else None
     log = read_log(args.log, allow_nonfinite=True)
     check_extra_columns(log)
     est = estimate_log(geometry, log, gravity)
@@ -129,7 +129,11 @@ def _cmd_calibrate(args) -> int:
         raise SpftInputError(f"expected an integer >= 1, got {args.min_rows_per_pose}", field="--min-rows-per-pose")
     log = read_log(args.log)
     cal = calibrate_log(
-        geometry, log, group_tolerance=(mm * 1e-3, math.radians(deg)), min_rows_per_pose=args.min_rows_per_pose
+        geometry,
+        log,
+        group_tolerance=(mm * 1e-3, math.radians(deg)),
+        min_rows_per_pose=args.min_rows_per_pose,
+        gravity_model=args.gravity_model,
     )
     try:
         save_calibration(Path(args.output), cal.identification)
@@ -278,6 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         metavar="N",
         help="drop poses with fewer rows, e.g. transit rows between static poses (default: %(default)s)",
+    )
+    p.add_argument(
+        "--gravity-model",
+        choices=MODEL_KINDS,
+        default="paper",
+        help="paper: w and C (eq. 13-16); extended: also the legs' weight and the load-cell offsets"
+        " (default: %(default)s)",
     )
     add_model(p)
     p.set_defaults(func=_cmd_calibrate)

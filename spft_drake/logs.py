@@ -429,6 +429,7 @@ def calibrate_log(
     *,
     group_tolerance: tuple[float, float] = DEFAULT_GROUP_TOLERANCE,
     min_rows_per_pose: int = 1,
+    gravity_model: str = "paper",
 ) -> LogCalibration:
     """Identify the gravity model from an unloaded log.
 
@@ -446,6 +447,7 @@ def calibrate_log(
         group_tolerance: (m, rad) tolerance of the consecutive grouping.
         min_rows_per_pose: Groups with fewer rows are dropped (transit rows
             between static poses form small groups).
+        gravity_model: "paper" or "extended" (``core.gravity.MODEL_KINDS``).
 
     Raises:
         SpftInputError: lengths no pose can produce (naming the row), fewer
@@ -505,7 +507,7 @@ def calibrate_log(
                 path=log.path,
             )
     try:
-        ident = identify_gravity(means.poses, means.wrenches)
+        ident = identify_gravity(means.poses, means.wrenches, model=gravity_model, geometry=geometry)
     except ValueError as e:
         raise SpftInputError(f"cannot identify the gravity model: {e}", path=log.path)
     return LogCalibration(

@@ -138,7 +138,8 @@ max_alignment_time: 1.5
         assert (tmp_path / name).stat().st_size > 1000, name
     from spft_drake.core.gravity import load_calibration
 
-    model = load_calibration(tmp_path / "calibration.yaml")
+    model = load_calibration(tmp_path / "calibration.yaml", nominal_geometry(scenario.station))
+    assert model.model == "extended"  # the demo's default
     assert model.weight == pytest.approx(summary["calibration"]["weight"])
     assert "stewart_station" in (tmp_path / "diagram.dot").read_text()
     assert summary["calibration"]["identification"]["n_poses"] == 4

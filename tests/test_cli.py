@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from spft_drake.cli import main
+from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.geometry import REFERENCE_PLATFORM, load_platform
 from spft_drake.core.gravity import GravityModel, load_calibration, save_calibration
+from spft_drake.core.gravity_extended import true_leg_parameters
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.core.precision import precision
 from spft_drake.core.wrench import limb_forces_for_wrench
@@ -160,6 +162,39 @@ def test_calibrate_then_estimate_unloaded_log(tmp_path, geometry, rng, capsys):
     assert main(["estimate", str(log), "--calibration", str(cal), "-o", str(est)]) == 0
     W = _numbers(_read_csv(est), WRENCH_COLUMNS)
     assert np.abs(W.mean(axis=0)[:3]).max() < 1.0
+
+
+def test_calibrate_extended_model_fits_the_legs_and_offsets_the_paper_model_leaves(tmp_path, geometry, rng, capsys):
+    """A log from a platform with the legs' weight and load-cell offsets: paper vs extended, side by side."""
+    n_poses, per_pose = 18, 20
+    q = calibration_poses(geometry, n_poses)
+    truth = GravityModel(
+        weight=_gravity(geometry).weight,
+        barycenter=_gravity(geometry).barycenter,
+        model="extended",
+        leg_parameters=true_leg_parameters(geometry),
+        load_cell_offsets=rng.normal(0.0, 3.0, 6),
+        geometry=geometry,
+    )
+    lengths, forces = _loaded_log(geometry, q, np.zeros(6), truth)
+    n = n_poses * per_pose
+    lengths = np.repeat(lengths, per_pose, axis=0)
+    forces = np.repeat(forces, per_pose, axis=0) + rng.normal(0.0, 1.0, (n, 6))
+    log = tmp_path / "unloaded.csv"
+    log.write_text(format_log_csv(np.arange(n) * 0.01, lengths, forces))
+    held_out = geometry.sample_workspace(200, rng)
+    worst = {}
+    for kind in ("paper", "extended"):
+        cal = tmp_path / f"{kind}.yaml"
+        assert main(["calibrate", str(log), "-o", str(cal), "--gravity-model", kind]) == 0
+        assert f"gravity model ({kind})" in capsys.readouterr().out
+        model = load_calibration(cal, geometry)
+        assert model.model == kind
+        worst[kind] = np.abs(model.wrench(held_out) - truth.wrench(held_out)).max()
+        # The estimate command reads either file.
+        assert main(["estimate", str(log), "--calibration", str(cal), "-o", str(tmp_path / "est.csv")]) == 0
+    assert worst["paper"] > 5.0 and worst["extended"] < worst["paper"] / 10, worst
+    assert main(["calibrate", str(log), "-o", str(tmp_path / "x.yaml"), "--gravity-model", "fancy"]) == 2
 
 
 def test_precision_matches_core(tmp_path, geometry, rng, capsys):

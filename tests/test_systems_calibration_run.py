@@ -33,7 +33,11 @@ from spft_drake.systems.calibration_run import (
     CalibrationRun,
     CalibrationRunConfig,
 )
-from spft_drake.systems.gravity_compensation import GravityCompensationSystem
+from spft_drake.systems.gravity_compensation import (
+    GRAVITY_MODEL_UPDATE_SIZE,
+    GravityCompensationSystem,
+    gravity_model_update_vector,
+)
 
 MODEL = GravityModel(weight=1912.09, barycenter=np.array([0.021, -0.012, 0.197]))
 # Short windows and fast moves: the sequence, not the physics, is under test.
@@ -58,7 +62,7 @@ def test_ports_and_default_outputs(geometry):
     assert [(p.get_name(), p.size()) for p in inputs] == [("limb_lengths_measured", 6), ("limb_forces_measured", 6)]
     assert [(p.get_name(), p.size()) for p in outputs] == [
         ("limb_length_command", 6),
-        ("gravity_model_update", 5),
+        ("gravity_model_update", GRAVITY_MODEL_UPDATE_SIZE),
         ("calibration_active", 1),
         ("calibration_progress", CALIBRATION_PROGRESS_SIZE),
         ("X_BP_setpoint", 6),
@@ -71,7 +75,9 @@ def test_ports_and_default_outputs(geometry):
         rtol=0,
         atol=1e-15,
     )
-    np.testing.assert_array_equal(system.GetOutputPort("gravity_model_update").Eval(context), np.zeros(5))
+    np.testing.assert_array_equal(
+        system.GetOutputPort("gravity_model_update").Eval(context), np.zeros(GRAVITY_MODEL_UPDATE_SIZE)
+    )
     assert system.GetOutputPort("calibration_active").Eval(context)[0] == 1.0
     assert _progress(system, context)[CALIBRATION_PROGRESS_PHASE] == PHASE_START
     assert not system.is_done(context) and system.status(context) == STATUS_RUNNING
@@ -124,13 +130,14 @@ def test_python_loop_with_core_readings_identifies_exactly(geometry):
     update = system.GetOutputPort("gravity_model_update").Eval(context)
     assert update[0] == 1.0
     assert update[1] == pytest.approx(MODEL.weight, rel=1e-10)
-    np.testing.assert_allclose(update[2:], MODEL.barycenter, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(update[2:5], MODEL.barycenter, rtol=0, atol=1e-11)
+    np.testing.assert_array_equal(update[5:], 0.0)  # the paper's model: no legs, no offsets
     assert system.GetOutputPort("calibration_active").Eval(context)[0] == 0.0
     np.testing.assert_array_equal(_progress(system, context), [6, PHASE_DONE, STATUS_IDENTIFIED])
     # The full identification, recomputed from the means in the Context, is the latched one.
     ident = system.get_identification(context)
     assert ident.n_poses == 6 and ident.model.weight == update[1]
-    np.testing.assert_array_equal(ident.model.barycenter, update[2:])
+    np.testing.assert_array_equal(ident.model.barycenter, update[2:5])
     data = system.get_calibration_data(context)
     np.testing.assert_array_equal(data.samples, np.full(6, FAST.average_samples))
     np.testing.assert_allclose(data.poses, poses, atol=1e-9)
@@ -253,7 +260,9 @@ def test_a_platform_that_does_not_move_fails_identification_without_crashing(geo
     context = _run_alone(system, lengths, forces, 8.0)
     assert system.is_done(context)
     assert system.status(context) == STATUS_FAILED_IDENTIFICATION
-    np.testing.assert_array_equal(system.GetOutputPort("gravity_model_update").Eval(context), np.zeros(5))
+    np.testing.assert_array_equal(
+        system.GetOutputPort("gravity_model_update").Eval(context), np.zeros(GRAVITY_MODEL_UPDATE_SIZE)
+    )
     assert system.GetOutputPort("calibration_active").Eval(context)[0] == 0.0
     np.testing.assert_array_equal(_progress(system, context), [6, PHASE_DONE, STATUS_FAILED_IDENTIFICATION])
     with pytest.raises(ValueError, match="barycenter"):
@@ -392,7 +401,8 @@ def test_calibration_on_the_simulated_station_recovers_weight_and_barycenter(tmp
     assert abs(ident.model.weight - reference.model.weight) < 4 * expected.weight_std + 1.0
     assert np.all(np.abs(ident.model.barycenter - reference.model.barycenter) < 4 * expected.barycenter_std + 1e-4)
     update = calibration.GetOutputPort("gravity_model_update").Eval(context)
-    np.testing.assert_array_equal(update, np.concatenate([[1.0, ident.model.weight], ident.model.barycenter]))
+    np.testing.assert_array_equal(update, gravity_model_update_vector(ident.model))
+    np.testing.assert_array_equal(update[:5], np.concatenate([[1.0, ident.model.weight], ident.model.barycenter]))
     # The bias itself, for the record: the legs add about 90 N and move C_z up by a few mm.
     assert 80.0 < ident.model.weight - truth.weight < 105.0
     assert 1e-3 < ident.model.barycenter[2] - C[2] < 1e-2

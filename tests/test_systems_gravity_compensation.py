@@ -10,6 +10,7 @@ import spft_drake.systems.gravity_compensation as gravity_compensation
 from spft_drake.core.gravity import GravityModel, save_calibration
 from spft_drake.errors import SpftInputError
 from spft_drake.systems.gravity_compensation import (
+    GRAVITY_MODEL_UPDATE_SIZE,
     GravityCompensationConfig,
     GravityCompensationSystem,
     gravity_model_to_vector,
@@ -37,7 +38,7 @@ def test_ports_and_default_model():
     context = system.CreateDefaultContext()
     assert system.get_name() == "gravity_compensation"
     assert [system.get_input_port(i).get_name() for i in range(3)] == ["raw_wrench", "X_BP", "gravity_model_update"]
-    assert system.GetInputPort("gravity_model_update").size() == 5
+    assert system.GetInputPort("gravity_model_update").size() == GRAVITY_MODEL_UPDATE_SIZE == 13
     np.testing.assert_array_equal(system.GetOutputPort("gravity_model").Eval(context), gravity_model_to_vector(MODEL))
     model = system.get_gravity_model(context)
     assert model.weight == MODEL.weight
@@ -110,7 +111,14 @@ def test_model_update_input_is_latched_only_when_valid(geometry):
     update.FixValue(context, gravity_model_update_vector(None))
     _sample(system, context)
     np.testing.assert_array_equal(model_port.Eval(context), default)
-    for bad in ([1.0, -5.0, 0, 0, 0], [1.0, 900.0, math.nan, 0, 0], [0.4, 900.0, 0, 0, 0]):
+    extended_terms = [14.0, 39.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # p_c, p_r, offsets
+    bad_updates = (
+        [1.0, -5.0, 0, 0, 0] + [0.0] * 8,  # w <= 0
+        [1.0, 900.0, math.nan, 0, 0] + [0.0] * 8,  # not finite
+        [0.4, 900.0, 0, 0, 0] + [0.0] * 8,  # not valid
+        [1.0, 900.0, 0, 0, 0] + extended_terms,  # extended, but this system has no geometry
+    )
+    for bad in bad_updates:
         update.FixValue(context, bad)
         _sample(system, context)
         np.testing.assert_array_equal(model_port.Eval(context), default)

@@ -25,8 +25,8 @@ from spft_drake.stations.stewart_station import (
     rigid_system_mass,
 )
 from spft_drake.systems.alignment_controller import AlignmentController
-from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.calibration_run import CalibrationRun
+from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.command_selector import CommandSelector
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
@@ -135,8 +135,10 @@ def build_alignment_diagram(
     if scenario.calibration.run:
         model = nominal_gravity_model(scenario)
     else:
-        model = load_calibration(_calibration_file(scenario))
-    gravity = builder.AddSystem(GravityCompensationSystem(model, scenario.estimator.gravity_compensation))
+        model = load_calibration(_calibration_file(scenario), geometry)
+    gravity = builder.AddSystem(
+        GravityCompensationSystem(model, scenario.estimator.gravity_compensation, geometry=geometry)
+    )
     intention = builder.AddSystem(IntentionRecognitionSystem(scenario.estimator.intention))
     controller = builder.AddSystem(AlignmentController(geometry, scenario.controller, start_pose(scenario)))
     ramp = builder.AddSystem(
@@ -167,6 +169,7 @@ def build_alignment_diagram(
                 calibration_poses(geometry, scenario.calibration.n_poses),
                 final_pose=start_pose(scenario),
                 initial_pose=initial_pose(scenario.station),
+                gravity_model=scenario.calibration.gravity_model,
             )
         )
         builder.Connect(lengths, calibration.GetInputPort("limb_lengths_measured"))

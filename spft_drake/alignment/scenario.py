@@ -12,6 +12,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake import DIAGRAMS_DIR
+from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
@@ -46,12 +47,16 @@ class CalibrationConfig:
         timing: Settle and averaging times, move speed bounds.
         file: Calibration YAML to use when ``run`` is False (relative to
             ``diagrams/`` or absolute).
+        gravity_model: Which model the run identifies: "paper" (w, C; eq.
+            13-16) or "extended" (also the legs' weight and the load-cell
+            offsets, ``core.gravity_extended``).
     """
 
     run: bool = True
     n_poses: int = 18
     timing: CalibrationRunConfig = dataclasses.field(default_factory=CalibrationRunConfig)
     file: str = ""
+    gravity_model: str = "paper"
 
 
 @dataclasses.dataclass
@@ -170,6 +175,12 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
         raise SpftInputError("must be >= 0", path=path, field="hold_after_aligned")
     if scenario.calibration.run and scenario.calibration.n_poses < 3:
         raise SpftInputError("at least 3 poses are needed", path=path, field="calibration.n_poses")
+    if scenario.calibration.gravity_model not in MODEL_KINDS:
+        raise SpftInputError(
+            f"unknown model {scenario.calibration.gravity_model!r}; accepted: {', '.join(MODEL_KINDS)}",
+            path=path,
+            field="calibration.gravity_model",
+        )
     if not scenario.calibration.run and not scenario.calibration.file:
         raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
     for field, check in (

@@ -39,8 +39,8 @@ from __future__ import annotations
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import inverse_kinematics
-from spft_drake.core.wrench import leg_directions, screw_matrix
+from spft_drake.core.kinematics import inverse_kinematics, leg_vectors
+from spft_drake.core.wrench import _moment_map, leg_directions, screw_matrix
 
 #: Names of the parameters x, in order (SI: N, N·m, N).
 PARAMETER_NAMES = (
@@ -105,5 +105,21 @@ def design_matrix(geometry: PlatformGeometry, poses, paper_columns: np.ndarray) 
 def extended_wrench(geometry: PlatformGeometry, q, leg_parameters, offsets) -> np.ndarray:
     """The legs' and offsets' part of the unloaded ``G f``, (6,) or (n, 6)."""
     q = np.asarray(q, dtype=float)
+    if q.ndim == 1:
+        return _extended_wrench_one(geometry, q, leg_parameters, offsets)
     legs = leg_basis(geometry, q) @ np.asarray(leg_parameters, dtype=float)
     return legs + screw_matrix(geometry, q) @ np.asarray(offsets, dtype=float)
+
+
+def _extended_wrench_one(geometry: PlatformGeometry, q, leg_parameters, offsets) -> np.ndarray:
+    # One pose, in a 200 Hz loop: the same sums from one set of leg vectors,
+    # each leg's force V_i = (p_c / l_i + p_r) g_perp_i + o_i S_i at A_i,
+    # then [F; M] = H vec(V) (a tenth of the general path's time).
+    L, _, R = leg_vectors(geometry, q)
+    lengths = np.sqrt((L * L).sum(axis=1))
+    S = (L / lengths[:, None]) @ R  # leg directions in P
+    S_G = -R[2]
+    p_c, p_r = (float(v) for v in leg_parameters)
+    V = (p_c / lengths + p_r)[:, None] * (S_G - (S @ S_G)[:, None] * S)
+    V += np.asarray(offsets, dtype=float)[:, None] * S
+    return _moment_map(geometry) @ V.reshape(18)

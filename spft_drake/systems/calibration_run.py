@@ -24,10 +24,10 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from spft_drake.core.calibration_poses import calibration_poses, check_poses, move_duration
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.gravity import GravityIdentification, identify_gravity, save_calibration
+from spft_drake.core.gravity import MODEL_KINDS, GravityIdentification, identify_gravity, save_calibration
 from spft_drake.core.kinematics import FkStatus, forward_kinematics
 from spft_drake.core.wrench import leg_wrench
-from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_UPDATE_SIZE
+from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_UPDATE_SIZE, gravity_model_update_vector
 
 #: ``calibration_progress[CALIBRATION_PROGRESS_PHASE]`` codes.
 PHASE_START = 0  # waiting for a first measurement that FK can solve
@@ -199,6 +199,7 @@ class CalibrationRun(LeafSystem):
         *,
         final_pose=None,
         initial_pose=None,
+        gravity_model: str = "paper",
     ):
         """Builds the system.
 
@@ -211,6 +212,8 @@ class CalibrationRun(LeafSystem):
                 start pose); the home pose if None.
             initial_pose: Pose the command holds before the first measurement
                 has been read; the home pose if None.
+            gravity_model: Which model to identify: "paper" (w, C) or
+                "extended" (also the legs' weight and the load-cell offsets).
 
         Raises:
             ValueError: bad poses or config.
@@ -227,6 +230,9 @@ class CalibrationRun(LeafSystem):
         check_poses(geometry, final_pose[None, :])
         if initial_pose.shape != (6,) or not np.all(np.isfinite(initial_pose)):
             raise ValueError(f"initial_pose must be 6 finite numbers, got {initial_pose!r}")
+        if gravity_model not in MODEL_KINDS:
+            raise ValueError(f"unknown gravity model {gravity_model!r}; accepted: {', '.join(MODEL_KINDS)}")
+        self._gravity_model = gravity_model
         self._geometry = geometry
         # IK per update while moving, from plain arrays: L = [A 1] [R^T; M^T] - B.
         self._Ah = np.ascontiguousarray(np.hstack([np.asarray(geometry.A, dtype=float), np.ones((6, 1))]))
@@ -326,7 +332,7 @@ class CalibrationRun(LeafSystem):
         bad = np.flatnonzero(~np.all(np.isfinite(data.wrenches), axis=1))
         if bad.size:
             raise RuntimeError(f"pose {int(bad[0])} has no usable measurement (no finite sample or no FK solution)")
-        return identify_gravity(data.poses, data.wrenches)
+        return identify_gravity(data.poses, data.wrenches, model=self._gravity_model, geometry=self._geometry)
 
     def save_calibration(self, context, path: Path | str) -> GravityIdentification:
         """Write the identification in ``context`` as a calibration YAML file, atomically.
@@ -400,12 +406,13 @@ class CalibrationRun(LeafSystem):
             seq[_SEQ_STATUS] = STATUS_FAILED_MEASUREMENT
             return
         try:
-            identification = identify_gravity(data.poses, data.wrenches)
+            identification = identify_gravity(
+                data.poses, data.wrenches, model=self._gravity_model, geometry=self._geometry
+            )
         except (ValueError, np.linalg.LinAlgError):
             seq[_SEQ_STATUS] = STATUS_FAILED_IDENTIFICATION
             return
-        model = identification.model
-        discrete_state.set_value(self._update_index, np.concatenate([[1.0, model.weight], model.barycenter]))
+        discrete_state.set_value(self._update_index, gravity_model_update_vector(identification.model))
         seq[_SEQ_STATUS] = STATUS_IDENTIFIED
 
     def _finish_pose(self, context, discrete_state, seq, sums, t):

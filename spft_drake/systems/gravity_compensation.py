@@ -1,9 +1,11 @@
 """Gravity compensation as a LeafSystem: raw wrench + pose -> external wrench (eq. 13).
 
-``F_ext = G f - w [S_G; C x S_G]`` with the model (w, C) of
-``spft_drake.core.gravity.GravityModel`` held in the Context, so one diagram
-can run with any calibration and a calibration run can replace it while the
-simulation (or the machine) runs.
+``F_ext = G f - (the unloaded G f the model predicts)`` with the parameters
+of ``spft_drake.core.gravity.GravityModel`` held in the Context, so one
+diagram can run with any calibration and a calibration run can replace it
+while the simulation (or the machine) runs. The paper's model is
+``w [S_G; C x S_G]``; the extended one adds the legs' weight and the
+load-cell offsets (``spft_drake.core.gravity_extended``).
 """
 
 import math
@@ -13,33 +15,58 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import GravityModel, load_calibration, weight_wrench
+from spft_drake.core.gravity_extended import extended_wrench
 
-#: Layout of the ``gravity_model`` output (and of the state): [w (N), C_x, C_y, C_z (m, in P)].
-GRAVITY_MODEL_SIZE = 4
-#: Layout of the ``gravity_model_update`` input: [valid, w, C_x, C_y, C_z]; latched when valid >= 0.5.
+#: Layout of the ``gravity_model`` output (and of the state): [w (N), C_x, C_y, C_z (m, in P),
+#: p_c (N·m), p_r (N), o_1..o_6 (N)]; the last eight are zero for the paper's model.
+GRAVITY_MODEL_SIZE = 12
+#: Layout of the ``gravity_model_update`` input: [valid, the 12 above]; latched when valid >= 0.5.
 GRAVITY_MODEL_UPDATE_VALID = 0
-GRAVITY_MODEL_UPDATE_SIZE = 5
+GRAVITY_MODEL_UPDATE_SIZE = 1 + GRAVITY_MODEL_SIZE
 
 
 def gravity_model_to_vector(model: GravityModel) -> np.ndarray:
-    """[w, C_x, C_y, C_z], the layout of the ``gravity_model`` port."""
-    return np.concatenate([[model.weight], model.barycenter])
+    """[w, C_x, C_y, C_z, p_c, p_r, o_1..o_6], the layout of the ``gravity_model`` port."""
+    vector = np.zeros(GRAVITY_MODEL_SIZE)
+    vector[0], vector[1:4] = model.weight, model.barycenter
+    if model.model == "extended":
+        vector[4:6], vector[6:] = model.leg_parameters, model.load_cell_offsets
+    return vector
+
+
+def gravity_model_from_vector(vector, geometry: PlatformGeometry | None) -> GravityModel:
+    """The inverse of ``gravity_model_to_vector``: "paper" when the last eight are zero."""
+    x = np.asarray(vector, dtype=float)
+    if not np.any(x[4:]):
+        return GravityModel(weight=float(x[0]), barycenter=x[1:4].copy())
+    return GravityModel(
+        weight=float(x[0]),
+        barycenter=x[1:4].copy(),
+        model="extended",
+        leg_parameters=x[4:6].copy(),
+        load_cell_offsets=x[6:].copy(),
+        geometry=geometry,
+    )
 
 
 def gravity_model_update_vector(model: GravityModel | None) -> np.ndarray:
-    """[valid, w, C_x, C_y, C_z] for the ``gravity_model_update`` port; None gives valid = 0."""
+    """[valid, the model's 12 numbers] for the ``gravity_model_update`` port; None gives valid = 0."""
     if model is None:
         return np.zeros(GRAVITY_MODEL_UPDATE_SIZE)
     return np.concatenate([[1.0], gravity_model_to_vector(model)])
 
 
-def _check_model(model: GravityModel) -> None:
-    if model.model != "paper":
-        raise ValueError(f"GravityCompensationSystem implements the 'paper' model only, got {model.model!r}")
+def _check_model(model: GravityModel, geometry: PlatformGeometry | None) -> None:
     w, C = model.weight, np.asarray(model.barycenter, dtype=float)
     if not (math.isfinite(w) and w > 0) or C.shape != (3,) or not np.all(np.isfinite(C)):
         raise ValueError(f"gravity model needs a positive weight and a finite barycenter (3,), got {model!r}")
+    if model.model == "extended":
+        if geometry is None:
+            raise ValueError("an extended gravity model needs the system to be built with the platform geometry")
+        if not np.all(np.isfinite(gravity_model_to_vector(model))):
+            raise ValueError(f"gravity model parameters must be finite, got {model!r}")
 
 
 @dataclass
@@ -71,36 +98,49 @@ class GravityCompensationSystem(LeafSystem):
 
     ``raw_wrench`` (6) is ``G f`` [F; M] (N, N·m) at o1 in P; ``X_BP`` (6)
     the pose [x, y, z, alpha, beta, gamma]. ``external_wrench`` (6) is
-    ``raw_wrench - w [S_G; C x S_G]``, ``S_G = R^T [0, 0, -1]``; it is
-    computed from the inputs and the model, once per new input sample.
+    ``raw_wrench - w [S_G; C x S_G]``, ``S_G = R^T [0, 0, -1]``, less the
+    legs' and offsets' terms when the model has them; it is computed from
+    the inputs and the model, once per new input sample.
 
-    The model in force, [w, C_x, C_y, C_z], is a discrete state group (output
-    as ``gravity_model``). Its default comes from the constructor; a Context
+    The model in force (``GRAVITY_MODEL_SIZE`` numbers, see
+    ``gravity_model_to_vector``) is a discrete state group (output as
+    ``gravity_model``). Its default comes from the constructor; a Context
     may hold another one (``set_gravity_model``), and a calibration run
-    replaces it at run time through ``gravity_model_update``
-    ([valid, w, C_x, C_y, C_z]): every ``config.model_update_period`` a
-    periodic update copies that input into the state when it is connected,
-    valid >= 0.5, w > 0 and everything finite; otherwise the model is kept.
+    replaces it at run time through ``gravity_model_update`` ([valid, the
+    model]): every ``config.model_update_period`` a periodic update copies
+    that input into the state when it is connected, valid >= 0.5, w > 0,
+    everything finite, and (for an extended model) the system has a
+    geometry; otherwise the model is kept.
     """
 
-    def __init__(self, gravity: GravityModel | str | Path, config: GravityCompensationConfig | None = None):
+    def __init__(
+        self,
+        gravity: GravityModel | str | Path,
+        config: GravityCompensationConfig | None = None,
+        geometry: PlatformGeometry | None = None,
+    ):
         """Builds the system.
 
         Args:
             gravity: The default model, or a calibration file to read it from
                 (``spft_drake.core.gravity.load_calibration``).
             config: Model update period; defaults if None.
+            geometry: The platform model, for extended models (the default
+                model's own geometry if None and it has one). Without one the
+                system runs the paper's model only.
 
         Raises:
             SpftInputError: the calibration file does not parse or is out of range.
-            ValueError: the model is not a 'paper' model with w > 0 and a finite C.
+            ValueError: the model has w <= 0, a non-finite parameter, or is
+                extended with no geometry.
         """
         super().__init__()
         config = GravityCompensationConfig() if config is None else config
         if not (math.isfinite(config.model_update_period) and config.model_update_period > 0):
             raise ValueError(f"model_update_period must be positive and finite, got {config.model_update_period!r}")
-        model = gravity if isinstance(gravity, GravityModel) else load_calibration(Path(gravity))
-        _check_model(model)
+        model = gravity if isinstance(gravity, GravityModel) else load_calibration(Path(gravity), geometry)
+        self._geometry = geometry if geometry is not None else model.geometry
+        _check_model(model, self._geometry)
         self._config = config
 
         self._raw_port = self.DeclareVectorInputPort("raw_wrench", 6)
@@ -127,21 +167,25 @@ class GravityCompensationSystem(LeafSystem):
 
     def get_gravity_model(self, context) -> GravityModel:
         """The model in force in this system's ``context``."""
-        x = context.get_discrete_state(self._model_index).get_value()
-        return GravityModel(weight=float(x[0]), barycenter=np.array(x[1:]))
+        return gravity_model_from_vector(context.get_discrete_state(self._model_index).get_value(), self._geometry)
 
     def set_gravity_model(self, context, model: GravityModel) -> None:
         """Put ``model`` in force in this system's ``context`` (e.g. between AdvanceTo calls)."""
-        _check_model(model)
+        _check_model(model, self._geometry)
         context.SetDiscreteState(int(self._model_index), gravity_model_to_vector(model))
 
     def _CalcExternalWrench(self, context, output):
-        w, cx, cy, cz = context.get_discrete_state(self._model_index).get_value().tolist()
-        output.set_value(self._raw_port.Eval(context) - weight_wrench(w, (cx, cy, cz), self._pose_port.Eval(context)))
+        x = context.get_discrete_state(self._model_index).get_value().tolist()
+        q = self._pose_port.Eval(context)
+        predicted = weight_wrench(x[0], x[1:4], q)
+        if any(x[4:]):
+            predicted += extended_wrench(self._geometry, q, x[4:6], x[6:])
+        output.set_value(self._raw_port.Eval(context) - predicted)
 
     def _LatchModelUpdate(self, context, discrete_state):
         if not self._update_port.HasValue(context):
             return
         u = self._update_port.Eval(context)
-        if u[GRAVITY_MODEL_UPDATE_VALID] >= 0.5 and np.all(np.isfinite(u)) and u[1] > 0:
+        usable = u[GRAVITY_MODEL_UPDATE_VALID] >= 0.5 and np.all(np.isfinite(u)) and u[1] > 0
+        if usable and (self._geometry is not None or not np.any(u[5:])):
             discrete_state.set_value(self._model_index, u[1:])
