@@ -49,7 +49,9 @@ def _calibration_file(scenario, folder: Path) -> Path:
     poses = calibration_poses(geometry, 18)
     wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
     path = folder / "calibration.yaml"
-    save_calibration(path, identify_gravity(poses, wrenches))
+    # The model the scenario's calibration run would identify (the demo's: extended).
+    model = scenario.calibration.gravity_model
+    save_calibration(path, identify_gravity(poses, wrenches, model=model, geometry=geometry))
     return path
 
 
