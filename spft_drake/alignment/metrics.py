@@ -21,6 +21,43 @@ MODEL_SETTLE = 0.3
 WORKSPACE_SLACK = 1e-4
 
 
+def low_pass(t, x, time_constant: float) -> np.ndarray:
+    """First-order low-pass of samples x (n, k) at times t, exactly discretised step by step, from x[0]."""
+    y = np.array(x, dtype=float)
+    if time_constant <= 0 or len(y) < 2:
+        return y
+    gains = -np.expm1(-np.diff(t) / time_constant)
+    for k, gain in enumerate(gains, start=1):
+        y[k] = y[k - 1] + gain * (y[k] - y[k - 1])
+    return y
+
+
+def wrench_error_figures(t, estimated, true, time_constant: float) -> dict:
+    """Peak and RMS of the force and torque error, per sample and low-passed (as the intention filters it).
+
+    The per-sample figures are dominated by load-cell noise (~14 N on |F|
+    per sample with the paper-sized noise); low-passed with the intention's
+    time constant, both estimate and truth, they show the bias the
+    controller acts on (model error, motion) with the noise averaged down.
+    """
+
+    def peak_rms(err):
+        f, m = np.linalg.norm(err[:, :3], axis=1), np.linalg.norm(err[:, 3:], axis=1)
+        if not f.size:
+            return dict.fromkeys(("force_peak_N", "force_rms_N", "torque_peak_Nm", "torque_rms_Nm"), math.nan)
+        return {
+            "force_peak_N": float(f.max()),
+            "force_rms_N": float(np.sqrt(np.mean(f**2))),
+            "torque_peak_Nm": float(m.max()),
+            "torque_rms_Nm": float(np.sqrt(np.mean(m**2))),
+        }
+
+    figures = peak_rms(estimated - true)
+    figures["low_passed"] = peak_rms(low_pass(t, estimated, time_constant) - low_pass(t, true, time_constant))
+    figures["low_pass_time_constant_s"] = time_constant
+    return figures
+
+
 def pose_errors(poses, target) -> tuple[np.ndarray, np.ndarray]:
     """Position error norms (m) and rotation angles (rad) of each pose to the target."""
     errs = [pose_error(q, target) for q in poses]
@@ -50,14 +87,14 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
     operator_aligned_at_end = bool(aligned[-1, 0] > 0.5)
 
     tw, w_true = logs["wrench_true"]
-    _, w_est = logs["wrench_estimated"]
     sel = tw >= t_calibration + MODEL_SETTLE
-    err = w_est[sel] - w_true[sel]
-    f_err = np.linalg.norm(err[:, :3], axis=1)
-    m_err = np.linalg.norm(err[:, 3:], axis=1)
-
-    def _peak_rms(x):
-        return (float(np.max(x)), float(np.sqrt(np.mean(x**2)))) if x.size else (math.nan, math.nan)
+    tau = scenario.estimator.intention.filter_time_constant
+    wrench_error = wrench_error_figures(tw[sel], logs["wrench_estimated"][1][sel], w_true[sel], tau)
+    if "wrench_gravity_compensated" in logs:
+        # The same with the static (gravity) compensation alone: what the dynamic compensation removes.
+        wrench_error["gravity_compensation_only"] = wrench_error_figures(
+            tw[sel], logs["wrench_gravity_compensated"][1][sel], w_true[sel], tau
+        )
 
     limits = []
     tc, status = logs["controller_status"]
@@ -91,8 +128,6 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
     creep = float(step[:n][still].max() / scenario.log_period) if np.any(still) else 0.0
 
     _, load_cells = logs["limb_forces_measured"]
-    f_peak, f_rms = _peak_rms(f_err)
-    m_peak, m_rms = _peak_rms(m_err)
     return {
         "converged": bool(
             operator_aligned_at_end
@@ -108,12 +143,7 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
         "time_to_align_s": time_to_align,
         "operator_start_s": t_start,
         "calibration_end_s": t_calibration,
-        "wrench_error": {
-            "force_peak_N": f_peak,
-            "force_rms_N": f_rms,
-            "torque_peak_Nm": m_peak,
-            "torque_rms_Nm": m_rms,
-        },
+        "wrench_error": wrench_error,
         # The largest load-cell reading (what the machine's own cells would show).
         "max_limb_force_N": float(np.max(np.abs(load_cells))),
         "limits_hit": limits,

@@ -190,7 +190,8 @@ def _summary_line(summary: dict) -> str:
         f"{summary['final_orientation_error_deg']:.5f} deg; time to align "
         f"{'-' if summary['time_to_align_s'] is None else format(summary['time_to_align_s'], '.1f') + ' s'}; "
         f"external-force estimate error peak {summary['wrench_error']['force_peak_N']:.1f} N "
-        f"(rms {summary['wrench_error']['force_rms_N']:.1f} N); limits hit: {summary['limits_hit'] or 'none'}"
+        f"(rms {summary['wrench_error']['force_rms_N']:.1f} N; low-passed as the intention sees it: peak "
+        f"{summary['wrench_error']['low_passed']['force_peak_N']:.1f} N); limits hit: {summary['limits_hit'] or 'none'}"
     )
 
 
