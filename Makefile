@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench clean venv
+.PHONY: demo test lint bench clean venv lcmtypes
 
 venv: $(STAMP)
 
@@ -33,6 +33,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_offline_chain.py
 	$(BIN)/python benchmarks/bench_station.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
+
+# Regenerate the Python classes of the machine's LCM messages (committed) from lcmtypes/*.lcm.
+lcmtypes: $(STAMP)
+	rm -rf spft_drake/hardware/lcmtypes/spft_lcm
+	$(BIN)/lcm-gen --python --ppath spft_drake/hardware/lcmtypes lcmtypes/*.lcm
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

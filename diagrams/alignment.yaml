@@ -10,6 +10,20 @@ station:
 estimator:
   forward_kinematics: {sample_period: 0.001}
   gravity_compensation: {model_update_period: 0.1}
+  # The inertial wrench of the moving rigid system and of the legs
+  # (spft_drake.systems.dynamic_compensation), from the controller's
+  # set-point 12 ms back: on this station the least force error at the
+  # intention's samples (measure it again for another machine).
+  dynamic_compensation:
+    enabled: true
+    delay: 0.012
+    # I_C of platform + off_axis_component about their barycenter, in P,
+    # kg·m^2, row by row: the CAD estimate (here the multibody model's).
+    rotational_inertia: [19.584, -0.457, -2.226, -0.457, 24.764, -1.484, -2.226, -1.484, 18.841]
+    legs: true
+    # Cylinder + rod inertias about their own barycentres, perpendicular to
+    # the leg (the solid cylinders of models/multibody.yaml), kg·m^2.
+    leg_own_inertia: 0.341
   intention:
     # A push is decided at 200 Hz: ample for a person's hand (the reaction
     # delay is 150 ms), and the compensated wrench, computed only when read,

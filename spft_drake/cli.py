@@ -181,7 +181,23 @@ def _cmd_simulate(args) -> int:
     from spft_drake.alignment.scenario import load_alignment_scenario
     from spft_drake.alignment.simulate import simulate
 
-    scenario = load_alignment_scenario(args.scenario, overrides=args.set)
+    if args.in_process and not args.hardware:
+        raise SpftInputError(
+            "--in-process runs the fake hardware for --hardware; give --hardware too", field="--in-process"
+        )
+    driver = args.driver if args.hardware else None
+    scenario = load_alignment_scenario(args.scenario, overrides=args.set, driver_file=driver)
+    if scenario.hardware:
+        if args.meshcat:
+            raise SpftInputError("--meshcat draws the simulated station; not with hardware", field="--meshcat")
+        from spft_drake.hardware.run import run_on_hardware
+
+        hw = run_on_hardware(
+            scenario, output_dir=args.output, in_process=args.in_process, reenable_from_stdin=sys.stdin.isatty()
+        )
+        if hw.outputs:
+            print(f"spft simulate: wrote {len(hw.outputs)} files to {args.output}", file=sys.stderr)
+        return EXIT_OK if hw.summary["converged"] else EXIT_NOT_CONVERGED
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import StartMeshcat
@@ -350,6 +366,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
     p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
     p.add_argument("--no-replay", action="store_true", help="do not record replay.html")
+    p.add_argument(
+        "--hardware",
+        action="store_true",
+        help="run the same diagram against the machine over LCM (the hardware station; see 'spft fake-hardware'):"
+        " applies --driver, writes summary.json, diagram.dot, calibration.yaml",
+    )
+    p.add_argument(
+        "--driver",
+        default=str(DEFAULT_DRIVER_FILE),
+        metavar="DRIVER.yaml",
+        help="with --hardware: the machine link (LCM URL, channels, watchdog) laid over the scenario"
+        " (default: %(default)s)",
+    )
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="with --hardware: run the fake hardware in this process, in lockstep over memq:// (a check of the swap)",
+    )
     p.set_defaults(func=_cmd_simulate)
 
     # Commands of other packages, each registering its own parsers.
@@ -365,6 +399,8 @@ def build_parser() -> argparse.ArgumentParser:
 EXIT_NOT_CONVERGED = 1
 #: Written here to keep Drake out of the offline commands' import time.
 DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
+#: The machine link ``--hardware`` applies (``spft_drake.alignment.scenario.DEFAULT_DRIVER_FILE``).
+DEFAULT_DRIVER_FILE = Path(__file__).resolve().parents[1] / "diagrams" / "alignment_hardware.yaml"
 
 
 def main(argv=None) -> int:

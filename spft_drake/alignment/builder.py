@@ -1,9 +1,13 @@
 """``build_alignment_diagram``: station + estimator chain + calibration + controller (+ operator).
 
 The estimator chain, the calibration run and the controller read only the
-station port contract (``limb_lengths_measured``, ``limb_forces_measured``
-out; ``limb_length_command`` in). Only the simulated operator, the loggers of
-truth signals and Meshcat read simulation-only ports.
+station port contract (``limb_lengths_measured``, ``limb_forces_measured``,
+``station_status`` out; ``limb_length_command`` in). Only the simulated
+operator, the loggers of truth signals and Meshcat read simulation-only ports.
+
+``scenario.hardware`` picks the station: the simulated one, or the hardware
+station over LCM (``spft_drake.hardware``) with exactly the contract ports.
+Everything downstream is wired the same way on both.
 """
 
 import dataclasses
@@ -18,6 +22,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.gravity import GravityModel, load_calibration
+from spft_drake.hardware.hardware_station import require_station_port
 from spft_drake.stations.stewart_station import (
     MakeStewartStation,
     initial_pose,
@@ -28,6 +33,7 @@ from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.command_selector import CommandSelector
+from spft_drake.systems.dynamic_compensation import add_dynamic_compensation
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
@@ -42,7 +48,10 @@ LOGGED_SIGNALS = {
     "limb_lengths_true": ("stewart_station", "limb_lengths_true", True),
     "pose_estimated": ("forward_kinematics", "X_BP", False),
     "fk_status": ("forward_kinematics", "fk_status", False),
-    "wrench_estimated": ("gravity_compensation", "external_wrench", False),
+    # What the intention sees: gravity- and (when enabled) dynamically compensated.
+    "wrench_estimated": ("dynamic_compensation", "external_wrench", False),
+    # The static (gravity) compensation alone: the error without the dynamic part.
+    "wrench_gravity_compensated": ("gravity_compensation", "external_wrench", False),
     "intention": ("intention_recognition", "intention", False),
     "pose_setpoint": ("alignment_controller", "pose_setpoint", False),
     "controller_status": ("alignment_controller", "controller_status", False),
@@ -100,35 +109,71 @@ def _calibration_file(scenario: AlignmentScenario) -> Path:
     return path if path.is_absolute() else DIAGRAMS_DIR / path
 
 
+def make_simulated_operator(scenario: AlignmentScenario) -> SimulatedOperator:
+    """The simulated operator of a scenario (simulation only: it reads ``platform_pose_true``)."""
+    return SimulatedOperator(
+        scenario.operator.behaviour,
+        target_pose(scenario),
+        scenario.operator.handle_point,
+        seed=scenario.operator.seed,
+        start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+    )
+
+
 def build_alignment_diagram(
     scenario: AlignmentScenario,
     *,
     meshcat: Meshcat | None = None,
-    with_operator: bool = True,
+    with_operator: bool | None = None,
     with_loggers: bool = True,
+    lcm=None,
 ) -> Diagram:
     """Wire the alignment diagram.
 
     Args:
-        scenario: What to build.
-        meshcat: Draw the platform, the true and the estimated external force.
+        scenario: What to build; ``scenario.hardware`` picks the station.
+        meshcat: Draw the platform, the true and the estimated external force
+            (on hardware only the estimated one: there is no plant to draw).
         with_operator: Add the simulated operator pushing on the component's
             handle (False leaves the station's ``external_wrench`` input to the
             caller: it is exported as the diagram's ``external_wrench`` input).
+            None (default): with the simulated station, not on hardware, where
+            a person pushes; True on hardware is an error (the operator reads
+            the simulation-only ``platform_pose_true``).
         with_loggers: Log ``LOGGED_SIGNALS`` every ``scenario.log_period``
             (what ``simulate`` evaluates). The truth signals among them cost
-            Python time on each log; a diagram driving a machine has none.
+            Python time on each log; a diagram driving a machine has none: on
+            hardware they are left out.
+        lcm: The ``DrakeLcmInterface`` the hardware station uses instead of
+            its own ``DrakeLcm(scenario.driver.lcm)`` (e.g. one ``memq://``
+            shared with the fake hardware in the same process).
 
     Returns:
         The Diagram, named ``alignment``. Subsystems are found by name
         (``forward_kinematics``, ``wrench_estimation``, ``gravity_compensation``,
         ``intention_recognition``, ``alignment_controller``, ``command_ramp``, ``calibration_run``,
+        ``setpoint_history`` and ``dynamic_compensation`` (when enabled),
         ``simulated_operator``, ``stewart_station``); loggers are named
-        ``log_<signal>`` for each key of ``LOGGED_SIGNALS``.
+        ``log_<signal>`` for each key of ``LOGGED_SIGNALS``. Its ``reenable``
+        input clears the controller's protective stop (rising through 0.5).
+
+    Raises:
+        ValueError: if a part asked for needs a simulation-only port on hardware.
     """
+    hardware = scenario.hardware
+    if with_operator is None:
+        with_operator = not hardware
     geometry = nominal_geometry(scenario.station)
     builder = DiagramBuilder()
-    station = builder.AddSystem(MakeStewartStation(station_scenario(scenario), meshcat=meshcat))
+    station = builder.AddSystem(
+        MakeStewartStation(
+            station_scenario(scenario),
+            meshcat=None if hardware else meshcat,
+            hardware=hardware,
+            driver=scenario.driver,
+            lcm=lcm,
+        )
+    )
 
     fk = builder.AddSystem(ForwardKinematicsSystem(geometry, scenario.estimator.forward_kinematics))
     wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
@@ -140,7 +185,17 @@ def build_alignment_diagram(
         GravityCompensationSystem(model, scenario.estimator.gravity_compensation, geometry=geometry)
     )
     intention = builder.AddSystem(IntentionRecognitionSystem(scenario.estimator.intention))
-    controller = builder.AddSystem(AlignmentController(geometry, scenario.controller, start_pose(scenario)))
+    # On hardware the protective stop is checked every command period (the motion law still runs every
+    # controller period); the simulated station's status is constant, so checking it at the motion law's
+    # rate costs no extra Python event per step.
+    controller = builder.AddSystem(
+        AlignmentController(
+            geometry,
+            scenario.controller,
+            start_pose(scenario),
+            status_period=scenario.controller.command_period if hardware else None,
+        )
+    )
     ramp = builder.AddSystem(
         command_ramp(
             controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext()),
@@ -156,9 +211,15 @@ def build_alignment_diagram(
     builder.Connect(forces, wrench.GetInputPort("limb_forces_measured"))
     builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
     builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
-    builder.Connect(gravity.GetOutputPort("external_wrench"), intention.GetInputPort("external_wrench"))
+    # What the intention (and the log and Meshcat) sees: gravity- and, when enabled, dynamically compensated.
+    external = add_dynamic_compensation(
+        builder, gravity, controller, fk, geometry, scenario.estimator.dynamic_compensation
+    )
+    builder.Connect(external, intention.GetInputPort("external_wrench"))
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
+    builder.Connect(station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
+    builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
 
     command = station.GetInputPort("limb_length_command")
     if scenario.calibration.run:
@@ -185,27 +246,28 @@ def build_alignment_diagram(
         builder.Connect(ramp.get_output_port(), command)
 
     if with_operator:
-        operator = builder.AddSystem(
-            SimulatedOperator(
-                scenario.operator.behaviour,
-                target_pose(scenario),
-                scenario.operator.handle_point,
-                seed=scenario.operator.seed,
-                start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
-            )
+        operator = builder.AddSystem(make_simulated_operator(scenario))
+        who = "the simulated operator"
+        builder.Connect(
+            require_station_port(station, "platform_pose_true", needed_by=who),
+            operator.GetInputPort("platform_pose_true"),
         )
-        builder.Connect(station.GetOutputPort("platform_pose_true"), operator.GetInputPort("platform_pose_true"))
-        builder.Connect(operator.GetOutputPort("external_wrench"), station.GetInputPort("external_wrench"))
-    else:
+        builder.Connect(
+            operator.GetOutputPort("external_wrench"),
+            require_station_port(station, "external_wrench", needed_by=who, output=False),
+        )
+    elif not hardware:
         builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
 
-    for name, (system_name, port_name, _) in LOGGED_SIGNALS.items() if with_loggers else ():
-        if system_name == "simulated_operator" and not with_operator:
+    for name, (system_name, port_name, truth) in LOGGED_SIGNALS.items() if with_loggers else ():
+        if (system_name == "simulated_operator" and not with_operator) or (truth and hardware):
             continue
-        system = {s.get_name(): s for s in (station, fk, gravity, intention, controller)}.get(system_name)
-        if system is None:
-            system = operator
-        logger = LogVectorOutput(system.GetOutputPort(port_name), builder, scenario.log_period)
+        if name == "wrench_estimated":
+            port = external  # dynamic_compensation's, or gravity_compensation's when that is disabled
+        else:
+            system = {s.get_name(): s for s in (station, fk, gravity, intention, controller)}.get(system_name)
+            port = (operator if system is None else system).GetOutputPort(port_name)
+        logger = LogVectorOutput(port, builder, scenario.log_period)
         logger.set_name(f"log_{name}")
 
     if meshcat is not None:
@@ -214,7 +276,7 @@ def build_alignment_diagram(
         add_wrench_arrow(
             builder,
             meshcat,
-            gravity.GetOutputPort("external_wrench"),
+            external,
             fk.GetOutputPort("X_BP"),
             name="external_wrench_estimated",
             rgba=(0.1, 0.4, 0.95, 1.0),

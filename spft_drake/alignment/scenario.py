@@ -14,10 +14,12 @@ from pydrake.common.yaml import yaml_load_typed
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
+from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.calibration_run import CalibrationRunConfig
+from spft_drake.systems.dynamic_compensation import DynamicCompensationConfig
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 from spft_drake.systems.gravity_compensation import GravityCompensationConfig
 from spft_drake.systems.intention_recognition import IntentionRecognitionConfig
@@ -25,6 +27,8 @@ from spft_drake.systems.simulated_operator import SimulatedOperatorConfig
 
 #: The default (demo) scenario.
 DEFAULT_ALIGNMENT_SCENARIO = DIAGRAMS_DIR / "alignment.yaml"
+#: The machine link applied by ``--hardware`` (``hardware: true`` and the ``driver:`` section).
+DEFAULT_DRIVER_FILE = DIAGRAMS_DIR / "alignment_hardware.yaml"
 
 
 @dataclasses.dataclass
@@ -33,6 +37,7 @@ class EstimatorConfig:
 
     forward_kinematics: ForwardKinematicsConfig = dataclasses.field(default_factory=ForwardKinematicsConfig)
     gravity_compensation: GravityCompensationConfig = dataclasses.field(default_factory=GravityCompensationConfig)
+    dynamic_compensation: DynamicCompensationConfig = dataclasses.field(default_factory=DynamicCompensationConfig)
     intention: IntentionRecognitionConfig = dataclasses.field(default_factory=IntentionRecognitionConfig)
 
 
@@ -96,6 +101,12 @@ class AlignmentScenario:
         log_period: Sampling period of the logged signals, s.
         position_tolerance: Acceptance: final position error, m.
         orientation_tolerance: Acceptance: final orientation error, rad.
+        hardware: Run against the machine over LCM (the hardware station,
+            ``driver``) instead of the simulated station; nothing else in the
+            diagram changes. The simulated operator is then absent (a person
+            pushes), and so are the truth loggers.
+        driver: The machine link: LCM URL, channels, watchdog, and how the
+            fake hardware (``spft fake-hardware``) behaves.
     """
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
@@ -110,12 +121,21 @@ class AlignmentScenario:
     log_period: float = 0.005
     position_tolerance: float = 0.1e-3
     orientation_tolerance: float = math.radians(0.01)
+    hardware: bool = False
+    driver: StewartDriverConfig = dataclasses.field(default_factory=StewartDriverConfig)
 
 
 def load_alignment_scenario(
-    filename: Path | str | None = DEFAULT_ALIGNMENT_SCENARIO, *, overrides: str | None = None
+    filename: Path | str | None = DEFAULT_ALIGNMENT_SCENARIO,
+    *,
+    overrides: str | None = None,
+    driver_file: Path | str | None = None,
 ) -> AlignmentScenario:
-    """Load an alignment scenario: station defaults, then the file, then ``overrides``.
+    """Load an alignment scenario: station defaults, then the file, then ``driver_file``, then ``overrides``.
+
+    ``driver_file`` is a partial scenario (e.g. ``diagrams/alignment_hardware.yaml``:
+    ``hardware: true`` and a ``driver:`` section) laid over the file, so one
+    alignment scenario serves the simulation and the machine.
 
     Raises:
         SpftInputError: naming the file when it cannot be read or parsed, or a
@@ -131,6 +151,14 @@ def load_alignment_scenario(
             scenario = yaml_load_typed(schema=AlignmentScenario, filename=str(path), defaults=defaults)
         except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
             raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path=path)
+    if driver_file is not None:
+        driver_path = Path(driver_file)
+        if not driver_path.is_file():
+            raise SpftInputError("cannot read file: no such file", path=driver_path)
+        try:
+            scenario = yaml_load_typed(schema=AlignmentScenario, filename=str(driver_path), defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid driver file: {_one_line(e)}", path=driver_path)
     if overrides:
         try:
             scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
@@ -183,9 +211,12 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
         )
     if not scenario.calibration.run and not scenario.calibration.file:
         raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
+    for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
+        raise SpftInputError(message, path=path, field=f"driver.{field}")
     for field, check in (
         ("controller.admittance", scenario.controller.admittance.validate),
         ("estimator.intention", scenario.estimator.intention.thresholds),
+        ("estimator.dynamic_compensation", scenario.estimator.dynamic_compensation.validate),
         ("operator.behaviour.operator", scenario.operator.behaviour.operator.validate),
     ):
         try:

@@ -1,5 +1,76 @@
 """``spft fake-hardware``: its argument parser and command."""
 
+import math
+from pathlib import Path
+
+_DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
+#: Written here to keep Drake out of ``spft``'s start-up (``alignment.scenario`` has the same paths).
+_DEFAULT_SCENARIO = _DIAGRAMS / "alignment.yaml"
+_DEFAULT_DRIVER = _DIAGRAMS / "alignment_hardware.yaml"
+
+
+def _cmd_fake_hardware(args) -> int:
+    # Drake is imported only here: the offline commands stay quick to start.
+    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.errors import SpftInputError
+    from spft_drake.hardware.fake_hardware import run_fake_hardware
+
+    for name, value in (("--duration", args.duration), ("--wait", args.wait)):
+        if value is not None and not (value >= 0 and not math.isnan(value)):
+            raise SpftInputError(f"expected a number of seconds >= 0, got {value!r}", field=name)
+    if args.duration is not None and not math.isfinite(args.duration):
+        raise SpftInputError(f"expected a finite number of seconds, got {args.duration!r}", field="--duration")
+    scenario = load_alignment_scenario(args.scenario, overrides=args.set, driver_file=args.driver)
+    run = run_fake_hardware(
+        scenario,
+        duration=args.duration,
+        wait=math.inf if args.wait is None else args.wait,
+        with_operator=not args.no_operator,
+    )
+    return 0 if run.commands_seen else 1
+
 
 def add_parsers(sub) -> None:
     """Add this package's commands to ``spft``'s subparsers (``sub``)."""
+    p = sub.add_parser(
+        "fake-hardware",
+        help="play the machine: the simulated station over LCM, at real time",
+        description=(
+            "Run the simulated station as if it were the machine: subscribe to spft_lcm.stewart_command, apply"
+            " fresh enabled commands to the legs (hold position when they go stale or say enable: false), publish"
+            " spft_lcm.stewart_status every sensor period, paced to the wall clock, on the scenario's LCM URL"
+            " and channels (--driver). The scenario's simulated operator pushes on the component. Start it first,"
+            " then 'spft simulate SCENARIO --hardware' in another terminal: it waits for the first command, so"
+            " that both clocks start together. Exit status 0, 1 if no command ever came, 2 on bad input."
+        ),
+    )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(_DEFAULT_SCENARIO),
+        metavar="SCENARIO.yaml",
+        help="alignment scenario (default: %(default)s)",
+    )
+    p.add_argument(
+        "--driver",
+        default=str(_DEFAULT_DRIVER),
+        metavar="DRIVER.yaml",
+        help="the machine link (LCM URL, channels, fake-hardware timeout) laid over the scenario"
+        " (default: %(default)s)",
+    )
+    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario and driver")
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="seconds to run after the first command (default: calibration + start delay + max alignment"
+        " time + hold, as the scenario plans them)",
+    )
+    p.add_argument(
+        "--wait",
+        type=float,
+        metavar="S",
+        help="seconds to wait for the first command before starting anyway (default: for ever; 0: don't wait)",
+    )
+    p.add_argument("--no-operator", action="store_true", help="no simulated operator: nobody pushes")
+    p.set_defaults(func=_cmd_fake_hardware)

@@ -64,6 +64,9 @@ class StationScenario:
         sensors: Encoder and load-cell figures.
         as_built: Manufacturing errors of the simulated machine.
         visualization: Meshcat drawing.
+        gravity: Gravitational acceleration, m/s^2, for both the simulated
+            plant and the estimator's model; None (the default) takes the
+            platform file's. The paper's known-load experiment uses 10.
     """
 
     platform: str = "reference_platform.yaml"
@@ -74,6 +77,7 @@ class StationScenario:
     sensors: LimbSensorConfig = dataclasses.field(default_factory=LimbSensorConfig)
     as_built: AsBuiltConfig = dataclasses.field(default_factory=AsBuiltConfig)
     visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
+    gravity: float | None = None
 
 
 def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:

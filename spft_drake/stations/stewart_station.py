@@ -9,7 +9,13 @@ port                       dir   size  meaning
 ``limb_length_command``    in    6     commanded limb lengths, m
 ``limb_lengths_measured``  out   6     encoder readings, m
 ``limb_forces_measured``   out   6     load-cell readings, N, tension positive
+``station_status``         out   6     fresh, stale, gap, fault, stop, trips
 =========================  ====  ====  ==========================================
+
+``station_status`` is laid out in ``spft_drake.hardware.station_status``; the
+hardware station's watchdog computes it, here it is a constant (fresh, never
+stopped). ``MakeStewartStation(..., hardware=True)`` builds the hardware
+station (``spft_drake.hardware.hardware_station``) with exactly these ports.
 
 Simulation-only ports (absent on hardware; estimators and controllers must
 not read them, only tests, evaluation and visualisation):
@@ -46,6 +52,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Mult
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
 from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
+from spft_drake.hardware.station_status import SIMULATED_STATION_STATUS, STATION_STATUS_SIZE
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.leg_statics import actuator_force_from_tip, gravity_wrench, static_tip_forces
 from spft_drake.multibody.model_data import load_multibody_data
@@ -61,7 +68,12 @@ from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 #: The port contract shared with hardware: name -> size.
 STATION_INPUT_PORTS = {"limb_length_command": 6}
-STATION_OUTPUT_PORTS = {"limb_lengths_measured": 6, "limb_forces_measured": 6}
+STATION_OUTPUT_PORTS = {
+    "limb_lengths_measured": 6,
+    "limb_forces_measured": 6,
+    # Layout in spft_drake.hardware.station_status; the simulated station's is constant (fresh, no stop).
+    "station_status": STATION_STATUS_SIZE,
+}
 #: Ports only the simulated station has (size None: abstract, or sized by the model).
 SIMULATION_ONLY_INPUT_PORTS = {"external_wrench": 9}
 SIMULATION_ONLY_OUTPUT_PORTS = {
@@ -81,9 +93,15 @@ def is_simulation_only(port_name: str) -> bool:
 
 
 def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
-    """The geometry the estimator is told (the scenario's platform file)."""
+    """The geometry the estimator is told (the scenario's platform file, at the scenario's gravity)."""
     path = Path(scenario.platform)
-    return load_platform(path if path.is_absolute() else MODELS_DIR / path)
+    geometry = load_platform(path if path.is_absolute() else MODELS_DIR / path)
+    if scenario.gravity is None:
+        return geometry
+    g = scenario.gravity
+    if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 < g <= 100.0:
+        raise ValueError(f"gravity must be in (0, 100] m/s^2 or null, got {g!r}")
+    return dataclasses.replace(geometry, gravity=float(g))
 
 
 def as_built_geometry(scenario: StationScenario) -> PlatformGeometry:
@@ -136,19 +154,37 @@ def resting_truth(scenario: StationScenario, geometry: PlatformGeometry, kp: flo
     return inverse_kinematics(geometry, q), static_tip_forces(geometry, q, load)
 
 
-def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = None) -> Diagram:
-    """Build the simulated station (see the module docstring for its ports).
+def MakeStewartStation(
+    scenario: StationScenario,
+    *,
+    meshcat: Meshcat | None = None,
+    hardware: bool = False,
+    driver=None,
+    lcm=None,
+) -> Diagram:
+    """Build the simulated station (see the module docstring for its ports), or the hardware one.
 
     Args:
         scenario: What to build (``load_scenario``).
         meshcat: If given, the platform and the true external wrench are drawn
             there (``add_wrench_arrow`` draws more wrenches, e.g. an estimate).
+            Not used on hardware.
+        hardware: Build ``spft_drake.hardware.MakeHardwareStation`` instead:
+            the same contract ports over LCM, no simulation-only ports.
+        driver: The hardware link (``StewartDriverConfig``); only with
+            ``hardware``.
+        lcm: A ``DrakeLcmInterface`` for the hardware station to use instead
+            of its own ``DrakeLcm(driver.lcm)``; only with ``hardware``.
 
     Returns:
         The Diagram, named ``stewart_station``. Its plant is the subsystem
         named ``plant``; its default Context has the platform assembled at the
         scenario's initial pose, at rest.
     """
+    if hardware:
+        from spft_drake.hardware.hardware_station import MakeHardwareStation
+
+        return MakeHardwareStation(scenario, driver, lcm=lcm)
     config = scenario.plant_config
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
         raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
@@ -166,6 +202,8 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(config, builder)
+    # The plant's gravity is the model's (the platform file's, or the scenario's override).
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -geometry.gravity])
     model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=tuple(attachments))
     plant.Finalize()
     set_default_configuration(plant, model, settled_pose(scenario, geometry, data.leg.kp))
@@ -195,6 +233,9 @@ def MakeStewartStation(scenario: StationScenario, *, meshcat: Meshcat | None = N
 
     builder.ExportOutput(split.get_output_port(0), "limb_lengths_measured")
     builder.ExportOutput(split.get_output_port(1), "limb_forces_measured")
+    # What the hardware station's watchdog reports, here a constant: a C++ source, no cost per step.
+    status = builder.AddNamedSystem("station_status", ConstantVectorSource(SIMULATED_STATION_STATUS))
+    builder.ExportOutput(status.get_output_port(), "station_status")
     for name in (
         "platform_pose_true",
         "external_wrench_true",

@@ -4,8 +4,17 @@ A thin wrapper over ``spft_drake.core.admittance`` (the motion law: speed
 grows with how far the push exceeds its threshold, bounded in speed and
 acceleration, kept inside the workspace box and the limb strokes), sampled by
 a periodic discrete update. It reads only signals derived from the station
-port contract (``intention`` and ``fk_status`` of the estimator chain), never
-a simulation-only port, so it runs unchanged against the hardware.
+port contract (``intention`` and ``fk_status`` of the estimator chain, the
+station's ``station_status``), never a simulation-only port, so it runs
+unchanged against the hardware.
+
+Protective stop: while the station is not OK (``station_status``: stale,
+sequence gap, limb fault, the machine's own stop, or a trip since the last
+sample) the controller freezes: the set-point stops where it is, the
+velocity is zero, the command holds the last one the machine was sent while
+the station was OK, and intentions are ignored. It stays so until the station is OK again *and* the ``reenable``
+input rises through 0.5 (an explicit re-enable; one given while the station
+is not OK does not count).
 """
 
 import math
@@ -18,6 +27,7 @@ from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.hardware.station_status import STATION_STATUS_SIZE, STATION_STATUS_TRIPS, station_ok
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import (
     INTENTION_DIRECTION,
@@ -33,7 +43,14 @@ CONTROLLER_STATUS_WORKSPACE_LIMIT = 2  # the set-point was stopped at the worksp
 CONTROLLER_STATUS_STROKE_LIMIT = 3  # the set-point was held back by a limb stroke (less the margin)
 CONTROLLER_STATUS_HOLDING_FOR_FK = 4  # fk_status says not valid: the intention is ignored
 CONTROLLER_STATUS_HELD = 5  # the hold input is > 0.5: the intention is ignored
-CONTROLLER_STATUS_SIZE = 6
+CONTROLLER_STATUS_PROTECTIVE_STOP = 6  # the station was not OK: frozen until OK again and re-enabled
+CONTROLLER_STATUS_SIZE = 7
+
+# Layout of the protective-stop state group.
+_STOPPED = 0  # 1.0 while in a protective stop
+_TRIPS_SEEN = 1  # station_status[STATION_STATUS_TRIPS] at the last check
+_REENABLE_SEEN = 2  # 1.0 if reenable was > 0.5 at the last check
+_STOP_SIZE = 3
 
 _MOTIONS = (float(Motion.TRANSLATE), float(Motion.ROTATE))
 
@@ -67,6 +84,8 @@ class AlignmentController(LeafSystem):
         - intention
         - fk_status
         - hold (optional)
+        - station_status (optional)
+        - reenable (optional)
         output_ports:
         - limb_length_command
         - pose_setpoint
@@ -77,10 +96,16 @@ class AlignmentController(LeafSystem):
     direction (3, in P), magnitude, excess]; ``fk_status`` (5) the forward
     kinematics' status (only ``FK_STATUS_VALID`` is read); ``hold`` (1),
     optional, holds the set-point while > 0.5 (a calibration run is driving
-    the platform), unconnected means not held. ``limb_length_command`` (6, m)
+    the platform), unconnected means not held. ``station_status``
+    (``STATION_STATUS_SIZE``), optional, is the station's (layout in
+    ``spft_drake.hardware.station_status``): anything but OK, or a rise of
+    its trip count, starts a protective stop; unconnected means always OK.
+    ``reenable`` (1), optional, clears a protective stop when it rises
+    through 0.5 while the station is OK; unconnected means never.
+    ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)``; ``pose_setpoint`` (6) is
     [x, y, z, alpha, beta, gamma] of P in B (m, rad); ``controller_status``
-    (6), see the ``CONTROLLER_STATUS_*`` constants. ``limb_length_step`` (6,
+    (7), see the ``CONTROLLER_STATUS_*`` constants. ``limb_length_step`` (6,
     m) is the last update's change of ``limb_length_command`` divided by
     ``period / command_period``: what a ``command_ramp`` adds each command
     period to reach the new command by the next update, so the machine sees
@@ -94,6 +119,14 @@ class AlignmentController(LeafSystem):
     When the operator lets go the intention goes idle and the same happens.
     The outputs are the state (no Python call to read them), so they lag the
     inputs by one sample.
+
+    ``status_period`` (default: ``period``) is how often ``station_status``
+    and ``reenable`` are checked: on hardware, every command period, so a
+    stop freezes the command within one command period of the station
+    reporting it; the motion law still runs every ``period``. A stop between
+    two updates of the motion law takes the ``command_ramp`` back to the
+    last command the hardware station sent with ``enable: true`` (two ticks
+    back), and the command state is set to it (see ``_freeze``).
     """
 
     def __init__(
@@ -101,6 +134,8 @@ class AlignmentController(LeafSystem):
         geometry: PlatformGeometry,
         config: AlignmentControllerConfig | None = None,
         initial_pose=None,
+        *,
+        status_period: float | None = None,
     ):
         """Builds the system.
 
@@ -109,6 +144,9 @@ class AlignmentController(LeafSystem):
             config: Motion law and period; defaults if None.
             initial_pose: Set-point to start from (6,); the home pose if None.
                 It must lie inside the workspace box.
+            status_period: How often the protective stop is checked, s: a
+                whole number of ``command_period`` that divides ``period``;
+                ``period`` if None (one periodic event either way).
 
         Raises:
             ValueError: on a bad period or an initial pose outside the workspace.
@@ -124,6 +162,19 @@ class AlignmentController(LeafSystem):
             raise ValueError(
                 f"period ({config.period!r} s) must be a whole number of command periods ({config.command_period!r} s)"
             )
+        check = config.period if status_period is None else status_period
+        checks = round(config.period / check) if math.isfinite(check) and check > 0 else 0
+        ramp_ticks = round(check / config.command_period) if checks else 0
+        if (
+            checks < 1
+            or abs(checks * check - config.period) > 1e-9 * config.period
+            or ramp_ticks < 1
+            or abs(ramp_ticks * config.command_period - check) > 1e-9 * check
+        ):
+            raise ValueError(
+                f"status_period ({status_period!r} s) must be a whole number of command periods"
+                f" ({config.command_period!r} s) that divides period ({config.period!r} s)"
+            )
         q0 = geometry.home_pose if initial_pose is None else np.asarray(initial_pose, dtype=float)
         if q0.shape != (6,) or not np.all(np.isfinite(q0)) or not geometry.in_workspace(q0):
             raise ValueError(f"initial_pose must be a finite pose (6,) inside the workspace box, got {initial_pose!r}")
@@ -135,20 +186,29 @@ class AlignmentController(LeafSystem):
         self._period = float(config.period)
         self._stepper = AdmittanceStepper(geometry, self._period, config.admittance)
         self._substeps = float(substeps)
+        self._ramp_substeps = int(substeps)
+        self._check_period = float(check)
+        self._checks_per_update = int(checks)
+        self._command_period = float(config.command_period)
 
         self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
         self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
         self._hold_port = self.DeclareVectorInputPort("hold", 1)
+        self._station_status_port = self.DeclareVectorInputPort("station_status", STATION_STATUS_SIZE)
+        self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
         self._command_index = self.DeclareDiscreteState(BasicVector(inverse_kinematics(geometry, q0)))
         self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
         self._step_index = self.DeclareDiscreteState(6)
+        self._stop_index = self.DeclareDiscreteState(_STOP_SIZE)
+        # The ramp's step at the last check (kept only when checked every command period).
+        self._applied_step_index = self.DeclareDiscreteState(6)
         self._command_port = self.DeclareStateOutputPort("limb_length_command", self._command_index)
         self._setpoint_port = self.DeclareStateOutputPort("pose_setpoint", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("controller_status", self._status_index)
         self.DeclareStateOutputPort("limb_length_step", self._step_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._UpdateSetpoint)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._check_period, 0.0, self._UpdateSetpoint)
         self.set_name("alignment_controller")
 
     @property
@@ -159,6 +219,13 @@ class AlignmentController(LeafSystem):
         # discrete_state arrives holding the current state: write only what changes.
         held = self._hold_port.HasValue(context) and self._hold_port.Eval(context)[0] > 0.5
         fk_invalid = not self._fk_status_port.Eval(context)[FK_STATUS_VALID] > 0.5
+        if self._protective_stop(context, discrete_state):
+            status = (0.0, 0.0, 0.0, 0.0, float(fk_invalid), float(held), 1.0)
+            if status != self._last_status(context):
+                discrete_state.set_value(self._status_index, np.array(status))
+            return
+        if self._checks_per_update > 1 and round(context.get_time() / self._check_period) % self._checks_per_update:
+            return  # a check between two updates of the motion law
         motion = 0
         if not (held or fk_invalid):
             v = self._intention_port.Eval(context).tolist()
@@ -183,9 +250,70 @@ class AlignmentController(LeafSystem):
             discrete_state.set_value(self._command_index, lengths)
             discrete_state.set_value(self._step_index, (lengths - old) / self._substeps)
             moving = v_new.any()
-        status = (float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held))
+        status = (float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held), 0.0)
         if status != self._last_status(context):
             discrete_state.set_value(self._status_index, np.array(status))
+
+    def _protective_stop(self, context, discrete_state) -> bool:
+        """Update the protective-stop state for this check; whether the controller is stopped now."""
+        watched = self._station_status_port.HasValue(context)
+        reenable_connected = self._reenable_port.HasValue(context)
+        if not (watched or reenable_connected):
+            return False
+        if self._check_period == self._command_period:
+            # The ramp applies this step at this tick; a freeze at the next one needs it.
+            step = context.get_discrete_state(self._step_index).get_value()
+            if not np.array_equal(step, context.get_discrete_state(self._applied_step_index).get_value()):
+                discrete_state.set_value(self._applied_step_index, step.copy())
+        stop = context.get_discrete_state(self._stop_index).get_value()
+        was_stopped = stop[_STOPPED] > 0.5
+        ok, trips = True, stop[_TRIPS_SEEN]
+        if watched:
+            station = self._station_status_port.Eval(context)
+            trips = float(station[STATION_STATUS_TRIPS])
+            ok = station_ok(station) and trips <= stop[_TRIPS_SEEN]
+        reenable = reenable_connected and self._reenable_port.Eval(context)[0] > 0.5
+        rising = reenable and not stop[_REENABLE_SEEN] > 0.5
+        stopped = not ok or (was_stopped and not rising)
+        new = (float(stopped), trips, float(reenable))
+        if new != tuple(stop.tolist()):
+            discrete_state.set_value(self._stop_index, np.array(new))
+        if stopped and not was_stopped:
+            self._freeze(context, discrete_state)
+        elif stopped and any(context.get_discrete_state(self._step_index).get_value().tolist()):
+            discrete_state.set_value(self._step_index, np.zeros(6))  # the freeze's one step back is done
+        return stopped
+
+    def _freeze(self, context, discrete_state):
+        """Start a protective stop: velocity zero, the set-point where it is, the ramp stopped.
+
+        The ramp applies the step of the last motion-law update at the command
+        ticks (t_k, t_k + period], and at this tick once more (it reads the
+        state from before this instant). The hardware station publishes at a
+        tick what the ramp reached at the tick before, and this tick's message
+        already says ``enable: false``: the last command the machine took is
+        the ramp's of two ticks ago. Checked every command period, the
+        controller takes the ramp back there in one command period (the step
+        is minus the last two for one period, then zero) and sets the command
+        state to it, so that the machine holds, and the station's
+        ``CommandSender`` releases, exactly that command. Checked less often,
+        the ramp stops where it is; checked every ``period`` (the simulated
+        station, whose status never changes), it has just reached the command.
+        """
+        discrete_state.set_value(self._velocity_index, np.zeros(6))
+        step = context.get_discrete_state(self._step_index).get_value()
+        command = context.get_discrete_state(self._command_index).get_value()
+        # Ramp ticks of the current segment still to come after this one; where the ramp is after it.
+        remaining = (-round(context.get_time() / self._command_period)) % self._ramp_substeps
+        reached = command - remaining * step
+        if self._check_period == self._command_period:
+            back = step + context.get_discrete_state(self._applied_step_index).get_value()
+            if any(back.tolist()):
+                discrete_state.set_value(self._command_index, reached - back)
+                discrete_state.set_value(self._step_index, -back)
+        elif any(step.tolist()):  # checked less often: stop where the ramp is
+            discrete_state.set_value(self._command_index, reached)
+            discrete_state.set_value(self._step_index, np.zeros(6))
 
     def _last_status(self, context) -> tuple:
         return tuple(context.get_discrete_state(self._status_index).get_value().tolist())

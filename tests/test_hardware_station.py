@@ -1,0 +1,262 @@
+"""The hardware station: the same ports as the simulated one, the messages, bad messages rejected."""
+
+import filecmp
+import logging
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import PortDataType
+
+from spft_drake import REPO_ROOT
+from spft_drake.alignment.builder import build_alignment_diagram
+from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE, load_alignment_scenario
+from spft_drake.errors import SpftInputError
+from spft_drake.hardware.hardware_station import (
+    HARDWARE_INPUT_PORTS,
+    HARDWARE_OUTPUT_PORTS,
+    MakeHardwareStation,
+    is_hardware_station,
+    station_port_names,
+)
+from spft_drake.hardware.messages import (
+    LIMB_FAULT,
+    TolerantSerializer,
+    command_message,
+    status_message,
+    stewart_command,
+    stewart_status,
+)
+from spft_drake.hardware.station_status import (
+    SIMULATED_STATION_STATUS,
+    STATION_STATUS_FRESH,
+    STATION_STATUS_SIZE,
+    STATION_STATUS_STALE,
+    station_ok,
+)
+from spft_drake.stations import (
+    SIMULATION_ONLY_INPUT_PORTS,
+    SIMULATION_ONLY_OUTPUT_PORTS,
+    STATION_INPUT_PORTS,
+    STATION_OUTPUT_PORTS,
+    MakeStewartStation,
+    is_simulation_only,
+    load_scenario,
+)
+
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def station_scenario():
+    return load_scenario()
+
+
+def test_simulated_and_hardware_stations_expose_identical_ports(station_scenario):
+    sim = MakeStewartStation(station_scenario)
+    hw = MakeStewartStation(station_scenario, hardware=True, lcm=DrakeLcm("memq://"))
+    assert hw.get_name() == sim.get_name() == "stewart_station"
+    assert is_hardware_station(hw) and not is_hardware_station(sim)
+    sim_in, sim_out = station_port_names(sim)
+    hw_in, hw_out = station_port_names(hw)
+    # The hardware station has the contract, exactly: names and sizes.
+    assert hw_in == HARDWARE_INPUT_PORTS == STATION_INPUT_PORTS
+    assert hw_out == HARDWARE_OUTPUT_PORTS == STATION_OUTPUT_PORTS
+    # The simulated one has the same ports (same sizes) and only documented simulation-only ones besides.
+    assert {k: sim_in[k] for k in hw_in} == hw_in and {k: sim_out[k] for k in hw_out} == hw_out
+    assert set(sim_in) - set(hw_in) == set(SIMULATION_ONLY_INPUT_PORTS)
+    assert set(sim_out) - set(hw_out) == set(SIMULATION_ONLY_OUTPUT_PORTS)
+    assert not any(is_simulation_only(name) for name in list(hw_in) + list(hw_out))
+    for station in (sim, hw):
+        for name in list(hw_in):
+            assert station.GetInputPort(name).get_data_type() == PortDataType.kVectorValued
+        for name in list(hw_out):
+            assert station.GetOutputPort(name).get_data_type() == PortDataType.kVectorValued
+    # The simulated station's status is constant: fresh, never stopped.
+    context = sim.CreateDefaultContext()
+    status = sim.GetOutputPort("station_status").Eval(context)
+    np.testing.assert_array_equal(status, SIMULATED_STATION_STATUS)
+    assert status.size == STATION_STATUS_SIZE and station_ok(status)
+    # Every subsystem of the hardware station is named.
+    names = {s.get_name() for s in hw.GetSystems()}
+    assert {"lcm_interface", "status_subscriber", "status_watchdog", "command_sender", "command_publisher"} == names
+
+
+def test_the_alignment_diagram_is_wired_the_same_on_both_stations(tmp_path):
+    sim = build_alignment_diagram(load_alignment_scenario(), with_loggers=False)
+    hw = build_alignment_diagram(
+        load_alignment_scenario(driver_file=DEFAULT_DRIVER_FILE), with_loggers=False, lcm=DrakeLcm("memq://")
+    )
+    sim_systems = {s.get_name() for s in sim.GetSystems()}
+    hw_systems = {s.get_name() for s in hw.GetSystems()}
+    # Downstream of the station nothing changes; only the operator (a person on hardware) is absent.
+    assert sim_systems - hw_systems == {"simulated_operator"}
+    assert hw_systems == sim_systems - {"simulated_operator"}
+    assert hw.HasInputPort("reenable") and sim.HasInputPort("reenable")
+    assert not hw.HasInputPort("external_wrench")
+
+
+def test_builders_refuse_simulation_only_ports_on_hardware():
+    scenario = load_alignment_scenario(overrides="hardware: true")
+    with pytest.raises(ValueError, match="platform_pose_true.*only the simulated station has"):
+        build_alignment_diagram(scenario, with_operator=True, lcm=DrakeLcm("memq://"))
+    # With the default loggers the truth signals are left out, not an error.
+    diagram = build_alignment_diagram(scenario, lcm=DrakeLcm("memq://"))
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert "log_pose_estimated" in names and "log_pose_true" not in names and "log_wrench_true" not in names
+
+
+@pytest.mark.parametrize(
+    "overrides, field",
+    [
+        ("driver: {watchdog: {max_status_age: 0.0}}", "driver.watchdog"),
+        ("driver: {watchdog: {stop_on_limb_flags: [smoke]}}", "driver.watchdog"),
+        ("driver: {watchdog: {max_sequence_skip: -1}}", "driver.watchdog"),
+        ("driver: {status_channel: ''}", "driver.status_channel"),
+        ("driver: {command_channel: SPFT_STATUS}", "driver.command_channel"),
+        ("driver: {fake_hardware: {command_timeout: .nan}}", "driver.fake_hardware"),
+    ],
+)
+def test_bad_driver_settings_name_the_field(overrides, field):
+    with pytest.raises(SpftInputError) as e:
+        load_alignment_scenario(overrides=overrides)
+    assert e.value.field == field
+
+
+def test_driver_file_sets_hardware_and_the_bus():
+    scenario = load_alignment_scenario(driver_file=DEFAULT_DRIVER_FILE)
+    assert scenario.hardware
+    assert scenario.driver.lcm.lcm_url.startswith("udpm://")
+    assert scenario.driver.watchdog.max_status_age == pytest.approx(3 * DT)
+    # The alignment scenario itself is untouched by the driver file.
+    plain = load_alignment_scenario()
+    assert not plain.hardware and plain.controller == scenario.controller and plain.estimator == scenario.estimator
+    with pytest.raises(SpftInputError, match="cannot read"):
+        load_alignment_scenario(driver_file="/nonexistent/driver.yaml")
+
+
+def test_messages_round_trip():
+    status = status_message(1.25, 7, np.arange(6) * 0.1 + 1.0, -np.arange(6), [0, 0, LIMB_FAULT, 0, 0, 0])
+    back = stewart_status.decode(status.encode())
+    assert back.utime == 1_250_000 and back.sequence == 7 and back.limb_flags[2] == LIMB_FAULT
+    np.testing.assert_array_equal(back.limb_lengths, np.arange(6) * 0.1 + 1.0)
+    command = command_message(0.5, 3, np.full(6, 1.1), enable=False)
+    back = stewart_command.decode(command.encode())
+    assert back.sequence == 3 and not back.enable and list(back.limb_length_commands) == [1.1] * 6
+    # Drake copies messages with deepcopy; ours is a true copy.
+    import copy
+
+    twin = copy.deepcopy(status)
+    twin.limb_lengths[0] = 99.0
+    assert status.limb_lengths[0] == 1.0 and twin.sequence == status.sequence
+
+
+@pytest.mark.skipif(shutil.which("lcm-gen", path=str(Path(sys.executable).parent)) is None, reason="needs lcm-gen")
+def test_generated_python_matches_the_lcm_files(tmp_path):
+    lcm_gen = shutil.which("lcm-gen", path=str(Path(sys.executable).parent))
+    sources = sorted((REPO_ROOT / "lcmtypes").glob("*.lcm"))
+    assert [p.name for p in sources] == ["stewart_command.lcm", "stewart_status.lcm"]
+    subprocess.run([lcm_gen, "--python", "--ppath", str(tmp_path), *map(str, sources)], check=True)
+    committed = REPO_ROOT / "spft_drake" / "hardware" / "lcmtypes" / "spft_lcm"
+    names = sorted(p.name for p in (tmp_path / "spft_lcm").glob("*.py"))
+    assert names == sorted(p.name for p in committed.glob("*.py"))
+    _, mismatch, errors = filecmp.cmpfiles(tmp_path / "spft_lcm", committed, names, shallow=False)
+    assert not mismatch and not errors, f"regenerate with `make lcmtypes`: {mismatch or errors}"
+
+
+def test_garbled_and_wrong_type_messages_are_rejected_with_a_log_line(station_scenario, caplog):
+    lcm = DrakeLcm("memq://")
+    station = MakeHardwareStation(station_scenario, lcm=lcm)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    station.GetInputPort("limb_length_command").FixValue(context, np.full(6, 1.0))
+    lengths = station.GetOutputPort("limb_lengths_measured")
+    status = station.GetOutputPort("station_status")
+    good = np.linspace(0.9, 1.1, 6)
+    simulator.Initialize()
+    assert np.all(np.isnan(lengths.Eval(context)))  # nothing received yet
+    assert status.Eval(context)[STATION_STATUS_STALE] == 1.0
+    seq = 0
+    settle = round(load_alignment_scenario().driver.watchdog.settle_time / DT)
+    for k in range(settle + 5):
+        lcm.Publish("SPFT_STATUS", status_message(k * DT, seq, good, np.zeros(6)).encode())
+        seq += 1
+        simulator.AdvanceTo((k + 1) * DT)
+        if k == settle - 5:  # not yet established: no reading, not fresh
+            assert np.all(np.isnan(lengths.Eval(context))) and status.Eval(context)[STATION_STATUS_FRESH] == 0
+    assert status.Eval(context)[STATION_STATUS_FRESH] == 1.0
+    np.testing.assert_array_equal(lengths.Eval(context), good)
+    caplog.set_level(logging.WARNING, logger="spft_drake.hardware")
+    valid = status_message(0.0, seq, good, np.zeros(6)).encode()
+    bad = [
+        b"\x00\x01garbage",  # not an LCM message at all
+        valid[: len(valid) // 2],  # truncated: right fingerprint, too short
+        command_message(0.0, seq, good).encode(),  # another type on the channel
+    ]
+    for k, payload in enumerate(bad, start=settle + 5):
+        lcm.Publish("SPFT_STATUS", payload)
+        simulator.AdvanceTo((k + 1) * DT)  # no exception
+    rejected = [r for r in caplog.records if "rejected a message that is not a valid stewart_status" in r.getMessage()]
+    assert len(rejected) == 3, caplog.text
+    assert all(r.levelno == logging.WARNING and "SPFT_STATUS" in r.getMessage() for r in rejected)
+    # The last good reading stays; bad messages are silence to the watchdog: stale after 3 ms.
+    np.testing.assert_array_equal(lengths.Eval(context), good)
+    assert status.Eval(context)[STATION_STATUS_STALE] == 1.0
+    # Good data again: fresh again (the machine's next sequence number follows on).
+    for k in range(settle + 8, settle + 10):
+        lcm.Publish("SPFT_STATUS", status_message(k * DT, seq, good + 1e-3, np.zeros(6)).encode())
+        seq += 1
+        simulator.AdvanceTo((k + 1) * DT)
+    assert status.Eval(context)[STATION_STATUS_FRESH] == 1.0
+    np.testing.assert_array_equal(lengths.Eval(context), good + 1e-3)
+
+
+def test_serializer_refuses_to_publish_another_type():
+    serializer = TolerantSerializer(stewart_command, "SPFT_COMMAND")
+    from pydrake.common.value import AbstractValue
+
+    with pytest.raises(TypeError, match="expected a stewart_command"):
+        serializer.Serialize(AbstractValue.Make(stewart_status()))
+
+
+def test_a_source_that_does_not_stop_is_held_after_a_link_failure(station_scenario):
+    """The station's own latch: a command that keeps moving through a failure is never followed again."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from spft_drake.systems.command_ramp import command_ramp
+
+    lcm = DrakeLcm("memq://")
+    sent = []
+    lcm.Subscribe(channel="SPFT_COMMAND", handler=lambda raw: sent.append(stewart_command.decode(raw)))
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeHardwareStation(station_scenario, lcm=lcm))
+    # A source that moves 10 mm/s whatever happens (as the calibration run does): a 1 kHz ramp.
+    source = builder.AddSystem(command_ramp(np.full(6, 1.0), DT))
+    builder.Connect(source.get_output_port(), station.GetInputPort("limb_length_command"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    source.get_input_port().FixValue(source.GetMyMutableContextFromRoot(context), np.full(6, 1e-5))
+    sender = station.GetSubsystemByName("command_sender")
+    simulator.Initialize()
+    for k in range(160):
+        if not 120 <= k < 130:  # ten statuses lost, after the link was established (0.1 s)
+            lcm.Publish("SPFT_STATUS", status_message(k * DT, k, np.full(6, 1.0), np.zeros(6)).encode())
+        simulator.AdvanceTo((k + 1) * DT)
+        lcm.HandleSubscriptions(0)
+    first_off = min(m.sequence for m in sent if not m.enable and m.sequence > 110)
+    last_on = next(m for m in sent if m.sequence == first_off - 1)
+    assert last_on.enable
+    after = [m for m in sent if m.sequence > first_off]
+    # Everything after the failure is the last enabled command, enabled again once the link is back;
+    # the source is 3e-4 m further by the end, and the machine never follows it.
+    assert all(m.limb_length_commands == last_on.limb_length_commands for m in after)
+    assert any(m.enable for m in after) and sender.is_holding(sender.GetMyContextFromRoot(context))
+    assert (
+        source.get_output_port().Eval(source.GetMyContextFromRoot(context))[0] - last_on.limb_length_commands[0] > 2e-4
+    )
