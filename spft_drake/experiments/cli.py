@@ -1,5 +1,244 @@
-"""``spft experiment ...`` and ``spft report``: their argument parsers and commands."""
+"""``spft experiment ...`` and ``spft report``: their argument parsers and commands.
+
+Each experiment loads its scenario (``diagrams/experiment_*.yaml``), runs
+the simulated station, prints progress on stderr and a one-line result on
+stdout, and writes its output folder whole (exit 0); bad input is one line
+on stderr and exit 2 (``SpftInputError``, caught by ``spft_drake.cli``).
+Drake is imported only when a command runs.
+"""
+
+import sys
+from pathlib import Path
+
+#: Default root of the experiments' output folders (``spft report`` reads it).
+DEFAULT_OUTPUT_ROOT = Path("out") / "experiments"
+
+
+def _progress(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _add_common(p, default_scenario: Path, folder: str | None, *, output_help: str = "") -> None:
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(default_scenario),
+        metavar="SCENARIO.yaml",
+        help="experiment scenario (default: %(default)s)",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        default=None if folder is None else str(DEFAULT_OUTPUT_ROOT / folder),
+        metavar="DIR",
+        help="output folder, replaced whole when the run ends (default: " + (output_help or "%(default)s") + ")",
+    )
+    p.add_argument("--quick", action="store_true", help="the scenario's small 'quick' settings (what the tests run)")
+    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'samples: 500'")
+
+
+def _cmd_known_load(args) -> int:
+    from spft_drake.experiments.known_load import run_known_load
+    from spft_drake.experiments.scenario import KnownLoadScenario, load_experiment_scenario
+
+    scenario = load_experiment_scenario(KnownLoadScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_known_load(scenario, output_dir=args.output, source=args.scenario, progress=_progress)
+    h = summary["headline"]
+    print(
+        f"known-load: A_FM {h['A_FM']:.3f} N (paper {h['A_FM_paper']}), S_FM {h['S_FM']:.3f} N"
+        f" (paper {h['S_FM_paper']}), second set within scopes {100 * h['second_set_fraction_within_scopes']:.1f} %;"
+        f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    return 0
+
+
+def _cmd_pose_count(args) -> int:
+    from spft_drake.experiments.pose_count import run_pose_count
+    from spft_drake.experiments.scenario import PoseCountScenario, load_experiment_scenario
+
+    scenario = load_experiment_scenario(PoseCountScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_pose_count(scenario, output_dir=args.output, source=args.scenario, progress=_progress)
+    h = summary["headline"]
+    needed = "not reached" if h["needed_n"] is None else f"n = {h['needed_n']}"
+    print(
+        f"pose-count: this platform needs {needed} (paper chose n = {h['paper_n']});"
+        f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    return 0
+
+
+def _cmd_precision_map(args) -> int:
+    from spft_drake.experiments.precision_map import run_precision_map
+    from spft_drake.experiments.scenario import (
+        PRECISION_MAP_FIXTURES,
+        PrecisionMapScenario,
+        check_gravity_model_available,
+        load_experiment_scenario,
+    )
+
+    extra = [PRECISION_MAP_FIXTURES] if args.fixtures else []
+    scenario = load_experiment_scenario(
+        PrecisionMapScenario, args.scenario, extra_files=extra, quick=args.quick, overrides=args.set
+    )
+    if args.gravity_model is not None:
+        scenario.gravity_model = args.gravity_model
+    check_gravity_model_available(scenario.gravity_model)
+    output = args.output
+    if output is None:
+        output = str(DEFAULT_OUTPUT_ROOT / ("precision-map-fixtures" if args.fixtures else "precision-map"))
+    summary = run_precision_map(scenario, output_dir=output, source=args.scenario, progress=_progress)
+    h = summary["headline"]
+    print(
+        f"precision-map ({h['configuration']}, {h['gravity_model']} model): worst A_FM {h['worst_A_FM']:.2f} N at"
+        f" {h['worst_A_FM_pose']} (paper: {h['paper_worst']}); worst torque accuracy"
+        f" {h['worst_torque_accuracy'] * 1e3:.0f} N·mm at {h['worst_torque_pose']};"
+        f" wrote {output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    return 0
+
+
+def _cmd_gravity_models(args) -> int:
+    from spft_drake.experiments.gravity_models import GravityModelsScenario, run_gravity_models
+    from spft_drake.experiments.scenario import check_gravity_model_available, load_experiment_scenario
+
+    for kind in ("paper", "extended"):
+        check_gravity_model_available(kind, field="gravity model")
+    scenario = load_experiment_scenario(GravityModelsScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_gravity_models(scenario, output_dir=args.output, source=args.scenario, progress=_progress)
+    parts = []
+    for case in summary["headline"]["cases"].values():
+        w = case["noisy"]
+        text = (
+            f"{case['label']}: worst |F error| paper {w['paper_force']:.2f} N, extended {w['extended_force']:.2f} N"
+            f" (ratio {w['force_ratio']:.3f}), torque ratio {w['torque_ratio']:.3f}"
+        )
+        if "noise_free" in case:
+            nf = case["noise_free"]
+            text += f", noise-free ratios {nf['force_ratio']:.4f} / {nf['torque_ratio']:.4f}"
+        parts.append(text)
+    h = summary["headline"]
+    print(
+        f"gravity-models (targets {h['force_ratio_target']:g} force, {h['torque_ratio_target']:g} torque): "
+        + "; ".join(parts)
+        + f"; wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from spft_drake.experiments.report import write_report
+
+    path, sections = write_report(Path(args.outdir))
+    print(f"report: {len(sections)} sections ({', '.join(sections)}); wrote {path}")
+    return 0
 
 
 def add_parsers(sub) -> None:
     """Add this package's commands to ``spft``'s subparsers (``sub``)."""
+    from spft_drake import DIAGRAMS_DIR
+
+    p = sub.add_parser(
+        "experiment",
+        help="the paper's experiments on the simulated station",
+        description=(
+            "The paper's experiments (sections 2.3.2, 4.1, 4.2) and the gravity-model comparison (issue 6) on"
+            " the simulated Drake station. Each writes"
+            " PNG figures, the raw data (CSV), summary.json and summary.md into its output folder, and"
+            " prints progress on stderr."
+        ),
+    )
+    p.set_defaults(func=lambda _args: _missing_experiment(p))
+    exp = p.add_subparsers(dest="experiment", metavar="EXPERIMENT")
+
+    q = exp.add_parser(
+        "known-load",
+        help="15 kg at a known point after the n = 18 calibration (paper 4.1, Tables 2-3, Fig. 8)",
+        description=(
+            "Calibrate the unloaded station (n = 18), hang 15 kg at the through-hole at pose zero (g = 10),"
+            " take two sets of measurements: the first gives the paper's Tables 2 and 3, the second is"
+            " checked against the first set's bounds."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_known_load.yaml", "known-load")
+    q.set_defaults(func=_cmd_known_load)
+
+    q = exp.add_parser(
+        "pose-count",
+        help="how many calibration poses the gravity model needs (paper 2.3.2, Fig. 6)",
+        description=(
+            "Simulate a pool of random unloaded poses once; for n = 3 ... 24 draw n of them many times,"
+            " identify the gravity model, compensate further validation poses, and report the 3-sigma"
+            " fluctuation of each component against n and the n this platform needs."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_pose_count.yaml", "pose-count")
+    q.set_defaults(func=_cmd_pose_count)
+
+    q = exp.add_parser(
+        "precision-map",
+        help="accuracy over single-degree-of-freedom sweeps of the pose (paper 4.2, Figs. 9 and 11)",
+        description=(
+            "After the n = 18 calibration, sweep x, y, z (±40 mm, 10 mm steps) and the three angles"
+            " (±5°, 1° steps), 500 measurements per pose, compensated: force errors and torque accuracy"
+            " per pose, and the worst pose. --fixtures: the 1912 N configuration, ±30 mm and ±3°."
+        ),
+    )
+    _add_common(
+        q,
+        DIAGRAMS_DIR / "experiment_precision_map.yaml",
+        None,
+        output_help=f"{DEFAULT_OUTPUT_ROOT / 'precision-map'}, or {DEFAULT_OUTPUT_ROOT / 'precision-map-fixtures'}"
+        " with --fixtures",
+    )
+    q.add_argument(
+        "--fixtures",
+        action="store_true",
+        help="with the assembly fixtures (applies diagrams/experiment_precision_map_fixtures.yaml on top)",
+    )
+    q.add_argument(
+        "--gravity-model",
+        choices=["paper", "extended"],
+        default=None,
+        help="gravity model to identify and compensate with (default: the scenario's, paper)",
+    )
+    q.set_defaults(func=_cmd_precision_map)
+
+    q = exp.add_parser(
+        "gravity-models",
+        help="the paper's gravity model vs the extended one on the same measurements (issue 6)",
+        description=(
+            "Without and with fixtures: the n = 18 calibration identifies both gravity models from the same"
+            " data; the precision map's sweeps, held-out poses (another noise seed) and known loads are"
+            " compensated with each; worst pose and ratio extended / paper against the targets (1/10 force,"
+            " 1/5 torque), the same noise-free, what the noise limits, and an as-built case with load-cell"
+            " offsets."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_gravity_models.yaml", "gravity-models")
+    q.set_defaults(func=_cmd_gravity_models)
+
+    p = sub.add_parser(
+        "report",
+        help="one Markdown page from the experiments' output folders",
+        description=(
+            "Gather the summaries of the experiments found in OUTDIR's subfolders (known-load, pose-count,"
+            " precision-map, precision-map-fixtures, ...) into OUTDIR/report.md, with their figures, the"
+            " simulated platform's parameters and the comparison with the paper."
+        ),
+    )
+    p.add_argument(
+        "outdir",
+        nargs="?",
+        default=str(DEFAULT_OUTPUT_ROOT),
+        metavar="OUTDIR",
+        help="folder holding the experiments' output folders (default: %(default)s)",
+    )
+    p.set_defaults(func=_cmd_report)
+
+
+def _missing_experiment(parser) -> int:
+    from spft_drake.errors import SpftInputError
+
+    raise SpftInputError(
+        "name an experiment: known-load, pose-count, precision-map or gravity-models", field="EXPERIMENT"
+    )

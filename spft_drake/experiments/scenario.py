@@ -1,0 +1,359 @@
+"""Scenarios of the paper's experiments, loaded from YAML in ``diagrams/``.
+
+Each experiment's station part starts from ``diagrams/station.yaml`` (one
+source of truth for the sensor figures); an experiment file names only what
+it changes. Every file carries a ``quick`` entry: YAML overrides that
+``--quick`` applies (what the tests run). Loading order: dataclass defaults,
+``station.yaml``, the experiment file, extra files (e.g. the fixtures
+variant), the ``quick`` overrides when asked, then ``--set`` overrides.
+
+Config modules loaded with ``yaml_load_typed`` keep real annotations and
+mutable dataclasses (no ``from __future__ import annotations``).
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from spft_drake import DIAGRAMS_DIR
+from spft_drake.core.gravity import MODEL_KINDS
+from spft_drake.errors import SpftInputError
+from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
+from spft_drake.stations.scenario import StationScenario, load_scenario
+
+KNOWN_LOAD_SCENARIO = DIAGRAMS_DIR / "experiment_known_load.yaml"
+POSE_COUNT_SCENARIO = DIAGRAMS_DIR / "experiment_pose_count.yaml"
+PRECISION_MAP_SCENARIO = DIAGRAMS_DIR / "experiment_precision_map.yaml"
+#: Applied on top of the precision-map scenario by ``--fixtures``.
+PRECISION_MAP_FIXTURES = DIAGRAMS_DIR / "experiment_precision_map_fixtures.yaml"
+
+#: Gravity models the precision map may be asked for (``--gravity-model``).
+GRAVITY_MODEL_CHOICES = ("paper", "extended")
+#: Names of the six pose parameters, in pose order.
+POSE_AXES = ("x", "y", "z", "alpha", "beta", "gamma")
+
+
+@dataclasses.dataclass
+class MotionConfig:
+    """How the measurement driver moves between poses and waits (``measure.measure_poses``).
+
+    Attributes:
+        max_speed: Bound on the speed of o1 during moves, m/s.
+        max_angular_speed: Bound on the platform's angular speed, rad/s.
+        min_move_time: Floor on each move's duration, s.
+        settle_time: Hold at each pose before its samples are taken, s.
+        command_period: Spacing of the command's breakpoints during moves, s
+            (linear in between).
+    """
+
+    max_speed: float = 0.03
+    max_angular_speed: float = 0.06
+    min_move_time: float = 0.0
+    settle_time: float = 0.3
+    command_period: float = 0.005
+
+
+@dataclasses.dataclass
+class CalibrationSettings:
+    """The gravity calibration before an experiment (``core.calibration_poses``, eq. 15).
+
+    Attributes:
+        n_poses: Number of calibration poses (the paper's n = 18).
+        samples_per_pose: Samples averaged at each pose (the paper: 200).
+    """
+
+    n_poses: int = 18
+    samples_per_pose: int = 200
+
+
+@dataclasses.dataclass
+class KnownLoadScenario:
+    """The paper's 4.1 known-load experiment.
+
+    Attributes:
+        station: The simulated station (``gravity: 10`` as in the paper).
+        calibration: The unloaded calibration before the load is hung.
+        motion: Moves and settling.
+        load: Payload of ``models/multibody.yaml`` hung after calibration.
+        pose_offset: Where the load is measured, minus the home pose (m, rad).
+        samples: Measurements in each of the two sets.
+        quick: YAML overrides applied by ``--quick``.
+    """
+
+    station: StationScenario = dataclasses.field(default_factory=StationScenario)
+    calibration: CalibrationSettings = dataclasses.field(default_factory=CalibrationSettings)
+    motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
+    load: str = "known_load_15kg"
+    pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
+    samples: int = 1000
+    quick: str = ""
+
+
+@dataclasses.dataclass
+class PoseCountScenario:
+    """The paper's 2.3.2 study of the number of calibration poses.
+
+    Attributes:
+        station: The simulated station.
+        motion: Moves and settling.
+        samples_per_pose: Samples averaged at each pose (the paper: 200).
+        calibration_pool: Random poses simulated once, from which each draw
+            takes its n calibration poses.
+        validation_poses: Further random poses compensated by each draw's
+            model (the paper: 50).
+        min_poses: Smallest n studied (the paper: 3).
+        max_poses: Largest n studied (the paper: 24).
+        draws: Monte Carlo draws of n poses from the pool, per n.
+        workspace_fraction: Poses are uniform in this centred fraction of
+            the workspace box, in (0, 1].
+        plateau_tolerance: n is enough once the median fluctuation of every
+            component stays within this fraction of its value at
+            ``max_poses`` (for this and every larger n).
+        seed: Seed of the poses and the draws.
+        quick: YAML overrides applied by ``--quick``.
+    """
+
+    station: StationScenario = dataclasses.field(default_factory=StationScenario)
+    motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
+    samples_per_pose: int = 200
+    calibration_pool: int = 60
+    validation_poses: int = 50
+    min_poses: int = 3
+    max_poses: int = 24
+    draws: int = 400
+    workspace_fraction: float = 1.0
+    plateau_tolerance: float = 0.1
+    seed: int = 5
+    quick: str = ""
+
+
+@dataclasses.dataclass
+class PrecisionMapScenario:
+    """The paper's 4.2 precision study: single-degree-of-freedom sweeps.
+
+    Attributes:
+        station: The simulated station (``fixtures: true`` for 4.2.2).
+        calibration: The unloaded calibration before the sweeps.
+        motion: Moves and settling.
+        load: Payload hung for the sweeps ("" = unloaded: expected wrench 0).
+        samples: Measurements at each pose (the paper: 500).
+        axes: Which pose parameters to sweep (of x, y, z, alpha, beta, gamma).
+        translation_range: Sweep of x, y, z from -range to +range, m.
+        translation_step: Step of those sweeps, m.
+        rotation_range_deg: Sweep of the angles from -range to +range, deg.
+        rotation_step_deg: Step of those sweeps, deg.
+        gravity_model: Gravity model identified and compensated with, one of
+            ``paper``, ``extended`` (``--gravity-model`` overrides).
+        quick: YAML overrides applied by ``--quick``.
+    """
+
+    station: StationScenario = dataclasses.field(default_factory=StationScenario)
+    calibration: CalibrationSettings = dataclasses.field(default_factory=CalibrationSettings)
+    motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
+    load: str = ""
+    samples: int = 500
+    axes: list[str] = dataclasses.field(default_factory=lambda: list(POSE_AXES))
+    translation_range: float = 0.04
+    translation_step: float = 0.01
+    rotation_range_deg: float = 5.0
+    rotation_step_deg: float = 1.0
+    gravity_model: str = "paper"
+    quick: str = ""
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def _one_line(e: Exception) -> str:
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+def load_experiment_scenario(
+    schema,
+    filename: Path | str | None,
+    *,
+    extra_files=(),
+    quick: bool = False,
+    overrides: str | None = None,
+):
+    """Load an experiment scenario of type ``schema`` and check its ranges.
+
+    Args:
+        schema: ``KnownLoadScenario``, ``PoseCountScenario``, ``PrecisionMapScenario``, or a
+            dataclass with a ``check_ranges(geometry, path)`` method (``gravity_models.GravityModelsScenario``).
+        filename: The scenario file; None starts from the defaults.
+        extra_files: Files applied on top, in order (e.g. the fixtures variant).
+        quick: Apply the scenario's ``quick`` overrides.
+        overrides: YAML text applied last (``--set``).
+
+    Raises:
+        SpftInputError: naming the file and field when a file cannot be read
+            or parsed or a value is out of range.
+    """
+    scenario = schema(station=load_scenario(DEFAULT_STATION_SCENARIO))
+    for path in ([filename] if filename is not None else []) + list(extra_files):
+        path = Path(path)
+        if not path.is_file():
+            raise SpftInputError("cannot read file: no such file", path=path)
+        try:
+            scenario = yaml_load_typed(schema=schema, filename=str(path), defaults=scenario)
+        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
+            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=path)
+    source = str(filename) if filename is not None else "<defaults>"
+    if quick and scenario.quick.strip():
+        try:
+            scenario = yaml_load_typed(schema=schema, data=scenario.quick, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=source, field="quick")
+    if overrides:
+        try:
+            scenario = yaml_load_typed(schema=schema, data=overrides, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path="<--set>")
+    where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+    validate(scenario, path=where)
+    return scenario
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _require(ok: bool, message: str, path, field: str) -> None:
+    if not ok:
+        raise SpftInputError(message, path=path, field=field)
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_range(obj, name: str, lo: float, hi: float, path, prefix: str, *, open_lo: bool = False) -> None:
+    value = getattr(obj, name)
+    ok = _number(value) and (value > lo if open_lo else value >= lo) and value <= hi
+    bracket = "(" if open_lo else "["
+    _require(ok, f"{value!r} is outside the accepted range {bracket}{lo:g}, {hi:g}]", path, prefix + name)
+
+
+def _check_int(obj, name: str, lo: int, hi: int, path, prefix: str = "") -> None:
+    value = getattr(obj, name)
+    ok = isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi
+    _require(ok, f"{value!r} is outside the accepted range: an integer in [{lo}, {hi}]", path, prefix + name)
+
+
+def _check_station(station: StationScenario, path) -> None:
+    from spft_drake.multibody.model_data import load_multibody_data
+    from spft_drake.stations.stewart_station import nominal_geometry
+
+    if station.gravity is not None:
+        _check_range(station, "gravity", 0.0, 100.0, path, "station.", open_lo=True)
+    try:
+        nominal_geometry(station)
+    except (ValueError, OSError) as e:
+        raise SpftInputError(_one_line(e), path=path, field="station.platform")
+    try:
+        station.sensors.__post_init__()
+    except ValueError as e:
+        raise SpftInputError(_one_line(e), path=path, field="station.sensors")
+    payloads = load_multibody_data().payloads
+    for name in station.payloads:
+        _require(name in payloads, f"unknown payload {name!r}; accepted: {sorted(payloads)}", path, "station.payloads")
+    c = station.plant_config
+    _require(
+        c.time_step > 0 and c.discrete_contact_approximation == "sap",
+        "the station needs a discrete SAP plant (time_step > 0, discrete_contact_approximation: sap)",
+        path,
+        "station.plant_config",
+    )
+
+
+def _check_motion(motion: MotionConfig, path) -> None:
+    _check_range(motion, "max_speed", 0.0, 1.0, path, "motion.", open_lo=True)
+    _check_range(motion, "max_angular_speed", 0.0, 2.0, path, "motion.", open_lo=True)
+    _check_range(motion, "min_move_time", 0.0, 60.0, path, "motion.")
+    _check_range(motion, "settle_time", 0.0, 60.0, path, "motion.")
+    _check_range(motion, "command_period", 0.0, 0.1, path, "motion.", open_lo=True)
+
+
+def _check_load(name: str, path, field: str = "load", *, allow_empty: bool) -> None:
+    from spft_drake.multibody.model_data import load_multibody_data
+
+    payloads = load_multibody_data().payloads
+    if allow_empty and name == "":
+        return
+    accepted = sorted(payloads) + ([""] if allow_empty else [])
+    _require(name in payloads, f"unknown payload {name!r}; accepted: {accepted}", path, field)
+
+
+def validate(scenario, *, path=None) -> None:
+    """Check the ranges the dataclasses cannot; raises SpftInputError naming the field."""
+    from spft_drake.stations.stewart_station import nominal_geometry
+
+    _check_station(scenario.station, path)
+    _check_motion(scenario.motion, path)
+    geometry = nominal_geometry(scenario.station)
+    if isinstance(scenario, (KnownLoadScenario, PrecisionMapScenario)):
+        _check_int(scenario.calibration, "n_poses", 3, 200, path, "calibration.")
+        _check_int(scenario.calibration, "samples_per_pose", 1, 100000, path, "calibration.")
+    if isinstance(scenario, KnownLoadScenario):
+        _check_load(scenario.load, path, allow_empty=False)
+        _check_int(scenario, "samples", 2, 1000000, path)
+        offset = np.asarray(scenario.pose_offset, dtype=float)
+        half = geometry.workspace.half_widths
+        _require(
+            offset.shape == (6,)
+            and bool(np.all(np.isfinite(offset)))
+            and bool(geometry.in_workspace(offset + geometry.home_pose)),
+            f"expected six finite numbers [m, m, m, rad, rad, rad] within +-{half.tolist()}",
+            path,
+            "pose_offset",
+        )
+    elif isinstance(scenario, PoseCountScenario):
+        _check_int(scenario, "samples_per_pose", 1, 100000, path)
+        _check_int(scenario, "validation_poses", 2, 10000, path)
+        _check_int(scenario, "min_poses", 3, 10000, path)
+        _check_int(scenario, "max_poses", scenario.min_poses, 10000, path)
+        _check_int(scenario, "calibration_pool", scenario.max_poses, 10000, path)
+        _check_int(scenario, "draws", 1, 1000000, path)
+        _check_range(scenario, "workspace_fraction", 0.0, 1.0, path, "", open_lo=True)
+        _check_range(scenario, "plateau_tolerance", 0.0, 10.0, path, "", open_lo=True)
+        _check_int(scenario, "seed", 0, 2**63 - 1, path)
+    elif isinstance(scenario, PrecisionMapScenario):
+        _check_load(scenario.load, path, allow_empty=True)
+        _check_int(scenario, "samples", 2, 1000000, path)
+        axes = list(scenario.axes)
+        _require(
+            len(axes) > 0 and all(a in POSE_AXES for a in axes) and len(set(axes)) == len(axes),
+            f"{axes!r}: accepted: distinct names among {list(POSE_AXES)}",
+            path,
+            "axes",
+        )
+        half_t = float(np.min(geometry.workspace.translation))
+        half_r = math.degrees(float(np.min(geometry.workspace.rotation)))
+        _check_range(scenario, "translation_range", 0.0, half_t, path, "", open_lo=True)
+        _check_range(scenario, "translation_step", 0.0, scenario.translation_range, path, "", open_lo=True)
+        _check_range(scenario, "rotation_range_deg", 0.0, half_r, path, "", open_lo=True)
+        _check_range(scenario, "rotation_step_deg", 0.0, scenario.rotation_range_deg, path, "", open_lo=True)
+        _require(
+            scenario.gravity_model in GRAVITY_MODEL_CHOICES,
+            f"{scenario.gravity_model!r}; accepted: {', '.join(GRAVITY_MODEL_CHOICES)}",
+            path,
+            "gravity_model",
+        )
+    elif callable(getattr(scenario, "check_ranges", None)):
+        # A scenario defined beside its experiment (e.g. gravity_models) checks its own fields.
+        scenario.check_ranges(geometry, path)
+    else:
+        raise TypeError(f"not an experiment scenario: {type(scenario).__name__}")
+
+
+def check_gravity_model_available(kind: str, *, field: str = "--gravity-model") -> None:
+    """Raise SpftInputError before any simulation when the core has no such gravity model."""
+    if kind not in MODEL_KINDS:
+        raise SpftInputError(
+            f"gravity model {kind!r} is not available in this version of spft_drake.core.gravity;"
+            f" accepted: {', '.join(MODEL_KINDS)}",
+            field=field,
+        )
