@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench clean venv lcmtypes
+.PHONY: demo test lint bench experiments clean venv lcmtypes
 
 venv: $(STAMP)
 
@@ -28,6 +28,16 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check spft_drake tests benchmarks
 	$(BIN)/ruff format --check spft_drake tests benchmarks
+
+# The paper's experiments and the gravity-model comparison, then one report page:
+# $(OUT)/experiments/report.md.
+experiments: $(STAMP)
+	$(BIN)/spft experiment known-load -o $(OUT)/experiments/known-load
+	$(BIN)/spft experiment pose-count -o $(OUT)/experiments/pose-count
+	$(BIN)/spft experiment precision-map -o $(OUT)/experiments/precision-map
+	$(BIN)/spft experiment precision-map --fixtures -o $(OUT)/experiments/precision-map-fixtures
+	$(BIN)/spft experiment gravity-models -o $(OUT)/experiments/gravity-models
+	$(BIN)/spft report $(OUT)/experiments
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_offline_chain.py

@@ -56,7 +56,7 @@ register(
 )
 
 #: The folders ``spft experiment ...`` writes by default, for the "not run" note.
-EXPECTED_FOLDERS = ("known-load", "pose-count", "precision-map", "precision-map-fixtures")
+EXPECTED_FOLDERS = ("known-load", "pose-count", "precision-map", "precision-map-fixtures", "gravity-models")
 
 
 def find_summaries(outdir: Path) -> list[tuple[str, dict]]:
