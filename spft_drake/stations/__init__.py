@@ -1,7 +1,9 @@
 """Stations: the plant side of a diagram (DESIGN.md 3), simulated or hardware.
 
 ``MakeStewartStation(scenario, *, meshcat=None)`` builds the simulated one from
-a ``StationScenario`` (``load_scenario("diagrams/station.yaml")``).
+a ``StationScenario`` (``load_scenario("diagrams/station.yaml")``);
+``MakeStewartStation(scenario, hardware=True, driver=...)`` the hardware
+station over LCM (``spft_drake.hardware``), with the same contract ports.
 """
 
 from spft_drake.stations.scenario import DEFAULT_SCENARIO, AsBuiltConfig, StationScenario, load_scenario
