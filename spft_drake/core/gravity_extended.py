@@ -36,11 +36,13 @@ and the standard error of the predicted wrench over the workspace.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import inverse_kinematics, leg_vectors
-from spft_drake.core.wrench import _moment_map, leg_directions, screw_matrix
+from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.core.wrench import leg_directions, leg_directions_one, platform_joints, screw_matrix
 
 #: Names of the parameters x, in order (SI: N, N·m, N).
 PARAMETER_NAMES = (
@@ -106,20 +108,28 @@ def extended_wrench(geometry: PlatformGeometry, q, leg_parameters, offsets) -> n
     """The legs' and offsets' part of the unloaded ``G f``, (6,) or (n, 6)."""
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:
-        return _extended_wrench_one(geometry, q, leg_parameters, offsets)
+        return np.array(_extended_wrench_one(geometry, q, leg_parameters, offsets))
     legs = leg_basis(geometry, q) @ np.asarray(leg_parameters, dtype=float)
     return legs + screw_matrix(geometry, q) @ np.asarray(offsets, dtype=float)
 
 
-def _extended_wrench_one(geometry: PlatformGeometry, q, leg_parameters, offsets) -> np.ndarray:
-    # One pose, in a 200 Hz loop: the same sums from one set of leg vectors,
-    # each leg's force V_i = (p_c / l_i + p_r) g_perp_i + o_i S_i at A_i,
-    # then [F; M] = H vec(V) (a tenth of the general path's time).
-    L, _, R = leg_vectors(geometry, q)
-    lengths = np.sqrt((L * L).sum(axis=1))
-    S = (L / lengths[:, None]) @ R  # leg directions in P
-    S_G = -R[2]
+def _extended_wrench_one(geometry: PlatformGeometry, q, leg_parameters, offsets) -> list[float]:
+    # One pose, in a 200 Hz loop, on plain floats (inside the simulation loop
+    # each small numpy call costs several microseconds). Each leg's force
+    # V_i = (p_c / l_i + p_r) g_perp_i + o_i S_i acts at A_i.
+    b, c = float(q[4]), float(q[5])
+    g0, g1, g2 = math.sin(b), -math.cos(b) * math.sin(c), -math.cos(b) * math.cos(c)  # S_G in P
     p_c, p_r = (float(v) for v in leg_parameters)
-    V = (p_c / lengths + p_r)[:, None] * (S_G - (S @ S_G)[:, None] * S)
-    V += np.asarray(offsets, dtype=float)[:, None] * S
-    return _moment_map(geometry) @ V.reshape(18)
+    F0 = F1 = F2 = M0 = M1 = M2 = 0.0
+    for (ax, ay, az), (sx, sy, sz, length), o in zip(
+        platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=True
+    ):
+        k = p_c / length + p_r
+        d = sx * g0 + sy * g1 + sz * g2
+        o = float(o)
+        vx = k * (g0 - d * sx) + o * sx
+        vy = k * (g1 - d * sy) + o * sy
+        vz = k * (g2 - d * sz) + o * sz
+        F0, F1, F2 = F0 + vx, F1 + vy, F2 + vz
+        M0, M1, M2 = M0 + ay * vz - az * vy, M1 + az * vx - ax * vz, M2 + ax * vy - ay * vx
+    return [F0, F1, F2, M0, M1, M2]

@@ -8,6 +8,8 @@ expressed in P, that the legs react, with ``f_i`` positive in tension.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
@@ -25,6 +27,49 @@ def screw_matrix(geometry: PlatformGeometry, q) -> np.ndarray:
     """G(q) (eq. 12), shape (6, 6) or (n, 6, 6); column i is [S_i; A_i x S_i]."""
     S = leg_directions(geometry, q)
     return np.swapaxes(np.concatenate([S, _cross(geometry.A, S)], axis=-1), -1, -2)
+
+
+def leg_directions_one(geometry: PlatformGeometry, q) -> list[tuple[float, float, float, float]]:
+    """[(S_x, S_y, S_z, l_i)] for each leg at one pose, in P, on plain floats (the per-sample path)."""
+    x, y, z, a, b, c = (float(v) for v in q)
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+    r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+    r20, r21, r22 = -sb, cb * sc, cb * cc
+    legs = []
+    for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+        # L_i = R A_i + M - B_i in B; S_i = R^T L_i / l_i in P.
+        lx = r00 * ax + r01 * ay + r02 * az + x - bx
+        ly = r10 * ax + r11 * ay + r12 * az + y - by
+        lz = r20 * ax + r21 * ay + r22 * az + z - bz
+        length = math.sqrt(lx * lx + ly * ly + lz * lz)
+        ux, uy, uz = lx / length, ly / length, lz / length
+        legs.append(
+            (r00 * ux + r10 * uy + r20 * uz, r01 * ux + r11 * uy + r21 * uz, r02 * ux + r12 * uy + r22 * uz, length)
+        )
+    return legs
+
+
+def platform_joints(geometry: PlatformGeometry) -> list[list[float]]:
+    """A_i as float lists (cached per geometry)."""
+    return _float_joints(geometry)[0]
+
+
+def base_joints(geometry: PlatformGeometry) -> list[list[float]]:
+    """B_i as float lists (cached per geometry)."""
+    return _float_joints(geometry)[1]
+
+
+def _float_joints(geometry: PlatformGeometry):
+    key = id(geometry)
+    hit = _JOINTS_CACHE.get(key)
+    if hit is None or hit[0] is not geometry:
+        A, B = (np.asarray(v, dtype=float).tolist() for v in (geometry.A, geometry.B))
+        hit = _JOINTS_CACHE[key] = (geometry, (A, B))
+    return hit[1]
+
+
+_JOINTS_CACHE: dict[int, tuple[PlatformGeometry, tuple[list, list]]] = {}
 
 
 def _moment_map(geometry: PlatformGeometry) -> np.ndarray:
@@ -55,11 +100,16 @@ def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
     forces = np.asarray(forces, dtype=float)
     q = np.asarray(q, dtype=float)
     if q.ndim == 1 and forces.ndim == 1:
-        # One sample sits in a 1 kHz loop: f_i S_i = (f_i / l_i) R^T L_i, then
-        # one matrix product sums forces and moments (4x cheaper than via G).
-        L, _, R = leg_vectors(geometry, q)
-        l = np.sqrt(np.einsum("ij,ij->i", L, L))
-        return _moment_map(geometry) @ ((forces / l)[:, None] * (L @ R)).ravel()
+        # One sample sits in the estimator's loop: plain floats (inside the
+        # simulation loop each small numpy call costs several microseconds).
+        F0 = F1 = F2 = M0 = M1 = M2 = 0.0
+        for (ax, ay, az), (sx, sy, sz, _), f in zip(
+            platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+        ):
+            vx, vy, vz = f * sx, f * sy, f * sz
+            F0, F1, F2 = F0 + vx, F1 + vy, F2 + vz
+            M0, M1, M2 = M0 + ay * vz - az * vy, M1 + az * vx - ax * vz, M2 + ax * vy - ay * vx
+        return np.array((F0, F1, F2, M0, M1, M2))
     G = screw_matrix(geometry, q)
     return np.einsum("...ij,...j->...i", G, forces)
 
