@@ -7,6 +7,7 @@ import pytest
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.analysis import Simulator
 
+from spft_drake.core.fk_solver import fk_solver
 from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
 from spft_drake.systems.forward_kinematics import (
     FK_STATUS_CODE,
@@ -60,22 +61,29 @@ def test_ports_and_default_outputs(fk, geometry):
 
 def test_sample_matches_core(fk, geometry, rng):
     system, context = fk
-    q0 = geometry.home_pose
+    solver = fk_solver(geometry)
+    tolerance = system.config.tolerance
+    q0, track = geometry.home_pose, None
     for q in geometry.sample_workspace(20, rng):
-        lengths = inverse_kinematics(geometry, q)
-        system.GetInputPort("limb_lengths_measured").FixValue(context, lengths)
-        expected = forward_kinematics(geometry, lengths, q0, tolerance=system.config.tolerance)
-        _sample(system, context)
-        pose, status = _outputs(system, context)
-        # The same computation as the core, warm-started from the previous pose.
-        np.testing.assert_array_equal(pose, expected.pose)
-        np.testing.assert_allclose(pose, q, atol=1e-8)
-        assert status[FK_STATUS_VALID] == 1.0
-        assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is FkStatus.OK
-        assert status[FK_STATUS_ITERATIONS] == expected.iterations
-        assert status[FK_STATUS_RESIDUAL] == expected.residual <= system.config.tolerance
-        assert status[FK_STATUS_FAILURES] == 0
-        q0 = pose
+        # Far jumps, then small steps (where the kept Jacobian inverse is used).
+        for lengths in (inverse_kinematics(geometry, q), inverse_kinematics(geometry, q + 3e-5)):
+            system.GetInputPort("limb_lengths_measured").FixValue(context, lengths)
+            code, expected, track, iterations, residual = solver.solve_warm(
+                lengths, q0, track, tolerance=tolerance, max_iterations=system.config.max_iterations
+            )
+            _sample(system, context)
+            pose, status = _outputs(system, context)
+            # The core's tracked solve, warm-started from the previous pose ...
+            np.testing.assert_array_equal(pose, expected)
+            assert status[FK_STATUS_ITERATIONS] == iterations
+            assert status[FK_STATUS_RESIDUAL] == residual <= tolerance
+            # ... and, independently, a pose whose IK gives the lengths back.
+            assert np.abs(inverse_kinematics(geometry, pose) - lengths).max() <= tolerance
+            np.testing.assert_allclose(pose, forward_kinematics(geometry, lengths, q0).pose, atol=1e-8)
+            assert status[FK_STATUS_VALID] == 1.0
+            assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is code is FkStatus.OK
+            assert status[FK_STATUS_FAILURES] == 0
+            q0 = pose
 
 
 def test_warm_start_from_own_state(fk, geometry):
@@ -90,7 +98,8 @@ def test_warm_start_from_own_state(fk, geometry):
     _sample(system, context)
     pose, status = _outputs(system, context)
     warm = status[FK_STATUS_ITERATIONS]
-    assert warm == 1 < cold
+    # One Newton step, or two chord steps with the last solve's Jacobian inverse.
+    assert warm <= 2 and warm < cold
     np.testing.assert_allclose(pose, q_next, atol=1e-9)
     # Unchanged lengths: nothing to iterate.
     _sample(system, context)
@@ -232,11 +241,14 @@ def test_every_sample_is_the_core_solve_from_the_pose_in_state(fk, geometry):
         _sample(system, context)
         pose, status = _outputs(system, context)
         if expected.ok:
-            np.testing.assert_array_equal(pose, expected.pose)
+            # The same solution within the solve's tolerance (a kept Jacobian
+            # inverse changes the path, not the answer).
+            np.testing.assert_allclose(pose, expected.pose, atol=1e-8)
             assert status[FK_STATUS_VALID] == 1.0 and status[FK_STATUS_FAILURES] == 0
-            assert status[FK_STATUS_RESIDUAL] == expected.residual
+            assert status[FK_STATUS_RESIDUAL] <= system.config.tolerance
         else:
             np.testing.assert_array_equal(pose, q0)
             assert status[FK_STATUS_VALID] == 0.0
         assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is expected.status
-        assert status[FK_STATUS_ITERATIONS] == expected.iterations
+        # Chord steps are cheaper, and at most one more than Newton's here.
+        assert status[FK_STATUS_ITERATIONS] <= expected.iterations + (1 if expected.ok else 0)

@@ -56,6 +56,9 @@ _BLAS_SINGLE_THREAD_MNK = 4 * 65536
 # Jacobian costs ~8 us, a chord step ~5; 3 measured best on a noisy 1 kHz log
 # (the time per sample is flat within 10 % for 1 to 30).
 _KEEP_JACOBIAN = 3.0
+_NAN_JACOBIAN = np.full(36, math.nan)
+#: Length of ``FkSolver.solve_warm``'s evaluation: pose, L, l, frame, Jacobian inverse.
+WARM_EVALUATION_SIZE = 78
 
 
 _OK, _NO_CONVERGENCE, _STROKE, _NONFINITE, _OUTSIDE = range(5)
@@ -396,41 +399,54 @@ class FkSolver:
         return self._finish(code, q, iteration, residual)
 
     def solve_warm(self, lengths, q0, evaluation, *, tolerance: float, max_iterations: int):
-        """``solve(lengths, q0)`` for a sampled system, with q0's evaluation kept from the last solve.
+        """``solve_tracked`` for a sampled system, its track kept as one flat array (a state vector).
 
-        The same computation as ``solve`` (bit for bit), less what a 1 kHz
-        caller already has: ``evaluation`` is what the solve that found q0
-        returned as its third item, [q0, L, l, frame] (None: evaluate here),
-        and no FkResult is built.
+        The same computation as ``solve_tracked`` (bit for bit: Newton from
+        the last pose, keeping the last solve's Jacobian inverse while it
+        contracts), with the track as ``evaluation`` = [q0 (6), L (18), l (6),
+        frame (12), Jacobian inverse (36, NaN when none is kept)], what the
+        solve that found q0 returned; and no FkResult is built.
 
         Args:
             lengths: Measured limb lengths, a (6,) float array, m.
             q0: The start (6,).
-            evaluation: q0's evaluation (42,), or None.
+            evaluation: q0's evaluation (``WARM_EVALUATION_SIZE``,), or None
+                (cold: evaluate here, a fresh Jacobian).
             tolerance: Accepted max |l(q) - lengths|, m.
             max_iterations: Newton iteration limit.
 
         Returns:
-            (status, pose, its evaluation (42,), iterations, residual); pose
-            and evaluation are None unless the status is OK or OUTSIDE_WORKSPACE.
+            (status, pose, its evaluation (``WARM_EVALUATION_SIZE``,),
+            iterations, residual); pose and evaluation are None unless the
+            status is OK or OUTSIDE_WORKSPACE.
         """
         code = self._precheck_one(lengths)
         if code != _OK:
             return _STATUS[code], None, None, 0, math.nan
         q = np.array(q0, dtype=float)
+        jinv = None
         if evaluation is None:
             if not self._usable_start(q):
                 q = self._guess(lengths)
             evaluation = self._evaluate(q)
         else:
-            evaluation = (evaluation[6:24].reshape(6, 3), evaluation[24:30], evaluation[30:].reshape(4, 3))
-        code, q, evaluation, _, iteration, residual = self._newton(
-            lengths, q, evaluation, None, tolerance, max_iterations
+            if evaluation[42] == evaluation[42]:  # not NaN: a kept Jacobian inverse
+                jinv = evaluation[42:78].reshape(6, 6)
+            evaluation = (evaluation[6:24].reshape(6, 3), evaluation[24:30], evaluation[30:42].reshape(4, 3))
+        code, q, evaluation, jinv, iteration, residual = self._newton(
+            lengths, q, evaluation, jinv, tolerance, max_iterations
         )
         if code != _OK:
             return _STATUS[code], None, None, iteration, residual
         L, l, T = evaluation
-        return _STATUS[self._status(q)], q, np.concatenate((q, L.ravel(), l, T.ravel())), iteration, residual
+        kept = _NAN_JACOBIAN if jinv is None else jinv.ravel()
+        return (
+            _STATUS[self._status(q)],
+            q,
+            np.concatenate((q, L.ravel(), l, T.ravel(), kept)),
+            iteration,
+            residual,
+        )
 
     def solve_tracked(
         self,

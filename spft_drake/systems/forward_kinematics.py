@@ -1,12 +1,14 @@
 """Forward kinematics as a LeafSystem: limb lengths -> platform pose (DESIGN.md 1).
 
-A thin wrapper over ``spft_drake.core.kinematics.forward_kinematics``, sampled
+A thin wrapper over the core's FK solver (``spft_drake.core.fk_solver``,
+``FkSolver.solve_tracked``: ``forward_kinematics`` warm-started from the last
+pose, keeping the last solve's Jacobian inverse while it contracts), sampled
 by a periodic discrete update and warm-started from the pose it holds in its
 own state. Both outputs are the state itself (``DeclareStateOutputPort``), so
 reading them costs no Python call; the Newton solve runs once per sample.
 The state also keeps the lengths the pose was solved from and the solver's
-evaluation at that pose: the sample is the core's solve all the same, only
-cheaper (a repeated sample costs no solve, a new one one evaluation less).
+track at that pose (evaluation and Jacobian inverse): a repeated sample costs
+no solve, a new one usually no Jacobian factorisation.
 """
 
 import math
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from spft_drake.core.fk_solver import fk_solver
+from spft_drake.core.fk_solver import WARM_EVALUATION_SIZE, fk_solver
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus
 
@@ -123,7 +125,7 @@ class ForwardKinematicsSystem(LeafSystem):
         # evaluated at that pose [pose, L, l, frame] (NaN: none yet). The solve
         # uses the evaluation only while its pose is the one in state.
         self._solved_lengths_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
-        self._evaluation_index = self.DeclareDiscreteState(BasicVector(np.full(42, math.nan)))
+        self._evaluation_index = self.DeclareDiscreteState(BasicVector(np.full(WARM_EVALUATION_SIZE, math.nan)))
         self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
