@@ -28,7 +28,6 @@ import math
 import select
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +44,7 @@ from spft_drake.alignment.builder import (
     target_pose,
 )
 from spft_drake.alignment.metrics import pose_errors
+from spft_drake.alignment.simulate import SimulationResult
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
 from spft_drake.hardware.station_status import (
@@ -63,19 +63,8 @@ _CHUNK = 0.1
 _ENABLE_AFTER = 0.3
 
 
-@dataclass
-class HardwareRunResult:
-    """What ``run_on_hardware`` produced.
-
-    Attributes:
-        summary: The JSON summary (also written to ``summary.json``).
-        logs: Logged signals: name -> (times (k,), values (k, size)).
-        outputs: Files written: role -> path.
-    """
-
-    summary: dict
-    logs: dict = field(default_factory=dict)
-    outputs: dict = field(default_factory=dict)
+#: What ``run_on_hardware`` produces: the same as ``simulate`` (summary, logs, files written).
+HardwareRunResult = SimulationResult
 
 
 def hardware_scenario(scenario):
