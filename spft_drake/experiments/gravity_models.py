@@ -44,8 +44,6 @@ from spft_drake.experiments.gravity_models_report import EXPERIMENT
 from spft_drake.experiments.known_load import expected_wrench
 from spft_drake.experiments.measure import estimate_samples, identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import (
-    SUMMARY_JSON,
-    SUMMARY_MD,
     OutputFolder,
     identification_summary,
     station_parameters,
@@ -878,7 +876,4 @@ def _write(output_dir, summary: dict, files: list[dict]) -> None:
         out.save_figure("worst_pose.png", plots.worst_pose_figure(summary))
         if any("held_out" in e for e in summary["cases"]):
             out.save_figure("held_out.png", plots.held_out_figure(summary))
-        summary["outputs"] = sorted([*out.files, SUMMARY_JSON, SUMMARY_MD])
-        summary["markdown"] = report.markdown(summary)
-        out.write_json(SUMMARY_JSON, summary)
-        out.write_text(SUMMARY_MD, "# " + summary["title"] + "\n\n" + summary["markdown"] + "\n")
+        out.write_summary(summary, report.markdown)

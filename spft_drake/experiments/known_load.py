@@ -22,8 +22,6 @@ from spft_drake.experiments import markdown as md
 from spft_drake.experiments import paper, plots
 from spft_drake.experiments.measure import estimate_samples, identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import (
-    SUMMARY_JSON,
-    SUMMARY_MD,
     OutputFolder,
     identification_summary,
     station_parameters,
@@ -265,10 +263,7 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, loaded, po
             compensated[:N].std(axis=0, ddof=1),
         )
         out.save_figure("known_load.png", fig)
-        summary["outputs"] = sorted([*out.files, SUMMARY_JSON, SUMMARY_MD])
-        summary["markdown"] = markdown(summary)
-        out.write_json(SUMMARY_JSON, summary)
-        out.write_text(SUMMARY_MD, "# " + summary["title"] + "\n\n" + summary["markdown"] + "\n")
+        out.write_summary(summary, markdown)
 
 
 # --------------------------------------------------------------------------- Markdown

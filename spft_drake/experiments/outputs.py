@@ -99,6 +99,17 @@ class OutputFolder:
     def write_csv(self, name: str, header: list[str], rows) -> Path:
         return self.write_text(name, csv_text(header, rows))
 
+    def write_summary(self, summary: dict, markdown) -> None:
+        """Last of all: ``summary.json`` (listing every file, itself included) and ``summary.md``.
+
+        ``markdown(summary)`` gives the experiment's Markdown section, kept in
+        the summary too (``spft report`` gathers it from there).
+        """
+        summary["outputs"] = sorted([*self.files, SUMMARY_JSON, SUMMARY_MD])
+        summary["markdown"] = markdown(summary)
+        self.write_json(SUMMARY_JSON, summary)
+        self.write_text(SUMMARY_MD, "# " + summary["title"] + "\n\n" + summary["markdown"] + "\n")
+
     def save_figure(self, name: str, fig, *, dpi: int = 110) -> Path:
         import matplotlib.pyplot as plt
 

@@ -26,7 +26,7 @@ from spft_drake.core.gravity import identify_gravity
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments import paper, plots
 from spft_drake.experiments.measure import estimate_samples, measure_poses, pose_means
-from spft_drake.experiments.outputs import SUMMARY_JSON, SUMMARY_MD, OutputFolder, station_parameters
+from spft_drake.experiments.outputs import OutputFolder, station_parameters
 from spft_drake.experiments.scenario import PoseCountScenario
 from spft_drake.experiments.statics import leg_weight_error
 from spft_drake.stations.stewart_station import nominal_geometry
@@ -243,10 +243,7 @@ def _write(output_dir, summary, pool, P, samples, means, ns, rms, quant, needed)
             band_label=f"{int(BAND[0] * 100)}–{int(BAND[1] * 100)} % of draws",
         )
         out.save_figure("pose_count.png", fig)
-        summary["outputs"] = sorted([*out.files, SUMMARY_JSON, SUMMARY_MD])
-        summary["markdown"] = markdown(summary)
-        out.write_json(SUMMARY_JSON, summary)
-        out.write_text(SUMMARY_MD, "# " + summary["title"] + "\n\n" + summary["markdown"] + "\n")
+        out.write_summary(summary, markdown)
 
 
 # --------------------------------------------------------------------------- Markdown

@@ -27,8 +27,6 @@ from spft_drake.experiments import markdown as md
 from spft_drake.experiments import paper, plots
 from spft_drake.experiments.measure import estimate_samples, identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import (
-    SUMMARY_JSON,
-    SUMMARY_MD,
     OutputFolder,
     identification_summary,
     station_parameters,
@@ -344,10 +342,7 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run,
             rows, prediction, title=f"Force error per pose ({label})", paper_worst=summary["paper"]["worst"]
         )
         out.save_figure("force_accuracy.png", fig)
-        summary["outputs"] = sorted([*out.files, SUMMARY_JSON, SUMMARY_MD])
-        summary["markdown"] = markdown(summary)
-        out.write_json(SUMMARY_JSON, summary)
-        out.write_text(SUMMARY_MD, "# " + summary["title"] + "\n\n" + summary["markdown"] + "\n")
+        out.write_summary(summary, markdown)
 
 
 # --------------------------------------------------------------------------- Markdown
