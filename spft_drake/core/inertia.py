@@ -52,6 +52,7 @@ import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import angular_velocity_map, leg_vectors, rotation_matrix
+from spft_drake.core.wrench import base_joints, platform_joints
 
 
 def _cross(a, b):
@@ -264,33 +265,15 @@ def leg_inertial_wrench(geometry: PlatformGeometry, q, q_rate, q_accel, own_iner
     return np.concatenate([F.sum(axis=-2), _cross(np.broadcast_to(A, F.shape), F).sum(axis=-2)], axis=-1)
 
 
-def _leg_table(geometry: PlatformGeometry):
-    """(A_i + B_i as six 6-tuples of floats, m_c s_c^2, m_r, s_r) of a geometry, cached by identity."""
-    hit = _LEG_TABLE_CACHE.get(id(geometry))
-    if hit is not None and hit[0] is geometry:
-        return hit[1]
-    lm = geometry.legs
-    table = (
-        tuple(tuple(a) + tuple(b) for a, b in zip(geometry.A.tolist(), geometry.B.tolist(), strict=True)),
-        lm.cylinder_mass * lm.cylinder_barycenter_from_base**2,
-        lm.rod_mass,
-        lm.rod_barycenter_from_platform,
-    )
-    _LEG_TABLE_CACHE[id(geometry)] = (geometry, table)
-    return table
-
-
-_LEG_TABLE_CACHE: dict[int, tuple[PlatformGeometry, tuple]] = {}
-
-
 def _leg_wrench_one(geometry: PlatformGeometry, q, motion, own_inertia: float) -> list[float]:
     """``leg_inertial_wrench`` for one sample, on floats (same formulas, leg by leg), from ``_body_motion_one``."""
     (r00, r01, r02, r10, r11, r12, r20, r21, r22), _, (a0, a1, a2), (e0, e1, e2) = motion
     mx, my, mz = _floats(q)[:3]
-    joints, j_cylinder, mr, sr = _leg_table(geometry)
-    j0 = j_cylinder + own_inertia
+    legs = geometry.legs
+    mr, sr = legs.rod_mass, legs.rod_barycenter_from_platform
+    j0 = legs.cylinder_mass * legs.cylinder_barycenter_from_base**2 + own_inertia
     F0 = F1 = F2 = M0 = M1 = M2 = 0.0
-    for x, y, z, bx, by, bz in joints:
+    for (x, y, z), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
         # Leg vector in P: A_i - R^T (B_i - M); a_A = a_o + alpha x A_i.
         dx, dy, dz = bx - mx, by - my, bz - mz
         lx = x - (r00 * dx + r10 * dy + r20 * dz)

@@ -72,23 +72,6 @@ def _float_joints(geometry: PlatformGeometry):
 _JOINTS_CACHE: dict[int, tuple[PlatformGeometry, tuple[list, list]]] = {}
 
 
-def _moment_map(geometry: PlatformGeometry) -> np.ndarray:
-    """H (6, 18) with [F; M] = H @ vec(V) for leg forces V_i (rows) at A_i: [[I ...], [[A_i]x ...]]."""
-    key = id(geometry)
-    hit = _MOMENT_MAP_CACHE.get(key)
-    if hit is not None and hit[0] is geometry:
-        return hit[1]
-    H = np.zeros((6, 18))
-    for i, (x, y, z) in enumerate(geometry.A):
-        H[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        H[3:, 3 * i : 3 * i + 3] = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]
-    _MOMENT_MAP_CACHE[key] = (geometry, H)
-    return H
-
-
-_MOMENT_MAP_CACHE: dict[int, tuple[PlatformGeometry, np.ndarray]] = {}
-
-
 def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
     """W = G(q) f (eq. 9): shape (6,) for one sample or (n, 6) for a batch.
 

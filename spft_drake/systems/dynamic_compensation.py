@@ -257,9 +257,12 @@ class DynamicCompensationSystem(LeafSystem):
     def config(self) -> DynamicCompensationConfig:
         return self._config
 
-    def motion(self, context):
-        """(q, q', q'') of the set-point ``config.delay`` back, and the tracking errors (position, largest angle)."""
-        h = self._history_port.Eval(context)
+    def motion(self, context, history=None):
+        """(q, q', q'') of the set-point ``config.delay`` back, and the tracking errors (position, largest angle).
+
+        ``history``: the ``setpoint_history`` input already evaluated, if the caller has it.
+        """
+        h = self._history_port.Eval(context) if history is None else history
         n = self._samples
         lag = self._config.delay - (context.get_time() - float(h[6 * n]))
         q, qd, qdd = _weights(n, self._period, round(lag * 1e9)) @ h[: 6 * n].reshape(n, 6)
@@ -270,7 +273,7 @@ class DynamicCompensationSystem(LeafSystem):
         h = self._history_port.Eval(context)
         if not np.any(h[6 : 6 * self._samples] - h[: 6 * self._samples - 6]):
             return np.zeros(6)  # a set-point at rest: no motion to compensate (most of the time, and cheap)
-        q, qd, qdd, ep, er = self.motion(context)
+        q, qd, qdd, ep, er = self.motion(context, h)
         if ep > self._config.tracking_tolerance or er > self._config.angular_tracking_tolerance:
             return np.zeros(6)
         model = self._model_port.Eval(context)
