@@ -31,14 +31,17 @@ from pydrake.systems.primitives import LogVectorOutput
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.multibody.plant import add_stewart_platform, set_default_configuration
 from spft_drake.stations import MakeStewartStation, load_scenario
+from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import initial_pose, nominal_geometry
 
 
 def _bare_plant(scenario):
-    geometry = nominal_geometry(scenario)
+    machine = resolve_machine(scenario)
+    geometry = machine.as_built
+    platform_sdf, attachments = machine.sdf_texts()
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(scenario.plant_config, builder)
-    model = add_stewart_platform(plant, geometry)
+    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
     plant.Finalize()
     q = initial_pose(scenario)
     set_default_configuration(plant, model, q)

@@ -17,13 +17,14 @@ estimator:
   dynamic_compensation:
     enabled: true
     delay: 0.012
-    # I_C of platform + off_axis_component about their barycenter, in P,
-    # kg·m^2, row by row: the CAD estimate (here the multibody model's).
-    rotational_inertia: [19.584, -0.457, -2.226, -0.457, 24.764, -1.484, -2.226, -1.484, 18.841]
+    # I_C of platform + fixtures + payloads about their barycenter, in P, and
+    # the legs' own inertias: left empty, they come from the machine's
+    # multibody model (spft_drake.stations.machine.Machine), whatever the
+    # platform file. A real machine's CAD figures go here: nine numbers row by
+    # row (kg·m^2) and one number (kg·m^2).
+    rotational_inertia: []
     legs: true
-    # Cylinder + rod inertias about their own barycentres, perpendicular to
-    # the leg (the solid cylinders of models/multibody.yaml), kg·m^2.
-    leg_own_inertia: 0.341
+    leg_own_inertia: null
   intention:
     # A push is decided at 200 Hz: ample for a person's hand (the reaction
     # delay is 150 ms), and the compensated wrench, computed only when read,

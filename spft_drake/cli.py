@@ -101,7 +101,13 @@ def _cmd_model(args) -> int:
         f" barycenter {_vec(g.platform.barycenter)} m in P",
         f"  fixtures         {g.fixtures.mass:g} kg, barycenter {_vec(g.fixtures.barycenter)} m in P",
         f"  legs             cylinder {g.legs.cylinder_mass:g} kg, rod {g.legs.rod_mass:g} kg",
+        f"  multibody data   {g.multibody}",
+        "  joint centres (m)   A_i in P                          B_i in B",
     ]
+    for i in range(6):
+        a = "  ".join(f"{v:+.6f}" for v in g.A[i])
+        b = "  ".join(f"{v:+.6f}" for v in g.B[i])
+        lines.append(f"    leg {i + 1}   {a}   {b}")
     print("\n".join(lines))
     return EXIT_OK
 
@@ -389,9 +395,11 @@ def build_parser() -> argparse.ArgumentParser:
     # Commands of other packages, each registering its own parsers.
     from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
     from spft_drake.hardware.cli import add_parsers as add_hardware_parsers
+    from spft_drake.platform_cli import add_parsers as add_platform_parsers
 
     add_experiment_parsers(sub)
     add_hardware_parsers(sub)
+    add_platform_parsers(sub)
     return parser
 
 

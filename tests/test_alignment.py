@@ -32,8 +32,9 @@ def test_default_scenario_loads():
         ("max_alignment_time: -1", "max_alignment_time"),
         ("calibration: {n_poses: 2}", "calibration.n_poses"),
         ("calibration: {run: false}", "calibration.file"),
-        ("operator: {behaviour: {operator: {max_force: -1.0}}}", "operator.behaviour.operator"),
-        ("controller: {admittance: {max_speed: 0.0}}", "controller.admittance"),
+        ("operator: {behaviour: {operator: {max_force: -1.0}}}", "operator.behaviour.operator.max_force"),
+        ("controller: {admittance: {max_speed: 0.0}}", "controller.admittance.max_speed"),
+        ("operator: {behaviour: {operator: {first_force: 500.0}}}", "operator.behaviour.operator"),
     ],
 )
 def test_bad_scenario_values_name_the_field(overrides, field):

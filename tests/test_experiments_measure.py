@@ -92,5 +92,6 @@ def test_gravity_override_reaches_plant_and_model():
     assert nominal_geometry(heavy).gravity == 12.0
     plant = station_plant(MakeStewartStation(heavy))
     np.testing.assert_array_equal(plant.gravity_field().gravity_vector(), [0.0, 0.0, -12.0])
+    # Refused when the scenario is loaded (spft_drake.schema), naming the field.
     with pytest.raises(ValueError, match="gravity"):
-        nominal_geometry(dataclasses.replace(scenario, gravity=-1.0))
+        load_scenario(overrides="gravity: -1.0")

@@ -45,7 +45,7 @@ def test_quick_and_overrides():
         ("calibration: {n_poses: 2}", "calibration.n_poses"),
         ("motion: {max_speed: 0.0}", "motion.max_speed"),
         ("pose_offset: [0.2, 0, 0, 0, 0, 0]", "pose_offset"),
-        ("station: {sensors: {load_cell_noise_std: -1.0}}", "station.sensors"),
+        ("station: {sensors: {load_cell_noise_std: -1.0}}", "station.sensors.load_cell_noise_std"),
     ],
 )
 def test_out_of_range_names_the_field(overrides, field):

@@ -7,8 +7,9 @@ import pytest
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import start_pose
+from spft_drake.alignment.builder import nominal_gravity_model, start_pose
 from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.core.gravity import save_calibration
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.fake_hardware import MakeFakeHardware, run_fake_hardware
 from spft_drake.hardware.messages import LIMB_FAULT, command_message, stewart_status
@@ -18,8 +19,11 @@ DT = 1e-3
 
 
 @pytest.fixture(scope="module")
-def scenario():
-    return load_alignment_scenario(overrides="calibration: {run: false, file: unused.yaml}")
+def scenario(tmp_path_factory):
+    # No calibration run: the station starts at the start pose. The file (the nominal model) is not used here.
+    path = tmp_path_factory.mktemp("cal") / "nominal.yaml"
+    save_calibration(path, nominal_gravity_model(load_alignment_scenario()))
+    return load_alignment_scenario(overrides=f"calibration: {{run: false, file: {path}}}")
 
 
 class Bus:

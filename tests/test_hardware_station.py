@@ -114,12 +114,14 @@ def test_builders_refuse_simulation_only_ports_on_hardware():
 @pytest.mark.parametrize(
     "overrides, field",
     [
-        ("driver: {watchdog: {max_status_age: 0.0}}", "driver.watchdog"),
-        ("driver: {watchdog: {stop_on_limb_flags: [smoke]}}", "driver.watchdog"),
-        ("driver: {watchdog: {max_sequence_skip: -1}}", "driver.watchdog"),
+        ("driver: {watchdog: {max_status_age: 0.0}}", "driver.watchdog.max_status_age"),
+        # Below one status period (1 ms): a rule between two fields.
+        ("driver: {watchdog: {max_status_age: 0.0005}}", "driver.watchdog"),
+        ("driver: {watchdog: {stop_on_limb_flags: [smoke]}}", "driver.watchdog.stop_on_limb_flags"),
+        ("driver: {watchdog: {max_sequence_skip: -1}}", "driver.watchdog.max_sequence_skip"),
         ("driver: {status_channel: ''}", "driver.status_channel"),
         ("driver: {command_channel: SPFT_STATUS}", "driver.command_channel"),
-        ("driver: {fake_hardware: {command_timeout: .nan}}", "driver.fake_hardware"),
+        ("driver: {fake_hardware: {command_timeout: .nan}}", "driver.fake_hardware.command_timeout"),
     ],
 )
 def test_bad_driver_settings_name_the_field(overrides, field):

@@ -31,11 +31,15 @@ def test_committed_models_match_the_generator():
         assert committed == text, f"models/{name} is stale: run python -m spft_drake.multibody.sdf_model"
 
 
-def _build(attachments=()):
+def _build(fixtures=False):
     geometry = load_platform()
+    data = load_multibody_data()
+    attachments = (sdf_model.fixtures_sdf(geometry, data),) if fixtures else ()
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(SAP_1MS, builder)
-    model = add_stewart_platform(plant, geometry, attachments=attachments)
+    model = add_stewart_platform(
+        plant, geometry, platform_sdf=sdf_model.platform_sdf(geometry, data), attachments=attachments
+    )
     plant.Finalize()
     set_default_configuration(plant, model, geometry.home_pose)
     diagram = builder.Build()
@@ -49,7 +53,7 @@ def bare():
 
 @pytest.fixture(scope="module")
 def with_fixtures():
-    return _build((sdf_model.FIXTURES_SDF,))
+    return _build(fixtures=True)
 
 
 def test_model_structure(bare):

@@ -8,6 +8,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 from spft_drake.core.wrench import leg_wrench, screw_matrix, wrench_of_force_at_point
+from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.external_wrench import ExternalWrenchApplier
 from spft_drake.multibody.leg_statics import gravity_wrench, leg_weight_wrench
@@ -96,8 +97,15 @@ def test_port_contract(quiet_station):
 
 
 def test_station_rejects_a_plant_without_constraints():
+    # Refused when the scenario is loaded, naming the field and what it accepts.
+    with pytest.raises(SpftInputError, match="one of sap") as e:
+        load_scenario(overrides="plant_config: {discrete_contact_approximation: tamsi}")
+    assert e.value.field == "plant_config.discrete_contact_approximation"
+    # And by the builder itself, for a scenario made in code.
+    scenario = load_scenario()
+    scenario.plant_config.discrete_contact_approximation = "tamsi"
     with pytest.raises(ValueError, match="SAP"):
-        MakeStewartStation(load_scenario(overrides="plant_config: {discrete_contact_approximation: tamsi}"))
+        MakeStewartStation(scenario)
 
 
 CASES = {

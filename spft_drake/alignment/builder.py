@@ -19,21 +19,19 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake import DIAGRAMS_DIR
-from spft_drake.alignment.scenario import AlignmentScenario
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.gravity import GravityModel, load_calibration
 from spft_drake.hardware.hardware_station import require_station_port
+from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import (
     MakeStewartStation,
-    initial_pose,
-    nominal_geometry,
-    rigid_system_mass,
 )
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.command_selector import CommandSelector
-from spft_drake.systems.dynamic_compensation import add_dynamic_compensation
+from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
@@ -61,19 +59,19 @@ LOGGED_SIGNALS = {
 
 def start_pose(scenario: AlignmentScenario) -> np.ndarray:
     """Where alignment starts (the calibration run ends there)."""
-    return nominal_geometry(scenario.station).home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
+    return machine_of(scenario).home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
 
 
 def target_pose(scenario: AlignmentScenario) -> np.ndarray:
     """Where the operator wants the component."""
-    return nominal_geometry(scenario.station).home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
+    return machine_of(scenario).home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
 
 
 def station_scenario(scenario: AlignmentScenario):
     """The station as built: with no calibration run it starts at the start pose."""
     if scenario.calibration.run:
         return scenario.station
-    home = nominal_geometry(scenario.station).home_pose
+    home = machine_of(scenario).home_pose
     return dataclasses.replace(scenario.station, initial_pose_offset=(start_pose(scenario) - home).tolist())
 
 
@@ -81,12 +79,12 @@ def planned_calibration_time(scenario: AlignmentScenario) -> float:
     """How long the calibration run takes (0 without one), s."""
     if not scenario.calibration.run:
         return 0.0
-    geometry = nominal_geometry(scenario.station)
+    geometry = machine_of(scenario).nominal
     timing = scenario.calibration.timing
     poses = calibration_poses(geometry, scenario.calibration.n_poses)
     moves = tour_duration(
         poses,
-        initial_pose(scenario.station),
+        machine_of(scenario).initial_pose,
         start_pose(scenario),
         timing.max_speed,
         timing.max_angular_speed,
@@ -99,9 +97,8 @@ def planned_calibration_time(scenario: AlignmentScenario) -> float:
 
 def nominal_gravity_model(scenario: AlignmentScenario) -> GravityModel:
     """The rigid system's weight and barycenter from the design data: the model in force until calibrated."""
-    mass, barycenter = rigid_system_mass(scenario.station)
-    geometry = nominal_geometry(scenario.station)
-    return GravityModel(weight=mass * geometry.gravity, barycenter=np.asarray(barycenter, dtype=float))
+    machine = machine_of(scenario)
+    return GravityModel(weight=machine.weight, barycenter=np.asarray(machine.barycenter, dtype=float))
 
 
 def _calibration_file(scenario: AlignmentScenario) -> Path:
@@ -163,11 +160,16 @@ def build_alignment_diagram(
     hardware = scenario.hardware
     if with_operator is None:
         with_operator = not hardware
-    geometry = nominal_geometry(scenario.station)
+    # Resolved once (scenario -> machine -> diagram): the station, estimator, controller,
+    # calibration run and operator all see the same platform.
+    machine = machine_of(scenario)
+    geometry = machine.nominal
     builder = DiagramBuilder()
+    station_part = station_scenario(scenario)
     station = builder.AddSystem(
         MakeStewartStation(
-            station_scenario(scenario),
+            station_part,
+            machine=None if hardware else resolve_machine(station_part),
             meshcat=None if hardware else meshcat,
             hardware=hardware,
             driver=scenario.driver,
@@ -213,7 +215,7 @@ def build_alignment_diagram(
     builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
     # What the intention (and the log and Meshcat) sees: gravity- and, when enabled, dynamically compensated.
     external = add_dynamic_compensation(
-        builder, gravity, controller, fk, geometry, scenario.estimator.dynamic_compensation
+        builder, gravity, controller, fk, geometry, with_model_inertia(scenario.estimator.dynamic_compensation, machine)
     )
     builder.Connect(external, intention.GetInputPort("external_wrench"))
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
@@ -229,7 +231,7 @@ def build_alignment_diagram(
                 scenario.calibration.timing,
                 calibration_poses(geometry, scenario.calibration.n_poses),
                 final_pose=start_pose(scenario),
-                initial_pose=initial_pose(scenario.station),
+                initial_pose=machine.initial_pose,
                 gravity_model=scenario.calibration.gravity_model,
             )
         )

@@ -15,6 +15,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
+from spft_drake.schema import choice, integer, load_cached, number, raise_first_problem, vector
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
@@ -58,10 +59,10 @@ class CalibrationConfig:
     """
 
     run: bool = True
-    n_poses: int = 18
+    n_poses: int = integer(18, ge=3, le=1000)
     timing: CalibrationRunConfig = dataclasses.field(default_factory=CalibrationRunConfig)
     file: str = ""
-    gravity_model: str = "paper"
+    gravity_model: str = choice("paper", MODEL_KINDS)
 
 
 @dataclasses.dataclass
@@ -76,9 +77,9 @@ class OperatorScenario:
     """
 
     behaviour: SimulatedOperatorConfig = dataclasses.field(default_factory=SimulatedOperatorConfig)
-    handle_point: list[float] = dataclasses.field(default_factory=lambda: [0.4, 0.0, 0.35])
-    seed: int = 3
-    start_delay: float = 0.5
+    handle_point: list[float] = vector([0.4, 0.0, 0.35], length=3, ge=-5.0, le=5.0, unit="m")
+    seed: int = integer(3, ge=0, le=2**32 - 1)
+    start_delay: float = number(0.5, ge=0.0, le=3600.0, unit="s")
 
 
 @dataclasses.dataclass
@@ -114,13 +115,13 @@ class AlignmentScenario:
     calibration: CalibrationConfig = dataclasses.field(default_factory=CalibrationConfig)
     controller: AlignmentControllerConfig = dataclasses.field(default_factory=AlignmentControllerConfig)
     operator: OperatorScenario = dataclasses.field(default_factory=OperatorScenario)
-    start_pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
-    target_pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
-    max_alignment_time: float = 60.0
-    hold_after_aligned: float = 1.0
-    log_period: float = 0.005
-    position_tolerance: float = 0.1e-3
-    orientation_tolerance: float = math.radians(0.01)
+    start_pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
+    target_pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
+    max_alignment_time: float = number(60.0, gt=0.0, le=1e5, unit="s")
+    hold_after_aligned: float = number(1.0, ge=0.0, le=1e4, unit="s")
+    log_period: float = number(0.005, gt=0.0, le=10.0, unit="s")
+    position_tolerance: float = number(0.1e-3, gt=0.0, le=0.1, unit="m")
+    orientation_tolerance: float = number(math.radians(0.01), gt=0.0, le=0.5, unit="rad")
     hardware: bool = False
     driver: StewartDriverConfig = dataclasses.field(default_factory=StewartDriverConfig)
 
@@ -141,6 +142,19 @@ def load_alignment_scenario(
         SpftInputError: naming the file when it cannot be read or parsed, or a
             value is out of range.
     """
+    scenario = load_cached(
+        (DEFAULT_STATION_SCENARIO, filename, driver_file), lambda: _load_files(filename, driver_file)
+    )
+    if overrides:
+        try:
+            scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path="<overrides>")
+    validate(scenario, path=f"{filename} with overrides" if overrides else filename)
+    return scenario
+
+
+def _load_files(filename, driver_file) -> AlignmentScenario:
     defaults = AlignmentScenario(station=load_scenario(DEFAULT_STATION_SCENARIO))
     scenario = defaults
     if filename is not None:
@@ -159,12 +173,6 @@ def load_alignment_scenario(
             scenario = yaml_load_typed(schema=AlignmentScenario, filename=str(driver_path), defaults=scenario)
         except Exception as e:
             raise SpftInputError(f"not a valid driver file: {_one_line(e)}", path=driver_path)
-    if overrides:
-        try:
-            scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path="<overrides>")
-    validate(scenario, path=f"{filename} with overrides" if overrides else filename)
     return scenario
 
 
@@ -173,48 +181,41 @@ def _one_line(e: Exception) -> str:
 
 
 def validate(scenario: AlignmentScenario, *, path=None) -> None:
-    """Check ranges the dataclasses cannot; raises SpftInputError naming the field."""
-    from spft_drake.stations.stewart_station import nominal_geometry
+    """Check a loaded scenario completely, before anything is built.
 
-    geometry = nominal_geometry(scenario.station)
-    lo, hi = geometry.pose_bounds()
+    Every field against the range its dataclass declares (``spft_drake.schema``),
+    then the machine (``resolve_machine``: platform file, payloads, initial pose),
+    then what ties fields together: poses in the platform's workspace and
+    stroke, the calibration file, the driver's periods, a physical inertia.
+
+    Raises:
+        SpftInputError: naming the file, the dotted field, the value and the accepted range.
+    """
+    from spft_drake.stations.machine import check_pose
+    from spft_drake.stations.scenario import validate as validate_station
+
+    raise_first_problem(scenario, path=path)
+    validate_station(scenario.station, path=path)
+    geometry = machine_of(scenario).nominal
     for name in ("start_pose_offset", "target_pose_offset"):
-        offset = np.asarray(getattr(scenario, name), dtype=float)
-        if offset.shape != (6,) or not np.all(np.isfinite(offset)):
-            raise SpftInputError("expected six finite numbers [m, m, m, rad, rad, rad]", path=path, field=name)
-        q = geometry.home_pose + offset
-        if not geometry.in_workspace(q):
-            half = geometry.workspace.half_widths
-            raise SpftInputError(
-                f"{offset.tolist()} is outside the workspace: each entry must be within +-{half.tolist()}",
-                path=path,
-                field=name,
-            )
-    point = np.asarray(scenario.operator.handle_point, dtype=float)
-    if point.shape != (3,) or not np.all(np.isfinite(point)) or np.any(np.abs(point) > 5.0):
+        offset = getattr(scenario, name)
+        check_pose(geometry, geometry.home_pose + np.asarray(offset, dtype=float), field=name, offset=offset, path=path)
+    if not scenario.calibration.run:
+        if not scenario.calibration.file:
+            raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
+        cal = Path(scenario.calibration.file)
+        cal = cal if cal.is_absolute() else DIAGRAMS_DIR / cal
+        if not cal.is_file():
+            raise SpftInputError(f"no such calibration file: {cal}", path=path, field="calibration.file")
+    if scenario.controller.command_period > scenario.controller.period:
         raise SpftInputError(
-            "expected three finite numbers within +-5 m (in P)", path=path, field="operator.handle_point"
-        )
-    for name in ("max_alignment_time", "log_period", "position_tolerance", "orientation_tolerance"):
-        value = getattr(scenario, name)
-        if not (math.isfinite(value) and value > 0):
-            raise SpftInputError(f"{value!r} must be a positive finite number", path=path, field=name)
-    if not (math.isfinite(scenario.hold_after_aligned) and scenario.hold_after_aligned >= 0):
-        raise SpftInputError("must be >= 0", path=path, field="hold_after_aligned")
-    if scenario.calibration.run and scenario.calibration.n_poses < 3:
-        raise SpftInputError("at least 3 poses are needed", path=path, field="calibration.n_poses")
-    if scenario.calibration.gravity_model not in MODEL_KINDS:
-        raise SpftInputError(
-            f"unknown model {scenario.calibration.gravity_model!r}; accepted: {', '.join(MODEL_KINDS)}",
+            f"{scenario.controller.command_period!r} exceeds controller.period ({scenario.controller.period!r})",
             path=path,
-            field="calibration.gravity_model",
+            field="controller.command_period",
         )
-    if not scenario.calibration.run and not scenario.calibration.file:
-        raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
     for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
         raise SpftInputError(message, path=path, field=f"driver.{field}")
     for field, check in (
-        ("controller.admittance", scenario.controller.admittance.validate),
         ("estimator.intention", scenario.estimator.intention.thresholds),
         ("estimator.dynamic_compensation", scenario.estimator.dynamic_compensation.validate),
         ("operator.behaviour.operator", scenario.operator.behaviour.operator.validate),
@@ -223,3 +224,10 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
             check()
         except ValueError as e:
             raise SpftInputError(str(e), path=path, field=field)
+
+
+def machine_of(scenario: AlignmentScenario):
+    """The scenario's machine (``spft_drake.stations.machine.resolve_machine``, cached)."""
+    from spft_drake.stations.machine import resolve_machine
+
+    return resolve_machine(scenario.station)

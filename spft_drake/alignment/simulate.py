@@ -27,10 +27,9 @@ from spft_drake.alignment.builder import (
 )
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
 from spft_drake.alignment.plots import write_plots
-from spft_drake.alignment.scenario import AlignmentScenario
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
-from spft_drake.stations.stewart_station import nominal_geometry, rigid_system_mass
 
 #: Simulated seconds between progress lines and stop checks.
 _CHUNK = 0.1
@@ -109,7 +108,7 @@ def simulate(
     t_start = t_calibration + scenario.operator.start_delay
     t_end = t_start + scenario.max_alignment_time
 
-    home = nominal_geometry(scenario.station).home_pose
+    home = machine_of(scenario).home_pose
     poses = f"({scenario.calibration.n_poses} poses) " if calibration is not None else ""
     say(
         f"spft simulate: calibration {poses}~{t_calibration:.1f} s, then alignment from"
@@ -120,10 +119,16 @@ def simulate(
     simulator.Initialize()
     aligned_since = None
     next_report = 0.0
+    failure = None
     t = 0.0
     while t < t_end - 1e-9:
         t = min(t + _CHUNK, t_end)
         simulator.AdvanceTo(t)
+        failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
+        if failure is not None:
+            # Nothing after a failed calibration can be trusted: stop the run here.
+            say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
+            break
         aligned = operator.GetOutputPort("aligned").Eval(operator_context)[0] > 0.5 and t > t_start
         if aligned and aligned_since is None:
             aligned_since = t
@@ -140,19 +145,26 @@ def simulate(
     say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
 
     logs = _logs(diagram, context, with_operator=True)
+    machine = machine_of(scenario)
+    if failure is not None:
+        summary = calibration_failure_summary(machine, failure, sim_time, wall)
+        result = SimulationResult(summary=summary, logs=logs)
+        if out is not None:
+            result.outputs["summary"] = out / "summary.json"
+            atomic_write_text(result.outputs["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
+        say(f"NOT CONVERGED: {summary['reason']}")
+        return result
     identification = (
         calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
     )
-    mass, barycenter = rigid_system_mass(scenario.station)
-    geometry = nominal_geometry(scenario.station)
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
     summary["real_time_factor"] = sim_time / wall
     summary["simulated_time_s"] = sim_time
     summary["wall_time_s"] = wall
     summary["calibration"] = {
         "ran": calibration is not None,
-        "true_weight_N": mass * geometry.gravity,
-        "true_barycenter_m": np.asarray(barycenter).tolist(),
+        "true_weight_N": machine.weight,
+        "true_barycenter_m": np.asarray(machine.barycenter).tolist(),
     }
     if identification is not None:
         summary["calibration"].update(identification.to_dict())
@@ -166,6 +178,25 @@ def simulate(
         result.outputs.update(_write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording))
     say(_summary_line(summary))
     return result
+
+
+def calibration_failure_summary(machine, failure: str, sim_time: float, wall: float) -> dict:
+    """``summary.json`` of a run stopped by a calibration that could not identify."""
+    return {
+        "converged": False,
+        "reason": f"calibration failed: {failure}",
+        "simulated_time_s": sim_time,
+        "wall_time_s": wall,
+        "real_time_factor": sim_time / wall if wall > 0 else None,
+        "calibration": {
+            "ran": True,
+            "failed": True,
+            "failure": failure,
+            "platform": machine.nominal.source,
+            "true_weight_N": machine.weight,
+            "true_barycenter_m": np.asarray(machine.barycenter).tolist(),
+        },
+    }
 
 
 def _progress_line(diagram, context, calibration, t, t_start, scenario) -> str:

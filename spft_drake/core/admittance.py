@@ -20,6 +20,7 @@ from spft_drake.core.intention import Intention, Motion
 from spft_drake.core.kinematics import (
     inverse_kinematics,
 )
+from spft_drake.schema import number
 
 
 @dataclass
@@ -37,13 +38,13 @@ class AdmittanceConfig:
             stroke limits, m.
     """
 
-    translation_gain: float = 2.5e-4
-    rotation_gain: float = 2.0e-3
-    max_speed: float = 0.02
-    max_angular_speed: float = math.radians(2.0)
-    max_acceleration: float = 0.05
-    max_angular_acceleration: float = math.radians(5.0)
-    stroke_margin: float = 0.002
+    translation_gain: float = number(2.5e-4, gt=0.0, le=1.0, unit="m/s per N")
+    rotation_gain: float = number(2.0e-3, gt=0.0, le=10.0, unit="rad/s per N m")
+    max_speed: float = number(0.02, gt=0.0, le=1.0, unit="m/s")
+    max_angular_speed: float = number(math.radians(2.0), gt=0.0, le=2.0, unit="rad/s")
+    max_acceleration: float = number(0.05, gt=0.0, le=10.0, unit="m/s^2")
+    max_angular_acceleration: float = number(math.radians(5.0), gt=0.0, le=20.0, unit="rad/s^2")
+    stroke_margin: float = number(0.002, gt=0.0, le=0.1, unit="m")
 
     def __post_init__(self):
         self.validate()

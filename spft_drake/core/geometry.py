@@ -79,6 +79,9 @@ class PlatformGeometry:
         platform: The moving platform alone.
         fixtures: Assembly fixtures, mounted on the platform.
         legs: Leg masses (the estimator is not told them).
+        multibody: The multibody data file (shapes, actuators, payloads) of
+            this machine, absolute; the file's optional ``multibody`` key,
+            relative to the platform file, or ``models/multibody.yaml``.
         source: File the geometry came from.
     """
 
@@ -92,6 +95,7 @@ class PlatformGeometry:
     platform: RigidBodyMass
     fixtures: RigidBodyMass
     legs: LegMasses
+    multibody: str = str(MODELS_DIR / "multibody.yaml")
     source: str = field(default="", compare=False)
 
     @property
@@ -134,6 +138,7 @@ class PlatformGeometry:
             },
             "stroke": {"min_length": self.stroke.min_length, "max_length": self.stroke.max_length},
             "gravity": self.gravity,
+            "multibody": self.multibody,
             "masses": {
                 "platform": {"mass": self.platform.mass, "barycenter": self.platform.barycenter.tolist()},
                 "fixtures": {"mass": self.fixtures.mass, "barycenter": self.fixtures.barycenter.tolist()},
@@ -253,10 +258,24 @@ def load_platform(path: Path | str = REFERENCE_PLATFORM) -> PlatformGeometry:
         ),
         fixtures=RigidBodyMass(r.number("fixtures.mass", lo=0.0, hi=1e6), r.array("fixtures.barycenter", (3,))),
         legs=legs,
+        multibody=_multibody_file(r, path),
         source=str(path),
     )
     _check_home_pose(geometry, path)
     return geometry
+
+
+def _multibody_file(r: _Reader, path: Path) -> str:
+    """The optional ``multibody`` key: a file beside the platform file (default ``models/multibody.yaml``)."""
+    if "multibody" not in r.data:
+        return str(MODELS_DIR / "multibody.yaml")
+    name = r.data["multibody"]
+    if not isinstance(name, str) or not name:
+        raise SpftInputError("expected a file name (relative to this file)", path=path, field="multibody")
+    target = Path(name) if Path(name).is_absolute() else path.resolve().parent / name
+    if not target.is_file():
+        raise SpftInputError(f"no such file: {target}", path=path, field="multibody")
+    return str(target)
 
 
 def _check_home_pose(geometry: PlatformGeometry, path: Path) -> None:

@@ -58,6 +58,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.schema import choice, number
 
 #: Names of the push laws (``OperatorConfig.push_law``).
 VELOCITY_TRACKING = "velocity_tracking"
@@ -108,30 +109,30 @@ class OperatorConfig:
             they react), s.
     """
 
-    push_law: str = VELOCITY_TRACKING
-    max_force: float = 150.0
-    max_torque: float = 40.0
-    min_force: float = 64.0
-    min_torque: float = 27.0
-    force_per_metre: float = 4000.0
-    torque_per_radian: float = 600.0
-    position_tolerance: float = 0.04e-3
-    orientation_tolerance: float = math.radians(0.004)
-    reaction_delay: float = 0.15
-    tremor_force: float = 1.0
-    tremor_torque: float = 0.3
-    tremor_time_constant: float = 0.05
-    approach_time: float = 1.5
-    max_approach_speed: float = 0.01
-    min_approach_speed: float = 0.4e-3
-    max_approach_angular_speed: float = math.radians(1.0)
-    min_approach_angular_speed: float = math.radians(0.04)
-    first_force: float = 60.0
-    first_torque: float = 25.0
-    force_gain: float = 12000.0
-    torque_gain: float = 1500.0
-    speed_time_constant: float = 0.05
-    anticipation: float = 0.17
+    push_law: str = choice(VELOCITY_TRACKING, PUSH_LAWS)
+    max_force: float = number(150.0, gt=0.0, le=1e4, unit="N")
+    max_torque: float = number(40.0, gt=0.0, le=1e4, unit="N m")
+    min_force: float = number(64.0, ge=0.0, le=1e4, unit="N")
+    min_torque: float = number(27.0, ge=0.0, le=1e4, unit="N m")
+    force_per_metre: float = number(4000.0, ge=0.0, le=1e7, unit="N/m")
+    torque_per_radian: float = number(600.0, ge=0.0, le=1e7, unit="N m/rad")
+    position_tolerance: float = number(0.04e-3, gt=0.0, le=0.1, unit="m")
+    orientation_tolerance: float = number(math.radians(0.004), gt=0.0, le=0.5, unit="rad")
+    reaction_delay: float = number(0.15, ge=0.0, le=10.0, unit="s")
+    tremor_force: float = number(1.0, ge=0.0, le=1e3, unit="N")
+    tremor_torque: float = number(0.3, ge=0.0, le=1e3, unit="N m")
+    tremor_time_constant: float = number(0.05, ge=0.0, le=10.0, unit="s")
+    approach_time: float = number(1.5, gt=0.0, le=600.0, unit="s")
+    max_approach_speed: float = number(0.01, gt=0.0, le=1.0, unit="m/s")
+    min_approach_speed: float = number(0.4e-3, gt=0.0, le=1.0, unit="m/s")
+    max_approach_angular_speed: float = number(math.radians(1.0), gt=0.0, le=2.0, unit="rad/s")
+    min_approach_angular_speed: float = number(math.radians(0.04), gt=0.0, le=2.0, unit="rad/s")
+    first_force: float = number(60.0, ge=0.0, le=1e4, unit="N")
+    first_torque: float = number(25.0, ge=0.0, le=1e4, unit="N m")
+    force_gain: float = number(12000.0, gt=0.0, le=1e7, unit="N/s per m/s")
+    torque_gain: float = number(1500.0, gt=0.0, le=1e7, unit="N m/s per rad/s")
+    speed_time_constant: float = number(0.05, ge=0.0, le=10.0, unit="s")
+    anticipation: float = number(0.17, ge=0.0, le=10.0, unit="s")
 
     def validate(self) -> None:
         """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""

@@ -58,6 +58,7 @@ from spft_drake.experiments.scenario import (
 )
 from spft_drake.experiments.statics import leg_weight_error
 from spft_drake.multibody.model_data import load_multibody_data
+from spft_drake.schema import choice, integer, number
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.stations.stewart_station import as_built_sensor_config, nominal_geometry
 
@@ -83,10 +84,10 @@ class SweepRanges:
         rotation_step_deg: Their step, deg.
     """
 
-    translation_range: float = 0.04
-    translation_step: float = 0.01
-    rotation_range_deg: float = 5.0
-    rotation_step_deg: float = 1.0
+    translation_range: float = number(0.04, gt=0.0, le=1.0, unit="m")
+    translation_step: float = number(0.01, gt=0.0, le=1.0, unit="m")
+    rotation_range_deg: float = number(5.0, gt=0.0, le=45.0, unit="deg")
+    rotation_step_deg: float = number(1.0, gt=0.0, le=45.0, unit="deg")
 
 
 @dataclasses.dataclass
@@ -105,13 +106,13 @@ class HeldOutSettings:
         load_samples: Samples averaged at each load pose.
     """
 
-    poses: int = 12
-    samples: int = 500
-    pose_seed: int = 6
-    noise_seed_offset: int = 100
+    poses: int = integer(12, ge=1, le=10000)
+    samples: int = integer(500, ge=2, le=1000000)
+    pose_seed: int = integer(6, ge=0, le=2**32 - 1)
+    noise_seed_offset: int = integer(100, ge=1, le=2**31)
     loads: list[str] = dataclasses.field(default_factory=lambda: ["known_load_15kg", "off_axis_component"])
-    load_poses: int = 6
-    load_samples: int = 1000
+    load_poses: int = integer(6, ge=1, le=10000)
+    load_samples: int = integer(1000, ge=2, le=1000000)
 
 
 @dataclasses.dataclass
@@ -125,7 +126,7 @@ class NoiseFreeSettings:
     """
 
     enabled: bool = True
-    samples: int = 20
+    samples: int = integer(20, ge=1, le=100000)
     station: str = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_noise_std: 0.0}"
 
 
@@ -140,7 +141,7 @@ class AsBuiltCaseSettings:
     """
 
     enabled: bool = True
-    configuration: str = "without_fixtures"
+    configuration: str = choice("without_fixtures", CONFIGURATIONS)
     station: str = "as_built: {load_cell_offset_std: 3.0}"
 
 
@@ -170,7 +171,7 @@ class GravityModelsScenario:
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
     calibration: CalibrationSettings = dataclasses.field(default_factory=CalibrationSettings)
     motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
-    samples: int = 500
+    samples: int = integer(500, ge=2, le=1000000)
     axes: list[str] = dataclasses.field(default_factory=lambda: list(POSE_AXES))
     configurations: list[str] = dataclasses.field(default_factory=lambda: list(CONFIGURATIONS))
     without_fixtures: SweepRanges = dataclasses.field(default_factory=SweepRanges)
@@ -180,19 +181,16 @@ class GravityModelsScenario:
     held_out: HeldOutSettings = dataclasses.field(default_factory=HeldOutSettings)
     noise_free: NoiseFreeSettings = dataclasses.field(default_factory=NoiseFreeSettings)
     as_built_case: AsBuiltCaseSettings = dataclasses.field(default_factory=AsBuiltCaseSettings)
-    force_ratio_target: float = 0.1
-    torque_ratio_target: float = 0.2
-    noise_draws: int = 2000
-    seed: int = 6
+    force_ratio_target: float = number(0.1, gt=0.0, le=1.0)
+    torque_ratio_target: float = number(0.2, gt=0.0, le=1.0)
+    noise_draws: int = integer(2000, ge=10, le=1000000)
+    seed: int = integer(6, ge=0, le=2**32 - 1)
     quick: str = ""
 
     def check_ranges(self, geometry, path) -> None:
         """Raise SpftInputError naming the field of a value out of range (``scenario.validate`` calls it)."""
         from spft_drake.experiments import scenario as sc
 
-        sc._check_int(self.calibration, "n_poses", 3, 200, path, "calibration.")
-        sc._check_int(self.calibration, "samples_per_pose", 1, 100000, path, "calibration.")
-        sc._check_int(self, "samples", 2, 1000000, path)
         axes = list(self.axes)
         sc._require(
             len(axes) > 0 and all(a in POSE_AXES for a in axes) and len(set(axes)) == len(axes),
@@ -216,27 +214,11 @@ class GravityModelsScenario:
             sc._check_range(r, "rotation_range_deg", 0.0, half_r, path, f"{key}.", open_lo=True)
             sc._check_range(r, "rotation_step_deg", 0.0, r.rotation_range_deg, path, f"{key}.", open_lo=True)
         h = self.held_out
-        sc._check_int(h, "poses", 1, 10000, path, "held_out.")
-        sc._check_int(h, "samples", 2, 1000000, path, "held_out.")
-        sc._check_int(h, "pose_seed", 0, 2**63 - 1, path, "held_out.")
-        sc._check_int(h, "noise_seed_offset", 1, 2**31, path, "held_out.")
         for name in h.loads:
-            sc._check_load(name, path, "held_out.loads", allow_empty=False)
+            sc._check_load(name, path, "held_out.loads", allow_empty=False, station=self.station)
         sc._check_int(h, "load_poses", 1, h.poses, path, "held_out.")
-        sc._check_int(h, "load_samples", 2, 1000000, path, "held_out.")
-        sc._check_int(self.noise_free, "samples", 1, 100000, path, "noise_free.")
         station_override(self.station, self.noise_free.station, path=path, field="noise_free.station")
-        sc._require(
-            self.as_built_case.configuration in CONFIGURATIONS,
-            f"{self.as_built_case.configuration!r}; accepted: {', '.join(CONFIGURATIONS)}",
-            path,
-            "as_built_case.configuration",
-        )
         station_override(self.station, self.as_built_case.station, path=path, field="as_built_case.station")
-        sc._check_range(self, "force_ratio_target", 0.0, 1.0, path, "", open_lo=True)
-        sc._check_range(self, "torque_ratio_target", 0.0, 1.0, path, "", open_lo=True)
-        sc._check_int(self, "noise_draws", 10, 1000000, path)
-        sc._check_int(self, "seed", 0, 2**63 - 1, path)
 
 
 def station_override(station: StationScenario, text: str, *, path=None, field: str = "station") -> StationScenario:

@@ -21,6 +21,7 @@ from pydrake.common.yaml import yaml_load_typed
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
+from spft_drake.schema import choice, integer, load_cached, number, vector
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
 
@@ -49,11 +50,11 @@ class MotionConfig:
             (linear in between).
     """
 
-    max_speed: float = 0.03
-    max_angular_speed: float = 0.06
-    min_move_time: float = 0.0
-    settle_time: float = 0.3
-    command_period: float = 0.005
+    max_speed: float = number(0.03, gt=0.0, le=1.0, unit="m/s")
+    max_angular_speed: float = number(0.06, gt=0.0, le=2.0, unit="rad/s")
+    min_move_time: float = number(0.0, ge=0.0, le=60.0, unit="s")
+    settle_time: float = number(0.3, ge=0.0, le=60.0, unit="s")
+    command_period: float = number(0.005, gt=0.0, le=0.1, unit="s")
 
 
 @dataclasses.dataclass
@@ -65,8 +66,8 @@ class CalibrationSettings:
         samples_per_pose: Samples averaged at each pose (the paper: 200).
     """
 
-    n_poses: int = 18
-    samples_per_pose: int = 200
+    n_poses: int = integer(18, ge=3, le=200)
+    samples_per_pose: int = integer(200, ge=1, le=100000)
 
 
 @dataclasses.dataclass
@@ -87,8 +88,8 @@ class KnownLoadScenario:
     calibration: CalibrationSettings = dataclasses.field(default_factory=CalibrationSettings)
     motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
     load: str = "known_load_15kg"
-    pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
-    samples: int = 1000
+    pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
+    samples: int = integer(1000, ge=2, le=1000000)
     quick: str = ""
 
 
@@ -118,15 +119,15 @@ class PoseCountScenario:
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
     motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
-    samples_per_pose: int = 200
-    calibration_pool: int = 60
-    validation_poses: int = 50
-    min_poses: int = 3
-    max_poses: int = 24
-    draws: int = 400
-    workspace_fraction: float = 1.0
-    plateau_tolerance: float = 0.1
-    seed: int = 5
+    samples_per_pose: int = integer(200, ge=1, le=100000)
+    calibration_pool: int = integer(60, ge=3, le=10000)
+    validation_poses: int = integer(50, ge=2, le=10000)
+    min_poses: int = integer(3, ge=3, le=10000)
+    max_poses: int = integer(24, ge=3, le=10000)
+    draws: int = integer(400, ge=1, le=1000000)
+    workspace_fraction: float = number(1.0, gt=0.0, le=1.0)
+    plateau_tolerance: float = number(0.1, gt=0.0, le=10.0)
+    seed: int = integer(5, ge=0, le=2**32 - 1)
     quick: str = ""
 
 
@@ -154,13 +155,13 @@ class PrecisionMapScenario:
     calibration: CalibrationSettings = dataclasses.field(default_factory=CalibrationSettings)
     motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
     load: str = ""
-    samples: int = 500
+    samples: int = integer(500, ge=2, le=1000000)
     axes: list[str] = dataclasses.field(default_factory=lambda: list(POSE_AXES))
-    translation_range: float = 0.04
-    translation_step: float = 0.01
-    rotation_range_deg: float = 5.0
-    rotation_step_deg: float = 1.0
-    gravity_model: str = "paper"
+    translation_range: float = number(0.04, gt=0.0, le=1.0, unit="m")
+    translation_step: float = number(0.01, gt=0.0, le=1.0, unit="m")
+    rotation_range_deg: float = number(5.0, gt=0.0, le=45.0, unit="deg")
+    rotation_step_deg: float = number(1.0, gt=0.0, le=45.0, unit="deg")
+    gravity_model: str = choice("paper", GRAVITY_MODEL_CHOICES)
     quick: str = ""
 
 
@@ -193,15 +194,8 @@ def load_experiment_scenario(
         SpftInputError: naming the file and field when a file cannot be read
             or parsed or a value is out of range.
     """
-    scenario = schema(station=load_scenario(DEFAULT_STATION_SCENARIO))
-    for path in ([filename] if filename is not None else []) + list(extra_files):
-        path = Path(path)
-        if not path.is_file():
-            raise SpftInputError("cannot read file: no such file", path=path)
-        try:
-            scenario = yaml_load_typed(schema=schema, filename=str(path), defaults=scenario)
-        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
-            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=path)
+    files = ([filename] if filename is not None else []) + list(extra_files)
+    scenario = load_cached((schema.__name__, DEFAULT_STATION_SCENARIO, *files), lambda: _load_files(schema, files))
     source = str(filename) if filename is not None else "<defaults>"
     if quick and scenario.quick.strip():
         try:
@@ -215,6 +209,19 @@ def load_experiment_scenario(
             raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path="<--set>")
     where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
     validate(scenario, path=where)
+    return scenario
+
+
+def _load_files(schema, files):
+    scenario = schema(station=load_scenario(DEFAULT_STATION_SCENARIO))
+    for path in files:
+        path = Path(path)
+        if not path.is_file():
+            raise SpftInputError("cannot read file: no such file", path=path)
+        try:
+            scenario = yaml_load_typed(schema=schema, filename=str(path), defaults=scenario)
+        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
+            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=path)
     return scenario
 
 
@@ -244,43 +251,15 @@ def _check_int(obj, name: str, lo: int, hi: int, path, prefix: str = "") -> None
 
 
 def _check_station(station: StationScenario, path) -> None:
-    from spft_drake.multibody.model_data import load_multibody_data
-    from spft_drake.stations.stewart_station import nominal_geometry
+    from spft_drake.stations.scenario import validate as validate_station
 
-    if station.gravity is not None:
-        _check_range(station, "gravity", 0.0, 100.0, path, "station.", open_lo=True)
-    try:
-        nominal_geometry(station)
-    except (ValueError, OSError) as e:
-        raise SpftInputError(_one_line(e), path=path, field="station.platform")
-    try:
-        station.sensors.__post_init__()
-    except ValueError as e:
-        raise SpftInputError(_one_line(e), path=path, field="station.sensors")
-    payloads = load_multibody_data().payloads
-    for name in station.payloads:
-        _require(name in payloads, f"unknown payload {name!r}; accepted: {sorted(payloads)}", path, "station.payloads")
-    c = station.plant_config
-    _require(
-        c.time_step > 0 and c.discrete_contact_approximation == "sap",
-        "the station needs a discrete SAP plant (time_step > 0, discrete_contact_approximation: sap)",
-        path,
-        "station.plant_config",
-    )
+    validate_station(station, path=path)
 
 
-def _check_motion(motion: MotionConfig, path) -> None:
-    _check_range(motion, "max_speed", 0.0, 1.0, path, "motion.", open_lo=True)
-    _check_range(motion, "max_angular_speed", 0.0, 2.0, path, "motion.", open_lo=True)
-    _check_range(motion, "min_move_time", 0.0, 60.0, path, "motion.")
-    _check_range(motion, "settle_time", 0.0, 60.0, path, "motion.")
-    _check_range(motion, "command_period", 0.0, 0.1, path, "motion.", open_lo=True)
+def _check_load(name: str, path, field: str = "load", *, allow_empty: bool, station=None) -> None:
+    from spft_drake.stations.machine import resolve_machine
 
-
-def _check_load(name: str, path, field: str = "load", *, allow_empty: bool) -> None:
-    from spft_drake.multibody.model_data import load_multibody_data
-
-    payloads = load_multibody_data().payloads
+    payloads = resolve_machine(station).multibody.payloads if station is not None else _reference_payloads()
     if allow_empty and name == "":
         return
     accepted = sorted(payloads) + ([""] if allow_empty else [])
@@ -288,18 +267,19 @@ def _check_load(name: str, path, field: str = "load", *, allow_empty: bool) -> N
 
 
 def validate(scenario, *, path=None) -> None:
-    """Check the ranges the dataclasses cannot; raises SpftInputError naming the field."""
-    from spft_drake.stations.stewart_station import nominal_geometry
+    """Check a loaded scenario completely; raises SpftInputError naming the file and field.
 
+    Every field against the range its dataclass declares (``spft_drake.schema``),
+    the station and its machine, then what ties fields together.
+    """
+    from spft_drake.schema import raise_first_problem
+    from spft_drake.stations.machine import resolve_machine
+
+    raise_first_problem(scenario, path=path)
     _check_station(scenario.station, path)
-    _check_motion(scenario.motion, path)
-    geometry = nominal_geometry(scenario.station)
-    if isinstance(scenario, (KnownLoadScenario, PrecisionMapScenario)):
-        _check_int(scenario.calibration, "n_poses", 3, 200, path, "calibration.")
-        _check_int(scenario.calibration, "samples_per_pose", 1, 100000, path, "calibration.")
+    geometry = resolve_machine(scenario.station).nominal
     if isinstance(scenario, KnownLoadScenario):
-        _check_load(scenario.load, path, allow_empty=False)
-        _check_int(scenario, "samples", 2, 1000000, path)
+        _check_load(scenario.load, path, allow_empty=False, station=scenario.station)
         offset = np.asarray(scenario.pose_offset, dtype=float)
         half = geometry.workspace.half_widths
         _require(
@@ -311,18 +291,10 @@ def validate(scenario, *, path=None) -> None:
             "pose_offset",
         )
     elif isinstance(scenario, PoseCountScenario):
-        _check_int(scenario, "samples_per_pose", 1, 100000, path)
-        _check_int(scenario, "validation_poses", 2, 10000, path)
-        _check_int(scenario, "min_poses", 3, 10000, path)
         _check_int(scenario, "max_poses", scenario.min_poses, 10000, path)
         _check_int(scenario, "calibration_pool", scenario.max_poses, 10000, path)
-        _check_int(scenario, "draws", 1, 1000000, path)
-        _check_range(scenario, "workspace_fraction", 0.0, 1.0, path, "", open_lo=True)
-        _check_range(scenario, "plateau_tolerance", 0.0, 10.0, path, "", open_lo=True)
-        _check_int(scenario, "seed", 0, 2**63 - 1, path)
     elif isinstance(scenario, PrecisionMapScenario):
-        _check_load(scenario.load, path, allow_empty=True)
-        _check_int(scenario, "samples", 2, 1000000, path)
+        _check_load(scenario.load, path, allow_empty=True, station=scenario.station)
         axes = list(scenario.axes)
         _require(
             len(axes) > 0 and all(a in POSE_AXES for a in axes) and len(set(axes)) == len(axes),
@@ -336,17 +308,17 @@ def validate(scenario, *, path=None) -> None:
         _check_range(scenario, "translation_step", 0.0, scenario.translation_range, path, "", open_lo=True)
         _check_range(scenario, "rotation_range_deg", 0.0, half_r, path, "", open_lo=True)
         _check_range(scenario, "rotation_step_deg", 0.0, scenario.rotation_range_deg, path, "", open_lo=True)
-        _require(
-            scenario.gravity_model in GRAVITY_MODEL_CHOICES,
-            f"{scenario.gravity_model!r}; accepted: {', '.join(GRAVITY_MODEL_CHOICES)}",
-            path,
-            "gravity_model",
-        )
     elif callable(getattr(scenario, "check_ranges", None)):
         # A scenario defined beside its experiment (e.g. gravity_models) checks its own fields.
         scenario.check_ranges(geometry, path)
     else:
         raise TypeError(f"not an experiment scenario: {type(scenario).__name__}")
+
+
+def _reference_payloads():
+    from spft_drake.multibody.model_data import load_multibody_data
+
+    return load_multibody_data().payloads
 
 
 def check_gravity_model_available(kind: str, *, field: str = "--gravity-model") -> None:

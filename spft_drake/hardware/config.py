@@ -10,6 +10,8 @@ import math
 
 from pydrake.lcm import DrakeLcmParams
 
+from spft_drake.schema import choice, integer, number
+
 #: LCM's own default bus, kept on this host (ttl=0).
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 #: Channel of ``spft_lcm.stewart_status`` (machine -> diagram).
@@ -47,10 +49,10 @@ class WatchdogConfig:
             NaN and reports not fresh, and nothing counts as a trip.
     """
 
-    max_status_age: float = 0.003
-    max_sequence_skip: int = 2
-    stop_on_limb_flags: list[str] = dataclasses.field(default_factory=lambda: ["fault", "saturated"])
-    settle_time: float = 0.1
+    max_status_age: float = number(0.003, gt=0.0, le=10.0, unit="s")
+    max_sequence_skip: int = integer(2, ge=0, le=100)
+    stop_on_limb_flags: list[str] = choice(["fault", "saturated"], tuple(LIMB_FLAG_BITS), many=True)
+    settle_time: float = number(0.1, ge=0.0, le=60.0, unit="s")
 
     def flag_mask(self) -> int:
         """The ``limb_flags`` bits that count as a fault."""
@@ -82,8 +84,8 @@ class FakeHardwareConfig:
             ``LIMB_SATURATED``, N.
     """
 
-    command_timeout: float = 0.003
-    load_cell_range: float = 2.0e4
+    command_timeout: float = number(0.003, gt=0.0, le=60.0, unit="s")
+    load_cell_range: float = number(2.0e4, gt=0.0, le=1e7, unit="N")
 
     def validate(self, period: float) -> None:
         if not (math.isfinite(self.command_timeout) and self.command_timeout >= period):

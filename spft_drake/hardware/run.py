@@ -204,11 +204,16 @@ def run_on_hardware(
     aligned_since = None
     first_aligned = None
     next_report = 0.0
+    failure = None
     t = 0.0
     try:
         while t < t_end - 1e-9:
             t = min(t + _CHUNK, t_end)
             simulator.AdvanceTo(t)
+            failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
+            if failure is not None:
+                say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
+                break
             status = station.GetOutputPort("station_status").Eval(station_context)
             stopped = (
                 controller.GetOutputPort("controller_status").Eval(controller_context)[
@@ -290,7 +295,11 @@ def run_on_hardware(
         }
     )
     identification = None
-    if calibration is not None:
+    if failure is not None:
+        summary["converged"] = False
+        summary["reason"] = f"calibration failed: {failure}"
+        summary["calibration"] = {"ran": True, "failed": True, "failure": failure}
+    elif calibration is not None:
         identification = calibration.get_identification(calibration.GetMyContextFromRoot(context))
         summary["calibration"] = {"ran": True}
         if identification is not None:

@@ -58,30 +58,25 @@ def add_stewart_platform(
     plant: MultibodyPlant,
     geometry: PlatformGeometry,
     *,
-    platform_sdf: str | None = None,
+    platform_sdf: str,
     attachments: tuple[str, ...] = (),
 ) -> StewartModel:
     """Parse the platform (and welded attachments) into an unfinalized plant.
 
     Args:
         plant: A discrete SAP plant, not finalized.
-        geometry: The geometry the SDFormat was generated from (``load_platform()``
-            for the committed model, or an as-built variant).
-        platform_sdf: SDFormat text to parse instead of the committed
-            ``package://`` model (an as-built variant made with
-            ``sdf_model.platform_sdf``).
-        attachments: File names in ``models/`` of rigid bodies to weld to P
-            (``sdf_model.FIXTURES_SDF``, ``sdf_model.payload_file(name)``).
+        geometry: The geometry the SDFormat was generated from (the machine's as built).
+        platform_sdf: SDFormat text of the platform (``sdf_model.platform_sdf``,
+            or ``Machine.sdf_texts``).
+        attachments: SDFormat texts of rigid bodies to weld to P (fixtures,
+            payloads: ``sdf_model.fixtures_sdf``, ``sdf_model.payload_sdf``).
     """
     parser = make_parser(plant)
-    if platform_sdf is None:
-        (instance,) = parser.AddModels(url=sdf_model.platform_url())
-    else:
-        (instance,) = parser.AddModels(file_contents=platform_sdf, file_type="sdf")
+    (instance,) = parser.AddModels(file_contents=platform_sdf, file_type="sdf")
     platform = plant.GetBodyByName(sdf_model.PLATFORM_BODY, instance)
     welded = []
-    for name in attachments:
-        (extra,) = parser.AddModels(url=f"package://{sdf_model.PACKAGE_NAME}/{name}")
+    for text in attachments:
+        (extra,) = parser.AddModels(file_contents=text, file_type="sdf")
         (body_index,) = plant.GetBodyIndices(extra)
         plant.WeldFrames(platform.body_frame(), plant.get_body(body_index).body_frame(), RigidTransform())
         welded.append(extra)

@@ -111,12 +111,14 @@ def _inertial(mass: float, com, diag, indent: str) -> str:
     )
 
 
-def _cylinder_inertia(mass: float, radius: float, length: float):
+def cylinder_inertia(mass: float, radius: float, length: float):
+    """Principal moments (kg m^2) of a solid cylinder about its barycentre, its axis along z."""
     side = mass * (3 * radius**2 + length**2) / 12.0
     return side, side, mass * radius**2 / 2.0
 
 
-def _box_inertia(mass: float, size):
+def box_inertia(mass: float, size):
+    """Principal moments (kg m^2) of a solid box about its barycentre."""
     a, b, c = size
     return mass * (b**2 + c**2) / 12.0, mass * (a**2 + c**2) / 12.0, mass * (a**2 + b**2) / 12.0
 
@@ -173,7 +175,7 @@ def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
         _inertial(
             geometry.platform.mass,
             geometry.platform.barycenter,
-            _cylinder_inertia(geometry.platform.mass, p.radius, p.thickness),
+            cylinder_inertia(geometry.platform.mass, p.radius, p.thickness),
             "      ",
         )
     )
@@ -191,7 +193,7 @@ def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
             _inertial(
                 lm.cylinder_mass,
                 [0, 0, lm.cylinder_barycenter_from_base],
-                _cylinder_inertia(lm.cylinder_mass, leg.cylinder_radius, leg.cylinder_length),
+                cylinder_inertia(lm.cylinder_mass, leg.cylinder_radius, leg.cylinder_length),
                 "      ",
             )
         )
@@ -212,7 +214,7 @@ def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
             _inertial(
                 lm.rod_mass,
                 [0, 0, -lm.rod_barycenter_from_platform],
-                _cylinder_inertia(lm.rod_mass, leg.rod_radius, leg.rod_length),
+                cylinder_inertia(lm.rod_mass, leg.rod_radius, leg.rod_length),
                 "      ",
             )
         )
@@ -259,7 +261,7 @@ def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
 def rigid_attachment_sdf(model_name: str, mass: float, barycenter, size, rgba) -> str:
     """A one-link model whose frame is P (the station welds it to the platform)."""
     s = [_HEADER, f'  <model name="{model_name}">\n', f'    <link name="{model_name}">\n']
-    s.append(_inertial(mass, barycenter, _box_inertia(mass, size), "      "))
+    s.append(_inertial(mass, barycenter, box_inertia(mass, size), "      "))
     s.append(_visual(model_name, _pose(barycenter), _box(size), rgba, "      "))
     s.append("    </link>\n  </model>\n</sdf>\n")
     return "".join(s)

@@ -7,6 +7,8 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from spft_drake import DIAGRAMS_DIR
+from spft_drake.errors import SpftInputError
+from spft_drake.schema import integer, number, raise_first_problem, vector
 from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 #: The default scenario.
@@ -31,10 +33,10 @@ class AsBuiltConfig:
         seed: Seed of these draws (made once, when the station is built).
     """
 
-    joint_centre_std: float = 0.0
-    load_cell_offset_std: float = 0.0
-    load_cell_gain_std: float = 0.0
-    seed: int = 0
+    joint_centre_std: float = number(0.0, ge=0.0, le=0.01, unit="m")
+    load_cell_offset_std: float = number(0.0, ge=0.0, le=1e4, unit="N")
+    load_cell_gain_std: float = number(0.0, ge=0.0, le=0.5)
+    seed: int = integer(0, ge=0, le=2**32 - 1)
 
 
 @dataclasses.dataclass
@@ -46,8 +48,8 @@ class VisualizationConfig:
         newtons_per_meter: Length scale of wrench arrows.
     """
 
-    publish_period: float = 1.0 / 32.0
-    newtons_per_meter: float = 500.0
+    publish_period: float = number(1.0 / 32.0, gt=0.0, le=10.0, unit="s")
+    newtons_per_meter: float = number(500.0, gt=0.0, le=1e7, unit="N/m")
 
 
 @dataclasses.dataclass
@@ -72,25 +74,54 @@ class StationScenario:
     platform: str = "reference_platform.yaml"
     fixtures: bool = False
     payloads: list[str] = dataclasses.field(default_factory=list)
-    initial_pose_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
+    initial_pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
     plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
     sensors: LimbSensorConfig = dataclasses.field(default_factory=LimbSensorConfig)
     as_built: AsBuiltConfig = dataclasses.field(default_factory=AsBuiltConfig)
     visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
-    gravity: float | None = None
+    gravity: float | None = number(None, gt=0.0, le=100.0, unit="m/s^2", optional=True)
 
 
 def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:
-    """Load a scenario file, then apply YAML ``overrides`` on top of it.
+    """Load a scenario file, then apply YAML ``overrides`` on top of it, and check it (``validate``).
 
     Args:
         filename: A scenario YAML file; None starts from the dataclass defaults.
         overrides: YAML text whose keys replace those of the file (nested
             keys merge), e.g. ``"sensors: {load_cell_noise_std: 0.0}"``.
+
+    Raises:
+        SpftInputError: naming the file (or the overrides) and the field.
     """
     scenario = StationScenario()
     if filename is not None:
-        scenario = yaml_load_typed(schema=StationScenario, filename=str(filename), defaults=scenario)
+        if not Path(filename).is_file():
+            raise SpftInputError("cannot read file: no such file", path=filename)
+        try:
+            scenario = yaml_load_typed(schema=StationScenario, filename=str(filename), defaults=scenario)
+        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
+            raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path=filename)
     if overrides:
-        scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
+        try:
+            scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path="<overrides>")
+    validate(scenario, path=f"{filename} with overrides" if overrides else filename, prefix="")
     return scenario
+
+
+def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") -> None:
+    """Every field against its range, then what depends on the platform (``resolve_machine``).
+
+    Raises:
+        SpftInputError: naming ``path``, the dotted field (``prefix`` + name), the value and the range.
+    """
+    from spft_drake.stations.machine import resolve_machine
+
+    raise_first_problem(scenario, path=path, prefix=prefix)
+    resolve_machine(scenario, path=path, field_prefix=prefix)
+
+
+def one_line(e: Exception) -> str:
+    """An exception's message on one line."""
+    return " ".join(str(e).split()) or type(e).__name__

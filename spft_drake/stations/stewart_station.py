@@ -40,22 +40,17 @@ external wrench is converted only when its input changes.
 
 from __future__ import annotations
 
-import dataclasses
-from pathlib import Path
-
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
 
-from spft_drake import MODELS_DIR
-from spft_drake.core.geometry import PlatformGeometry, load_platform
+from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
+from spft_drake.errors import SpftInputError
 from spft_drake.hardware.station_status import SIMULATED_STATION_STATUS, STATION_STATUS_SIZE
-from spft_drake.multibody import sdf_model
 from spft_drake.multibody.leg_statics import actuator_force_from_tip, gravity_wrench, static_tip_forces
-from spft_drake.multibody.model_data import load_multibody_data
 from spft_drake.multibody.plant import (
     add_stewart_platform,
     find_stewart_model,
@@ -63,6 +58,7 @@ from spft_drake.multibody.plant import (
     set_default_configuration,
 )
 from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals
+from spft_drake.stations.machine import Machine, resolve_machine
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.limb_sensors import LimbSensorConfig
 
@@ -93,43 +89,25 @@ def is_simulation_only(port_name: str) -> bool:
 
 
 def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
-    """The geometry the estimator is told (the scenario's platform file, at the scenario's gravity)."""
-    path = Path(scenario.platform)
-    geometry = load_platform(path if path.is_absolute() else MODELS_DIR / path)
-    if scenario.gravity is None:
-        return geometry
-    g = scenario.gravity
-    if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 < g <= 100.0:
-        raise ValueError(f"gravity must be in (0, 100] m/s^2 or null, got {g!r}")
-    return dataclasses.replace(geometry, gravity=float(g))
+    """The geometry the estimator is told (the machine's; see ``resolve_machine``)."""
+    return resolve_machine(scenario).nominal
 
 
 def as_built_geometry(scenario: StationScenario) -> PlatformGeometry:
     """The simulated machine's geometry: nominal plus the seeded joint-centre draw."""
-    nominal = nominal_geometry(scenario)
-    std = scenario.as_built.joint_centre_std
-    if std == 0:
-        return nominal
-    rng = np.random.default_rng([scenario.as_built.seed, 0])
-    return dataclasses.replace(
-        nominal, A=nominal.A + rng.normal(0.0, std, (6, 3)), B=nominal.B + rng.normal(0.0, std, (6, 3))
-    )
+    return resolve_machine(scenario).as_built
 
 
 def as_built_sensor_config(scenario: StationScenario) -> LimbSensorConfig:
     """The sensor figures with the seeded as-built offset and gain draws added."""
-    ab = scenario.as_built
-    rng = np.random.default_rng([ab.seed, 1])
-    offset = np.asarray(scenario.sensors.load_cell_offset) + rng.normal(0.0, 1.0, 6) * ab.load_cell_offset_std
-    gain = np.asarray(scenario.sensors.load_cell_gain_error) + rng.normal(0.0, 1.0, 6) * ab.load_cell_gain_std
-    return dataclasses.replace(scenario.sensors, load_cell_offset=offset.tolist(), load_cell_gain_error=gain.tolist())
+    return resolve_machine(scenario).sensors
 
 
 def initial_pose(scenario: StationScenario) -> np.ndarray:
-    return nominal_geometry(scenario).home_pose + np.asarray(scenario.initial_pose_offset, dtype=float)
+    return resolve_machine(scenario).initial_pose
 
 
-def settled_pose(scenario: StationScenario, geometry: PlatformGeometry, kp: float) -> np.ndarray:
+def settled_pose(machine: Machine) -> np.ndarray:
     """Where the platform rests when the legs are commanded to the initial pose.
 
     The in-plant PD holds each leg at ``l = l_cmd + f_act / kp`` (tension
@@ -138,25 +116,26 @@ def settled_pose(scenario: StationScenario, geometry: PlatformGeometry, kp: floa
     rest, avoids a start-up transient of several hundred newtons in the load
     cells while the legs take up the weight.
     """
-    q_cmd = initial_pose(scenario)
-    mass, barycenter = rigid_system_mass(scenario)
-    load = gravity_wrench(mass, barycenter, q_cmd, geometry.gravity)
+    geometry, kp = machine.as_built, machine.multibody.leg.kp
+    q_cmd = machine.initial_pose
+    load = gravity_wrench(machine.mass, machine.barycenter, q_cmd, geometry.gravity)
     f_actuator = actuator_force_from_tip(geometry, q_cmd, static_tip_forces(geometry, q_cmd, load))
     fk = forward_kinematics(geometry, inverse_kinematics(geometry, q_cmd) + f_actuator / kp, q_cmd)
     return fk.pose if fk.status in (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE) else q_cmd
 
 
-def resting_truth(scenario: StationScenario, geometry: PlatformGeometry, kp: float):
+def resting_truth(machine: Machine):
     """(limb lengths, rod-tip forces) of the platform resting at ``settled_pose``, from statics."""
-    q = settled_pose(scenario, geometry, kp)
-    mass, barycenter = rigid_system_mass(scenario)
-    load = gravity_wrench(mass, barycenter, q, geometry.gravity)
+    geometry = machine.as_built
+    q = settled_pose(machine)
+    load = gravity_wrench(machine.mass, machine.barycenter, q, geometry.gravity)
     return inverse_kinematics(geometry, q), static_tip_forces(geometry, q, load)
 
 
 def MakeStewartStation(
     scenario: StationScenario,
     *,
+    machine: Machine | None = None,
     meshcat: Meshcat | None = None,
     hardware: bool = False,
     driver=None,
@@ -166,6 +145,8 @@ def MakeStewartStation(
 
     Args:
         scenario: What to build (``load_scenario``).
+        machine: The scenario's machine, when the caller resolved it already
+            (``resolve_machine(scenario)``).
         meshcat: If given, the platform and the true external wrench are drawn
             there (``add_wrench_arrow`` draws more wrenches, e.g. an estimate).
             Not used on hardware.
@@ -188,25 +169,19 @@ def MakeStewartStation(
     config = scenario.plant_config
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
         raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
-    geometry = as_built_geometry(scenario)
-    data = load_multibody_data()
-    attachments = [sdf_model.FIXTURES_SDF] if scenario.fixtures else []
-    for name in scenario.payloads:
-        if name not in data.payloads:
-            raise ValueError(f"unknown payload {name!r}; models/multibody.yaml has {sorted(data.payloads)}")
-        attachments.append(sdf_model.payload_file(name))
-    # The committed model unless the as-built joints differ from it.
-    platform_sdf = None
-    if scenario.as_built.joint_centre_std > 0:
-        platform_sdf = sdf_model.platform_sdf(geometry, data)
+    machine = machine or resolve_machine(scenario)
+    geometry = machine.as_built
+    # The plant is generated from the platform file and its multibody data, for every run.
+    platform_sdf, attachments = machine.sdf_texts()
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(config, builder)
     # The plant's gravity is the model's (the platform file's, or the scenario's override).
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -geometry.gravity])
-    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=tuple(attachments))
+    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
     plant.Finalize()
-    set_default_configuration(plant, model, settled_pose(scenario, geometry, data.leg.kp))
+    check_plant_masses(plant, model, machine)
+    set_default_configuration(plant, model, settled_pose(machine))
 
     # limb_length_command -> PD desired state [l_cmd; 0] (actuators are in leg order).
     actuators = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices(model.instance)]
@@ -219,11 +194,7 @@ def MakeStewartStation(
 
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
-    io = builder.AddSystem(
-        StewartPlantIO(
-            plant, model, as_built_sensor_config(scenario), initial_truth=resting_truth(scenario, geometry, data.leg.kp)
-        )
-    )
+    io = builder.AddSystem(StewartPlantIO(plant, model, machine.sensors, initial_truth=resting_truth(machine)))
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
     builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
@@ -278,16 +249,29 @@ def set_station_pose(station: Diagram, context, scenario: StationScenario, q) ->
     plant = station_plant(station)
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetVelocities(plant_context, np.zeros(plant.num_velocities()))
-    set_configuration(plant, plant_context, find_stewart_model(plant, as_built_geometry(scenario)), q)
+    set_configuration(plant, plant_context, find_stewart_model(plant, resolve_machine(scenario).as_built), q)
 
 
 def rigid_system_mass(scenario: StationScenario) -> tuple[float, np.ndarray]:
     """Mass (kg) and barycenter (m, in P) of platform + fixtures + payloads, from the data files."""
-    geometry = nominal_geometry(scenario)
-    data = load_multibody_data()
-    parts = [(geometry.platform.mass, geometry.platform.barycenter)]
-    if scenario.fixtures:
-        parts.append((geometry.fixtures.mass, geometry.fixtures.barycenter))
-    parts += [(data.payloads[n].mass, np.asarray(data.payloads[n].barycenter)) for n in scenario.payloads]
-    mass = sum(m for m, _ in parts)
-    return mass, sum(m * np.asarray(c) for m, c in parts) / mass
+    machine = resolve_machine(scenario)
+    return machine.mass, machine.barycenter
+
+
+def check_plant_masses(plant, model, machine: Machine, *, tolerance: float = 1e-9) -> None:
+    """The plant's moving rigid system must weigh what the platform and multibody files say.
+
+    Raises:
+        SpftInputError: naming both files when they disagree.
+    """
+    context = plant.CreateDefaultContext()
+    bodies = [model.platform] + [plant.get_body(b) for m in model.attachments for b in plant.GetBodyIndices(m)]
+    mass = sum(b.get_mass(context) for b in bodies)
+    if abs(mass - machine.mass) > tolerance * max(1.0, machine.mass):
+        g = machine.nominal.gravity
+        raise SpftInputError(
+            f"the simulated plant's moving rigid system weighs {mass * g:.2f} N but {machine.nominal.source} with"
+            f" {machine.nominal.multibody} gives {machine.weight:.2f} N (g = {g:g}): make the two files agree",
+            path=machine.nominal.source,
+            field="platform.mass",
+        )

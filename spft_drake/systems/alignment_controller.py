@@ -28,6 +28,7 @@ from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.station_status import STATION_STATUS_SIZE, STATION_STATUS_TRIPS, station_ok
+from spft_drake.schema import number
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import (
     INTENTION_DIRECTION,
@@ -70,8 +71,8 @@ class AlignmentControllerConfig:
     """
 
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
-    period: float = 1e-3
-    command_period: float = 1e-3
+    period: float = number(1e-3, gt=0.0, le=0.1, unit="s")
+    command_period: float = number(1e-3, gt=0.0, le=0.1, unit="s")
 
 
 class AlignmentController(LeafSystem):

@@ -27,6 +27,7 @@ from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import MODEL_KINDS, GravityIdentification, identify_gravity, save_calibration
 from spft_drake.core.kinematics import FkStatus, forward_kinematics
 from spft_drake.core.wrench import leg_wrench
+from spft_drake.schema import number
 from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_UPDATE_SIZE, gravity_model_update_vector
 
 #: ``calibration_progress[CALIBRATION_PROGRESS_PHASE]`` codes.
@@ -89,12 +90,12 @@ class CalibrationRunConfig:
         min_move_time: Floor on each move's duration, s.
     """
 
-    period: float = 1e-3
-    settle_time: float = 0.3
-    average_time: float = 0.2
-    max_speed: float = 0.03
-    max_angular_speed: float = 0.06
-    min_move_time: float = 0.0
+    period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
+    settle_time: float = number(0.3, ge=0.0, le=60.0, unit="s")
+    average_time: float = number(0.2, gt=0.0, le=60.0, unit="s")
+    max_speed: float = number(0.03, gt=0.0, le=1.0, unit="m/s")
+    max_angular_speed: float = number(0.06, gt=0.0, le=2.0, unit="rad/s")
+    min_move_time: float = number(0.0, ge=0.0, le=60.0, unit="s")
 
     def __post_init__(self):
         for name in ("period", "max_speed", "max_angular_speed"):
@@ -333,6 +334,17 @@ class CalibrationRun(LeafSystem):
         if bad.size:
             raise RuntimeError(f"pose {int(bad[0])} has no usable measurement (no finite sample or no FK solution)")
         return identify_gravity(data.poses, data.wrenches, model=self._gravity_model, geometry=self._geometry)
+
+    def failure_reason(self, context) -> str | None:
+        """Why the run could not identify (one line), or None while it runs or once it has identified."""
+        status = self.status(context)
+        if status not in (STATUS_FAILED_IDENTIFICATION, STATUS_FAILED_MEASUREMENT):
+            return None
+        try:
+            self.get_identification(context)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as e:
+            return " ".join(str(e).split())
+        return STATUS_NAMES[status]
 
     def save_calibration(self, context, path: Path | str) -> GravityIdentification:
         """Write the identification in ``context`` as a calibration YAML file, atomically.

@@ -28,9 +28,10 @@ Reads only the station port contract's descendants (the estimator's and the
 controller's outputs), never a simulation-only port.
 """
 
+import dataclasses
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, LeafSystem, OutputPort
@@ -38,6 +39,7 @@ from pydrake.systems.primitives import AffineSystem
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.inertia import motion_wrench, setpoint_weights
+from spft_drake.schema import number, vector
 from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_SIZE
 
 #: Layout of the ``dynamic_compensation_status`` output port.
@@ -62,14 +64,17 @@ class DynamicCompensationConfig:
             machine or controller period.
         rotational_inertia: I_C of the moving rigid system (platform,
             fixtures, component) about its barycenter, in P, kg·m^2, 3x3 as
-            nine numbers row by row: the user's CAD estimate. The mass and
-            barycenter come from the gravity model in force (``w / g``, C);
-            zeros treat the system as a point mass at C.
+            nine numbers row by row: the user's CAD estimate. Empty (the
+            default): the machine's multibody model's (``Machine.rotational_inertia``,
+            filled in by ``with_model_inertia``). The mass and barycenter come
+            from the gravity model in force (``w / g``, C); zeros treat the
+            system as a point mass at C.
         legs: Subtract the legs' inertial loads too (``core.inertia.leg_inertial_wrench``,
             from the geometry's leg masses): ~10 % of ``m a`` horizontally here.
         leg_own_inertia: Per leg, the cylinder's and rod's rotational
             inertias about their own barycentres, perpendicular to the leg,
-            kg·m^2 (the CAD's figure; 0 counts them as point masses).
+            kg·m^2 (the CAD's figure; 0 counts them as point masses; None,
+            the default: the machine's multibody model's).
         tracking_tolerance: Largest distance between the encoders' position
             (``X_BP``) and the delayed set-point for the set-point to count as
             the platform's motion, m. Beyond it the compensation is off.
@@ -77,18 +82,20 @@ class DynamicCompensationConfig:
     """
 
     enabled: bool = True
-    delay: float = 0.012
-    rotational_inertia: list[float] = field(default_factory=lambda: [0.0] * 9)
+    delay: float = number(0.012, ge=0.0, le=1.0, unit="s")
+    rotational_inertia: list[float] = vector([], length=(0, 9), ge=-1e6, le=1e6, unit="kg m^2")
     legs: bool = True
-    leg_own_inertia: float = 0.0
-    tracking_tolerance: float = 1.0e-3
-    angular_tracking_tolerance: float = 3.5e-3
+    leg_own_inertia: float | None = number(None, ge=0.0, le=1e3, unit="kg m^2", optional=True)
+    tracking_tolerance: float = number(1.0e-3, gt=0.0, le=1.0, unit="m")
+    angular_tracking_tolerance: float = number(3.5e-3, gt=0.0, le=1.0, unit="rad")
 
     def validate(self) -> None:
         """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""
         if not (math.isfinite(self.delay) and self.delay >= 0):
             raise ValueError(f"DynamicCompensationConfig.delay must be >= 0 and finite, got {self.delay!r}")
         inertia = np.asarray(self.rotational_inertia, dtype=float)
+        if inertia.shape == (0,):
+            inertia = np.zeros(9)  # from the machine's model (``with_model_inertia``)
         if inertia.shape != (9,) or not np.all(np.isfinite(inertia)):
             raise ValueError(
                 "DynamicCompensationConfig.rotational_inertia needs nine finite numbers (3x3 row by row),"
@@ -107,11 +114,22 @@ class DynamicCompensationConfig:
                 f" {moments.tolist()} must be >= 0 and obey the triangle inequality)"
             )
         for name in ("leg_own_inertia",):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+            if getattr(self, name) is not None and not (
+                math.isfinite(getattr(self, name)) and getattr(self, name) >= 0
+            ):
                 raise ValueError(f"DynamicCompensationConfig.{name} must be >= 0 and finite")
         for name in ("tracking_tolerance", "angular_tracking_tolerance"):
             if not (getattr(self, name) > 0):
                 raise ValueError(f"DynamicCompensationConfig.{name} must be positive")
+
+
+def with_model_inertia(config: DynamicCompensationConfig, machine) -> DynamicCompensationConfig:
+    """The config with the inertias it leaves to the model taken from the machine (``spft_drake.stations.machine``)."""
+    if len(config.rotational_inertia) == 0:
+        config = dataclasses.replace(config, rotational_inertia=np.asarray(machine.rotational_inertia).ravel().tolist())
+    if config.leg_own_inertia is None:
+        config = dataclasses.replace(config, leg_own_inertia=machine.leg_own_inertia)
+    return config
 
 
 @functools.lru_cache(maxsize=64)
@@ -230,6 +248,8 @@ class DynamicCompensationSystem(LeafSystem):
         self._period = float(period)
         self._samples = int(samples)
         self._g = float(geometry.gravity)
+        if len(config.rotational_inertia) != 9 or config.leg_own_inertia is None:
+            raise ValueError("rotational_inertia / leg_own_inertia not given: fill them in with with_model_inertia")
         self._inertia = np.asarray(config.rotational_inertia, dtype=float).reshape(3, 3)
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
         self._history_port = self.DeclareVectorInputPort("setpoint_history", 6 * samples + 1)

@@ -20,6 +20,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from spft_drake.core.fk_solver import WARM_EVALUATION_SIZE, fk_solver
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import MAX_ITERATIONS, FkStatus
+from spft_drake.schema import integer, number
 
 #: Layout of the ``fk_status`` output port.
 FK_STATUS_VALID = 0  # 1.0 when X_BP was solved from this sample's lengths, else 0.0
@@ -58,9 +59,9 @@ class ForwardKinematicsConfig:
             case cost of one sample.
     """
 
-    sample_period: float = 1e-3
-    tolerance: float = 1e-9
-    max_iterations: int = MAX_ITERATIONS
+    sample_period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
+    tolerance: float = number(1e-9, gt=0.0, le=1e-3, unit="m")
+    max_iterations: int = integer(MAX_ITERATIONS, ge=1, le=1000)
 
 
 class ForwardKinematicsSystem(LeafSystem):

@@ -18,6 +18,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import GravityModel, load_calibration, weight_wrench
 from spft_drake.core.gravity_extended import extended_wrench
+from spft_drake.schema import number
 
 #: Layout of the ``gravity_model`` output (and of the state): [w (N), C_x, C_y, C_z (m, in P),
 #: p_c (N·m), p_r (N), o_1..o_6 (N)]; the last eight are zero for the paper's model.
@@ -79,7 +80,7 @@ class GravityCompensationConfig:
             not take effect within one sample).
     """
 
-    model_update_period: float = 0.1
+    model_update_period: float = number(0.1, gt=0.0, le=60.0, unit="s")
 
 
 class GravityCompensationSystem(LeafSystem):

@@ -12,6 +12,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from spft_drake.core.intention import IDLE, Intention, IntentionThresholds, Motion, recognise_intention
+from spft_drake.schema import number
 
 #: Layout of the ``intention`` output port.
 INTENTION_MOTION = 0  # Motion as a number: 0 idle, 1 translate, 2 rotate
@@ -69,12 +70,12 @@ class IntentionRecognitionConfig:
             in the hysteresis band. 50 ms cuts it ~10x at 1 kHz.
     """
 
-    sample_period: float = 1e-3
-    debounce_time: float = 0.02
-    force_threshold: float = _DEFAULT_THRESHOLDS.force
-    torque_threshold: float = _DEFAULT_THRESHOLDS.torque
-    release_fraction: float = _DEFAULT_THRESHOLDS.release_fraction
-    filter_time_constant: float = 0.0
+    sample_period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
+    debounce_time: float = number(0.02, ge=0.0, le=10.0, unit="s")
+    force_threshold: float = number(_DEFAULT_THRESHOLDS.force, gt=0.0, le=1e5, unit="N")
+    torque_threshold: float = number(_DEFAULT_THRESHOLDS.torque, gt=0.0, le=1e5, unit="N m")
+    release_fraction: float = number(_DEFAULT_THRESHOLDS.release_fraction, gt=0.0, le=1.0)
+    filter_time_constant: float = number(0.0, ge=0.0, le=10.0, unit="s")
 
     def thresholds(self) -> IntentionThresholds:
         """The core's thresholds (validated there)."""

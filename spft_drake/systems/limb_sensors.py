@@ -6,6 +6,8 @@ import threading
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from spft_drake.schema import integer, number, vector
+
 
 @dataclasses.dataclass
 class LimbSensorConfig:
@@ -23,14 +25,14 @@ class LimbSensorConfig:
         seed: Seed of the noise; the same seed gives the same readings.
     """
 
-    sample_rate: float = 1000.0
-    encoder_resolution: float = 5.0e-5
-    encoder_noise_std: float = 0.0
-    load_cell_noise_std: float = 0.0
-    load_cell_common_noise_std: float = 0.0
-    load_cell_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
-    load_cell_gain_error: list[float] = dataclasses.field(default_factory=lambda: [0.0] * 6)
-    seed: int = 0
+    sample_rate: float = number(1000.0, gt=0.0, le=1e5, unit="Hz")
+    encoder_resolution: float = number(5.0e-5, ge=0.0, le=1e-2, unit="m")
+    encoder_noise_std: float = number(0.0, ge=0.0, le=1e-2, unit="m")
+    load_cell_noise_std: float = number(0.0, ge=0.0, le=1e4, unit="N")
+    load_cell_common_noise_std: float = number(0.0, ge=0.0, le=1e4, unit="N")
+    load_cell_offset: list[float] = vector([0.0] * 6, length=6, ge=-1e5, le=1e5, unit="N")
+    load_cell_gain_error: list[float] = vector([0.0] * 6, length=6, gt=-1.0, le=1.0)
+    seed: int = integer(0, ge=0, le=2**32 - 1)
 
     def __post_init__(self):
         if not self.sample_rate > 0:

@@ -32,6 +32,7 @@ from spft_drake.core.operator_model import (
     push_step,
     seen_velocity,
 )
+from spft_drake.schema import number
 
 #: Layout of the ``external_wrench`` output (the station's ``external_wrench`` input).
 EXTERNAL_WRENCH_FORCE = slice(0, 3)  # F, N, expressed in B
@@ -80,8 +81,8 @@ class SimulatedOperatorConfig:
     """
 
     operator: OperatorConfig = field(default_factory=OperatorConfig)
-    period: float = 5e-3
-    regrip_factor: float = 2.0
+    period: float = number(5e-3, gt=0.0, le=1.0, unit="s")
+    regrip_factor: float = number(2.0, ge=1.0, le=100.0)
 
 
 def tremor_coefficients(config: SimulatedOperatorConfig) -> tuple[float, np.ndarray]:

@@ -1,0 +1,269 @@
+"""The machine a run is about, resolved once from its station scenario.
+
+Data flows one way: scenario file -> ``Machine`` -> diagram. The machine
+holds what every builder needs about the platform in use: the geometry the
+estimator is told (the platform file), the geometry the simulated plant has
+(as built), the multibody data (shapes, actuators, payloads) named by the
+platform file, the sensor figures as built, and the moving rigid system's
+mass, barycentre and inertia. The simulated plant is generated from these
+(``sdf_texts``), never from a committed file, so a user's platform file
+drives the plant, the estimator and every run alike.
+
+``resolve_machine`` checks what depends on the platform (payload names, poses
+in its workspace and stroke) and raises ``SpftInputError`` naming the file and
+field; results are cached by the scenario's content and the files' times, so
+helpers that are handed only a scenario do not re-read the files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from spft_drake import MODELS_DIR
+from spft_drake.core.geometry import PlatformGeometry, load_platform
+from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.errors import SpftInputError
+from spft_drake.multibody import sdf_model
+from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
+from spft_drake.stations.scenario import StationScenario
+from spft_drake.systems.limb_sensors import LimbSensorConfig
+
+
+@dataclass(frozen=True)
+class RigidPart:
+    """One body of the moving rigid system: mass (kg), barycentre (m, in P), inertia about it (kg m^2, in P)."""
+
+    name: str
+    mass: float
+    barycenter: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class Machine:
+    """Everything about the platform in use, for one run.
+
+    Attributes:
+        nominal: The platform file's geometry at the scenario's gravity: what
+            the estimator and the controller are told.
+        as_built: The simulated plant's geometry (nominal plus the seeded
+            joint-centre draw of ``as_built``).
+        multibody: Shapes, actuators and payloads (the platform file's
+            ``multibody`` file).
+        sensors: The sensor figures with the seeded as-built offset and gain draws.
+        parts: Platform, fixtures (when mounted) and payloads, in that order.
+        initial_pose: Where the station starts (home plus ``initial_pose_offset``).
+    """
+
+    nominal: PlatformGeometry
+    as_built: PlatformGeometry
+    multibody: MultibodyData
+    sensors: LimbSensorConfig
+    parts: tuple[RigidPart, ...]
+    initial_pose: np.ndarray
+
+    @property
+    def mass(self) -> float:
+        """Mass of the moving rigid system (platform + fixtures + payloads), kg."""
+        return float(sum(p.mass for p in self.parts))
+
+    @property
+    def barycenter(self) -> np.ndarray:
+        """Barycentre of the moving rigid system, m, in P."""
+        return sum(p.mass * p.barycenter for p in self.parts) / self.mass
+
+    @property
+    def weight(self) -> float:
+        """Weight of the moving rigid system at the model's gravity, N."""
+        return self.mass * self.nominal.gravity
+
+    @property
+    def home_pose(self) -> np.ndarray:
+        return self.nominal.home_pose
+
+    @property
+    def rotational_inertia(self) -> np.ndarray:
+        """Inertia of the moving rigid system about its barycentre, in P (3x3, kg m^2), from the shapes."""
+        c = self.barycenter
+        total = np.zeros((3, 3))
+        for p in self.parts:
+            d = p.barycenter - c
+            total += p.inertia + p.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+        return total
+
+    @property
+    def leg_own_inertia(self) -> float:
+        """Cylinder + rod inertia about their own barycentres, perpendicular to the leg (solid cylinders), kg m^2."""
+        leg, lm = self.multibody.leg, self.nominal.legs
+        cylinder = lm.cylinder_mass * (3 * leg.cylinder_radius**2 + leg.cylinder_length**2) / 12.0
+        rod = lm.rod_mass * (3 * leg.rod_radius**2 + leg.rod_length**2) / 12.0
+        return float(cylinder + rod)
+
+    def sdf_texts(self) -> tuple[str, tuple[str, ...]]:
+        """SDFormat of the as-built platform and of each attachment (fixtures, payloads), made from the data."""
+        attachments = []
+        for part in self.parts[1:]:
+            if part.name == "fixtures":
+                attachments.append(sdf_model.fixtures_sdf(self.as_built, self.multibody))
+            else:
+                attachments.append(sdf_model.payload_sdf(part.name, self.multibody.payloads[part.name]))
+        return sdf_model.platform_sdf(self.as_built, self.multibody), tuple(attachments)
+
+
+def platform_path(scenario: StationScenario) -> Path:
+    """The scenario's platform file (relative to ``models/`` or absolute)."""
+    path = Path(scenario.platform)
+    return path if path.is_absolute() else MODELS_DIR / path
+
+
+def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str = "station.") -> Machine:
+    """The machine of a station scenario (cached by content; see the module docstring).
+
+    Args:
+        scenario: The station scenario (its ranges already checked by ``schema.check_tree``).
+        path: The scenario file, for error messages.
+        field_prefix: Prefix of the station's fields in messages (``station.`` in an
+            alignment or experiment scenario, empty for ``station.yaml`` itself).
+
+    Raises:
+        SpftInputError: naming the file and field (the platform file's, or the scenario's).
+    """
+    platform = platform_path(scenario)
+    if not platform.is_file():
+        raise SpftInputError(f"no such platform file: {platform}", path=path, field=field_prefix + "platform")
+    key = (repr(scenario), _stamp(platform))
+    machine = _CACHE.get(key)
+    if machine is None:
+        try:
+            machine = _resolve(scenario)
+        except SpftInputError as e:
+            if e.path is not None:  # the platform or multibody file's own error names that file
+                raise
+            raise SpftInputError(e.detail, path=path, field=field_prefix + (e.field or "platform"))
+        if len(_CACHE) >= 32:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = machine
+    return machine
+
+
+#: resolve_machine's results by (scenario content, platform file time and size).
+_CACHE: dict = {}
+
+
+def _stamp(path: Path):
+    try:
+        st = os.stat(path)
+        return (str(path), st.st_mtime_ns, st.st_size)
+    except OSError:
+        return (str(path), None, None)
+
+
+def _resolve(scenario: StationScenario) -> Machine:
+    nominal = _nominal_geometry(scenario)
+    data = _multibody(nominal)
+    parts = [_platform_part(nominal, data)]
+    if scenario.fixtures:
+        parts.append(_fixtures_part(nominal, data))
+    for name in scenario.payloads:
+        if name not in data.payloads:
+            raise SpftInputError(
+                f"unknown payload {name!r}; accepted (in {nominal.multibody}): {', '.join(sorted(data.payloads))}",
+                field="payloads",
+            )
+        parts.append(_payload_part(name, data.payloads[name]))
+    initial = nominal.home_pose + np.asarray(scenario.initial_pose_offset, dtype=float)
+    check_pose(nominal, initial, field="initial_pose_offset", offset=scenario.initial_pose_offset)
+    return Machine(
+        nominal=nominal,
+        as_built=_as_built_geometry(scenario, nominal),
+        multibody=data,
+        sensors=_as_built_sensors(scenario),
+        parts=tuple(parts),
+        initial_pose=initial,
+    )
+
+
+def check_pose(geometry: PlatformGeometry, q, *, field: str, offset, path=None) -> None:
+    """Raise SpftInputError unless pose q is inside the workspace box and every leg within the stroke."""
+    q = np.asarray(q, dtype=float)
+    if not bool(geometry.in_workspace(q)):
+        half = geometry.workspace.half_widths
+        raise SpftInputError(
+            f"{list(offset)} is outside the workspace of {geometry.name}: each entry must be within"
+            f" +-{np.round(half, 6).tolist()} (m, m, m, rad, rad, rad)",
+            path=path,
+            field=field,
+        )
+    lengths = inverse_kinematics(geometry, q)
+    lo, hi = geometry.stroke.min_length, geometry.stroke.max_length
+    bad = np.flatnonzero((lengths < lo) | (lengths > hi))
+    if bad.size:
+        i = int(bad[0])
+        raise SpftInputError(
+            f"{list(offset)} needs leg {i + 1} at {lengths[i]:.4f} m, outside the stroke [{lo}, {hi}] m of"
+            f" {geometry.name}",
+            path=path,
+            field=field,
+        )
+
+
+def _nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
+    geometry = load_platform(platform_path(scenario))
+    if scenario.gravity is None:
+        return geometry
+    return dataclasses.replace(geometry, gravity=float(scenario.gravity))
+
+
+def _multibody(geometry: PlatformGeometry) -> MultibodyData:
+    try:
+        return load_multibody_data(geometry.multibody)
+    except SpftInputError:
+        raise
+    except (ValueError, RuntimeError, OSError) as e:
+        raise SpftInputError(" ".join(str(e).split()), path=geometry.source, field="multibody")
+
+
+def _as_built_geometry(scenario: StationScenario, nominal: PlatformGeometry) -> PlatformGeometry:
+    std = scenario.as_built.joint_centre_std
+    if std == 0:
+        return nominal
+    rng = np.random.default_rng([scenario.as_built.seed, 0])
+    return dataclasses.replace(
+        nominal, A=nominal.A + rng.normal(0.0, std, (6, 3)), B=nominal.B + rng.normal(0.0, std, (6, 3))
+    )
+
+
+def _as_built_sensors(scenario: StationScenario) -> LimbSensorConfig:
+    ab = scenario.as_built
+    rng = np.random.default_rng([ab.seed, 1])
+    offset = np.asarray(scenario.sensors.load_cell_offset) + rng.normal(0.0, 1.0, 6) * ab.load_cell_offset_std
+    gain = np.asarray(scenario.sensors.load_cell_gain_error) + rng.normal(0.0, 1.0, 6) * ab.load_cell_gain_std
+    return dataclasses.replace(scenario.sensors, load_cell_offset=offset.tolist(), load_cell_gain_error=gain.tolist())
+
+
+def _box_inertia(mass: float, size) -> np.ndarray:
+    return np.diag(sdf_model.box_inertia(mass, size))
+
+
+def _platform_part(geometry: PlatformGeometry, data: MultibodyData) -> RigidPart:
+    p = geometry.platform
+    inertia = np.diag(sdf_model.cylinder_inertia(p.mass, data.platform.radius, data.platform.thickness))
+    return RigidPart("platform", p.mass, np.asarray(p.barycenter, dtype=float), inertia)
+
+
+def _fixtures_part(geometry: PlatformGeometry, data: MultibodyData) -> RigidPart:
+    f = geometry.fixtures
+    return RigidPart(
+        "fixtures", f.mass, np.asarray(f.barycenter, dtype=float), _box_inertia(f.mass, data.fixtures.size)
+    )
+
+
+def _payload_part(name: str, payload: PayloadData) -> RigidPart:
+    return RigidPart(
+        name, payload.mass, np.asarray(payload.barycenter, dtype=float), _box_inertia(payload.mass, payload.size)
+    )
