@@ -31,6 +31,7 @@ import textwrap
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+import yaml
 
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import (
@@ -61,11 +62,16 @@ STROKE_SEED = 0
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\Z")
 
 
+#: The reference platform's design parameters, the defaults below (data, not code).
+REFERENCE_DESIGN = MODELS_DIR / "reference_design.yaml"
+_DEFAULTS = yaml.safe_load(REFERENCE_DESIGN.read_text())
+
+
 @dataclass(frozen=True)
 class PlatformDesign:
     """Design parameters of a symmetric 6-6 Stewart platform (SI units; angles in deg where named ``_deg``).
 
-    The defaults are the reference platform's (``models/reference_platform.yaml``),
+    The defaults are the reference platform's (``models/reference_design.yaml``),
     except the stroke, which is derived from the workspace unless given.
 
     Attributes:
@@ -92,25 +98,25 @@ class PlatformDesign:
             to the platform file; None: the key is left out (``models/multibody.yaml``).
     """
 
-    name: str = "reference_platform"
-    base_radius: float = 0.65
-    platform_radius: float = 0.45
-    base_half_spacing_deg: float = 10.0
-    platform_half_spacing_deg: float = 10.0
-    home_height: float = 0.70
-    workspace_translation: tuple[float, float, float] = (0.05, 0.05, 0.05)
-    workspace_rotation_deg: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    name: str = _DEFAULTS["name"]
+    base_radius: float = _DEFAULTS["base_radius"]
+    platform_radius: float = _DEFAULTS["platform_radius"]
+    base_half_spacing_deg: float = _DEFAULTS["base_half_spacing_deg"]
+    platform_half_spacing_deg: float = _DEFAULTS["platform_half_spacing_deg"]
+    home_height: float = _DEFAULTS["home_height"]
+    workspace_translation: tuple[float, float, float] = tuple(_DEFAULTS["workspace_translation"])
+    workspace_rotation_deg: tuple[float, float, float] = tuple(_DEFAULTS["workspace_rotation_deg"])
     stroke_min: float | None = None
     stroke_max: float | None = None
-    gravity: float = 9.81
-    platform_mass: float = 78.8135
-    platform_barycenter: tuple[float, float, float] = (0.0, 0.0, 0.06)
-    fixtures_mass: float = 116.0989
-    fixtures_barycenter: tuple[float, float, float] = (0.035, -0.02, 0.28)
-    cylinder_mass: float = 10.0
-    cylinder_barycenter_from_base: float = 0.22
-    rod_mass: float = 4.0
-    rod_barycenter_from_platform: float = 0.18
+    gravity: float = _DEFAULTS["gravity"]
+    platform_mass: float = _DEFAULTS["platform_mass"]
+    platform_barycenter: tuple[float, float, float] = tuple(_DEFAULTS["platform_barycenter"])
+    fixtures_mass: float = _DEFAULTS["fixtures_mass"]
+    fixtures_barycenter: tuple[float, float, float] = tuple(_DEFAULTS["fixtures_barycenter"])
+    cylinder_mass: float = _DEFAULTS["cylinder_mass"]
+    cylinder_barycenter_from_base: float = _DEFAULTS["cylinder_barycenter_from_base"]
+    rod_mass: float = _DEFAULTS["rod_mass"]
+    rod_barycenter_from_platform: float = _DEFAULTS["rod_barycenter_from_platform"]
     multibody: str | None = field(default=None)
 
     def __post_init__(self):

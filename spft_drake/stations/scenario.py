@@ -58,8 +58,8 @@ class StationScenario:
 
     Attributes:
         platform: Geometry file, relative to ``models/`` (or absolute).
-        fixtures: Weld the assembly fixtures to the platform (1912.09 N moving
-            rigid system instead of 773.16 N).
+        fixtures: Weld the assembly fixtures (the platform file's ``fixtures``
+            mass and barycentre) to the platform.
         payloads: Names of ``models/multibody.yaml`` payloads to weld to P.
         initial_pose_offset: Initial pose minus the home pose (m, rad).
         plant_config: Discrete SAP plant, 1 ms by default (DESIGN.md 4).
