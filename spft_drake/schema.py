@@ -211,7 +211,6 @@ def spec_of(field: dataclasses.Field) -> Spec | None:
 
 def _foreign_specs() -> dict:
     # Drake's own config structs (not dataclasses): their accepted ranges, here.
-    from pydrake.lcm import DrakeLcmParams
     from pydrake.multibody.plant import MultibodyPlantConfig
 
     return {
@@ -226,7 +225,6 @@ def _foreign_specs() -> dict:
             "contact_model": Spec(choices=("point", "hydroelastic", "hydroelastic_with_fallback")),
             "contact_surface_representation": Spec(choices=("triangle", "polygon")),
         },
-        DrakeLcmParams: {},
     }
 
 
@@ -283,29 +281,49 @@ def check_tree(obj, prefix: str = "") -> list[tuple[str, str]]:
 _LOADED: dict = {}
 
 
+def file_stamp(path) -> tuple:
+    """(name, modification time, size) of a file: a cache key that changes when the file does."""
+    import os
+
+    try:
+        st = os.stat(path)
+        return (str(path), st.st_mtime_ns, st.st_size)
+    except (OSError, TypeError, ValueError):
+        return (str(path), None, None)
+
+
 def load_cached(files, build):
-    """``build()`` (a scenario parsed from ``files``), kept by the files' names, times and sizes; a deep copy.
+    """``build()`` (a scenario parsed from ``files``), kept by the files' stamps; a deep copy.
 
     Parsing YAML into a typed scenario costs ~10 ms a file (Drake parses in
     Python); a command line, a test or a campaign loads the same files again
     and again with different overrides, so the files' part is parsed once.
     """
     import copy
-    import os
 
-    def stamp(f):
-        try:
-            st = os.stat(f)
-            return (str(f), st.st_mtime_ns, st.st_size)
-        except (OSError, TypeError, ValueError):
-            return (str(f), None, None)
-
-    key = tuple(stamp(f) for f in files)
+    key = tuple(file_stamp(f) for f in files)
     if key not in _LOADED:
         if len(_LOADED) >= 32:
             _LOADED.pop(next(iter(_LOADED)))
         _LOADED[key] = build()
     return copy.deepcopy(_LOADED[key])
+
+
+def load_typed_file(schema, path, defaults, what: str):
+    """``yaml_load_typed`` of one file over ``defaults``; SpftInputError naming the file when it fails."""
+    from pathlib import Path
+
+    from pydrake.common.yaml import yaml_load_typed
+
+    from spft_drake.errors import SpftInputError
+
+    path = Path(path)
+    if not path.is_file():
+        raise SpftInputError("cannot read file: no such file", path=path)
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path), defaults=defaults)
+    except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
+        raise SpftInputError(f"not a valid {what}: {' '.join(str(e).split()) or type(e).__name__}", path=path)
 
 
 def raise_first_problem(obj, *, path=None, prefix: str = "") -> None:

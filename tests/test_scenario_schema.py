@@ -116,7 +116,9 @@ def _experiment_cases():
 
 @pytest.mark.parametrize("name, field, value", list(_experiment_cases()))
 def test_experiment_scenario_walk(capsys, tmp_path, name, field, value):
-    _run_cli(capsys, tmp_path, name, field, value)
+    line = _run_cli(capsys, tmp_path, name, field, value)
+    # The scenario file is named (or the --set text, when Drake's parser refused the value's type).
+    assert name in line or "<--set>" in line, line
 
 
 @pytest.mark.parametrize(

@@ -15,7 +15,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
-from spft_drake.schema import choice, integer, load_cached, number, raise_first_problem, vector
+from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, raise_first_problem, vector
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
@@ -155,24 +155,11 @@ def load_alignment_scenario(
 
 
 def _load_files(filename, driver_file) -> AlignmentScenario:
-    defaults = AlignmentScenario(station=load_scenario(DEFAULT_STATION_SCENARIO))
-    scenario = defaults
+    scenario = AlignmentScenario(station=load_scenario(DEFAULT_STATION_SCENARIO))
     if filename is not None:
-        path = Path(filename)
-        if not path.is_file():
-            raise SpftInputError("cannot read file: no such file", path=path)
-        try:
-            scenario = yaml_load_typed(schema=AlignmentScenario, filename=str(path), defaults=defaults)
-        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
-            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path=path)
+        scenario = load_typed_file(AlignmentScenario, filename, scenario, "alignment scenario")
     if driver_file is not None:
-        driver_path = Path(driver_file)
-        if not driver_path.is_file():
-            raise SpftInputError("cannot read file: no such file", path=driver_path)
-        try:
-            scenario = yaml_load_typed(schema=AlignmentScenario, filename=str(driver_path), defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid driver file: {_one_line(e)}", path=driver_path)
+        scenario = load_typed_file(AlignmentScenario, driver_file, scenario, "driver file")
     return scenario
 
 

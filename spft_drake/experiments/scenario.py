@@ -21,7 +21,7 @@ from pydrake.common.yaml import yaml_load_typed
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
-from spft_drake.schema import choice, integer, load_cached, number, vector
+from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, vector
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario, load_scenario
 
@@ -215,13 +215,7 @@ def load_experiment_scenario(
 def _load_files(schema, files):
     scenario = schema(station=load_scenario(DEFAULT_STATION_SCENARIO))
     for path in files:
-        path = Path(path)
-        if not path.is_file():
-            raise SpftInputError("cannot read file: no such file", path=path)
-        try:
-            scenario = yaml_load_typed(schema=schema, filename=str(path), defaults=scenario)
-        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
-            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=path)
+        scenario = load_typed_file(schema, path, scenario, schema.__name__)
     return scenario
 
 
@@ -256,10 +250,10 @@ def _check_station(station: StationScenario, path) -> None:
     validate_station(station, path=path)
 
 
-def _check_load(name: str, path, field: str = "load", *, allow_empty: bool, station=None) -> None:
+def _check_load(name: str, path, field: str = "load", *, allow_empty: bool, station: StationScenario) -> None:
     from spft_drake.stations.machine import resolve_machine
 
-    payloads = resolve_machine(station).multibody.payloads if station is not None else _reference_payloads()
+    payloads = resolve_machine(station).multibody.payloads
     if allow_empty and name == "":
         return
     accepted = sorted(payloads) + ([""] if allow_empty else [])
@@ -313,12 +307,6 @@ def validate(scenario, *, path=None) -> None:
         scenario.check_ranges(geometry, path)
     else:
         raise TypeError(f"not an experiment scenario: {type(scenario).__name__}")
-
-
-def _reference_payloads():
-    from spft_drake.multibody.model_data import load_multibody_data
-
-    return load_multibody_data().payloads
 
 
 def check_gravity_model_available(kind: str, *, field: str = "--gravity-model") -> None:

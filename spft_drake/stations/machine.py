@@ -18,7 +18,6 @@ helpers that are handed only a scenario do not re-read the files.
 from __future__ import annotations
 
 import dataclasses
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
+from spft_drake.schema import file_stamp
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.limb_sensors import LimbSensorConfig
 
@@ -136,7 +136,7 @@ def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str =
     platform = platform_path(scenario)
     if not platform.is_file():
         raise SpftInputError(f"no such platform file: {platform}", path=path, field=field_prefix + "platform")
-    key = (repr(scenario), _stamp(platform))
+    key = (repr(scenario), file_stamp(platform))
     machine = _CACHE.get(key)
     if machine is None:
         try:
@@ -153,14 +153,6 @@ def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str =
 
 #: resolve_machine's results by (scenario content, platform file time and size).
 _CACHE: dict = {}
-
-
-def _stamp(path: Path):
-    try:
-        st = os.stat(path)
-        return (str(path), st.st_mtime_ns, st.st_size)
-    except OSError:
-        return (str(path), None, None)
 
 
 def _resolve(scenario: StationScenario) -> Machine:

@@ -8,7 +8,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.errors import SpftInputError
-from spft_drake.schema import integer, number, raise_first_problem, vector
+from spft_drake.schema import integer, load_typed_file, number, raise_first_problem, vector
 from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 #: The default scenario.
@@ -95,12 +95,7 @@ def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: 
     """
     scenario = StationScenario()
     if filename is not None:
-        if not Path(filename).is_file():
-            raise SpftInputError("cannot read file: no such file", path=filename)
-        try:
-            scenario = yaml_load_typed(schema=StationScenario, filename=str(filename), defaults=scenario)
-        except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
-            raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path=filename)
+        scenario = load_typed_file(StationScenario, filename, scenario, "station scenario")
     if overrides:
         try:
             scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
