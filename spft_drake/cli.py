@@ -27,22 +27,19 @@ from spft_drake.core.wrench import screw_matrix
 from spft_drake.demo import DEMO_SEED, print_demo, run_demo
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text
-from spft_drake.logs import (
-    DEFAULT_GROUP_TOLERANCE,
-    calibrate_log,
-    check_extra_columns,
-    estimate_log,
-    format_estimate_csv,
-    read_estimate_wrenches,
-    read_log,
-)
+from spft_drake.logio import LOG_FORMATS, iter_log, log_format
+from spft_drake.logs import DEFAULT_GROUP_TOLERANCE, calibrate_log, estimate_file, read_estimate_wrenches
 
 EXIT_OK = 0
 EXIT_INPUT_ERROR = 2
 
 _LOG_FORMAT = (
     "A log is a CSV file with a header naming t (s), l1..l6 (limb lengths, m) and f1..f6 (axial limb forces,"
-    " N, tension positive), in any order; other columns are carried through as text."
+    " N, tension positive), in any order, other columns carried through as text; or a Parquet file (.parquet,"
+    " .pq) with those columns; or an lcm-logger file (.lcm, .lcmlog, lcmlog-*) of the machine link, whose"
+    " spft_lcm.stewart_status events on the status channel of --driver are the rows (t is the machine's"
+    " utime; an event that does not decode is a row with no readings). --format overrides the guess from the"
+    " name. Logs are streamed: memory does not grow with their length."
 )
 
 
@@ -112,17 +109,27 @@ def _cmd_model(args) -> int:
     return EXIT_OK
 
 
+def _log_channel(args) -> str | None:
+    """The status channel of an LCM log: the driver config's (``--driver``), for LCM logs only."""
+    if log_format(args.log, args.format) != "lcm":
+        return None
+    from spft_drake.hardware.config import load_driver_channels
+
+    return load_driver_channels(args.driver)[0]
+
+
 def _cmd_estimate(args) -> int:
     geometry = load_platform(args.model)
     gravity = load_calibration(Path(args.calibration), geometry) if args.calibration else None
-    log = read_log(args.log, allow_nonfinite=True)
-    check_extra_columns(log)
-    est = estimate_log(geometry, log, gravity)
-    # The whole text is built before anything is written, so an error leaves
-    # no partial output, on stdout or in a file.
-    _write_output(args.output, format_estimate_csv(est))
+    run = estimate_file(
+        geometry, args.log, args.output, gravity, fmt=args.format, channel=_log_channel(args), progress=True
+    )
+    for name, renamed in run.renamed.items():
+        print(
+            f"spft estimate: {args.log}: column {name!r} is an output column; written as {renamed!r}", file=sys.stderr
+        )
     comp = f" with {args.calibration}" if args.calibration else ""
-    print(f"spft estimate: {args.log}: {est.summary_line()}{comp}", file=sys.stderr)
+    print(f"spft estimate: {args.log}: {run.summary_line()}{comp}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -133,10 +140,9 @@ def _cmd_calibrate(args) -> int:
         raise SpftInputError(f"expected two positive numbers (mm, deg), got {mm!r} {deg!r}", field="--group-tolerance")
     if args.min_rows_per_pose < 1:
         raise SpftInputError(f"expected an integer >= 1, got {args.min_rows_per_pose}", field="--min-rows-per-pose")
-    log = read_log(args.log)
     cal = calibrate_log(
         geometry,
-        log,
+        iter_log(args.log, fmt=args.format, channel=_log_channel(args)),
         group_tolerance=(mm * 1e-3, math.radians(deg)),
         min_rows_per_pose=args.min_rows_per_pose,
         gravity_model=args.gravity_model,
@@ -154,7 +160,13 @@ def _cmd_precision(args) -> int:
     expected = np.array(args.expected, dtype=float)
     if not np.all(np.isfinite(expected)):
         raise SpftInputError(f"expected six finite numbers, got {args.expected}", field="--expected")
-    data = read_estimate_wrenches(args.estimate)
+    where = None
+    if args.where is not None:
+        column, sep, value = args.where.partition("=")
+        if not sep or not column.strip():
+            raise SpftInputError(f"expected COLUMN=VALUE, got {args.where!r}", field="--where")
+        where = (column.strip(), value)
+    data = read_estimate_wrenches(args.estimate, where)
     n = data.wrenches.shape[0]
     if n < 2:
         raise SpftInputError(f"{n} rows with status ok; the precision figures need at least 2", path=data.path)
@@ -243,6 +255,15 @@ def build_parser() -> argparse.ArgumentParser:
             help="platform model YAML (default: %(default)s)",
         )
 
+    def add_log_source(p):
+        p.add_argument("--format", choices=LOG_FORMATS, help="the log's format (default: from its name; else csv)")
+        p.add_argument(
+            "--driver",
+            default=str(DEFAULT_DRIVER_FILE),
+            metavar="DRIVER.yaml",
+            help="for LCM logs: the machine link whose status channel to read (default: %(default)s)",
+        )
+
     p = sub.add_parser("model", help="print the platform model", description="Print the loaded platform model.")
     add_model(p)
     p.add_argument("--json", action="store_true", help="print the model as JSON (SI units)")
@@ -265,9 +286,12 @@ def build_parser() -> argparse.ArgumentParser:
             " a missing column or a malformed file is an error (exit 2, nothing written).",
         ),
     )
-    p.add_argument("log", metavar="LOG.csv", help="the log")
+    p.add_argument("log", metavar="LOG", help="the log (CSV, Parquet or LCM log)")
     p.add_argument("--calibration", metavar="CAL.yaml", help="gravity calibration from 'spft calibrate'")
-    p.add_argument("-o", "--output", metavar="OUT.csv", help="output file (default: stdout)")
+    p.add_argument(
+        "-o", "--output", metavar="OUT.csv", help="output file, Parquet if it ends in .parquet (default: CSV on stdout)"
+    )
+    add_log_source(p)
     add_model(p)
     p.set_defaults(func=_cmd_estimate)
 
@@ -288,7 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
             " different tilts are needed.",
         ),
     )
-    p.add_argument("log", metavar="LOG.csv", help="the unloaded log")
+    p.add_argument("log", metavar="LOG", help="the unloaded log (CSV, Parquet or LCM log)")
+    add_log_source(p)
     p.add_argument("-o", "--output", metavar="CAL.yaml", required=True, help="calibration file to write")
     p.add_argument(
         "--group-tolerance",
@@ -331,6 +356,11 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
         help="the expected wrench at o1 in P (N, N*m)",
+    )
+    p.add_argument(
+        "--where",
+        metavar="COLUMN=VALUE",
+        help="only the rows whose COLUMN reads VALUE, e.g. set=1 (a known-load experiment's first set)",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON (SI units)")
     p.add_argument("--paper-units", action="store_true", help="torques in N*mm, as in the paper's tables")

@@ -1,16 +1,18 @@
-"""CSV logs of the offline chain: limb logs in, pose + wrench estimates out.
+"""The offline chain on logs: limb logs in, pose + wrench estimates out; calibration from logs.
 
-A *limb log* is a CSV file with a header naming at least ``t, l1..l6, f1..f6``:
-time (s), limb lengths joint centre to joint centre (m) and axial limb forces
-(N, tension positive). Columns may come in any order, whitespace around names
-and cells is ignored, and any other column is carried through to the outputs
-as text. An *estimate* is what ``spft estimate`` writes: ``t``, the pose
-``x, y, z, alpha, beta, gamma`` (m, rad), the wrench ``Fx..Mz`` (N, N·m, at o1
-in P), a ``status`` column holding the FkStatus value, then the log's other
-columns. Floats are written with ``repr`` (shortest exact form), so reading
-back gives the same doubles; a failed row has empty pose and wrench cells.
+A *limb log* (``spft_drake.logio``: CSV, Parquet or an LCM log) names at
+least ``t, l1..l6, f1..f6``: time (s), limb lengths joint centre to joint
+centre (m) and axial limb forces (N, tension positive); other columns are
+carried through. An *estimate* is what ``spft estimate`` writes: ``t``, the
+pose ``x, y, z, alpha, beta, gamma`` (m, rad), the wrench ``Fx..Mz`` (N, N·m,
+at o1 in P), a ``status`` column holding the FkStatus value, then the log's
+other columns (one named like an estimate column is written as ``log_NAME``).
+Floats are written in their shortest exact form, so reading back gives the
+same doubles; a failed row has empty pose and wrench cells.
 
-Data rows are numbered from 1, header excluded, as in ``SpftInputError``.
+Both commands stream the log in chunks (``logio.iter_log``): memory is
+bounded by the chunk, whatever the length of the log. Data rows are numbered
+from 1, header excluded, as in ``SpftInputError``.
 """
 
 from __future__ import annotations
@@ -23,21 +25,57 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
 
 from spft_drake.core.chain import estimate_batch
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.gravity import GravityIdentification, GravityModel, identify_gravity
 from spft_drake.core.kinematics import FkStatus
 from spft_drake.errors import SpftInputError
+from spft_drake.logio import (
+    FORCE_COLUMNS,
+    LENGTH_COLUMNS,
+    LOG_COLUMNS,
+    TIME_COLUMN,
+    LimbLog,
+    TableWriter,
+    iter_log,
+    log_format,
+    progress_bar,
+    read_log,
+    read_table,
+)
 
-TIME_COLUMN = "t"
-LENGTH_COLUMNS = tuple(f"l{i}" for i in range(1, 7))
-FORCE_COLUMNS = tuple(f"f{i}" for i in range(1, 7))
-LOG_COLUMNS = (TIME_COLUMN, *LENGTH_COLUMNS, *FORCE_COLUMNS)
+__all__ = [
+    "DEFAULT_GROUP_TOLERANCE",
+    "ESTIMATE_COLUMNS",
+    "FORCE_COLUMNS",
+    "LENGTH_COLUMNS",
+    "LOG_COLUMNS",
+    "POSE_COLUMNS",
+    "POSE_ID_COLUMNS",
+    "STATUS_COLUMN",
+    "TIME_COLUMN",
+    "WRENCH_COLUMNS",
+    "LimbLog",
+    "calibrate_log",
+    "estimate_file",
+    "estimate_log",
+    "format_estimate_csv",
+    "format_log_csv",
+    "read_estimate_wrenches",
+    "read_log",
+    "read_table",
+]
+
 POSE_COLUMNS = ("x", "y", "z", "alpha", "beta", "gamma")
 WRENCH_COLUMNS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 STATUS_COLUMN = "status"
 ESTIMATE_COLUMNS = (TIME_COLUMN, *POSE_COLUMNS, *WRENCH_COLUMNS, STATUS_COLUMN)
+#: Prefix of a log's extra column whose name is an estimate column's.
+CLASH_PREFIX = "log_"
 #: Columns that label the static poses of a calibration log, in order of preference.
 POSE_ID_COLUMNS = ("pose_id", "pose")
 
@@ -47,183 +85,11 @@ POSE_ID_COLUMNS = ("pose_id", "pose")
 DEFAULT_GROUP_TOLERANCE = (1e-4, math.radians(0.01))
 
 _SOLVED = (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE)
-
-
-# --------------------------------------------------------------------------- reading
-
-
-@dataclass(frozen=True)
-class Table:
-    """A CSV file as text: its stripped column names and its data records.
-
-    Attributes:
-        path: The file.
-        columns: Column names, whitespace stripped, in file order.
-        records: One list of cells per data row (all the header's length).
-        rows: The 1-based data row number of each record (blank lines are
-            skipped but counted, so row N is line N + 1 of a plain file).
-    """
-
-    path: str
-    columns: tuple[str, ...]
-    records: list[list[str]]
-    rows: list[int]
-
-    def cells(self, name: str) -> list[str]:
-        """The cells of one column, as read."""
-        k = self.columns.index(name)
-        return [r[k] for r in self.records]
-
-    def numbers(self, name: str, *, allow_nonfinite: bool = False, select=None) -> np.ndarray:
-        """One column as floats.
-
-        Args:
-            name: The column.
-            allow_nonfinite: Read NaN, inf and empty cells as NaN/inf instead
-                of raising (empty reads as NaN: a missing reading).
-            select: Optional indices of the records to read (others are not
-                looked at).
-
-        Raises:
-            SpftInputError: naming the file, row and column of the first cell
-                that is not a (finite) number.
-        """
-        k = self.columns.index(name)
-        idx = range(len(self.records)) if select is None else select
-        raw = [self.records[j][k] for j in idx]
-        try:
-            # Fast path (float() ignores surrounding whitespace); on failure,
-            # scan again to name the offending cell.
-            values = np.array(list(map(float, raw)), dtype=float)
-        except ValueError:
-            values = None
-        if values is not None and (allow_nonfinite or np.all(np.isfinite(values))):
-            return values
-        texts = [c.strip() for c in raw]
-        if allow_nonfinite:
-            try:
-                # An empty cell is a missing reading.
-                return np.array([math.nan if s == "" else float(s) for s in texts], dtype=float)
-            except ValueError:
-                pass
-        for j, s in zip(idx, texts, strict=True):
-            row = self.rows[j]
-            if s == "" and allow_nonfinite:
-                continue
-            if s == "":
-                raise SpftInputError("empty cell, expected a number", path=self.path, row=row, field=name)
-            try:
-                v = float(s)
-            except ValueError:
-                raise SpftInputError(f"{s!r} is not a number", path=self.path, row=row, field=name)
-            if not allow_nonfinite and not math.isfinite(v):
-                raise SpftInputError(f"{s!r} is not a finite number", path=self.path, row=row, field=name)
-        raise AssertionError("unreachable: a bad cell was detected but not found")  # pragma: no cover
-
-
-def read_table(path: Path | str, required, *, what: str = "a CSV file") -> Table:
-    """Read a CSV file with a header; check that the required columns are there.
-
-    Raises:
-        SpftInputError: the file cannot be read, is empty, has no data rows, a
-            required column is missing, a column name is empty or repeated, or
-            a row has a different number of fields than the header.
-    """
-    path = Path(path)
-    try:
-        # utf-8-sig: spreadsheet programs often start a CSV with a byte-order mark.
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise SpftInputError(f"cannot read file: {e.strerror}", path=path)
-    except UnicodeDecodeError as e:
-        raise SpftInputError(f"not a UTF-8 text file ({e.reason} at byte {e.start})", path=path)
-    try:
-        records = list(csv.reader(io.StringIO(text, newline="")))
-    except csv.Error as e:
-        raise SpftInputError(f"not a valid CSV file: {e}", path=path)
-    # Only blank lines are skipped; a line of empty cells is a row (and an error).
-    lines = [(k, r) for k, r in enumerate(records) if len(r) > 1 or (r and r[0].strip())]
-    if not lines:
-        raise SpftInputError(f"empty file; expected {what} with a header line", path=path)
-    header_index, header = lines[0]
-    columns = tuple(c.strip() for c in header)
-    for k, name in enumerate(columns):
-        if name == "":
-            raise SpftInputError(f"column {k + 1} of the header has no name", path=path)
-        if name in columns[:k]:
-            raise SpftInputError("column name appears twice in the header", path=path, field=name)
-    lower = {c.lower(): c for c in columns}
-    for name in required:
-        if name not in columns:
-            hint = f" (found {lower[name.lower()]!r}: names are case-sensitive)" if name.lower() in lower else ""
-            raise SpftInputError(f"missing column{hint}; expected {what}", path=path, field=name)
-    data, rows = [], []
-    for k, r in lines[1:]:
-        row = k - header_index
-        if len(r) != len(columns):
-            raise SpftInputError(f"has {len(r)} fields, the header has {len(columns)}", path=path, row=row)
-        data.append(r)
-        rows.append(row)
-    if not data:
-        raise SpftInputError(f"no data rows after the header; expected {what}", path=path)
-    return Table(path=str(path), columns=columns, records=data, rows=rows)
-
-
-@dataclass(frozen=True)
-class LimbLog:
-    """A limb log: times, lengths and forces, plus the other columns as text.
-
-    Attributes:
-        path: The file it came from.
-        t: Times, (n,), s.
-        lengths: Limb lengths, (n, 6), m; NaN where a reading was missing
-            (only when read with ``allow_nonfinite``).
-        forces: Limb forces, (n, 6), N, tension positive; NaN likewise.
-        extra: The other columns, name -> cells, in file order.
-        rows: 1-based data row number of each sample, (n,).
-    """
-
-    path: str
-    t: np.ndarray
-    lengths: np.ndarray
-    forces: np.ndarray
-    extra: dict[str, list[str]]
-    rows: np.ndarray
-
-    def __len__(self) -> int:
-        return self.t.shape[0]
-
-    @property
-    def nonfinite(self) -> np.ndarray:
-        """(n,) bool: a length or force of the row is NaN or infinite."""
-        return ~(np.all(np.isfinite(self.lengths), axis=1) & np.all(np.isfinite(self.forces), axis=1))
-
-
-def read_log(path: Path | str, *, allow_nonfinite: bool = False) -> LimbLog:
-    """Read a limb log (``t, l1..l6, f1..f6`` plus any other columns).
-
-    Args:
-        path: The CSV file.
-        allow_nonfinite: Accept NaN, inf or empty length and force cells (as
-            NaN/inf); otherwise they are input errors. ``t`` must always be a
-            finite number.
-
-    Raises:
-        SpftInputError: naming file, row and column of the first bad cell.
-    """
-    what = "a limb log with columns t, l1..l6 (m), f1..f6 (N, tension positive)"
-    table = read_table(path, LOG_COLUMNS, what=what)
-    t = table.numbers(TIME_COLUMN)
-    lengths = np.column_stack([table.numbers(c, allow_nonfinite=allow_nonfinite) for c in LENGTH_COLUMNS])
-    forces = np.column_stack([table.numbers(c, allow_nonfinite=allow_nonfinite) for c in FORCE_COLUMNS])
-    extra = {c: table.cells(c) for c in table.columns if c not in LOG_COLUMNS}
-    return LimbLog(
-        path=table.path, t=t, lengths=lengths, forces=forces, extra=extra, rows=np.array(table.rows, dtype=int)
-    )
+_STATUS_TEXT = {s: s.value for s in FkStatus}
 
 
 def format_log_csv(t, lengths, forces, extra: dict[str, list] | None = None) -> str:
-    """A limb log as CSV text (used to write synthetic logs), floats exact."""
+    """A limb log as CSV text (synthetic logs in tests and examples), floats exact."""
     header = list(LOG_COLUMNS) + list(extra or {})
     cols = [np.asarray(t, dtype=float)[:, None], np.asarray(lengths, dtype=float), np.asarray(forces, dtype=float)]
     numbers = np.hstack(cols).tolist()
@@ -260,16 +126,24 @@ class LogEstimate:
 
     def status_counts(self) -> dict[str, int]:
         """Rows per status value, in FkStatus order, zero counts omitted."""
-        counts = Counter(s.value for s in self.status)
-        return {s.value: counts[s.value] for s in FkStatus if counts[s.value]}
+        return _ordered_counts(Counter(s.value for s in self.status))
 
     def summary_line(self) -> str:
         """One line: rows, how many are ok, failures by status, compensation."""
-        counts = self.status_counts()
-        n_ok = counts.pop(FkStatus.OK.value, 0)
-        failed = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
-        comp = "gravity-compensated" if self.compensated else "not compensated (raw G f)"
-        return f"{len(self.status)} rows: {n_ok} ok; not ok: {failed}; {comp}"
+        return _summary_line(self.status_counts(), self.compensated)
+
+
+def _ordered_counts(counts) -> dict[str, int]:
+    return {s.value: counts[s.value] for s in FkStatus if counts[s.value]}
+
+
+def _summary_line(counts: dict[str, int], compensated: bool) -> str:
+    counts = dict(counts)
+    n = sum(counts.values())
+    n_ok = counts.pop(FkStatus.OK.value, 0)
+    failed = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
+    comp = "gravity-compensated" if compensated else "not compensated (raw G f)"
+    return f"{n} rows: {n_ok} ok; not ok: {failed}; {comp}"
 
 
 def estimate_log(geometry: PlatformGeometry, log: LimbLog, gravity: GravityModel | None = None) -> LogEstimate:
@@ -291,28 +165,109 @@ def estimate_log(geometry: PlatformGeometry, log: LimbLog, gravity: GravityModel
     return LogEstimate(log=log, poses=result.poses, wrenches=wrenches, status=status, compensated=gravity is not None)
 
 
-def check_extra_columns(log: LimbLog) -> None:
-    """Extra columns must not collide with the columns an estimate writes."""
-    for name in log.extra:
-        if name in ESTIMATE_COLUMNS:
-            raise SpftInputError(
-                "this column name is one that 'spft estimate' writes; rename it in the log",
-                path=log.path,
-                field=name,
-            )
+def output_name(name: str, log: LimbLog) -> str:
+    """The name an extra column of ``log`` gets in an estimate: its own, or ``log_NAME`` if it clashes."""
+    if name not in ESTIMATE_COLUMNS:
+        return name
+    renamed = CLASH_PREFIX + name
+    if renamed in log.extra:
+        raise SpftInputError(
+            f"this column name is one that 'spft estimate' writes, and {renamed!r} is taken too; rename it in the log",
+            path=log.path,
+            field=name,
+        )
+    return renamed
+
+
+def estimate_columns(est: LogEstimate) -> dict:
+    """The estimate as columns for ``logio.TableWriter``: t, pose, wrench, status, the log's other columns."""
+    columns = {TIME_COLUMN: est.log.t}
+    for k, name in enumerate(POSE_COLUMNS):
+        columns[name] = est.poses[:, k]
+    for k, name in enumerate(WRENCH_COLUMNS):
+        columns[name] = est.wrenches[:, k]
+    columns[STATUS_COLUMN] = pa.array([_STATUS_TEXT[s] for s in est.status], type=pa.string())
+    for name, values in est.log.extra.items():
+        columns[output_name(name, est.log)] = values
+    return columns
 
 
 def format_estimate_csv(est: LogEstimate) -> str:
-    """The estimate as CSV text: t, pose, wrench, status, then the log's extra columns."""
-    check_extra_columns(est.log)
-    out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(list(ESTIMATE_COLUMNS) + list(est.log.extra))
-    numbers = np.column_stack([est.log.t, est.poses, est.wrenches]).tolist()
-    extras = list(zip(*est.log.extra.values(), strict=True)) if est.log.extra else [()] * len(numbers)
-    for values, s, more in zip(numbers, est.status, extras, strict=True):
-        w.writerow(["" if v != v else repr(v) for v in values] + [s.value] + list(more))
-    return out.getvalue()
+    """The estimate as CSV text, as ``spft estimate`` writes it (for small logs and tests)."""
+    out = io.BytesIO()
+    columns = estimate_columns(est)
+    extras = {k: (pa.array(v, type=pa.string()) if isinstance(v, list) else v) for k, v in columns.items()}
+    table = pa.table({k: (_nan_as_null(v) if isinstance(v, np.ndarray) else v) for k, v in extras.items()})
+    pacsv.write_csv(table, out, write_options=pacsv.WriteOptions(include_header=False, quoting_style="needed"))
+    return ",".join(columns) + "\n" + out.getvalue().decode()
+
+
+def _nan_as_null(values: np.ndarray) -> pa.Array:
+    mask = np.isnan(values)
+    return pa.array(values, mask=mask if mask.any() else None, type=pa.float64())
+
+
+@dataclass(frozen=True)
+class EstimateRun:
+    """What ``estimate_file`` did: rows per status and whether it compensated."""
+
+    path: str
+    status_counts: dict[str, int]
+    compensated: bool
+    renamed: dict[str, str]
+
+    def summary_line(self) -> str:
+        return _summary_line(self.status_counts, self.compensated)
+
+
+def estimate_file(
+    geometry: PlatformGeometry,
+    path,
+    output,
+    gravity: GravityModel | None = None,
+    *,
+    fmt: str | None = None,
+    channel: str | None = None,
+    output_format: str | None = None,
+    chunk_rows: int | None = None,
+    progress: bool = True,
+) -> EstimateRun:
+    """``spft estimate``: FK + G f (+ compensation) for every row of a log, streamed to ``output``.
+
+    Args:
+        geometry: The platform.
+        path: The log (CSV, Parquet or LCM; ``fmt`` or its name says which).
+        output: The estimate file (CSV, or Parquet by its name); None: CSV on stdout.
+        gravity: Compensate with this model; None: the raw G f.
+        fmt: The log's format; None: from its name.
+        channel: The status channel of an LCM log.
+        output_format: "csv" or "parquet"; None: from the output's name.
+        chunk_rows: Rows per chunk (default ``logio.CHUNK_ROWS``).
+        progress: Show a progress bar on stderr when it is a terminal.
+
+    The output appears whole or not at all: it is written to a temporary file
+    and renamed into place (stdout: copied out) only once every row is done.
+    """
+    kind = log_format(path, fmt)
+    options = {} if chunk_rows is None else {"chunk_rows": chunk_rows}
+    counts: Counter = Counter()
+    renamed: dict[str, str] = {}
+    bar = progress_bar(path, kind, "spft estimate") if progress else None
+    try:
+        with TableWriter(output, output_format) as writer:
+            for chunk in iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, **options):
+                est = estimate_log(geometry, chunk, gravity)
+                columns = estimate_columns(est)
+                if not renamed:
+                    renamed = {n: output_name(n, chunk) for n in chunk.extra if output_name(n, chunk) != n}
+                writer.write(columns)
+                counts.update(columns[STATUS_COLUMN].to_pylist())
+                if bar is not None:
+                    bar.update(len(chunk))
+    finally:
+        if bar is not None:
+            bar.close()
+    return EstimateRun(str(path), _ordered_counts(counts), gravity is not None, renamed)
 
 
 @dataclass(frozen=True)
@@ -330,22 +285,112 @@ class EstimateWrenches:
     status_counts: dict[str, int]
 
 
-def read_estimate_wrenches(path: Path | str) -> EstimateWrenches:
-    """Read the wrenches of the ``status == ok`` rows of an ``spft estimate`` output.
+def read_estimate_wrenches(path: Path | str, where: tuple[str, str] | None = None) -> EstimateWrenches:
+    """Read the wrenches of the ``status == ok`` rows of an ``spft estimate`` output (CSV or Parquet).
+
+    Args:
+        path: The estimate.
+        where: (column, text): only the rows whose cell in that column reads
+            ``text`` (whitespace around it ignored), e.g. ("set", "1").
 
     Raises:
         SpftInputError: a column is missing, a status is unknown, or an ok
             row's wrench cell is not a finite number.
     """
     what = "an 'spft estimate' output with columns Fx..Mz and status"
-    table = read_table(path, (*WRENCH_COLUMNS, STATUS_COLUMN), what=what)
-    accepted = {s.value: s for s in FkStatus}
+    wanted = (*WRENCH_COLUMNS, STATUS_COLUMN)
+    if where is not None:
+        return _select(read_estimate_wrenches_table(path, (*wanted, where[0]), what), where, what)
+    if log_format(path) == "parquet":
+        try:
+            table = pq.read_table(path, columns=list(wanted))
+        except (OSError, pa.ArrowException, ValueError) as e:
+            raise SpftInputError(f"cannot read {what} ({' '.join(str(e).split())})", path=path)
+        result = _estimate_wrenches(str(path), table)
+        if result is None:  # name the first bad row
+            return _estimate_wrenches_plain(_parquet_as_text(str(path), table), what)
+        return result
+    try:
+        table = pacsv.read_csv(
+            path,
+            parse_options=pacsv.ParseOptions(ignore_empty_lines=False),
+            convert_options=pacsv.ConvertOptions(
+                include_columns=list(wanted),
+                column_types={**{c: pa.float64() for c in WRENCH_COLUMNS}, STATUS_COLUMN: pa.string()},
+                null_values=[""],
+                strings_can_be_null=False,
+            ),
+        )
+        result = _estimate_wrenches(str(path), table)
+    except (pa.ArrowException, OSError, UnicodeDecodeError):
+        result = None
+    if result is not None:
+        return result
+    # The plain reader names the file, row and field of whatever the fast one could not take.
+    return _estimate_wrenches_plain(read_table(path, wanted, what=what), what)
+
+
+def read_estimate_wrenches_table(path, wanted, what: str):
+    """The plain text table of an estimate's columns ``wanted`` (CSV or Parquet)."""
+    if log_format(path) == "parquet":
+        try:
+            return _parquet_as_text(str(path), pq.read_table(path, columns=list(wanted)))
+        except (OSError, pa.ArrowException, ValueError) as e:
+            raise SpftInputError(f"cannot read {what} ({' '.join(str(e).split())})", path=path)
+    return read_table(path, wanted, what=what)
+
+
+def _select(table, where: tuple[str, str], what: str) -> EstimateWrenches:
+    from spft_drake.logio import Table
+
+    column, value = where
+    k = table.columns.index(column)
+    keep = [j for j, r in enumerate(table.records) if r[k].strip() == value.strip()]
+    if not keep:
+        raise SpftInputError(f"no row reads {value!r}", path=table.path, field=column)
+    sub = Table(table.path, table.columns, [table.records[j] for j in keep], [table.rows[j] for j in keep])
+    return _estimate_wrenches_plain(sub, what)
+
+
+def _estimate_wrenches(path: str, table) -> EstimateWrenches | None:
+    """The fast path over typed columns; None when something needs naming (the plain path does that)."""
+    status = table.column(STATUS_COLUMN).to_pylist()
+    counts = Counter(s.strip() if isinstance(s, str) else s for s in status)
+    if any(s not in _STATUS_VALUES for s in counts):
+        return None
+    ok = np.array([isinstance(s, str) and s.strip() == FkStatus.OK.value for s in status], dtype=bool)
+    W = np.column_stack([table.column(c).to_numpy(zero_copy_only=False) for c in WRENCH_COLUMNS])
+    W = W[ok] if W.size else np.empty((0, 6))
+    if not np.all(np.isfinite(W)):
+        return None
+    return EstimateWrenches(path=path, wrenches=W.reshape(-1, 6), status_counts=_ordered_counts(counts))
+
+
+_STATUS_VALUES = {s.value for s in FkStatus}
+
+
+def _parquet_as_text(path: str, table):
+    from spft_drake.logio import Table
+
+    names = table.column_names
+    cells = [
+        ["" if v is None else (v if isinstance(v, str) else repr(float(v))) for v in table.column(c).to_pylist()]
+        for c in names
+    ]
+    records = [list(r) for r in zip(*cells, strict=True)]
+    return Table(path=path, columns=tuple(names), records=records, rows=list(range(1, len(records) + 1)))
+
+
+def _estimate_wrenches_plain(table, what: str) -> EstimateWrenches:
     statuses = []
     for cell, row in zip(table.cells(STATUS_COLUMN), table.rows, strict=True):
         s = cell.strip()
-        if s not in accepted:
+        if s not in _STATUS_VALUES:
             raise SpftInputError(
-                f"unknown status {s!r}; accepted: {', '.join(accepted)}", path=table.path, row=row, field=STATUS_COLUMN
+                f"unknown status {s!r}; accepted: {', '.join(s.value for s in FkStatus)}",
+                path=table.path,
+                row=row,
+                field=STATUS_COLUMN,
             )
         statuses.append(s)
     ok = [j for j, s in enumerate(statuses) if s == FkStatus.OK.value]
@@ -353,10 +398,7 @@ def read_estimate_wrenches(path: Path | str) -> EstimateWrenches:
         W = np.column_stack([table.numbers(c, select=ok) for c in WRENCH_COLUMNS])
     else:
         W = np.empty((0, 6))
-    counts = Counter(statuses)
-    return EstimateWrenches(
-        path=table.path, wrenches=W, status_counts={s.value: counts[s.value] for s in FkStatus if counts[s.value]}
-    )
+    return EstimateWrenches(path=table.path, wrenches=W, status_counts=_ordered_counts(Counter(statuses)))
 
 
 # --------------------------------------------------------------------------- calibrate
@@ -425,7 +467,7 @@ class LogCalibration:
 
 def calibrate_log(
     geometry: PlatformGeometry,
-    log: LimbLog,
+    log,
     *,
     group_tolerance: tuple[float, float] = DEFAULT_GROUP_TOLERANCE,
     min_rows_per_pose: int = 1,
@@ -434,7 +476,8 @@ def calibrate_log(
     """Identify the gravity model from an unloaded log.
 
     Rows are grouped into static poses: by the ``pose_id`` (else ``pose``)
-    column when there is one, else by consecutive rows whose FK poses agree
+    column when there is one (rows with an empty label are transit or other
+    rows and are left out), else by consecutive rows whose FK poses agree
     within ``group_tolerance``. Each group's lengths and forces are averaged
     and FK + G f is taken of the means: G is linear in f, and over a group
     spread below the tolerance FK of the mean lengths differs from the mean
@@ -443,7 +486,8 @@ def calibrate_log(
 
     Args:
         geometry: The platform.
-        log: An unloaded log, read strictly (every cell finite).
+        log: An unloaded log read strictly (every cell finite): a LimbLog,
+            or the chunks of one (``logio.iter_log``), summed as they come.
         group_tolerance: (m, rad) tolerance of the consecutive grouping.
         min_rows_per_pose: Groups with fewer rows are dropped (transit rows
             between static poses form small groups).
@@ -453,13 +497,114 @@ def calibrate_log(
         SpftInputError: lengths no pose can produce (naming the row), fewer
             than 3 poses, or poses that do not determine the model.
     """
-    if np.any(log.nonfinite):
-        # read_log without allow_nonfinite never gets here; a caller building
-        # a LimbLog by hand might.
-        row = int(log.rows[np.flatnonzero(log.nonfinite)[0]])
-        raise SpftInputError("non-finite length or force; calibration needs every reading", path=log.path, row=row)
-    per_row = estimate_batch(geometry, log.lengths, log.forces)
-    for j, s in enumerate(per_row.status):
+    chunks = [log] if isinstance(log, LimbLog) else log
+    groups = _PoseGroups(group_tolerance)
+    path = ""
+    for chunk in chunks:
+        path = chunk.path
+        groups.add(geometry, chunk)
+    if groups.n_rows == 0:
+        raise SpftInputError("no rows to calibrate from", path=path)
+    keys = list(groups.sums)
+    sums = np.array([groups.sums[k] for k in keys]).reshape(-1, 13)
+    sizes = sums[:, 12].astype(int)
+    keep = np.flatnonzero(sizes >= min_rows_per_pose)
+    grouping = groups.grouping
+    if keep.size < 3:
+        raise SpftInputError(
+            f"found {keep.size} poses ({grouping}, at least {min_rows_per_pose} rows each);"
+            " the gravity model needs at least 3 poses with different tilts",
+            path=path,
+        )
+    mean_lengths = sums[keep, 0:6] / sizes[keep, None]
+    mean_forces = sums[keep, 6:12] / sizes[keep, None]
+    means = estimate_batch(geometry, mean_lengths, mean_forces)
+    for k, s in enumerate(means.status):
+        if s not in _SOLVED:
+            first = groups.first_rows[keys[keep[k]]]
+            raise SpftInputError(
+                f"the mean lengths of the pose starting at row {first} have no FK solution ({s.value});"
+                " do its rows belong to one pose?",
+                path=path,
+            )
+    try:
+        ident = identify_gravity(means.poses, means.wrenches, model=gravity_model, geometry=geometry)
+    except ValueError as e:
+        raise SpftInputError(f"cannot identify the gravity model: {e}", path=path)
+    return LogCalibration(
+        identification=ident,
+        grouping=grouping,
+        n_rows=groups.n_rows,
+        rows_per_pose=sizes[keep],
+        poses=means.poses,
+        wrenches=means.wrenches,
+        dropped_groups=int(len(keys) - keep.size),
+    )
+
+
+class _PoseGroups:
+    """Per-pose sums of lengths and forces, gathered chunk by chunk (``calibrate_log``)."""
+
+    def __init__(self, group_tolerance):
+        self.tolerance = group_tolerance
+        self.sums: dict = {}  # group key -> [sum l (6), sum f (6), rows]
+        self.first_rows: dict = {}
+        self.n_rows = 0
+        self.skipped = 0
+        self.grouping = ""
+        self._id_column = None
+        self._anchor = None
+        self._group = -1
+
+    def add(self, geometry: PlatformGeometry, log: LimbLog) -> None:
+        if self.n_rows == 0:
+            self._id_column = next((c for c in POSE_ID_COLUMNS if c in log.extra), None)
+            dt, dr = self.tolerance
+            self.grouping = (
+                f"grouped by column '{self._id_column}'"
+                if self._id_column is not None
+                else f"consecutive rows within {dt * 1e3:g} mm and {math.degrees(dr):g} deg"
+            )
+        self.n_rows += len(log)
+        if np.any(log.nonfinite):
+            # A strict read never gets here; a caller building a LimbLog by hand might.
+            row = int(log.rows[np.flatnonzero(log.nonfinite)[0]])
+            raise SpftInputError("non-finite length or force; calibration needs every reading", path=log.path, row=row)
+        per_row = estimate_batch(geometry, log.lengths, log.forces)
+        _check_solved(geometry, log, per_row.status)
+        if self._id_column is not None:
+            values = log.extra[self._id_column]
+            values = values.to_pylist() if hasattr(values, "to_pylist") else values
+            labels = ["" if v is None else str(v).strip() for v in values]
+        else:
+            labels = self._consecutive(per_row.poses)
+        for j, label in enumerate(labels):
+            if label == "":
+                self.skipped += 1
+                continue
+            s = self.sums.get(label)
+            if s is None:
+                s = self.sums[label] = np.zeros(13)
+                self.first_rows[label] = int(log.rows[j])
+            s[0:6] += log.lengths[j]
+            s[6:12] += log.forces[j]
+            s[12] += 1.0
+
+    def _consecutive(self, poses) -> list:
+        dt, dr = self.tolerance
+        labels = []
+        for q in poses:
+            d = None if self._anchor is None else np.abs(q - self._anchor)
+            if d is None or d[:3].max() > dt or d[3:].max() > dr:
+                self._group += 1
+                self._anchor = q
+            labels.append(self._group)
+        return labels
+
+
+def _check_solved(geometry: PlatformGeometry, log: LimbLog, status) -> None:
+    """Every row's lengths must have a pose (naming the first row that has none)."""
+    for j, s in enumerate(status):
         if s in _SOLVED:
             continue
         row = int(log.rows[j])
@@ -475,47 +620,3 @@ def calibrate_log(
         raise SpftInputError(
             f"forward kinematics found no pose for these lengths ({s.value})", path=log.path, row=row, field="l1..l6"
         )
-    id_column = next((c for c in POSE_ID_COLUMNS if c in log.extra), None)
-    if id_column is not None:
-        for cell, row in zip(log.extra[id_column], log.rows, strict=True):
-            if cell.strip() == "":
-                raise SpftInputError("empty pose label", path=log.path, row=int(row), field=id_column)
-        labels = group_by_label(log.extra[id_column])
-        grouping = f"grouped by column '{id_column}'"
-    else:
-        dt, dr = group_tolerance
-        labels = group_consecutive_poses(per_row.poses, dt, dr)
-        grouping = f"consecutive rows within {dt * 1e3:g} mm and {math.degrees(dr):g} deg"
-    n_groups = int(labels.max()) + 1
-    sizes = np.bincount(labels, minlength=n_groups)
-    keep = np.flatnonzero(sizes >= min_rows_per_pose)
-    mean_lengths = np.array([log.lengths[labels == g].mean(axis=0) for g in keep]).reshape(-1, 6)
-    mean_forces = np.array([log.forces[labels == g].mean(axis=0) for g in keep]).reshape(-1, 6)
-    if keep.size < 3:
-        raise SpftInputError(
-            f"found {keep.size} poses ({grouping}, at least {min_rows_per_pose} rows each);"
-            " the gravity model needs at least 3 poses with different tilts",
-            path=log.path,
-        )
-    means = estimate_batch(geometry, mean_lengths, mean_forces)
-    for k, s in enumerate(means.status):
-        if s not in _SOLVED:
-            first = int(log.rows[np.flatnonzero(labels == keep[k])[0]])
-            raise SpftInputError(
-                f"the mean lengths of the pose starting at row {first} have no FK solution ({s.value});"
-                " do its rows belong to one pose?",
-                path=log.path,
-            )
-    try:
-        ident = identify_gravity(means.poses, means.wrenches, model=gravity_model, geometry=geometry)
-    except ValueError as e:
-        raise SpftInputError(f"cannot identify the gravity model: {e}", path=log.path)
-    return LogCalibration(
-        identification=ident,
-        grouping=grouping,
-        n_rows=len(log),
-        rows_per_pose=sizes[keep],
-        poses=means.poses,
-        wrenches=means.wrenches,
-        dropped_groups=int(n_groups - keep.size),
-    )

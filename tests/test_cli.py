@@ -433,6 +433,14 @@ def test_extra_column_named_like_an_output(tmp_path, good_log, capsys):
     header, rows = _cells(good_log[0])
     path = tmp_path / "log.csv"
     path.write_text(_log_text([r + ["fine"] for r in rows], header + ["status"]))
+    out = tmp_path / "est.csv"
+    assert main(["estimate", str(path), "-o", str(out)]) == 0
+    assert "column 'status' is an output column; written as 'log_status'" in capsys.readouterr().err
+    written = list(csv.DictReader(out.read_text().splitlines()))
+    assert [r["status"] for r in written] == ["ok"] * len(rows)  # the estimate's own
+    assert [r["log_status"] for r in written] == ["fine"] * len(rows)  # the log's, carried through
+    # Both names taken: that is for the user to sort out.
+    path.write_text(_log_text([r + ["a", "b"] for r in rows], header + ["status", "log_status"]))
     assert main(["estimate", str(path)]) == 2
     _one_error_line(capsys, f"{path}: field 'status': this column name is one that 'spft estimate' writes")
 

@@ -210,7 +210,9 @@ def build_alignment_diagram(
     forces = station.GetOutputPort("limb_forces_measured")
     builder.Connect(lengths, fk.GetInputPort("limb_lengths_measured"))
     builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
-    builder.Connect(forces, wrench.GetInputPort("limb_forces_measured"))
+    builder.Connect(forces, fk.GetInputPort("limb_forces_measured"))
+    # The forces of the sample FK solved: each pose with the forces read with its lengths.
+    builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
     builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
     builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
     # What the intention (and the log and Meshcat) sees: gravity- and, when enabled, dynamically compensated.
@@ -271,6 +273,16 @@ def build_alignment_diagram(
             port = (operator if system is None else system).GetOutputPort(port_name)
         logger = LogVectorOutput(port, builder, scenario.log_period)
         logger.set_name(f"log_{name}")
+
+    if with_loggers and not hardware:
+        # The limb log: every sensor sample as the encoders and load cells read it (what a
+        # machine's status stream carries; the hardware path records the statuses themselves).
+        period = 1.0 / station_part.sensors.sample_rate
+        LogVectorOutput(lengths, builder, period).set_name("limb_log_lengths")
+        LogVectorOutput(forces, builder, period).set_name("limb_log_forces")
+        if scenario.calibration.run:
+            progress = calibration.GetOutputPort("calibration_progress")
+            LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 
     if meshcat is not None:
         from spft_drake.systems.meshcat_wrench import add_wrench_arrow

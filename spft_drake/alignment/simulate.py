@@ -27,6 +27,7 @@ from spft_drake.alignment.builder import (
 )
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
 from spft_drake.alignment.plots import write_plots
+from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
@@ -43,11 +44,13 @@ class SimulationResult:
         summary: The JSON summary (also written to ``summary.json``).
         logs: Logged signals: name -> (times (k,), values (k, size)).
         outputs: Files written: role -> path.
+        limb_log: Every sensor sample (``run_logs.limb_log_columns``).
     """
 
     summary: dict
     logs: dict = field(default_factory=dict)
     outputs: dict = field(default_factory=dict)
+    limb_log: dict = field(default_factory=dict)
 
 
 def _logs(diagram, context, with_operator: bool) -> dict:
@@ -145,11 +148,15 @@ def simulate(
     say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
 
     logs = _logs(diagram, context, with_operator=True)
+    limb_log = limb_log_columns(diagram, context)
     machine = machine_of(scenario)
     if failure is not None:
         summary = calibration_failure_summary(machine, failure, sim_time, wall)
-        result = SimulationResult(summary=summary, logs=logs)
+        result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
         if out is not None:
+            # What the sensors read is what a user needs to see why the calibration failed.
+            result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
+            summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
             result.outputs["summary"] = out / "summary.json"
             atomic_write_text(result.outputs["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
         say(f"NOT CONVERGED: {summary['reason']}")
@@ -173,9 +180,13 @@ def simulate(
         summary["calibration"]["note"] = f"loaded from {scenario.calibration.file}"
         summary["calibration"]["nominal_weight_N"] = model.weight
 
-    result = SimulationResult(summary=summary, logs=logs)
+    result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
     if out is not None:
-        result.outputs.update(_write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording))
+        result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
+        result.outputs["loop_log"] = write_loop_log(out / "loop_log.csv", logs)
+        result.outputs.update(
+            _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording, result.outputs)
+        )
     say(_summary_line(summary))
     return result
 
@@ -226,7 +237,7 @@ def _summary_line(summary: dict) -> str:
     )
 
 
-def _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording) -> dict:
+def _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording, outputs_so_far) -> dict:
     files = {}
     if identification is not None:
         files["calibration"] = out / "calibration.yaml"
@@ -244,7 +255,7 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
         from spft_drake.systems.meshcat_wrench import write_recording_html
 
         files["replay"] = write_recording_html(meshcat, out / "replay.html")
-    summary["outputs"] = {k: str(v) for k, v in files.items()}
+    summary["outputs"] = {k: str(v) for k, v in {**outputs_so_far, **files}.items()}
     files["summary"] = out / "summary.json"
     atomic_write_text(files["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
     return files

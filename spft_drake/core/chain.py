@@ -7,9 +7,11 @@ The wrench is computed from what FK already evaluated at the converged pose
 (leg vectors L_i, their lengths, R) rather than from the pose again: with
 S_i = R^T L_i / l_i,
 
-    G f = sum_i f_i [S_i; A_i x S_i],   F_ext = G f - w [S_G; C x S_G],  S_G = -R[2, :],
+    G f = sum_i f_i [S_i; A_i x S_i],   F_ext = G f - (the gravity model's unloaded G f at q),
 
-and both sums are constant matrices applied to f_i S_i and to R[2, :].
+and the first sum is a constant matrix applied to f_i S_i. The compensation
+is ``GravityModel.wrench``: the same function the loop's gravity compensation
+subtracts, paper or extended model.
 """
 
 from __future__ import annotations
@@ -33,7 +35,12 @@ def _skew(v) -> np.ndarray:
 
 
 class _WrenchMap:
-    """G f and the gravity term as constant matrices for one platform and gravity model."""
+    """G f as constant matrices for one platform, then the gravity model's compensation.
+
+    The compensation is ``GravityModel.wrench`` (``gravity.model_wrench``),
+    the function the loop's ``GravityCompensationSystem`` subtracts too, for
+    the paper's and the extended model alike.
+    """
 
     def __init__(self, geometry: PlatformGeometry, gravity: GravityModel | None):
         A = np.asarray(geometry.A, dtype=float)
@@ -42,11 +49,7 @@ class _WrenchMap:
         # for a batch (f_i S_i as (3, 6, n) flattened to (18, n)).
         self.single = np.hstack(blocks)
         self.batch = np.stack(blocks, axis=2).reshape(6, 18)
-        # -w [S_G; C x S_G] = w [I; [C]x] R[2, :]
-        self.gravity = None
-        if gravity is not None:
-            C = np.asarray(gravity.barycenter, dtype=float)
-            self.gravity = float(gravity.weight) * np.vstack([np.eye(3), _skew(C)])
+        self.gravity = gravity
 
     def one(self, track: FkTrack, forces) -> np.ndarray:
         """The wrench at the pose of ``track`` (6,)."""
@@ -54,18 +57,18 @@ class _WrenchMap:
         fS = ((np.asarray(forces, dtype=float) / track.leg_lengths)[:, None] * track.leg_vectors) @ R
         W = self.single @ fS.ravel()
         if self.gravity is not None:
-            W += self.gravity @ R[2]
+            W -= self.gravity.wrench(track.pose)
         return W
 
-    def many(self, L, l, R, forces) -> np.ndarray:
-        """Wrenches (n, 6) from FkSolver.evaluate's (L, l, R) and forces (n, 6)."""
+    def many(self, poses, L, l, R, forces) -> np.ndarray:
+        """Wrenches (n, 6) at poses (n, 6), from FkSolver.evaluate's (L, l, R) there and forces (n, 6)."""
         X = L * (forces.T / l)  # f_i n_i in B, (3, 6, n)
         # R^T X per leg, in component-major order: fS[k] = sum_c R[c, k] X[c].
         fS = R[0, :, None, :] * X[0] + R[1, :, None, :] * X[1] + R[2, :, None, :] * X[2]
-        W = self.batch @ fS.reshape(18, -1)
+        W = (self.batch @ fS.reshape(18, -1)).T
         if self.gravity is not None:
-            W += self.gravity @ R[2]
-        return W.T
+            W -= self.gravity.wrench(poses)
+        return W
 
 
 @dataclass(frozen=True)
@@ -112,8 +115,9 @@ def estimate_batch(
     # In chunks, like FK: cache-sized temporaries, single-threaded BLAS products.
     for first in range(0, solved.size, _CHUNK):
         rows = solved[first : first + _CHUNK]
-        L, l, R = solver.evaluate(fk.poses[rows])
-        wrenches[rows] = wrench_map.many(L, l, R, forces[rows])
+        poses = fk.poses[rows]
+        L, l, R = solver.evaluate(poses)
+        wrenches[rows] = wrench_map.many(poses, L, l, R, forces[rows])
     return ChainBatchResult(fk.poses, wrenches, fk.status)
 
 

@@ -59,8 +59,33 @@ def weight_wrench(weight: float, barycenter, q) -> np.ndarray:
         return np.array(
             [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
         )
-    S = gravity_direction(q)
-    return weight * np.concatenate([S, np.cross(np.asarray(barycenter, dtype=float), S)], axis=-1)
+    # The same closed form on columns (the offline chain runs it on whole logs).
+    b, c = q[..., 4], q[..., 5]
+    cb = np.cos(b)
+    sx, sy, sz = np.sin(b), -cb * np.sin(c), -cb * np.cos(c)
+    cx, cy, cz = (float(v) for v in barycenter)
+    w = float(weight)
+    return w * np.stack([sx, sy, sz, cy * sz - cz * sy, cz * sx - cx * sz, cx * sy - cy * sx], axis=-1)
+
+
+def model_wrench(weight: float, barycenter, q, *, geometry=None, leg_parameters=None, offsets=None) -> np.ndarray:
+    """The unloaded ``G f`` a gravity model predicts at pose(s) q, at o1 in P: (6,) or (n, 6).
+
+    The one compensation path: ``GravityModel.wrench`` (the offline chain,
+    ``spft estimate``) and ``GravityCompensationSystem`` (the loop) both
+    subtract this. ``w [S_G; C x S_G]`` (eq. 13), plus the extended model's
+    legs and load-cell offsets (``gravity_extended.extended_wrench``) when
+    ``leg_parameters`` or ``offsets`` are given and not all zero (then
+    ``geometry`` is needed).
+    """
+    predicted = weight_wrench(weight, barycenter, q)
+    legs = (0.0, 0.0) if leg_parameters is None else leg_parameters
+    offsets = (0.0,) * 6 if offsets is None else offsets
+    if any(legs) or any(offsets):
+        if geometry is None:
+            raise ValueError("the extended gravity model's terms need the platform geometry")
+        predicted = predicted + gravity_extended.extended_wrench(geometry, q, legs, offsets)
+    return predicted
 
 
 @dataclass(frozen=True)
@@ -104,10 +129,16 @@ class GravityModel:
         Paper: ``w [S_G; C x S_G]``; extended adds the legs' lateral forces
         and ``G(q) o``.
         """
-        gravity = weight_wrench(self.weight, self.barycenter, q)
         if self.model == "paper":
-            return gravity
-        return gravity + gravity_extended.extended_wrench(self.geometry, q, self.leg_parameters, self.load_cell_offsets)
+            return model_wrench(self.weight, self.barycenter, q)
+        return model_wrench(
+            self.weight,
+            self.barycenter,
+            q,
+            geometry=self.geometry,
+            leg_parameters=self.leg_parameters,
+            offsets=self.load_cell_offsets,
+        )
 
     def compensate(self, q, raw_wrench) -> np.ndarray:
         """F_ext = G f - (the model's unloaded G f) (eq. 13)."""

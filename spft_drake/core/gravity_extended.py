@@ -109,8 +109,47 @@ def extended_wrench(geometry: PlatformGeometry, q, leg_parameters, offsets) -> n
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:
         return np.array(_extended_wrench_one(geometry, q, leg_parameters, offsets))
-    legs = leg_basis(geometry, q) @ np.asarray(leg_parameters, dtype=float)
-    return legs + screw_matrix(geometry, q) @ np.asarray(offsets, dtype=float)
+    return _extended_wrench_batch(geometry, q.reshape(-1, 6), leg_parameters, offsets).reshape(q.shape)
+
+
+def _extended_wrench_batch(geometry: PlatformGeometry, q, leg_parameters, offsets) -> np.ndarray:
+    # The per-sample formula of _extended_wrench_one on (6 legs, n) arrays: the
+    # offline chain runs it on whole logs (``leg_basis`` builds the design
+    # matrix, a slower route to the same numbers).
+    x, y, z, a, b, c = np.asarray(q, dtype=float).T
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+    r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+    r20, r21, r22 = -sb, cb * sc, cb * cc
+    (ax, ay, az), (bx, by, bz) = (
+        np.asarray(geometry.A, float).T[:, :, None],
+        np.asarray(geometry.B, float).T[:, :, None],
+    )
+    # L_i = R A_i + M - B_i in B; S_i = R^T L_i / l_i in P.
+    lx = r00 * ax + r01 * ay + r02 * az + (x - bx)
+    ly = r10 * ax + r11 * ay + r12 * az + (y - by)
+    lz = r20 * ax + r21 * ay + r22 * az + (z - bz)
+    length = np.sqrt(lx * lx + ly * ly + lz * lz)
+    lx, ly, lz = lx / length, ly / length, lz / length
+    sx, sy, sz = r00 * lx + r10 * ly + r20 * lz, r01 * lx + r11 * ly + r21 * lz, r02 * lx + r12 * ly + r22 * lz
+    g0, g1, g2 = sb, -cb * sc, -cb * cc  # S_G in P
+    p_c, p_r = (float(v) for v in leg_parameters)
+    k = p_c / length + p_r
+    d = sx * g0 + sy * g1 + sz * g2
+    o = np.asarray(offsets, dtype=float)[:, None]
+    vx = k * (g0 - d * sx) + o * sx
+    vy = k * (g1 - d * sy) + o * sy
+    vz = k * (g2 - d * sz) + o * sz
+    return np.column_stack(
+        [
+            vx.sum(axis=0),
+            vy.sum(axis=0),
+            vz.sum(axis=0),
+            (ay * vz - az * vy).sum(axis=0),
+            (az * vx - ax * vz).sum(axis=0),
+            (ax * vy - ay * vx).sum(axis=0),
+        ]
+    )
 
 
 def _extended_wrench_one(geometry: PlatformGeometry, q, leg_parameters, offsets) -> list[float]:

@@ -212,7 +212,8 @@ def run_known_load(scenario: KnownLoadScenario, *, output_dir=None, source: str 
         f" {checks['all_scopes']}/{checks['n']}"
     )
     if output_dir is not None:
-        _write(output_dir, summary, cal_poses, cal_means, identification, loaded, poses, compensated, N)
+        cal_times = unloaded.subset(range(n_cal)).times
+        _write(output_dir, summary, cal_poses, cal_means, cal_times, identification, loaded, poses, compensated, N)
     return summary
 
 
@@ -220,20 +221,31 @@ def _with_payload(station, name: str):
     return dataclasses.replace(station, payloads=list(station.payloads) + [name])
 
 
-def _write(output_dir, summary, cal_poses, cal_means, identification, loaded, poses, compensated, N) -> None:
+def _write(
+    output_dir, summary, cal_poses, cal_means, cal_means_times, identification, loaded, poses, compensated, N
+) -> None:
     with OutputFolder(output_dir) as out:
         save_calibration(out.path("calibration.yaml"), identification)
         out.files["calibration.yaml"] = out.final / "calibration.yaml"
+        # Both files are limb logs for the offline CLI (t, l1..l6, f1..f6): ``spft calibrate calibration.csv``
+        # groups by its ``pose`` column (one row of means per pose) and repeats the identification;
+        # ``spft estimate samples.csv`` the compensation. What the experiment computed itself is in the
+        # ``experiment_*`` columns, named apart from the columns ``spft estimate`` writes.
+        pose_names = ["x", "y", "z", "alpha", "beta", "gamma"]
+        wrench_names = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+        ours = [f"experiment_{a}" for a in pose_names + wrench_names]
+        times = [float(np.mean(ts)) for ts in cal_means_times]
         out.write_csv(
             "calibration.csv",
-            ["pose"]
-            + [f"cmd_{a}" for a in ("x", "y", "z", "alpha", "beta", "gamma")]
+            ["pose", "t"]
+            + [f"cmd_{a}" for a in pose_names]
             + [f"l{i}" for i in range(1, 7)]
             + [f"f{i}" for i in range(1, 7)]
-            + ["x", "y", "z", "alpha", "beta", "gamma", "Fx", "Fy", "Fz", "Mx", "My", "Mz"],
+            + ours,
             [
                 [
                     j,
+                    times[j],
                     *cal_poses[j],
                     *cal_means.lengths[j],
                     *cal_means.forces[j],
@@ -246,10 +258,7 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, loaded, po
         lengths, forces, t = loaded.lengths[0], loaded.forces[0], loaded.times[0]
         out.write_csv(
             "samples.csv",
-            ["set", "k", "t"]
-            + [f"l{i}" for i in range(1, 7)]
-            + [f"f{i}" for i in range(1, 7)]
-            + ["x", "y", "z", "alpha", "beta", "gamma", "Fx", "Fy", "Fz", "Mx", "My", "Mz"],
+            ["set", "k", "t"] + [f"l{i}" for i in range(1, 7)] + [f"f{i}" for i in range(1, 7)] + ours,
             [
                 [1 if k < N else 2, k % N + 1, t[k], *lengths[k], *forces[k], *poses[k], *compensated[k]]
                 for k in range(lengths.shape[0])

@@ -72,9 +72,11 @@ class ForwardKinematicsSystem(LeafSystem):
         name: ForwardKinematicsSystem
         input_ports:
         - limb_lengths_measured
+        - limb_forces_measured (optional)
         output_ports:
         - X_BP
         - fk_status
+        - limb_forces_sampled
 
     ``limb_lengths_measured`` (6, m) is the station's encoder port.
     ``X_BP`` (6) is the pose of P in B as [x, y, z, alpha, beta, gamma]
@@ -92,6 +94,13 @@ class ForwardKinematicsSystem(LeafSystem):
     ``fk_status[FK_STATUS_VALID]``. The outputs are the state, so they lag
     the lengths by one sample. Before the first sample ``X_BP`` is the home
     pose with valid = 0 and code ``FK_STATUS_NO_SAMPLE``.
+
+    ``limb_forces_sampled`` (6, N) holds the ``limb_forces_measured`` read in
+    the same sample as the lengths (NaN while that input is unconnected or
+    before the first sample): ``G f`` from ``X_BP`` and these forces is the
+    wrench of one sample, as ``spft estimate`` computes it from a log row. (G f
+    from ``X_BP`` and the station's forces directly would pair each pose with
+    the forces of the next sample.)
     """
 
     def __init__(self, geometry: PlatformGeometry, config: ForwardKinematicsConfig | None = None):
@@ -127,8 +136,13 @@ class ForwardKinematicsSystem(LeafSystem):
         # uses the evaluation only while its pose is the one in state.
         self._solved_lengths_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
         self._evaluation_index = self.DeclareDiscreteState(BasicVector(np.full(WARM_EVALUATION_SIZE, math.nan)))
+        # The load cells' readings of the same sample (when ``limb_forces_measured`` is connected),
+        # so that G f pairs each pose with the forces read with its lengths.
+        self._forces_port = self.DeclareVectorInputPort("limb_forces_measured", 6)
+        self._forces_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
         self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
+        self.DeclareStateOutputPort("limb_forces_sampled", self._forces_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
         self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdatePose)
         self.set_name("forward_kinematics")
@@ -141,6 +155,8 @@ class ForwardKinematicsSystem(LeafSystem):
         # discrete_state arrives holding the current state: a failed sample
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
+        if self._forces_port.HasValue(context):
+            discrete_state.set_value(self._forces_index, self._forces_port.Eval(context))
         q0 = context.get_discrete_state(self._pose_index).get_value()
         evaluation = context.get_discrete_state(self._evaluation_index).get_value()
         if evaluation[:6].tolist() != q0.tolist():

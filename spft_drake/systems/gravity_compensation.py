@@ -16,8 +16,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.gravity import GravityModel, load_calibration, weight_wrench
-from spft_drake.core.gravity_extended import extended_wrench
+from spft_drake.core.gravity import GravityModel, load_calibration, model_wrench
 from spft_drake.schema import number
 
 #: Layout of the ``gravity_model`` output (and of the state): [w (N), C_x, C_y, C_z (m, in P),
@@ -178,9 +177,8 @@ class GravityCompensationSystem(LeafSystem):
     def _CalcExternalWrench(self, context, output):
         x = context.get_discrete_state(self._model_index).get_value().tolist()
         q = self._pose_port.Eval(context)
-        predicted = weight_wrench(x[0], x[1:4], q)
-        if any(x[4:]):
-            predicted += extended_wrench(self._geometry, q, x[4:6], x[6:])
+        # The same function the offline chain subtracts (spft estimate reproduces this output).
+        predicted = model_wrench(x[0], x[1:4], q, geometry=self._geometry, leg_parameters=x[4:6], offsets=x[6:])
         output.set_value(self._raw_port.Eval(context) - predicted)
 
     def _LatchModelUpdate(self, context, discrete_state):
