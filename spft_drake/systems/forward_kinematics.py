@@ -50,17 +50,19 @@ class ForwardKinematicsConfig:
 
     Attributes:
         sample_period: Period of the solve, s (the estimator's rate).
-        tolerance: Accepted max |l(q) - l_measured|, m. 1 nm is 5e4 times
+        tolerance: Accepted max |l(q) - l_measured|, m. 0.1 nm is 5e5 times
             below the encoder resolution (0.05 mm) and keeps the pose within
-            1e-8 m and rad; against the core's tighter default
-            (``LENGTH_TOLERANCE``) it saves one Newton iteration per sample
-            while the platform moves at ordinary speeds.
+            1e-9 m and rad, and so the wrench within ~2e-7 N of an exact
+            solve: ``spft estimate`` on the run's limb log (which solves to
+            the core's ``LENGTH_TOLERANCE``) then gives the loop's wrench to
+            1e-6 N. Against that tighter tolerance it still saves about one
+            Newton iteration per sample while the platform moves.
         max_iterations: Newton iteration limit per sample; bounds the worst
             case cost of one sample.
     """
 
     sample_period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
-    tolerance: float = number(1e-9, gt=0.0, le=1e-3, unit="m")
+    tolerance: float = number(1e-10, gt=0.0, le=1e-3, unit="m")
     max_iterations: int = integer(MAX_ITERATIONS, ge=1, le=1000)
 
 
