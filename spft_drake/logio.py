@@ -416,7 +416,7 @@ def _iter_lcm(path: Path, *, allow_nonfinite: bool, chunk_rows: int, channel: st
         events = lcm.EventLog(str(path), "r")
     except (OSError, ValueError) as e:
         raise SpftInputError(f"cannot read LCM log: {e}", path=path)
-    sink = _StatusRows(str(path))
+    sink = StatusRows(str(path))
     number = -1
     try:
         for number, event in enumerate(events):
@@ -439,7 +439,7 @@ def _iter_lcm(path: Path, *, allow_nonfinite: bool, chunk_rows: int, channel: st
         raise SpftInputError(f"no events on channel {channel!r}; expected spft_lcm.stewart_status there", path=path)
 
 
-class _StatusRows:
+class StatusRows:
     """stewart_status messages gathered into LimbLog chunks (LCM logs, and what runs record)."""
 
     def __init__(self, path: str):
@@ -604,11 +604,7 @@ class TableWriter:
                     with open(self._tmp, "w", encoding="utf-8", newline="") as f:
                         f.write(",".join(self._columns) + "\n")
                     self._sink = open(self._tmp, "ab")  # noqa: SIM115 (closed in close/abort)
-                    self._writer = pacsv.CSVWriter(
-                        self._sink,
-                        table.schema,
-                        write_options=pacsv.WriteOptions(include_header=False, quoting_style="needed"),
-                    )
+                    self._writer = _PlainCsvWriter(self._sink)
             elif table.schema != self._schema:
                 table = table.cast(self._schema)
             self._writer.write_table(table)
@@ -645,6 +641,25 @@ class TableWriter:
         else:
             self.abort()
         return False
+
+
+class _PlainCsvWriter:
+    """pyarrow's CSV writing, text unquoted unless a cell needs quotes (then that chunk is quoted)."""
+
+    def __init__(self, sink):
+        self._sink = sink
+
+    def write_table(self, table) -> None:
+        buffer = pa.BufferOutputStream()
+        try:
+            pacsv.write_csv(table, buffer, pacsv.WriteOptions(include_header=False, quoting_style="none"))
+        except pa.ArrowInvalid:  # a comma, quote or line break in a text cell
+            buffer = pa.BufferOutputStream()
+            pacsv.write_csv(table, buffer, pacsv.WriteOptions(include_header=False, quoting_style="needed"))
+        self._sink.write(buffer.getvalue())
+
+    def close(self) -> None:
+        pass
 
 
 def write_log(path, t, lengths, forces, extra: dict | None = None) -> None:

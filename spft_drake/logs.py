@@ -41,6 +41,7 @@ from spft_drake.logio import (
     TIME_COLUMN,
     LimbLog,
     TableWriter,
+    _PlainCsvWriter,
     iter_log,
     log_format,
     progress_bar,
@@ -198,7 +199,7 @@ def format_estimate_csv(est: LogEstimate) -> str:
     columns = estimate_columns(est)
     extras = {k: (pa.array(v, type=pa.string()) if isinstance(v, list) else v) for k, v in columns.items()}
     table = pa.table({k: (_nan_as_null(v) if isinstance(v, np.ndarray) else v) for k, v in extras.items()})
-    pacsv.write_csv(table, out, write_options=pacsv.WriteOptions(include_header=False, quoting_style="needed"))
+    _PlainCsvWriter(out).write_table(table)
     return ",".join(columns) + "\n" + out.getvalue().decode()
 
 

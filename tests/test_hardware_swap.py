@@ -72,6 +72,17 @@ def test_alignment_over_memq_reaches_the_pure_simulation_final_pose(overrides, t
     # Similar runs, not only similar ends: the time to align within a few seconds of each other.
     assert abs(summary["time_to_align_s"] - reference.summary["time_to_align_s"]) < 3.0
     assert (tmp_path / "diagram.dot").stat().st_size > 1000
+    # The statuses as received, twice: a limb log and the bus in lcm-logger's format. Both go
+    # through the offline CLI to the same numbers, one row per status.
+    assert {"limb_log", "bus_log"} <= set(summary["outputs"])
+    cal = overrides.split("file: ")[1].split("}")[0]
+    for name in ("limb_log.csv", "bus.lcm"):
+        assert main(["estimate", str(tmp_path / name), "--calibration", cal, "-o", str(tmp_path / f"{name}.est.csv")]) == 0
+    from_csv = (tmp_path / "limb_log.csv.est.csv").read_text().splitlines()
+    from_lcm = (tmp_path / "bus.lcm.est.csv").read_text().splitlines()
+    assert from_csv == from_lcm and len(from_csv) > 1000
+    assert from_csv[0].split(",")[:14] == "t,x,y,z,alpha,beta,gamma,Fx,Fy,Fz,Mx,My,Mz,status".split(",")
+    assert "status_sequence" in from_csv[0] and "lcm_event" in from_csv[0]
 
 
 def test_simulate_hardware_bad_input(tmp_path, capsys):

@@ -26,6 +26,7 @@ def _cmd_fake_hardware(args) -> int:
         duration=args.duration,
         wait=math.inf if args.wait is None else args.wait,
         with_operator=not args.no_operator,
+        output_dir=args.output,
     )
     return 0 if run.commands_seen else 1
 
@@ -73,4 +74,12 @@ def add_parsers(sub) -> None:
         help="seconds to wait for the first command before starting anyway (default: for ever; 0: don't wait)",
     )
     p.add_argument("--no-operator", action="store_true", help="no simulated operator: nobody pushes")
+    p.add_argument(
+        "-o",
+        "--output",
+        default="out/fake-hardware",
+        metavar="DIR",
+        help="where to write limb_log.csv (the statuses published) and bus.lcm (both channels, lcm-logger"
+        " format), for 'spft estimate' and 'spft calibrate' (default: %(default)s)",
+    )
     p.set_defaults(func=_cmd_fake_hardware)

@@ -18,6 +18,7 @@ one ``DrakeLcm("memq://")`` instead and run them in lockstep (``run.py``).
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -290,6 +291,7 @@ def run_fake_hardware(
     lcm: DrakeLcmInterface | None = None,
     realtime_rate: float = 1.0,
     with_operator: bool = True,
+    output_dir=None,
     progress=print,
 ) -> FakeHardwareRun:
     """Run the fake hardware paced to the wall clock (what ``spft fake-hardware`` does).
@@ -307,6 +309,9 @@ def run_fake_hardware(
         lcm: The bus instead of ``DrakeLcm(scenario.driver.lcm)``.
         realtime_rate: Pace to this multiple of the wall clock (1: as a machine).
         with_operator: Let the simulated operator push.
+        output_dir: Where to write ``limb_log.csv`` (every status published,
+            as a limb log) and ``bus.lcm`` (both channels, lcm-logger format);
+            None writes nothing.
         progress: Called with one line of text now and then (None: silent).
     """
     from spft_drake.alignment.builder import planned_calibration_time
@@ -315,6 +320,9 @@ def run_fake_hardware(
     driver = scenario.driver
     lcm = DrakeLcm(driver.lcm) if lcm is None else lcm
     diagram = MakeFakeHardware(scenario, lcm=lcm, with_operator=with_operator)
+    from spft_drake.hardware.status_log import BusRecorder
+
+    recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel) if output_dir is not None else None
     if duration is None:
         duration = (
             planned_calibration_time(scenario)
@@ -361,4 +369,10 @@ def run_fake_hardware(
     sim_time = context.get_time()
     pose = pose_port.Eval(context).copy()
     say(f"spft fake-hardware: simulated {sim_time:.1f} s in {wall:.1f} s wall")
+    if recorder is not None:
+        out = Path(output_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        recorder.write_limb_log(out / "limb_log.csv")
+        recorder.write_lcm_log(out / "bus.lcm")
+        say(f"spft fake-hardware: wrote {recorder.statuses} statuses to {out / 'limb_log.csv'} and {out / 'bus.lcm'}")
     return FakeHardwareRun(simulated_time=sim_time, wall_time=wall, commands_seen=seen, final_pose=pose)

@@ -54,6 +54,7 @@ from spft_drake.hardware.station_status import (
     describe_station_status,
     station_ok,
 )
+from spft_drake.hardware.status_log import BusRecorder
 from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
 
@@ -128,8 +129,9 @@ def run_on_hardware(
 
     Args:
         scenario: The alignment scenario; ``hardware`` is set here.
-        output_dir: Where to write ``summary.json``, ``diagram.dot`` and
-            ``calibration.yaml``; None writes nothing.
+        output_dir: Where to write ``summary.json``, ``diagram.dot``,
+            ``calibration.yaml``, ``limb_log.csv`` (every status as received)
+            and ``bus.lcm`` (both channels, lcm-logger format); None writes nothing.
         lcm: The bus instead of ``DrakeLcm(scenario.driver.lcm)`` (with
             ``in_process``, default ``memq://``).
         in_process: Run the fake hardware in this process, in lockstep.
@@ -157,6 +159,8 @@ def run_on_hardware(
         alignment = diagram.GetSubsystemByName("alignment")
     else:
         diagram = alignment = build_alignment_diagram(scenario, lcm=lcm)
+    # The machine's statuses (and the commands) as received: the run's limb log and bus log.
+    recorder = BusRecorder(lcm, scenario.driver.status_channel, scenario.driver.command_channel)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
@@ -309,6 +313,8 @@ def run_on_hardware(
         if identification is not None:
             result.outputs["calibration"] = out / "calibration.yaml"
             save_calibration(result.outputs["calibration"], identification)
+        result.outputs["limb_log"] = recorder.write_limb_log(out / "limb_log.csv")
+        result.outputs["bus_log"] = recorder.write_lcm_log(out / "bus.lcm")
         dot = out / "diagram.dot"
         atomic_write_text(dot, diagram.GetGraphvizString(max_depth=2 if in_process else 1))
         result.outputs["diagram_dot"] = dot
