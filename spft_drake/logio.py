@@ -528,6 +528,47 @@ def iter_log(
     return _iter_csv(path, allow_nonfinite=allow_nonfinite, chunk_rows=chunk_rows)
 
 
+def prefetch(chunks, depth: int = 2):
+    """Iterate ``chunks`` with the next ``depth`` read ahead in a thread (pyarrow reads without the GIL).
+
+    An exception in the reader is raised here, at the chunk where it happened.
+    """
+    import queue
+    import threading
+
+    ahead: queue.Queue = queue.Queue(maxsize=depth)
+    done = object()
+    stop = threading.Event()
+
+    def read():
+        try:
+            for chunk in chunks:
+                if stop.is_set():
+                    return
+                ahead.put((chunk, None))
+            ahead.put((done, None))
+        except BaseException as e:  # handed to the consumer
+            ahead.put((None, e))
+
+    thread = threading.Thread(target=read, daemon=True)
+    thread.start()
+    try:
+        while True:
+            chunk, error = ahead.get()
+            if error is not None:
+                raise error
+            if chunk is done:
+                return
+            yield chunk
+    finally:
+        stop.set()
+        while thread.is_alive():  # let a blocked reader finish its put
+            try:
+                ahead.get_nowait()
+            except queue.Empty:
+                thread.join(0.01)
+
+
 def concat_logs(chunks, path: str = "") -> LimbLog:
     """One LimbLog of chunks, extra columns as lists of text (as a CSV reader reads them)."""
     chunks = list(chunks)
@@ -598,7 +639,9 @@ class TableWriter:
                 self._columns = list(arrays)
                 self._schema = table.schema
                 if self.format == "parquet":
-                    self._writer = pq.ParquetWriter(self._tmp, table.schema)
+                    # Dictionary encoding for text only: on noisy floats it costs time and saves nothing.
+                    text = [f.name for f in table.schema if pa.types.is_string(f.type)]
+                    self._writer = pq.ParquetWriter(self._tmp, table.schema, use_dictionary=text or False)
                 else:
                     # The header unquoted (plain names), the rows by pyarrow.
                     with open(self._tmp, "w", encoding="utf-8", newline="") as f:

@@ -21,6 +21,7 @@ import csv
 import io
 import math
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,6 +45,7 @@ from spft_drake.logio import (
     _PlainCsvWriter,
     iter_log,
     log_format,
+    prefetch,
     progress_bar,
     read_log,
     read_table,
@@ -86,7 +88,7 @@ POSE_ID_COLUMNS = ("pose_id", "pose")
 DEFAULT_GROUP_TOLERANCE = (1e-4, math.radians(0.01))
 
 _SOLVED = (FkStatus.OK, FkStatus.OUTSIDE_WORKSPACE)
-_STATUS_TEXT = {s: s.value for s in FkStatus}
+_status_text = np.frompyfunc(lambda s: s.value, 1, 1)  # FkStatus object array -> its values
 
 
 def format_log_csv(t, lengths, forces, extra: dict[str, list] | None = None) -> str:
@@ -187,7 +189,7 @@ def estimate_columns(est: LogEstimate) -> dict:
         columns[name] = est.poses[:, k]
     for k, name in enumerate(WRENCH_COLUMNS):
         columns[name] = est.wrenches[:, k]
-    columns[STATUS_COLUMN] = pa.array([_STATUS_TEXT[s] for s in est.status], type=pa.string())
+    columns[STATUS_COLUMN] = pa.array(_status_text(est.status), type=pa.string())
     for name, values in est.log.extra.items():
         columns[output_name(name, est.log)] = values
     return columns
@@ -254,17 +256,25 @@ def estimate_file(
     counts: Counter = Counter()
     renamed: dict[str, str] = {}
     bar = progress_bar(path, kind, "spft estimate") if progress else None
+    # Three stages on their own threads: pyarrow reads ahead and writes behind (both without the
+    # GIL) while the chain runs on this one.
+    writing = None
     try:
-        with TableWriter(output, output_format) as writer:
-            for chunk in iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, **options):
+        with TableWriter(output, output_format) as writer, ThreadPoolExecutor(1) as behind:
+            for chunk in prefetch(iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, **options)):
                 est = estimate_log(geometry, chunk, gravity)
                 columns = estimate_columns(est)
                 if not renamed:
                     renamed = {n: output_name(n, chunk) for n in chunk.extra if output_name(n, chunk) != n}
-                writer.write(columns)
-                counts.update(columns[STATUS_COLUMN].to_pylist())
+                if writing is not None:
+                    writing.result()
+                writing = behind.submit(writer.write, columns)
+                for item in columns[STATUS_COLUMN].value_counts().to_pylist():
+                    counts[item["values"]] += item["counts"]
                 if bar is not None:
                     bar.update(len(chunk))
+            if writing is not None:
+                writing.result()
     finally:
         if bar is not None:
             bar.close()

@@ -35,7 +35,8 @@ def test_outputs_exist_and_parse(result):
     with open(out / "samples.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2 * N and {r["set"] for r in rows} == {"1", "2"}
-    assert all(math.isfinite(float(rows[0][c])) for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "l1", "f6"))
+    names = ("experiment_Fx", "experiment_Fy", "experiment_Fz", "experiment_Mx", "experiment_My", "experiment_Mz")
+    assert all(math.isfinite(float(rows[0][c])) for c in (*names, "t", "l1", "f6"))
     assert load_calibration(out / "calibration.yaml").weight == pytest.approx(s["calibration"]["weight"])
     text = (out / "summary.md").read_text()
     assert "Table 2" in text and "Table 3" in text and "0.329" in text and "13.668" in text
@@ -98,3 +99,22 @@ def test_within_bounds_closed_form():
         assert inside[key] / inside["n"] == pytest.approx(0.9973, abs=0.003)
     far = ref + [0, 0, 0, 100, 0, 0]
     assert within_bounds(ref, far)["torque_x"] == 0
+
+
+def test_its_files_go_through_the_offline_cli_to_the_experiments_numbers(result, tmp_path, capsys):
+    """calibration.csv -> spft calibrate, samples.csv -> spft estimate -> spft precision: the same table."""
+    _, out, s = result
+    model = load_calibration(out / "calibration.yaml").model
+    cal = tmp_path / "cal.yaml"
+    assert main(["calibrate", str(out / "calibration.csv"), "--gravity-model", model, "-o", str(cal)]) == 0
+    ours, theirs = load_calibration(cal), load_calibration(out / "calibration.yaml")
+    assert ours.weight == pytest.approx(theirs.weight, rel=1e-12)
+    np.testing.assert_allclose(ours.barycenter, theirs.barycenter, rtol=0, atol=1e-12)
+    est = tmp_path / "est.csv"
+    assert main(["estimate", str(out / "samples.csv"), "--calibration", str(cal), "-o", str(est)]) == 0
+    capsys.readouterr()
+    expected = [str(v) for v in s["expected_wrench"]]
+    assert main(["precision", str(est), "--where", "set=1", "--json", "--expected", *expected]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("A_FD", "A_FM", "A_MX", "A_MY", "A_MZ", "S_FD", "S_FM", "S_MX", "S_MY", "S_MZ"):
+        assert report[key] == pytest.approx(s["precision_set1"][key], rel=1e-9, abs=1e-9), key

@@ -77,7 +77,9 @@ def test_alignment_over_memq_reaches_the_pure_simulation_final_pose(overrides, t
     assert {"limb_log", "bus_log"} <= set(summary["outputs"])
     cal = overrides.split("file: ")[1].split("}")[0]
     for name in ("limb_log.csv", "bus.lcm"):
-        assert main(["estimate", str(tmp_path / name), "--calibration", cal, "-o", str(tmp_path / f"{name}.est.csv")]) == 0
+        assert (
+            main(["estimate", str(tmp_path / name), "--calibration", cal, "-o", str(tmp_path / f"{name}.est.csv")]) == 0
+        )
     from_csv = (tmp_path / "limb_log.csv.est.csv").read_text().splitlines()
     from_lcm = (tmp_path / "bus.lcm.est.csv").read_text().splitlines()
     assert from_csv == from_lcm and len(from_csv) > 1000

@@ -43,8 +43,10 @@ def _outputs(system, context):
 def test_ports_and_default_outputs(fk, geometry):
     system, context = fk
     assert system.get_name() == "forward_kinematics"
-    assert system.num_input_ports() == 1 and system.num_output_ports() == 2
+    assert system.num_input_ports() == 2 and system.num_output_ports() == 3
     assert system.GetInputPort("limb_lengths_measured").size() == 6
+    assert system.GetInputPort("limb_forces_measured").size() == 6
+    assert np.all(np.isnan(system.GetOutputPort("limb_forces_sampled").Eval(context)))  # unconnected
     assert system.GetOutputPort("X_BP").size() == 6
     pose, status = _outputs(system, context)
     assert status.shape == (FK_STATUS_SIZE,)
@@ -252,3 +254,29 @@ def test_every_sample_is_the_core_solve_from_the_pose_in_state(fk, geometry):
         assert FK_STATUS_FROM_CODE[status[FK_STATUS_CODE]] is expected.status
         # Chord steps are cheaper, and at most one more than Newton's here.
         assert status[FK_STATUS_ITERATIONS] <= expected.iterations + (1 if expected.ok else 0)
+
+
+def test_forces_sampled_are_those_read_with_the_solved_lengths(geometry, rng):
+    """X_BP and limb_forces_sampled describe one sample: the forces read in the update that solved the pose."""
+    from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
+
+    system = ForwardKinematicsSystem(geometry)
+    context = system.CreateDefaultContext()
+    lengths_in, forces_in = system.GetInputPort("limb_lengths_measured"), system.GetInputPort("limb_forces_measured")
+    sampled = system.GetOutputPort("limb_forces_sampled")
+    q = geometry.sample_workspace(3, rng)
+    forces_in.FixValue(context, np.full(6, 7.0))
+    assert np.all(sampled.Eval(context) == 7.0)  # no pose yet: the forces as they come
+    for k in range(2):
+        lengths_in.FixValue(context, inverse_kinematics(geometry, q[k]))
+        forces_in.FixValue(context, np.full(6, float(k)))
+        update = system.EvalUniquePeriodicDiscreteUpdate(context)
+        context.SetDiscreteState(update)
+        forces_in.FixValue(context, np.full(6, 100.0 + k))  # the next sample's forces arrive
+        np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q[k], atol=1e-8)
+        assert np.all(sampled.Eval(context) == float(k))
+    # A sample FK cannot solve keeps the last pose and its forces.
+    lengths_in.FixValue(context, np.full(6, geometry.stroke.max_length + 1.0))
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q[1], atol=1e-8)
+    assert np.all(sampled.Eval(context) == 1.0)

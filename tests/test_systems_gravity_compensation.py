@@ -140,13 +140,13 @@ def test_model_update_input_is_latched_only_when_valid(geometry):
 
 def test_recomputes_only_when_inputs_or_model_change(geometry, monkeypatch):
     calls = []
-    real = gravity_compensation.weight_wrench
+    real = gravity_compensation.model_wrench
 
-    def counting(*args):
+    def counting(*args, **kwargs):
         calls.append(1)
-        return real(*args)
+        return real(*args, **kwargs)
 
-    monkeypatch.setattr(gravity_compensation, "weight_wrench", counting)
+    monkeypatch.setattr(gravity_compensation, "model_wrench", counting)
     system = GravityCompensationSystem(MODEL)
     context = system.CreateDefaultContext()
     _fix(system, context, np.ones(6), geometry.home_pose)

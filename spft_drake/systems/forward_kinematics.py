@@ -97,11 +97,12 @@ class ForwardKinematicsSystem(LeafSystem):
     the lengths by one sample. Before the first sample ``X_BP`` is the home
     pose with valid = 0 and code ``FK_STATUS_NO_SAMPLE``.
 
-    ``limb_forces_sampled`` (6, N) holds the ``limb_forces_measured`` read in
-    the same sample as the lengths (NaN while that input is unconnected or
-    before the first sample): ``G f`` from ``X_BP`` and these forces is the
-    wrench of one sample, as ``spft estimate`` computes it from a log row. (G f
-    from ``X_BP`` and the station's forces directly would pair each pose with
+    ``limb_forces_sampled`` (6, N) is the ``limb_forces_measured`` read with
+    the lengths ``X_BP`` was solved from (kept, like the pose, when a sample
+    fails; the input itself until a first pose is solved; NaN while the
+    input is unconnected): ``G f`` from ``X_BP`` and these forces is the
+    wrench of one sample, as ``spft estimate`` computes it from a log row.
+    (``X_BP`` with the station's forces directly would pair each pose with
     the forces of the next sample.)
     """
 
@@ -144,7 +145,12 @@ class ForwardKinematicsSystem(LeafSystem):
         self._forces_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
         self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
-        self.DeclareStateOutputPort("limb_forces_sampled", self._forces_index)
+        self.DeclareVectorOutputPort(
+            "limb_forces_sampled",
+            6,
+            self._CalcForcesSampled,
+            prerequisites_of_calc={self.discrete_state_ticket(self._forces_index), self._forces_port.ticket()},
+        )
         self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
         self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdatePose)
         self.set_name("forward_kinematics")
@@ -153,12 +159,17 @@ class ForwardKinematicsSystem(LeafSystem):
     def config(self) -> ForwardKinematicsConfig:
         return self._config
 
+    def _CalcForcesSampled(self, context, output):
+        forces = context.get_discrete_state(self._forces_index).get_value()
+        if math.isnan(forces[0]) and self._forces_port.HasValue(context):
+            forces = self._forces_port.Eval(context)  # no pose solved yet: the forces as they come
+        output.SetFromVector(forces)
+
     def _UpdatePose(self, context, discrete_state):
         # discrete_state arrives holding the current state: a failed sample
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
-        if self._forces_port.HasValue(context):
-            discrete_state.set_value(self._forces_index, self._forces_port.Eval(context))
+        forces = self._forces_port.Eval(context) if self._forces_port.HasValue(context) else None
         q0 = context.get_discrete_state(self._pose_index).get_value()
         evaluation = context.get_discrete_state(self._evaluation_index).get_value()
         if evaluation[:6].tolist() != q0.tolist():
@@ -176,6 +187,8 @@ class ForwardKinematicsSystem(LeafSystem):
                 status = status.copy()
                 status[FK_STATUS_ITERATIONS] = 0.0
                 discrete_state.set_value(self._status_index, status)
+            if forces is not None:
+                discrete_state.set_value(self._forces_index, forces)
             return
         code, pose, evaluation, iterations, residual = self._solver.solve_warm(
             lengths, q0, evaluation, tolerance=self._tolerance, max_iterations=self._max_iterations
@@ -184,6 +197,8 @@ class ForwardKinematicsSystem(LeafSystem):
             discrete_state.set_value(self._pose_index, pose)
             discrete_state.set_value(self._solved_lengths_index, lengths)
             discrete_state.set_value(self._evaluation_index, evaluation)
+            if forces is not None:
+                discrete_state.set_value(self._forces_index, forces)
             failures = 0.0
         else:
             failures = status[FK_STATUS_FAILURES] + 1.0
