@@ -13,7 +13,7 @@ then times, as separate processes, best of ``--repeats``:
   conversion and ``csv.writer``), also as a whole process.
 
 It prints microseconds per row, the ratio against the baseline and each
-process's peak resident memory (its ``wait4`` rusage). Not a test:
+process's peak resident memory (GNU ``time``'s maximum RSS). Not a test:
 it asserts nothing about time. Targets of issue 12 on a 2-core machine:
 <= 5 us/row from CSV, <= 2 us/row from Parquet.
 """
@@ -55,15 +55,13 @@ open(sys.argv[2], "w").write(out.getvalue())
 
 
 def _run(argv) -> tuple[float, float]:
-    """(wall seconds, peak RSS MiB) of one child process (its own rusage, from wait4)."""
+    """(wall seconds, peak RSS MiB) of one child process (GNU time's %M when there is one)."""
+    timer = ["/usr/bin/time", "-f", "%M"] if os.path.exists("/usr/bin/time") else []
     t0 = time.perf_counter()
-    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(child.pid, 0)
+    done = subprocess.run(timer + argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=True)
     wall = time.perf_counter() - t0
-    child.returncode = os.waitstatus_to_exitcode(status)
-    if child.returncode != 0:
-        raise RuntimeError(f"{argv} exited {child.returncode}")
-    return wall, usage.ru_maxrss / 1024.0
+    rss = float(done.stderr.strip().splitlines()[-1]) / 1024.0 if timer else float("nan")
+    return wall, rss
 
 
 def main() -> None:
