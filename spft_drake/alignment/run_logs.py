@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from spft_drake.core.kinematics import FkStatus
-from spft_drake.logio import FORCE_COLUMNS, LENGTH_COLUMNS, TIME_COLUMN, write_log
+from spft_drake.logio import TIME_COLUMN, TableWriter, write_log
 from spft_drake.logs import POSE_COLUMNS, STATUS_COLUMN, WRENCH_COLUMNS
 from spft_drake.systems.calibration_run import (
     CALIBRATION_PROGRESS_PHASE,
@@ -80,8 +80,6 @@ def write_limb_log(path: Path, columns: dict) -> Path:
 
 def write_loop_log(path: Path, logs: dict) -> Path:
     """Write the loop's own estimates (from ``simulate``'s logs) in the estimate format, plus its extras."""
-    from spft_drake.logio import TableWriter
-
     t, pose = logs["pose_estimated"]
     _, static = logs["wrench_gravity_compensated"]
     _, dynamic = logs["wrench_estimated"]
@@ -98,6 +96,3 @@ def write_loop_log(path: Path, logs: dict) -> Path:
     with TableWriter(path) as w:
         w.write({k: np.asarray(v, dtype=float) if k != STATUS_COLUMN else v for k, v in columns.items()})
     return path
-
-
-__all__ = ["ALIGN_PHASE", "FORCE_COLUMNS", "LENGTH_COLUMNS", "limb_log_columns", "write_limb_log", "write_loop_log"]
