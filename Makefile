@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_offline_chain.py
 	$(BIN)/python benchmarks/bench_station.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
+	$(BIN)/python benchmarks/bench_offline_io.py
 
 # Regenerate the Python classes of the machine's LCM messages (committed) from lcmtypes/*.lcm.
 lcmtypes: $(STAMP)
