@@ -171,9 +171,15 @@ def integer(default, *, ge=None, le=None, gt=None, lt=None) -> dataclasses.Field
     return _field(default, **_bounds(gt, ge, lt, le), integer=True)
 
 
-def vector(default, *, length=None, min_length=0, gt=None, ge=None, lt=None, le=None, unit="") -> dataclasses.Field:
-    """A list of floats (``length`` items exactly, or at least ``min_length``)."""
+def vector(
+    default, *, length=None, min_length=0, gt=None, ge=None, lt=None, le=None, unit="", frozen=False
+) -> dataclasses.Field:
+    """A list of floats (``length`` items exactly, or at least ``min_length``); ``frozen``: a tuple default."""
     items = list(default)
+    if frozen:
+        return _field(
+            tuple(items), length=length, min_length=min_length, many=True, **_bounds(gt, ge, lt, le), unit=unit
+        )
     return _field(
         default_factory=lambda: list(items),
         length=length,

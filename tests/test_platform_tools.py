@@ -223,7 +223,7 @@ def test_design_parameters_are_validated(change, field):
 
 
 def test_range_message_states_the_accepted_range():
-    with pytest.raises(SpftInputError, match=r"accepted range \(0, 60\)"):
+    with pytest.raises(SpftInputError, match=r"accepted range: a finite number in \(0, 60\) deg"):
         PlatformDesign(base_half_spacing_deg=75.0)
 
 

@@ -44,6 +44,7 @@ from spft_drake.core.geometry import (
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.core.platform_check import workspace_poses
 from spft_drake.errors import SpftInputError
+from spft_drake.schema import number, raise_first_problem, vector
 
 #: When the stroke is not given it is the workspace's limb length range
 #: (over the check's poses: the 64 corners, the home pose and seeded interior
@@ -99,60 +100,36 @@ class PlatformDesign:
     """
 
     name: str = _DEFAULTS["name"]
-    base_radius: float = _DEFAULTS["base_radius"]
-    platform_radius: float = _DEFAULTS["platform_radius"]
-    base_half_spacing_deg: float = _DEFAULTS["base_half_spacing_deg"]
-    platform_half_spacing_deg: float = _DEFAULTS["platform_half_spacing_deg"]
-    home_height: float = _DEFAULTS["home_height"]
-    workspace_translation: tuple[float, float, float] = tuple(_DEFAULTS["workspace_translation"])
-    workspace_rotation_deg: tuple[float, float, float] = tuple(_DEFAULTS["workspace_rotation_deg"])
-    stroke_min: float | None = None
-    stroke_max: float | None = None
-    gravity: float = _DEFAULTS["gravity"]
-    platform_mass: float = _DEFAULTS["platform_mass"]
-    platform_barycenter: tuple[float, float, float] = tuple(_DEFAULTS["platform_barycenter"])
-    fixtures_mass: float = _DEFAULTS["fixtures_mass"]
-    fixtures_barycenter: tuple[float, float, float] = tuple(_DEFAULTS["fixtures_barycenter"])
-    cylinder_mass: float = _DEFAULTS["cylinder_mass"]
-    cylinder_barycenter_from_base: float = _DEFAULTS["cylinder_barycenter_from_base"]
-    rod_mass: float = _DEFAULTS["rod_mass"]
-    rod_barycenter_from_platform: float = _DEFAULTS["rod_barycenter_from_platform"]
+    base_radius: float = number(_DEFAULTS["base_radius"], gt=0.0, le=10.0, unit="m")
+    platform_radius: float = number(_DEFAULTS["platform_radius"], gt=0.0, le=10.0, unit="m")
+    base_half_spacing_deg: float = number(_DEFAULTS["base_half_spacing_deg"], gt=0.0, lt=60.0, unit="deg")
+    platform_half_spacing_deg: float = number(_DEFAULTS["platform_half_spacing_deg"], gt=0.0, lt=60.0, unit="deg")
+    home_height: float = number(_DEFAULTS["home_height"], gt=0.0, le=10.0, unit="m")
+    workspace_translation: tuple[float, float, float] = vector(
+        _DEFAULTS["workspace_translation"], length=3, ge=0.0, le=1.0, unit="m", frozen=True
+    )
+    workspace_rotation_deg: tuple[float, float, float] = vector(
+        _DEFAULTS["workspace_rotation_deg"], length=3, ge=0.0, le=45.0, unit="deg", frozen=True
+    )
+    stroke_min: float | None = number(None, gt=0.0, le=100.0, unit="m", optional=True)
+    stroke_max: float | None = number(None, gt=0.0, le=100.0, unit="m", optional=True)
+    gravity: float = number(_DEFAULTS["gravity"], gt=0.0, le=100.0, unit="m/s^2")
+    platform_mass: float = number(_DEFAULTS["platform_mass"], gt=0.0, le=1e6, unit="kg")
+    platform_barycenter: tuple[float, float, float] = vector(
+        _DEFAULTS["platform_barycenter"], length=3, ge=-10.0, le=10.0, unit="m", frozen=True
+    )
+    fixtures_mass: float = number(_DEFAULTS["fixtures_mass"], ge=0.0, le=1e6, unit="kg")
+    fixtures_barycenter: tuple[float, float, float] = vector(
+        _DEFAULTS["fixtures_barycenter"], length=3, ge=-10.0, le=10.0, unit="m", frozen=True
+    )
+    cylinder_mass: float = number(_DEFAULTS["cylinder_mass"], gt=0.0, le=1e4, unit="kg")
+    cylinder_barycenter_from_base: float = number(_DEFAULTS["cylinder_barycenter_from_base"], ge=0.0, le=10.0, unit="m")
+    rod_mass: float = number(_DEFAULTS["rod_mass"], gt=0.0, le=1e4, unit="kg")
+    rod_barycenter_from_platform: float = number(_DEFAULTS["rod_barycenter_from_platform"], ge=0.0, le=10.0, unit="m")
     multibody: str | None = field(default=None)
 
     def __post_init__(self):
         validate_design(self)
-
-
-#: Each scalar parameter's accepted range: (low, high, low open, high open, unit).
-_SCALARS = {
-    "base_radius": (0.0, 10.0, True, False, "m"),
-    "platform_radius": (0.0, 10.0, True, False, "m"),
-    "base_half_spacing_deg": (0.0, 60.0, True, True, "deg"),
-    "platform_half_spacing_deg": (0.0, 60.0, True, True, "deg"),
-    "home_height": (0.0, 10.0, True, False, "m"),
-    "gravity": (0.0, 100.0, True, False, "m/s^2"),
-    "platform_mass": (0.0, 1e6, True, False, "kg"),
-    "fixtures_mass": (0.0, 1e6, False, False, "kg"),
-    "cylinder_mass": (0.0, 1e4, True, False, "kg"),
-    "cylinder_barycenter_from_base": (0.0, 10.0, False, False, "m"),
-    "rod_mass": (0.0, 1e4, True, False, "kg"),
-    "rod_barycenter_from_platform": (0.0, 10.0, False, False, "m"),
-}
-#: Each 3-vector parameter's accepted range per component: (low, high, unit).
-_VECTORS = {
-    "workspace_translation": (0.0, 1.0, "m"),
-    "workspace_rotation_deg": (0.0, 45.0, "deg"),
-    "platform_barycenter": (-10.0, 10.0, "m"),
-    "fixtures_barycenter": (-10.0, 10.0, "m"),
-}
-
-
-def _range_text(lo, hi, open_lo, open_hi) -> str:
-    return f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
-
-
-def _finite_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def validate_design(design: PlatformDesign) -> None:
@@ -162,26 +139,8 @@ def validate_design(design: PlatformDesign) -> None:
             f"expected a name of letters, digits, '_', '.' or '-' (not starting with '.' or '-'), got {design.name!r}",
             field="name",
         )
-    for name, (lo, hi, open_lo, open_hi, unit) in _SCALARS.items():
-        value = getattr(design, name)
-        if not _finite_number(value):
-            raise SpftInputError(f"expected a finite number, got {value!r}", field=name)
-        if (value <= lo if open_lo else value < lo) or (value >= hi if open_hi else value > hi):
-            raise SpftInputError(
-                f"{value!r} is outside the accepted range {_range_text(lo, hi, open_lo, open_hi)} {unit}", field=name
-            )
-    for name, (lo, hi, unit) in _VECTORS.items():
-        value = getattr(design, name)
-        if (
-            not isinstance(value, (tuple, list, np.ndarray))
-            or len(value) != 3
-            or not all(_is_real(v) and math.isfinite(v) for v in value)
-        ):
-            raise SpftInputError(f"expected three finite numbers, got {value!r}", field=name)
-        if any(not lo <= float(v) <= hi for v in value):
-            raise SpftInputError(
-                f"{list(value)!r} has a component outside the accepted range [{lo:g}, {hi:g}] {unit}", field=name
-            )
+    # Each parameter against the range its field declares (spft_drake.schema), then the rules between them.
+    raise_first_problem(design)
     if design.workspace_translation[2] >= design.home_height:
         raise SpftInputError(
             f"the z half-width {design.workspace_translation[2]:g} m would bring P down to the base"
@@ -191,10 +150,6 @@ def validate_design(design: PlatformDesign) -> None:
     if (design.stroke_min is None) != (design.stroke_max is None):
         raise SpftInputError("give both stroke limits or neither (then they are derived)", field="stroke")
     if design.stroke_min is not None:
-        for name in ("stroke_min", "stroke_max"):
-            value = getattr(design, name)
-            if not _finite_number(value) or not 0.0 < value <= 100.0:
-                raise SpftInputError(f"{value!r} is outside the accepted range (0, 100] m", field=name)
         if not design.stroke_max > design.stroke_min:
             raise SpftInputError(
                 f"{design.stroke_max!r} m is not above stroke_min; accepted: above {design.stroke_min!r} m",
@@ -211,10 +166,6 @@ def validate_design(design: PlatformDesign) -> None:
         raise SpftInputError(
             f"expected a file name (relative to the platform file), got {design.multibody!r}", field="multibody"
         )
-
-
-def _is_real(v) -> bool:
-    return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
 
 
 def _ring(radius: float, angles_deg) -> np.ndarray:
