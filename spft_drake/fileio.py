@@ -13,20 +13,8 @@ def atomic_write_text(path: Path, text: str) -> None:
 
     A crash or an exception part-way leaves the old file (if any) untouched.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    # mkstemp makes the file private (0600); give it the mode a plain open() would.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_output(Path(path)) as tmp, open(tmp, "w", newline="") as f:
+        f.write(text)
 
 
 @contextlib.contextmanager

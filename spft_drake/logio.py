@@ -30,6 +30,7 @@ chunks for small logs and tests.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import sys
@@ -603,6 +604,27 @@ def _float_array(values) -> pa.Array:
     return pa.array(values, mask=mask if mask.any() else None, type=pa.float64())
 
 
+def arrow_table(columns: dict) -> pa.Table:
+    """A table of name -> numpy floats (NaN: empty), a pyarrow array, or a list of text."""
+    arrays = {}
+    for name, values in columns.items():
+        if isinstance(values, (pa.Array, pa.ChunkedArray)):
+            arrays[name] = values
+        elif isinstance(values, np.ndarray) and values.dtype.kind == "f":
+            arrays[name] = _float_array(values)
+        else:
+            arrays[name] = pa.array(values)
+    return pa.table(arrays)
+
+
+def csv_text(columns: dict) -> str:
+    """``arrow_table`` columns as CSV text, as ``TableWriter`` writes them (for small tables and tests)."""
+    table = arrow_table(columns)
+    out = io.BytesIO()
+    _PlainCsvWriter(out).write_table(table)
+    return ",".join(table.column_names) + "\n" + out.getvalue().decode()
+
+
 class TableWriter:
     """Write a table chunk by chunk, atomically: CSV or Parquet, to a file or (CSV) to stdout.
 
@@ -624,19 +646,11 @@ class TableWriter:
         self._columns = None
 
     def write(self, columns: dict) -> None:
-        """One chunk: name -> numpy float array (NaN: empty), pyarrow array, or list of text."""
-        arrays = {}
-        for name, values in columns.items():
-            if isinstance(values, (pa.Array, pa.ChunkedArray)):
-                arrays[name] = values
-            elif isinstance(values, np.ndarray) and values.dtype.kind == "f":
-                arrays[name] = _float_array(values)
-            else:
-                arrays[name] = pa.array(values)
-        table = pa.table(arrays)
+        """One chunk of ``arrow_table`` columns."""
+        table = arrow_table(columns)
         try:
             if self._writer is None:
-                self._columns = list(arrays)
+                self._columns = table.column_names
                 self._schema = table.schema
                 if self.format == "parquet":
                     # Dictionary encoding for text only: on noisy floats it costs time and saves nothing.

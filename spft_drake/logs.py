@@ -41,8 +41,9 @@ from spft_drake.logio import (
     LOG_COLUMNS,
     TIME_COLUMN,
     LimbLog,
+    Table,
     TableWriter,
-    _PlainCsvWriter,
+    csv_text,
     iter_log,
     log_format,
     prefetch,
@@ -197,17 +198,7 @@ def estimate_columns(est: LogEstimate) -> dict:
 
 def format_estimate_csv(est: LogEstimate) -> str:
     """The estimate as CSV text, as ``spft estimate`` writes it (for small logs and tests)."""
-    out = io.BytesIO()
-    columns = estimate_columns(est)
-    extras = {k: (pa.array(v, type=pa.string()) if isinstance(v, list) else v) for k, v in columns.items()}
-    table = pa.table({k: (_nan_as_null(v) if isinstance(v, np.ndarray) else v) for k, v in extras.items()})
-    _PlainCsvWriter(out).write_table(table)
-    return ",".join(columns) + "\n" + out.getvalue().decode()
-
-
-def _nan_as_null(values: np.ndarray) -> pa.Array:
-    mask = np.isnan(values)
-    return pa.array(values, mask=mask if mask.any() else None, type=pa.float64())
+    return csv_text(estimate_columns(est))
 
 
 @dataclass(frozen=True)
@@ -264,8 +255,9 @@ def estimate_file(
             for chunk in prefetch(iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, **options)):
                 est = estimate_log(geometry, chunk, gravity)
                 columns = estimate_columns(est)
-                if not renamed:
-                    renamed = {n: output_name(n, chunk) for n in chunk.extra if output_name(n, chunk) != n}
+                if writing is None:  # the first chunk: every chunk has the same columns
+                    names = {n: output_name(n, chunk) for n in chunk.extra}
+                    renamed = {n: out for n, out in names.items() if out != n}
                 if writing is not None:
                     writing.result()
                 writing = behind.submit(writer.write, columns)
@@ -352,8 +344,6 @@ def read_estimate_wrenches_table(path, wanted, what: str):
 
 
 def _select(table, where: tuple[str, str], what: str) -> EstimateWrenches:
-    from spft_drake.logio import Table
-
     column, value = where
     k = table.columns.index(column)
     keep = [j for j, r in enumerate(table.records) if r[k].strip() == value.strip()]
@@ -381,8 +371,6 @@ _STATUS_VALUES = {s.value for s in FkStatus}
 
 
 def _parquet_as_text(path: str, table):
-    from spft_drake.logio import Table
-
     names = table.column_names
     cells = [
         ["" if v is None else (v if isinstance(v, str) else repr(float(v))) for v in table.column(c).to_pylist()]
@@ -433,15 +421,27 @@ def group_consecutive_poses(poses, translation_tolerance: float, rotation_tolera
         translation_tolerance: Largest |dx|, |dy|, |dz| within a group, m.
         rotation_tolerance: Largest |d alpha|, |d beta|, |d gamma| within a group, rad.
     """
-    poses = np.asarray(poses, dtype=float)
-    labels = np.empty(poses.shape[0], dtype=int)
-    group, anchor = 0, poses[0]
-    for k, q in enumerate(poses):
-        d = np.abs(q - anchor)
-        if d[:3].max() > translation_tolerance or d[3:].max() > rotation_tolerance:
-            group, anchor = group + 1, q
-        labels[k] = group
-    return labels
+    grouper = _ConsecutivePoses(translation_tolerance, rotation_tolerance)
+    return np.array(grouper.labels(np.asarray(poses, dtype=float)), dtype=int)
+
+
+class _ConsecutivePoses:
+    """``group_consecutive_poses`` over a log that comes in chunks: the anchor carries over."""
+
+    def __init__(self, translation_tolerance: float, rotation_tolerance: float):
+        self._dt, self._dr = translation_tolerance, rotation_tolerance
+        self._anchor = None
+        self._group = -1
+
+    def labels(self, poses) -> list[int]:
+        labels = []
+        for q in poses:
+            d = None if self._anchor is None else np.abs(q - self._anchor)
+            if d is None or d[:3].max() > self._dt or d[3:].max() > self._dr:
+                self._group += 1
+                self._anchor = q
+            labels.append(self._group)
+        return labels
 
 
 @dataclass(frozen=True)
@@ -564,8 +564,7 @@ class _PoseGroups:
         self.skipped = 0
         self.grouping = ""
         self._id_column = None
-        self._anchor = None
-        self._group = -1
+        self._consecutive = _ConsecutivePoses(*group_tolerance)
 
     def add(self, geometry: PlatformGeometry, log: LimbLog) -> None:
         if self.n_rows == 0:
@@ -588,7 +587,7 @@ class _PoseGroups:
             values = values.to_pylist() if hasattr(values, "to_pylist") else values
             labels = ["" if v is None else str(v).strip() for v in values]
         else:
-            labels = self._consecutive(per_row.poses)
+            labels = self._consecutive.labels(per_row.poses)
         for j, label in enumerate(labels):
             if label == "":
                 self.skipped += 1
@@ -600,17 +599,6 @@ class _PoseGroups:
             s[0:6] += log.lengths[j]
             s[6:12] += log.forces[j]
             s[12] += 1.0
-
-    def _consecutive(self, poses) -> list:
-        dt, dr = self.tolerance
-        labels = []
-        for q in poses:
-            d = None if self._anchor is None else np.abs(q - self._anchor)
-            if d is None or d[:3].max() > dt or d[3:].max() > dr:
-                self._group += 1
-                self._anchor = q
-            labels.append(self._group)
-        return labels
 
 
 def _check_solved(geometry: PlatformGeometry, log: LimbLog, status) -> None:

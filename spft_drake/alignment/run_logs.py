@@ -20,8 +20,6 @@ offline estimate of the limb log's row at ``t - forward_kinematics.sample_period
 
 from pathlib import Path
 
-import numpy as np
-
 from spft_drake.core.kinematics import FkStatus
 from spft_drake.logio import TIME_COLUMN, TableWriter, write_log
 from spft_drake.logs import POSE_COLUMNS, STATUS_COLUMN, WRENCH_COLUMNS
@@ -94,5 +92,5 @@ def write_loop_log(path: Path, logs: dict) -> Path:
     columns.update({f"dynamic_{name}": dynamic[:, k] for k, name in enumerate(WRENCH_COLUMNS)})
     columns.update({f"setpoint_{name}": setpoint[:, k] for k, name in enumerate(POSE_COLUMNS)})
     with TableWriter(path) as w:
-        w.write({k: np.asarray(v, dtype=float) if k != STATUS_COLUMN else v for k, v in columns.items()})
+        w.write(columns)
     return path

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from spft_drake.fileio import atomic_output
 from spft_drake.hardware.lcmtypes.spft_lcm import stewart_status
-from spft_drake.logio import LOG_COLUMNS, StatusRows, write_log
+from spft_drake.logio import StatusRows, write_log
 
 
 class BusRecorder:
@@ -56,8 +56,7 @@ class BusRecorder:
                 msg = None
             rows.add(msg, event_number=number, logger_utime=utime)
         log = rows.take(True, self.status_channel)
-        extra = {name: log.extra[name] for name in log.extra if name not in LOG_COLUMNS}
-        write_log(path, log.t, log.lengths, log.forces, extra)
+        write_log(path, log.t, log.lengths, log.forces, log.extra)
         return path
 
     def write_lcm_log(self, path: Path) -> Path:
