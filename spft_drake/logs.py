@@ -303,7 +303,7 @@ def read_estimate_wrenches(path: Path | str, where: tuple[str, str] | None = Non
     what = "an 'spft estimate' output with columns Fx..Mz and status"
     wanted = (*WRENCH_COLUMNS, STATUS_COLUMN)
     if where is not None:
-        return _select(read_estimate_wrenches_table(path, (*wanted, where[0]), what), where, what)
+        return _select(_estimate_table(path, (*wanted, where[0]), what), where, what)
     if log_format(path) == "parquet":
         try:
             table = pq.read_table(path, columns=list(wanted))
@@ -333,7 +333,7 @@ def read_estimate_wrenches(path: Path | str, where: tuple[str, str] | None = Non
     return _estimate_wrenches_plain(read_table(path, wanted, what=what), what)
 
 
-def read_estimate_wrenches_table(path, wanted, what: str):
+def _estimate_table(path, wanted, what: str):
     """The plain text table of an estimate's columns ``wanted`` (CSV or Parquet)."""
     if log_format(path) == "parquet":
         try:
