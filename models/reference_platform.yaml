@@ -65,3 +65,11 @@ legs:
   cylinder_barycenter_from_base: 0.22
   rod_mass: 4.0
   rod_barycenter_from_platform: 0.18
+
+# What each limb's hardware is rated for (N); the fault monitor's limits start
+# here (spft_drake.core.fault_monitor). A load cell reads at most
+# +-load_cell_range; limb_force is the limb's rated axial force (the rated
+# 800 kg load over six legs, about 1.3 kN each, with margin for off-axis loads).
+ratings:
+  load_cell_range: 2.0e+4
+  limb_force: 5.0e+3

@@ -215,7 +215,7 @@ def _cmd_simulate(args) -> int:
         )
         if hw.outputs:
             print(f"spft simulate: wrote {len(hw.outputs)} files to {args.output}", file=sys.stderr)
-        return EXIT_OK if hw.summary["converged"] else EXIT_NOT_CONVERGED
+        return _simulate_exit(hw.summary)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import StartMeshcat
@@ -231,7 +231,14 @@ def _cmd_simulate(args) -> int:
     )
     if result.outputs:
         print(f"spft simulate: wrote {len(result.outputs)} files to {args.output}", file=sys.stderr)
-    return EXIT_OK if result.summary["converged"] else EXIT_NOT_CONVERGED
+    return _simulate_exit(result.summary)
+
+
+def _simulate_exit(summary: dict) -> int:
+    """EXIT_FAULT after a fault (whatever else happened), else 0 when aligned, EXIT_NOT_CONVERGED when not."""
+    if summary.get("faults"):
+        return EXIT_FAULT
+    return EXIT_OK if summary["converged"] else EXIT_NOT_CONVERGED
 
 
 # --------------------------------------------------------------------------- parser
@@ -435,6 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: Exit status of ``spft simulate`` when the run ended without alignment.
 EXIT_NOT_CONVERGED = 1
+#: Exit status of ``spft simulate`` when the fault monitor latched a fault (the summary names it).
+EXIT_FAULT = 3
 #: Written here to keep Drake out of the offline commands' import time.
 DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
 #: The machine link ``--hardware`` applies (``spft_drake.alignment.scenario.DEFAULT_DRIVER_FILE``).

@@ -166,9 +166,9 @@ def number(default, *, gt=None, ge=None, lt=None, le=None, unit="", optional=Fal
     return _field(default, **_bounds(gt, ge, lt, le), unit=unit, optional=optional)
 
 
-def integer(default, *, ge=None, le=None, gt=None, lt=None) -> dataclasses.Field:
-    """An int field."""
-    return _field(default, **_bounds(gt, ge, lt, le), integer=True)
+def integer(default, *, ge=None, le=None, gt=None, lt=None, optional=False) -> dataclasses.Field:
+    """An int field (``optional``: None is accepted too)."""
+    return _field(default, **_bounds(gt, ge, lt, le), integer=True, optional=optional)
 
 
 def vector(
@@ -265,6 +265,12 @@ def _dict_value_type(t):
     return None
 
 
+def _list_item_type(t):
+    if typing.get_origin(t) is list:
+        return typing.get_args(t)[0]
+    return None
+
+
 def check_tree(obj, prefix: str = "") -> list[tuple[str, str]]:
     """Every field whose value its Spec refuses, as (dotted field, message), depth first."""
     problems = []
@@ -281,6 +287,9 @@ def check_tree(obj, prefix: str = "") -> list[tuple[str, str]]:
         elif _is_struct(_dict_value_type(t)) and isinstance(value, dict):
             for key, item in value.items():
                 problems += check_tree(item, f"{path}.{key}.")
+        elif _is_struct(_list_item_type(t)) and isinstance(value, list):
+            for i, item in enumerate(value):
+                problems += check_tree(item, f"{path}[{i}].")
     return problems
 
 

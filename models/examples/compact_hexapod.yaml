@@ -84,6 +84,13 @@ legs:
   rod_mass: 1.5
   rod_barycenter_from_platform: 0.12
 
+# What each limb's hardware is rated for (N): the load cells read at most
+# +-load_cell_range, limb_force is a limb's rated axial force. The fault
+# monitor's limits start here: put your machine's figures in.
+ratings:
+  load_cell_range: 20000.0
+  limb_force: 5000.0
+
 # Multibody data (leg shapes and actuators, disc sizes, payloads), relative
 # to this file (spft_drake.multibody.model_data).
 multibody: compact_hexapod_multibody.yaml

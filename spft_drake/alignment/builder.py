@@ -21,6 +21,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
+from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
 from spft_drake.hardware.hardware_station import require_station_port
 from spft_drake.stations.machine import resolve_machine
@@ -32,6 +33,7 @@ from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.command_selector import CommandSelector
 from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
+from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
@@ -53,6 +55,7 @@ LOGGED_SIGNALS = {
     "intention": ("intention_recognition", "intention", False),
     "pose_setpoint": ("alignment_controller", "pose_setpoint", False),
     "controller_status": ("alignment_controller", "controller_status", False),
+    "fault_status": ("fault_monitor", "fault_status", False),
     "operator_aligned": ("simulated_operator", "aligned", True),
 }
 
@@ -114,6 +117,30 @@ def make_simulated_operator(scenario: AlignmentScenario) -> SimulatedOperator:
         scenario.operator.handle_point,
         seed=scenario.operator.seed,
         start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+    )
+
+
+def fault_monitor_limits(scenario: AlignmentScenario, check_period: float) -> MonitorLimits:
+    """The fault monitor's numbers for a scenario: its config, the machine's ratings, the loop's speed caps."""
+    machine = machine_of(scenario)
+    sensors = scenario.station.sensors
+    speeds = [(scenario.controller.admittance.max_speed, scenario.controller.admittance.max_angular_speed)]
+    if scenario.calibration.run:
+        speeds.append((scenario.calibration.timing.max_speed, scenario.calibration.timing.max_angular_speed))
+    intention = scenario.estimator.intention
+    return monitor_limits(
+        scenario.fault_monitor,
+        machine.nominal,
+        sample_period=1.0 / sensors.sample_rate,
+        check_period=check_period,
+        resolution=sensors.encoder_resolution,
+        encoder_noise=sensors.encoder_noise_std,
+        speeds=speeds,
+        force_threshold=intention.force_threshold,
+        torque_threshold=intention.torque_threshold,
+        leg_stiffness=machine.multibody.leg.kp or None,
+        leg_damping=machine.multibody.leg.kd,
+        hardware=scenario.hardware,
     )
 
 
@@ -226,6 +253,7 @@ def build_alignment_diagram(
     builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
 
     command = station.GetInputPort("limb_length_command")
+    command_source = ramp.get_output_port()
     if scenario.calibration.run:
         calibration = builder.AddSystem(
             CalibrationRun(
@@ -245,9 +273,31 @@ def build_alignment_diagram(
         builder.Connect(calibration.GetOutputPort("calibration_active"), selector.GetInputPort("calibration_active"))
         builder.Connect(calibration.GetOutputPort("limb_length_command"), selector.GetInputPort("calibration_command"))
         builder.Connect(ramp.get_output_port(), selector.GetInputPort("controller_command"))
-        builder.Connect(selector.GetOutputPort("limb_length_command"), command)
-    else:
-        builder.Connect(ramp.get_output_port(), command)
+        command_source = selector.GetOutputPort("limb_length_command")
+    builder.Connect(command_source, command)
+
+    if scenario.fault_monitor.enabled:
+        check_period = scenario.controller.command_period if hardware else scenario.controller.period
+        sample_period = 1.0 / station_part.sensors.sample_rate
+        samples = round(check_period / sample_period)
+        if samples < 1 or abs(samples * sample_period - check_period) > 1e-9 * check_period:
+            raise ValueError(
+                f"the fault monitor checks every {check_period!r} s, which must be a whole number of sensor"
+                f" samples ({sample_period!r} s)"
+            )
+        monitor = builder.AddSystem(
+            FaultMonitor(geometry, fault_monitor_limits(scenario, check_period), check_period, samples)
+        )
+        window = add_sample_window(builder, lengths, forces, command_source, sample_period, samples)
+        builder.Connect(window, monitor.GetInputPort("limb_samples"))
+        builder.Connect(fk.GetOutputPort("fk_status"), monitor.GetInputPort("fk_status"))
+        builder.Connect(fk.GetOutputPort("X_BP"), monitor.GetInputPort("X_BP"))
+        builder.Connect(external, monitor.GetInputPort("external_wrench"))
+        builder.Connect(station.GetOutputPort("station_status"), monitor.GetInputPort("station_status"))
+        builder.Connect(intention.GetOutputPort("intention"), monitor.GetInputPort("intention"))
+        builder.Connect(controller.GetOutputPort("controller_status"), monitor.GetInputPort("controller_status"))
+        builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
+        builder.Connect(monitor.GetOutputPort("fault_status"), controller.GetInputPort("fault_status"))
 
     if with_operator:
         operator = builder.AddSystem(make_simulated_operator(scenario))
@@ -266,10 +316,20 @@ def build_alignment_diagram(
     for name, (system_name, port_name, truth) in LOGGED_SIGNALS.items() if with_loggers else ():
         if (system_name == "simulated_operator" and not with_operator) or (truth and hardware):
             continue
+        if system_name == "fault_monitor" and not scenario.fault_monitor.enabled:
+            continue
         if name == "wrench_estimated":
             port = external  # dynamic_compensation's, or gravity_compensation's when that is disabled
         else:
-            system = {s.get_name(): s for s in (station, fk, gravity, intention, controller)}.get(system_name)
+            named = (
+                station,
+                fk,
+                gravity,
+                intention,
+                controller,
+                *([monitor] if scenario.fault_monitor.enabled else []),
+            )
+            system = {s.get_name(): s for s in named}.get(system_name)
             port = (operator if system is None else system).GetOutputPort(port_name)
         logger = LogVectorOutput(port, builder, scenario.log_period)
         logger.set_name(f"log_{name}")

@@ -12,6 +12,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake import DIAGRAMS_DIR
+from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
@@ -108,6 +109,8 @@ class AlignmentScenario:
             pushes), and so are the truth loggers.
         driver: The machine link: LCM URL, channels, watchdog, and how the
             fake hardware (``spft fake-hardware``) behaves.
+        fault_monitor: The safety layer's limits (``core.fault_monitor``):
+            what counts as a faulty encoder, load cell or load.
     """
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
@@ -124,6 +127,7 @@ class AlignmentScenario:
     orientation_tolerance: float = number(math.radians(0.01), gt=0.0, le=0.5, unit="rad")
     hardware: bool = False
     driver: StewartDriverConfig = dataclasses.field(default_factory=StewartDriverConfig)
+    fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=FaultMonitorConfig)
 
 
 def load_alignment_scenario(

@@ -28,7 +28,16 @@ from spft_drake.alignment.builder import (
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
+from spft_drake.alignment.safety_report import safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.core.fault_monitor import (
+    FAULT_STATUS_CAUSE,
+    FAULT_STATUS_COUNT,
+    FAULT_STATUS_LIMB,
+    FAULT_STATUS_TIME,
+    FAULT_STATUS_VALUE,
+    describe_fault,
+)
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
 
@@ -56,7 +65,7 @@ class SimulationResult:
 def _logs(diagram, context, with_operator: bool) -> dict:
     out = {}
     for name, (system_name, _, _) in LOGGED_SIGNALS.items():
-        if system_name == "simulated_operator" and not with_operator:
+        if (system_name == "simulated_operator" and not with_operator) or not diagram.HasSubsystemNamed(f"log_{name}"):
             continue
         sink = diagram.GetSubsystemByName(f"log_{name}")
         log = sink.FindLog(context)
@@ -123,11 +132,25 @@ def simulate(
     aligned_since = None
     next_report = 0.0
     failure = None
+    monitor = diagram.GetSubsystemByName("fault_monitor") if diagram.HasSubsystemNamed("fault_monitor") else None
+    faults_reported = 0
+    fault_seen = None
     t = 0.0
     while t < t_end - 1e-9:
         t = min(t + _CHUNK, t_end)
         simulator.AdvanceTo(t)
+        if monitor is not None:
+            faults_reported = _report_faults(monitor, context, faults_reported, say)
+            if faults_reported and fault_seen is None:
+                fault_seen = t
+        if fault_seen is not None and t - fault_seen >= scenario.hold_after_aligned - 1e-9:
+            # The platform is stopped and holds; the operator cannot align it now.
+            say(f"  t = {t:6.1f} s  run stopped after the fault")
+            break
         failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
+        if failure is None and faults_reported and calibration is not None and t < t_calibration:
+            # The calibration run drives the legs itself: a fault during it ends it (and the run).
+            failure = f"stopped by a fault during the calibration run ({_latched_fault(monitor, context)})"
         if failure is not None:
             # Nothing after a failed calibration can be trusted: stop the run here.
             say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
@@ -152,6 +175,7 @@ def simulate(
     machine = machine_of(scenario)
     if failure is not None:
         summary = calibration_failure_summary(machine, failure, sim_time, wall)
+        summary.update(_safety(scenario, logs, monitor))
         result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
         if out is not None:
             # What the sensors read is what a user needs to see why the calibration failed.
@@ -165,6 +189,7 @@ def simulate(
         calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
     )
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
+    summary.update(_safety(scenario, logs, monitor))
     summary["real_time_factor"] = sim_time / wall
     summary["simulated_time_s"] = sim_time
     summary["wall_time_s"] = wall
@@ -189,6 +214,35 @@ def simulate(
         )
     say(_summary_line(summary))
     return result
+
+
+def _safety(scenario, logs, monitor) -> dict:
+    """The summary's faults, stops and limits (and ``fault``: the first fault in words)."""
+    out = safety_summary(
+        logs,
+        injected=scenario.station.faults,
+        control_period=scenario.controller.period,
+        limits=monitor.limits if monitor is not None else None,
+    )
+    if out["faults"]:
+        out["fault"] = out["faults"][0]["description"]
+    return out
+
+
+def _latched_fault(monitor, context) -> str:
+    """The monitor's latched fault in words: its sample's time and cause."""
+    status = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
+    cause = describe_fault(status[FAULT_STATUS_CAUSE], status[FAULT_STATUS_LIMB], status[FAULT_STATUS_VALUE])
+    return f"t = {status[FAULT_STATUS_TIME]:.3f} s: {cause}"
+
+
+def _report_faults(monitor, context, reported: int, say) -> int:
+    """Say the fault the monitor latched since the last look (its own time and cause); the new count."""
+    status = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
+    count = int(status[FAULT_STATUS_COUNT])
+    if count > reported:
+        say(f"  t = {context.get_time():6.1f} s  PROTECTIVE STOP at {_latched_fault(monitor, context)}")
+    return count
 
 
 def calibration_failure_summary(machine, failure: str, sim_time: float, wall: float) -> dict:
@@ -227,6 +281,8 @@ def _progress_line(diagram, context, calibration, t, t_start, scenario) -> str:
 
 def _summary_line(summary: dict) -> str:
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
+    if summary.get("faults"):
+        verdict = f"FAULT ({summary['fault']}), {verdict}"
     return (
         f"{verdict}: final error {summary['final_position_error_mm']:.4f} mm, "
         f"{summary['final_orientation_error_deg']:.5f} deg; time to align "

@@ -36,6 +36,11 @@ class AdmittanceConfig:
         max_angular_acceleration: Angular acceleration limit, rad/s^2.
         stroke_margin: The set-point keeps every limb this far inside its
             stroke limits, m.
+        stop_deceleration: Deceleration of a protective stop, and of the
+            approach to a workspace or stroke wall, m/s^2: 2 m/s^2 (40 times
+            ``max_acceleration``) stops 20 mm/s in 10 ms.
+        stop_angular_deceleration: The same for rotation, rad/s^2: 4 rad/s^2
+            (46 times ``max_angular_acceleration``) stops 2 deg/s in 10 ms.
     """
 
     translation_gain: float = number(2.5e-4, gt=0.0, le=1.0, unit="m/s per N")
@@ -45,6 +50,8 @@ class AdmittanceConfig:
     max_acceleration: float = number(0.05, gt=0.0, le=10.0, unit="m/s^2")
     max_angular_acceleration: float = number(math.radians(5.0), gt=0.0, le=20.0, unit="rad/s^2")
     stroke_margin: float = number(0.002, gt=0.0, le=0.1, unit="m")
+    stop_deceleration: float = number(2.0, gt=0.0, le=100.0, unit="m/s^2")
+    stop_angular_deceleration: float = number(4.0, gt=0.0, le=200.0, unit="rad/s^2")
 
     def __post_init__(self):
         self.validate()
@@ -130,17 +137,36 @@ class AdmittanceStepper:
     ``admittance_step_with_lengths`` are this, so all three agree exactly.
     """
 
-    def __init__(self, geometry: PlatformGeometry, dt: float, config: AdmittanceConfig):
+    def __init__(self, geometry: PlatformGeometry, dt: float, config: AdmittanceConfig, *, stopping: bool = False):
+        """For one geometry, period and config.
+
+        Args:
+            geometry: The platform (workspace box, strokes).
+            dt: The period, s.
+            config: Gains and limits.
+            stopping: A protective stop's stepper: its acceleration limits are
+                the stop decelerations (it is stepped idle, to rest).
+        """
         lo, hi = geometry.pose_bounds()
         self._lo = [float(v) for v in lo]
         self._hi = [float(v) for v in hi]
         self._dt = float(dt)
         self._tg, self._rg = float(config.translation_gain), float(config.rotation_gain)
         self._vmax, self._wmax = float(config.max_speed), float(config.max_angular_speed)
-        self._dv = float(config.max_acceleration) * self._dt
-        self._dw = float(config.max_angular_acceleration) * self._dt
+        accel = config.stop_deceleration if stopping else config.max_acceleration
+        angular = config.stop_angular_deceleration if stopping else config.max_angular_acceleration
+        self._dv = float(accel) * self._dt
+        self._dw = float(angular) * self._dt
+        # Walls are approached at the stop decelerations: per pose coordinate (m, rad).
+        self._brake = [float(config.stop_deceleration)] * 3 + [float(config.stop_angular_deceleration)] * 3
         self._smin = float(geometry.stroke.min_length + config.stroke_margin)
         self._smax = float(geometry.stroke.max_length - config.stroke_margin)
+        # A limb this close to its (margin) stroke limit may need braking: the distance the fastest
+        # limb the caps allow takes to stop, plus one step of it.
+        lever = float(np.max(np.linalg.norm(geometry.A, axis=1)))
+        limb_speed = self._vmax + self._wmax * lever
+        self._limb_brake = float(config.stop_deceleration)
+        self._stroke_zone = limb_speed * limb_speed / (2.0 * self._limb_brake) + 2.0 * limb_speed * self._dt
         self._geometry = geometry
         self._A, self._B = geometry.A, geometry.B
 
@@ -205,26 +231,67 @@ class AdmittanceStepper:
         rates = [v0, v1, v2, w2 + sb * gamma_rate, ca * w1 - sa * w0, gamma_rate]
         dt = self._dt
         q_list = [x, y, z, a, b, c]
+        # Approach each wall of the box no faster than the stop deceleration can stop at it.
+        braked = False
+        for i, r in enumerate(rates):
+            if r:
+                distance = self._hi[i] - q_list[i] if r > 0 else q_list[i] - self._lo[i]
+                cap = _braking_rate(max(distance, 0.0), self._brake[i], dt)
+                if abs(r) > cap:
+                    rates[i] = math.copysign(cap, r)
+                    braked = True
         new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=True)]
         clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=True)]
-        hit_workspace = clipped != new
+        hit_workspace = braked or clipped != new
         if hit_workspace:
             # Stop the motion into the wall; keep the motion along it.
             rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+        q_new = np.array(clipped)
+        lengths = self._lengths(clipped, q_new)
+        stroke_braked = False
+        values = lengths.tolist()
+        if min(values) - self._smin < self._stroke_zone or self._smax - max(values) < self._stroke_zone:
+            # Near a stroke limit: scale the step so that no limb approaches it faster than it can stop.
+            old_lengths = self._lengths(q_list, q).tolist()
+            scale = 1.0
+            for before, after in zip(old_lengths, values, strict=True):
+                rate = (after - before) / dt
+                if rate:
+                    distance = self._smax - before if rate > 0 else before - self._smin
+                    cap = _braking_rate(max(distance, 0.0), self._limb_brake, dt)
+                    if abs(rate) > cap:
+                        scale = min(scale, cap / abs(rate))
+            if scale < 1.0:
+                stroke_braked = True
+                rates = [r * scale for r in rates]
+                clipped = [
+                    min(max(qi + ri * dt, lo), hi)
+                    for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=True)
+                ]
+                q_new = np.array(clipped)
+                lengths = self._lengths(clipped, q_new)
+        if hit_workspace or stroke_braked:
             v0, v1, v2 = rates[:3]
             ar, br, gr = rates[3:]
             # angular_velocity_map(q[3:]) @ rates.
             w0 = -sa * br + ca * cb * gr
             w1 = ca * br + sa * cb * gr
             w2 = ar - sb * gr
-        q_new = np.array(clipped)
-        lengths = self._lengths(clipped, q_new)
         violation = self._violation(lengths)
         if violation > 0.0:
             old_lengths = inverse_kinematics(self._geometry, q)
             if violation > self._violation(old_lengths):
                 return q.copy(), np.zeros(6), (speed_limited, hit_workspace, True), old_lengths
-        return q_new, np.array((v0, v1, v2, w0, w1, w2)), (speed_limited, hit_workspace, False), lengths
+        return q_new, np.array((v0, v1, v2, w0, w1, w2)), (speed_limited, hit_workspace, stroke_braked), lengths
+
+
+def _braking_rate(distance: float, deceleration: float, dt: float) -> float:
+    """The fastest rate r that can still stop within ``distance`` at ``deceleration`` after one step of r dt.
+
+    Solves ``r dt + r^2 / (2 a) = distance``: never past the wall, and the
+    cap shrinks by about ``a dt`` per step on the way in.
+    """
+    return deceleration * (math.sqrt(dt * dt + 2.0 * distance / deceleration) - dt)
 
 
 def _limit_change3(c0, c1, c2, t0, t1, t2, max_change):

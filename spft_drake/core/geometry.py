@@ -65,6 +65,20 @@ class LegMasses:
 
 
 @dataclass(frozen=True)
+class LimbRatings:
+    """What each limb's hardware is rated for (the fault monitor's limits start here).
+
+    Attributes:
+        load_cell_range: A load cell reads at most +-this, N; beyond it the
+            reading clips (saturates).
+        limb_force: Rated axial force of a limb, N (tension or compression).
+    """
+
+    load_cell_range: float = 2.0e4
+    limb_force: float = 5.0e3
+
+
+@dataclass(frozen=True)
 class PlatformGeometry:
     """A Stewart platform as data.
 
@@ -79,6 +93,8 @@ class PlatformGeometry:
         platform: The moving platform alone.
         fixtures: Assembly fixtures, mounted on the platform.
         legs: Leg masses (the estimator is not told them).
+        ratings: Load-cell range and limb force rating (the file's optional
+            ``ratings`` section; ``LimbRatings`` defaults without it).
         multibody: The multibody data file (shapes, actuators, payloads) of
             this machine, absolute; the file's optional ``multibody`` key,
             relative to the platform file, or ``models/multibody.yaml``.
@@ -95,6 +111,7 @@ class PlatformGeometry:
     platform: RigidBodyMass
     fixtures: RigidBodyMass
     legs: LegMasses
+    ratings: LimbRatings = LimbRatings()
     multibody: str = str(MODELS_DIR / "multibody.yaml")
     source: str = field(default="", compare=False)
 
@@ -149,6 +166,7 @@ class PlatformGeometry:
                     "rod_barycenter_from_platform": self.legs.rod_barycenter_from_platform,
                 },
             },
+            "ratings": {"load_cell_range": self.ratings.load_cell_range, "limb_force": self.ratings.limb_force},
             "units": "SI (m, rad, kg, m/s^2)",
         }
 
@@ -258,11 +276,26 @@ def load_platform(path: Path | str = REFERENCE_PLATFORM) -> PlatformGeometry:
         ),
         fixtures=RigidBodyMass(r.number("fixtures.mass", lo=0.0, hi=1e6), r.array("fixtures.barycenter", (3,))),
         legs=legs,
+        ratings=_ratings(r),
         multibody=_multibody_file(r, path),
         source=str(path),
     )
     _check_home_pose(geometry, path)
     return geometry
+
+
+def _ratings(r: _Reader) -> LimbRatings:
+    """The optional ``ratings`` section (``LimbRatings`` defaults for what it leaves out)."""
+    section = r.data.get("ratings")
+    if section is None:
+        return LimbRatings()
+    if not isinstance(section, dict):
+        raise SpftInputError("expected a mapping (load_cell_range, limb_force)", path=r.path, field="ratings")
+    values = {}
+    for name in ("load_cell_range", "limb_force"):
+        if name in section:
+            values[name] = r.number(f"ratings.{name}", lo=0.0, hi=1e7, open_lo=True)
+    return LimbRatings(**values)
 
 
 def _multibody_file(r: _Reader, path: Path) -> str:

@@ -36,6 +36,7 @@ import yaml
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import (
     LegMasses,
+    LimbRatings,
     PlatformGeometry,
     RigidBodyMass,
     StrokeLimits,
@@ -412,6 +413,13 @@ def platform_yaml(design: PlatformDesign) -> str:
         f"  cylinder_barycenter_from_base: {_num(d.cylinder_barycenter_from_base)}",
         f"  rod_mass: {_num(d.rod_mass)}",
         f"  rod_barycenter_from_platform: {_num(d.rod_barycenter_from_platform)}",
+        "",
+        "# What each limb's hardware is rated for (N): the load cells read at most",
+        "# +-load_cell_range, limb_force is a limb's rated axial force. The fault",
+        "# monitor's limits start here: put your machine's figures in.",
+        "ratings:",
+        f"  load_cell_range: {_num(LimbRatings().load_cell_range)}",
+        f"  limb_force: {_num(LimbRatings().limb_force)}",
     ]
     if d.multibody is not None:
         lines += [

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -24,6 +25,9 @@ from pydrake.systems.primitives import Multiplexer
 from spft_drake.multibody.external_wrench import EXTERNAL_WRENCH_SIZE, applied_spatial_forces, true_wrench
 from spft_drake.multibody.plant import StewartModel, pose_from_rotation
 from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensorModel
+
+if TYPE_CHECKING:
+    from spft_drake.stations.faults import SensorFaults
 
 #: The name of the Multiplexer ``add_plant_signals`` adds.
 PLANT_SIGNALS = "plant_signals"
@@ -263,7 +267,14 @@ class StewartPlantIO(LeafSystem):
     truth describe the same state.
     """
 
-    def __init__(self, plant: MultibodyPlant, model: StewartModel, sensors: LimbSensorConfig, initial_truth=None):
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        model: StewartModel,
+        sensors: LimbSensorConfig,
+        initial_truth=None,
+        faults: SensorFaults | None = None,
+    ):
         """Builds the system.
 
         Args:
@@ -276,6 +287,8 @@ class StewartPlantIO(LeafSystem):
                 first step, so a sample at initialization would read the legs
                 as unloaded; with this it reads these tip forces instead (and
                 the lengths from the state, as always). None: sample as usual.
+            faults: Faults to rehearse (``stations.faults``): they change the
+                readings, and a shove the load, while they act. None: none.
         """
         super().__init__()
         self.set_name("stewart_plant_io")
@@ -289,6 +302,7 @@ class StewartPlantIO(LeafSystem):
         )
         self._wrench_in = self.DeclareVectorInputPort("external_wrench", EXTERNAL_WRENCH_SIZE)
 
+        self._faults = faults if faults is not None and faults.faults else None
         self._initial_forces = None if initial_truth is None else [float(f) for f in initial_truth[1]]
         self._readings = self.DeclareDiscreteState(13)  # six lengths, six forces, samples taken
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / sensors.sample_rate, 0.0, self._Sample)
@@ -297,6 +311,8 @@ class StewartPlantIO(LeafSystem):
 
         signals, reactions = {self._signals_in.ticket()}, {self._reactions_in.ticket()}
         wrench = {self._wrench_in.ticket()}
+        if self._faults is not None and self._faults.has_shove:
+            wrench.add(self.time_ticket())  # a shove comes and goes with time
         self.DeclareVectorOutputPort("limb_lengths_true", 6, self._CalcLengths, prerequisites_of_calc=signals)
         self.DeclareVectorOutputPort("limb_forces_true", 6, self._CalcForces, prerequisites_of_calc=signals | reactions)
         self.DeclareVectorOutputPort(
@@ -335,6 +351,9 @@ class StewartPlantIO(LeafSystem):
                 s, self._reactions_in.Eval(context)
             )
             measured = self._sensors.measure(k, *truth)
+        if self._faults is not None:
+            measured = list(measured)
+            self._faults.apply(context.get_time(), measured, readings[:12].tolist(), lambda: self._legs.pose(s))
         readings[:] = measured + [k + 1.0]
 
     def _InitialSample(self, context, discrete_state):
@@ -343,7 +362,11 @@ class StewartPlantIO(LeafSystem):
             return
         lengths = self._legs.lengths(self._signals_in.Eval(context))
         readings = discrete_state.get_mutable_value(self._readings)
-        readings[:] = self._sensors.measure(0, list(lengths), self._initial_forces) + [1.0]
+        measured = self._sensors.measure(0, list(lengths), self._initial_forces)
+        if self._faults is not None:
+            signals = self._signals_in.Eval(context)
+            self._faults.apply(context.get_time(), measured, measured[:], lambda: self._legs.pose(signals))
+        readings[:] = measured + [1.0]
 
     def _wrench(self, context) -> np.ndarray:
         if not self._wrench_in.HasValue(context):
@@ -363,8 +386,18 @@ class StewartPlantIO(LeafSystem):
     def _CalcPose(self, context, output: BasicVector):
         output.SetFromVector(self._legs.pose(self._signals_in.Eval(context)))
 
+    def _shoves(self, context) -> list:
+        return self._faults.shoves(context.get_time()) if self._faults is not None else []
+
     def _CalcTrueWrench(self, context, output: BasicVector):
-        output.SetFromVector(true_wrench(self._wrench(context), self._legs.pose(self._signals_in.Eval(context))))
+        pose = self._legs.pose(self._signals_in.Eval(context))
+        total = true_wrench(self._wrench(context), pose)
+        for shove in self._shoves(context):
+            total = total + true_wrench(shove, pose)
+        output.SetFromVector(total)
 
     def _CalcSpatialForces(self, context, output: AbstractValue):
-        output.set_value(applied_spatial_forces(self._body_index, self._wrench(context)))
+        forces = applied_spatial_forces(self._body_index, self._wrench(context))
+        for shove in self._shoves(context):
+            forces += applied_spatial_forces(self._body_index, shove)
+        output.set_value(forces)

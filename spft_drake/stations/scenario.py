@@ -9,6 +9,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.errors import SpftInputError
 from spft_drake.schema import integer, load_typed_file, number, raise_first_problem, vector
+from spft_drake.stations.faults import FaultSpec
 from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 #: The default scenario.
@@ -69,6 +70,8 @@ class StationScenario:
         gravity: Gravitational acceleration, m/s^2, for both the simulated
             plant and the estimator's model; None (the default) takes the
             platform file's. The paper's known-load experiment uses 10.
+        faults: Faults to rehearse: wrong readings or a shove, from a given
+            time (``spft_drake.stations.faults``); none by default.
     """
 
     platform: str = "reference_platform.yaml"
@@ -80,6 +83,7 @@ class StationScenario:
     as_built: AsBuiltConfig = dataclasses.field(default_factory=AsBuiltConfig)
     visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
     gravity: float | None = number(None, gt=0.0, le=100.0, unit="m/s^2", optional=True)
+    faults: list[FaultSpec] = dataclasses.field(default_factory=list)
 
 
 def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:
@@ -114,6 +118,14 @@ def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") 
     from spft_drake.stations.machine import resolve_machine
 
     raise_first_problem(scenario, path=path, prefix=prefix)
+    for i, fault in enumerate(scenario.faults):
+        problem = fault.problem()
+        if problem is not None:
+            raise SpftInputError(
+                f"{problem[1]}, got {getattr(fault, problem[0])!r}",
+                path=path,
+                field=f"{prefix}faults[{i}].{problem[0]}",
+            )
     resolve_machine(scenario, path=path, field_prefix=prefix)
 
 

@@ -194,7 +194,19 @@ def MakeStewartStation(
 
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
-    io = builder.AddSystem(StewartPlantIO(plant, model, machine.sensors, initial_truth=resting_truth(machine)))
+    faults = None
+    if scenario.faults:
+        from spft_drake.stations.faults import SensorFaults
+
+        faults = SensorFaults(
+            scenario.faults,
+            1.0 / machine.sensors.sample_rate,
+            machine.sensors.encoder_resolution,
+            lambda q: inverse_kinematics(geometry, q),
+        )
+    io = builder.AddSystem(
+        StewartPlantIO(plant, model, machine.sensors, initial_truth=resting_truth(machine), faults=faults)
+    )
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
     builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())

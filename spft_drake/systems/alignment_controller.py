@@ -8,13 +8,23 @@ port contract (``intention`` and ``fk_status`` of the estimator chain, the
 station's ``station_status``), never a simulation-only port, so it runs
 unchanged against the hardware.
 
-Protective stop: while the station is not OK (``station_status``: stale,
-sequence gap, limb fault, the machine's own stop, or a trip since the last
-sample) the controller freezes: the set-point stops where it is, the
-velocity is zero, the command holds the last one the machine was sent while
-the station was OK, and intentions are ignored. It stays so until the station is OK again *and* the ``reenable``
-input rises through 0.5 (an explicit re-enable; one given while the station
-is not OK does not count).
+Protective stop, on a fault the monitor latched (``fault_status``, from
+``systems.fault_monitor``) or a station that is not OK (``station_status``:
+stale, sequence gap, limb fault, the machine's own stop, or a trip since the
+last sample). Intentions are then ignored, and:
+
+- on a monitor fault with the station OK, the set-point decelerates to rest
+  at the stop decelerations (``admittance.stop_deceleration``, 40 times the
+  comfort acceleration: 20 mm/s stops in 10 ms, two updates), never as a
+  velocity step, and holds there;
+- while the station is not OK the controller freezes: the link cannot be
+  trusted to deliver a deceleration, the machine holds position on its side
+  (its commands say ``enable: false``), and the command holds the last one
+  the machine was sent while the station was OK.
+
+It stays stopped until the station is OK, the monitor no longer faulted,
+*and* the ``reenable`` input rises through 0.5 (an explicit re-enable; one
+given while a cause is present does not count).
 """
 
 import math
@@ -24,6 +34,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
+from spft_drake.core.fault_monitor import FAULT_STATUS_FAULTED, FAULT_STATUS_SIZE
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
@@ -51,9 +62,14 @@ CONTROLLER_STATUS_SIZE = 7
 _STOPPED = 0  # 1.0 while in a protective stop
 _TRIPS_SEEN = 1  # station_status[STATION_STATUS_TRIPS] at the last check
 _REENABLE_SEEN = 2  # 1.0 if reenable was > 0.5 at the last check
-_STOP_SIZE = 3
+_FROZEN = 3  # 1.0 once this stop froze the set-point (the station was not OK)
+_STOP_SIZE = 4
 
 _MOTIONS = (float(Motion.TRANSLATE), float(Motion.ROTATE))
+
+# What a protective stop does (``_protective_stop``'s result).
+_BRAKING_STOP = 1  # decelerate to rest at the stop decelerations
+_FROZEN_STOP = 2  # set-point and command held where the machine was last commanded
 
 
 @dataclass
@@ -86,6 +102,7 @@ class AlignmentController(LeafSystem):
         - fk_status
         - hold (optional)
         - station_status (optional)
+        - fault_status (optional)
         - reenable (optional)
         output_ports:
         - limb_length_command
@@ -100,9 +117,12 @@ class AlignmentController(LeafSystem):
     the platform), unconnected means not held. ``station_status``
     (``STATION_STATUS_SIZE``), optional, is the station's (layout in
     ``spft_drake.hardware.station_status``): anything but OK, or a rise of
-    its trip count, starts a protective stop; unconnected means always OK.
-    ``reenable`` (1), optional, clears a protective stop when it rises
-    through 0.5 while the station is OK; unconnected means never.
+    its trip count, starts a protective stop (frozen); unconnected means
+    always OK. ``fault_status`` (``FAULT_STATUS_SIZE``), optional, is the
+    fault monitor's: while it says faulted, a protective stop decelerates
+    the set-point to rest; unconnected means never. ``reenable`` (1),
+    optional, clears a protective stop when it rises through 0.5 while the
+    station is OK and the monitor not faulted; unconnected means never.
     ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)``; ``pose_setpoint`` (6) is
     [x, y, z, alpha, beta, gamma] of P in B (m, rad); ``controller_status``
@@ -186,6 +206,7 @@ class AlignmentController(LeafSystem):
         self._admittance = config.admittance
         self._period = float(config.period)
         self._stepper = AdmittanceStepper(geometry, self._period, config.admittance)
+        self._stop_stepper = AdmittanceStepper(geometry, self._period, config.admittance, stopping=True)
         self._substeps = float(substeps)
         self._ramp_substeps = int(substeps)
         self._check_period = float(check)
@@ -196,6 +217,7 @@ class AlignmentController(LeafSystem):
         self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
         self._hold_port = self.DeclareVectorInputPort("hold", 1)
         self._station_status_port = self.DeclareVectorInputPort("station_status", STATION_STATUS_SIZE)
+        self._fault_port = self.DeclareVectorInputPort("fault_status", FAULT_STATUS_SIZE)
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
@@ -220,7 +242,8 @@ class AlignmentController(LeafSystem):
         # discrete_state arrives holding the current state: write only what changes.
         held = self._hold_port.HasValue(context) and self._hold_port.Eval(context)[0] > 0.5
         fk_invalid = not self._fk_status_port.Eval(context)[FK_STATUS_VALID] > 0.5
-        if self._protective_stop(context, discrete_state):
+        stop = self._protective_stop(context, discrete_state)
+        if stop == _FROZEN_STOP:
             status = (0.0, 0.0, 0.0, 0.0, float(fk_invalid), float(held), 1.0)
             if status != self._last_status(context):
                 discrete_state.set_value(self._status_index, np.array(status))
@@ -228,7 +251,7 @@ class AlignmentController(LeafSystem):
         if self._checks_per_update > 1 and round(context.get_time() / self._check_period) % self._checks_per_update:
             return  # a check between two updates of the motion law
         motion = 0
-        if not (held or fk_invalid):
+        if not (held or fk_invalid or stop):
             v = self._intention_port.Eval(context).tolist()
             # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
             if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
@@ -242,7 +265,9 @@ class AlignmentController(LeafSystem):
                 discrete_state.set_value(self._step_index, np.zeros(6))
         else:
             q = context.get_discrete_state(self._pose_index).get_value()
-            q_new, v_new, (speed, workspace, stroke), lengths = self._stepper.step(
+            # A braking stop decelerates idle at the stop decelerations.
+            stepper = self._stop_stepper if stop else self._stepper
+            q_new, v_new, (speed, workspace, stroke), lengths = stepper.step(
                 q, velocity, motion, v[INTENTION_DIRECTION] if motion else None, v[INTENTION_EXCESS] if motion else 0.0
             )
             discrete_state.set_value(self._pose_index, q_new)
@@ -251,16 +276,25 @@ class AlignmentController(LeafSystem):
             discrete_state.set_value(self._command_index, lengths)
             discrete_state.set_value(self._step_index, (lengths - old) / self._substeps)
             moving = v_new.any()
-        status = (float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held), 0.0)
+        status = (
+            float(moving),
+            float(speed),
+            float(workspace),
+            float(stroke),
+            float(fk_invalid),
+            float(held),
+            float(bool(stop)),
+        )
         if status != self._last_status(context):
             discrete_state.set_value(self._status_index, np.array(status))
 
-    def _protective_stop(self, context, discrete_state) -> bool:
-        """Update the protective-stop state for this check; whether the controller is stopped now."""
+    def _protective_stop(self, context, discrete_state) -> int:
+        """Update the protective-stop state for this check; 0, ``_BRAKING_STOP`` or ``_FROZEN_STOP``."""
         watched = self._station_status_port.HasValue(context)
+        faults_watched = self._fault_port.HasValue(context)
         reenable_connected = self._reenable_port.HasValue(context)
-        if not (watched or reenable_connected):
-            return False
+        if not (watched or faults_watched or reenable_connected):
+            return 0
         if self._check_period == self._command_period:
             # The ramp applies this step at this tick; a freeze at the next one needs it.
             step = context.get_discrete_state(self._step_index).get_value()
@@ -268,22 +302,26 @@ class AlignmentController(LeafSystem):
                 discrete_state.set_value(self._applied_step_index, step.copy())
         stop = context.get_discrete_state(self._stop_index).get_value()
         was_stopped = stop[_STOPPED] > 0.5
-        ok, trips = True, stop[_TRIPS_SEEN]
+        station_fine, trips = True, stop[_TRIPS_SEEN]
         if watched:
             station = self._station_status_port.Eval(context)
             trips = float(station[STATION_STATUS_TRIPS])
-            ok = station_ok(station) and trips <= stop[_TRIPS_SEEN]
+            station_fine = station_ok(station) and trips <= stop[_TRIPS_SEEN]
+        faulted = faults_watched and self._fault_port.Eval(context)[FAULT_STATUS_FAULTED] > 0.5
         reenable = reenable_connected and self._reenable_port.Eval(context)[0] > 0.5
         rising = reenable and not stop[_REENABLE_SEEN] > 0.5
-        stopped = not ok or (was_stopped and not rising)
-        new = (float(stopped), trips, float(reenable))
+        stopped = not station_fine or faulted or (was_stopped and not rising)
+        frozen = stopped and (not station_fine or stop[_FROZEN] > 0.5)
+        new = (float(stopped), trips, float(reenable), float(frozen))
         if new != tuple(stop.tolist()):
             discrete_state.set_value(self._stop_index, np.array(new))
-        if stopped and not was_stopped:
+        if frozen and not stop[_FROZEN] > 0.5:
             self._freeze(context, discrete_state)
-        elif stopped and any(context.get_discrete_state(self._step_index).get_value().tolist()):
+        elif frozen and any(context.get_discrete_state(self._step_index).get_value().tolist()):
             discrete_state.set_value(self._step_index, np.zeros(6))  # the freeze's one step back is done
-        return stopped
+        if not stopped:
+            return 0
+        return _FROZEN_STOP if frozen else _BRAKING_STOP
 
     def _freeze(self, context, discrete_state):
         """Start a protective stop: velocity zero, the set-point where it is, the ramp stopped.

@@ -1,0 +1,250 @@
+"""The fault monitor's checks (core), on synthetic 1 kHz streams built the way a healthy servo reads.
+
+A healthy stream: each leg's command ramps at its own speed, the leg follows
+it ``lag`` samples late and sags by ``f / kp``, the encoder quantises that to
+0.05 mm and the load cell adds noise. Every check must stay quiet on it, in
+batches of any size, and each fault must be found at the sample it first
+shows, with its cause and limb.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from spft_drake.core.fault_monitor import (
+    FAULT_CODES,
+    FaultChecker,
+    FaultMonitorConfig,
+    describe_fault,
+    monitor_limits,
+)
+from spft_drake.core.geometry import load_platform
+from spft_drake.core.wrench import screw_matrix, wrench_of_force_at_point
+
+KP, KD, DT, RES = 2.0e7, 4.0e4, 1e-3, 5e-5
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    return load_platform()
+
+
+def limits_for(geometry, **config):
+    return monitor_limits(
+        FaultMonitorConfig(**config),
+        geometry,
+        sample_period=DT,
+        check_period=5 * DT,
+        resolution=RES,
+        encoder_noise=0.0,
+        speeds=[(0.02, math.radians(2.0)), (0.04, 0.1)],
+        force_threshold=60.0,
+        torque_threshold=25.0,
+        leg_stiffness=KP,
+        leg_damping=KD,
+    )
+
+
+def healthy_stream(n=600, seed=0, lag=3, speeds=None):
+    """(n, 18) samples: lengths, forces, commands of a healthy machine moving at up to 70 mm/s per leg."""
+    rng = np.random.default_rng(seed)
+    speeds = np.array([0.07, -0.05, 0.02, 0.0, -0.003, 0.011]) if speeds is None else np.asarray(speeds)
+    j = np.arange(n + lag)[:, None]
+    commands = 0.8 + speeds * DT * j
+    forces = -400.0 + 30.0 * rng.standard_normal((n + lag, 6))
+    true = commands[:n] + forces[lag:] / KP
+    lengths = RES * np.round(true / RES)
+    return np.hstack([lengths, forces[lag:], commands[lag:]])
+
+
+def run(checker, stream, batch=5, **kwargs):
+    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time."""
+    memory = checker.initial_memory()
+    found = []
+    for start in range(0, len(stream), batch):
+        block = stream[start : start + batch]
+        finding, memory = checker.check(block.ravel().tolist(), memory, **kwargs)
+        if finding is not None:
+            found.append((start + max(finding.sample, 0), finding))
+    return found
+
+
+def test_the_derived_lag_is_the_servos(geometry):
+    # 1 sample for pairing each reading with its tick's command, kd / kp = 2 ms for the PD.
+    assert limits_for(geometry).command_lag == 3
+    assert limits_for(geometry, command_lag=5).command_lag == 5
+    hardware = monitor_limits(
+        FaultMonitorConfig(),
+        geometry,
+        sample_period=DT,
+        check_period=DT,
+        resolution=RES,
+        encoder_noise=0.0,
+        speeds=[(0.02, 0.03)],
+        force_threshold=60.0,
+        torque_threshold=25.0,
+        leg_stiffness=KP,
+        leg_damping=KD,
+        hardware=True,
+    )
+    assert hardware.command_lag == 3 + FaultMonitorConfig().link_lag
+    assert limits_for(geometry).limb_force_limit == geometry.ratings.limb_force
+    assert limits_for(geometry).force_limit == 240.0 and limits_for(geometry).torque_limit == 100.0
+
+
+@pytest.mark.parametrize("batch", [1, 5, 7])
+@pytest.mark.parametrize("seed", range(4))
+def test_a_healthy_machine_raises_nothing_in_batches_of_any_size(geometry, seed, batch):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream(seed=seed)
+    found = run(checker, stream, batch=batch)
+    # The first lag + 1 samples have no command history yet; nothing may be found after them either.
+    assert found == [], found[:3]
+
+
+def inject(stream, column, start, values):
+    out = stream.copy()
+    out[start:, column] = values
+    return out
+
+
+@pytest.mark.parametrize("batch", [1, 5])
+def test_a_stuck_encoder_is_found_within_a_quantum_of_travel(geometry, batch):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream()
+    start = 200
+    limb = 0  # 70 mm/s: 1.4 quanta per sample
+    faulty = inject(stream, limb, start, stream[start - 1, limb])
+    (index, finding), *_ = run(checker, faulty, batch=batch)
+    assert finding.cause == FAULT_CODES["encoder_stuck"] and finding.limb == limb + 1
+    # The first sample whose healthy reading differs from the stuck one, or the next.
+    first_wrong = start + np.flatnonzero(stream[start:, limb] != stream[start - 1, limb])[0]
+    # Past half a quantum, the margin and two samples' travel: within 3 samples (70 um each).
+    assert first_wrong <= index <= first_wrong + 3
+
+
+def test_slow_stuck_encoder_is_found_soon_after_its_reading_goes_wrong(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream(n=1500)
+    start, limb = 100, 4  # -3 mm/s: a quantum every 17 samples
+    faulty = inject(stream, limb, start, stream[start - 1, limb])
+    (index, finding), *_ = run(checker, faulty)
+    first_wrong = start + np.flatnonzero(stream[start:, limb] != stream[start - 1, limb])[0]
+    assert finding.cause == FAULT_CODES["encoder_stuck"] and finding.limb == limb + 1
+    # Beyond half a quantum plus the margin (20 um) at 3 um per sample: within 10 samples (2 checks).
+    assert first_wrong <= index <= first_wrong + 10
+
+
+def test_an_encoder_jump_is_a_rate_fault_at_its_sample(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream()
+    faulty = stream.copy()
+    faulty[300:, 2] += 0.002
+    (index, finding), *_ = run(checker, faulty)
+    assert (index, finding.cause, finding.limb) == (300, FAULT_CODES["encoder_rate"], 3)
+    assert finding.value == pytest.approx(0.002, abs=RES)
+
+
+def test_a_slow_encoder_drift_is_a_tracking_fault(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream()
+    faulty = stream.copy()
+    faulty[100:, 3] += RES * np.round(np.arange(500) * 1e-6 / RES)  # 1 um per sample, in quanta
+    (index, finding), *_ = run(checker, faulty)
+    assert finding.cause == FAULT_CODES["encoder_tracking"] and finding.limb == 4
+    # The offset reaches one quantum at sample 125 and two at 175: found at one of them (which one
+    # depends on where the true length sits in its quantum; more than half a quantum plus 20 um off).
+    assert index in (100 + 25, 100 + 26, 100 + 75, 100 + 76)
+
+
+def test_nan_spike_saturation_and_overforce(geometry):
+    lim = limits_for(geometry)
+    stream = healthy_stream()
+    cases = {
+        "encoder_nonfinite": (250, 1, math.nan),
+        "load_cell_nonfinite": (250, 6 + 4, math.nan),
+    }
+    for name, (k, column, value) in cases.items():
+        faulty = stream.copy()
+        faulty[k, column] = value
+        (index, finding), *_ = run(FaultChecker(lim, geometry), faulty)
+        assert (index, finding.cause, finding.limb) == (k, FAULT_CODES[name], column % 6 + 1), name
+    spike = stream.copy()
+    spike[333, 6 + 2] += 3000.0  # one sample: found there, and again when it ends
+    found = run(FaultChecker(lim, geometry), spike, batch=1)
+    assert [(k, f.cause, f.limb) for k, f in found] == [(333, 8, 3), (334, 8, 3)]
+    assert found[0][1].value == pytest.approx(3000.0, abs=200.0)
+    # A ramp to the rated range, slow enough not to be a spike: over-force first, then saturation.
+    ramp = stream.copy()
+    ramp[:, 6] = np.linspace(0.0, 25000.0, len(ramp))
+    found = run(FaultChecker(lim, geometry), ramp, batch=1)
+    causes = {f.cause: k for k, f in reversed(found)}
+    assert ramp[causes[FAULT_CODES["limb_overforce"]], 6] > lim.limb_force_limit
+    assert ramp[causes[FAULT_CODES["limb_overforce"]] - 1, 6] <= lim.limb_force_limit
+    assert ramp[causes[FAULT_CODES["load_cell_saturated"]], 6] >= 0.98 * geometry.ratings.load_cell_range
+    assert ramp[causes[FAULT_CODES["load_cell_saturated"]] - 1, 6] < 0.98 * geometry.ratings.load_cell_range
+
+
+def test_the_compensated_wrench_limits_and_fk(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    stream = healthy_stream(n=10)
+    memory = checker.initial_memory()
+    finding, memory = checker.check(stream[:5].ravel().tolist(), memory, wrench=[200.0, 100.0, 0.0, 0.0, 0.0, 0.0])
+    assert finding is None  # 224 N < 240 N
+    block = stream[5:].ravel().tolist()  # the next batch, checked from the same memory in each case below
+    finding, _ = checker.check(block, memory, wrench=[200.0, 150.0, 0.0, 0.0, 0.0, 0.0])
+    assert finding.cause == FAULT_CODES["wrench_overforce"] and finding.value == pytest.approx(250.0)
+    finding, _ = checker.check(block, memory, wrench=[0.0, 0.0, 0.0, 0.0, 0.0, -101.0])
+    assert finding.cause == FAULT_CODES["torque_overforce"]
+    finding, _ = checker.check(block, memory, fk_valid=False)
+    assert finding.cause == FAULT_CODES["fk_failure"]
+    finding, _ = checker.check(block, memory, fk_residual=2 * RES)
+    assert finding.cause == FAULT_CODES["fk_failure"]
+    finding, _ = checker.check(block, memory, station_cause=FAULT_CODES["station_stale"])
+    assert finding.cause == FAULT_CODES["station_stale"] and "stale" in describe_fault(finding.cause)
+
+
+def drift_run(checker, wrench_of_step, steps=200, at_rest_idle=True, pose=None):
+    stream = healthy_stream(n=5, speeds=np.zeros(6))
+    memory = checker.initial_memory()
+    for k in range(steps):
+        finding, memory = checker.check(
+            stream.ravel().tolist(), memory, wrench=wrench_of_step(k), pose=pose, at_rest_idle=at_rest_idle
+        )
+        if finding is not None:
+            return k, finding
+    return None, None
+
+
+@pytest.mark.parametrize("limb", range(6))
+def test_a_drifting_cell_at_rest_is_found_before_it_could_move_the_platform(geometry, limb):
+    lim = limits_for(geometry)
+    checker = FaultChecker(lim, geometry)
+    q = geometry.home_pose + np.array([0.01, -0.005, 0.0, 0.02, 0.0, -0.01])
+    column = screw_matrix(geometry, q)[:, limb]
+    rate = 10.0 * 5e-3  # 10 N/s at 200 Hz
+    k, finding = drift_run(checker, lambda k: column * rate * k, steps=2000, pose=q)
+    assert finding is not None and finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == limb + 1
+    error = rate * k
+    # Past the drift limit (with the low-pass's lag of 0.1 s = 1 N), and well before the wrench it makes
+    # reaches the intention's thresholds (60 N, 25 N·m).
+    assert lim.drift_limit < error < lim.drift_limit + 3.0
+    assert np.linalg.norm(column[:3] * error) < 60.0 and np.linalg.norm(column[3:] * error) < 25.0
+
+
+def test_a_push_at_the_handle_or_a_moving_platform_is_not_a_drift(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    q = geometry.home_pose
+    handle = np.array([0.4, 0.0, 0.35])
+    for direction in np.eye(3):
+        push = wrench_of_force_at_point(50.0 * direction, handle)
+        k, finding = drift_run(checker, lambda k, push=push: push, pose=q)
+        assert finding is None, (direction, finding)
+    column = screw_matrix(geometry, q)[:, 2] * 40.0
+    # While the loop moves or a push is intended, the check does not run.
+    k, finding = drift_run(checker, lambda k: column, pose=q, at_rest_idle=False)
+    assert finding is None
+    # The same at rest and idle is a drift.
+    k, finding = drift_run(checker, lambda k: column, pose=q)
+    assert finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == 3
