@@ -15,6 +15,8 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "closed loop, moving": the same with a 110 N push through o1 along +x, so
   the controller's motion law and the plant's motion cost what they cost
   during alignment.
+- "moving, monitor off": the same without the fault monitor (its cost is the
+  difference: one Python check per 5 ms behind four C++ zero-order holds).
 - "moving + demo loggers": the same with the loggers ``spft simulate`` adds
   for its summary and plots (truth signals every 5 ms): evaluation cost, not
   part of the loop a machine would run.
@@ -26,6 +28,7 @@ machine). Not a test: it asserts nothing about time.
 """
 
 import argparse
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -35,24 +38,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from spft_drake.alignment.builder import build_alignment_diagram, nominal_gravity_model
+from spft_drake.alignment.builder import build_alignment_diagram
+from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
-from spft_drake.core.calibration_poses import calibration_poses
-from spft_drake.core.gravity import identify_gravity, save_calibration
-from spft_drake.multibody.leg_statics import leg_weight_wrench
+from spft_drake.core.fault_monitor import FAULT_STATUS_COUNT
 from spft_drake.stations import MakeStewartStation
-from spft_drake.stations.stewart_station import nominal_geometry
-
-
-def _calibration_file(scenario, folder: Path) -> Path:
-    geometry = nominal_geometry(scenario.station)
-    poses = calibration_poses(geometry, 18)
-    wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
-    path = folder / "calibration.yaml"
-    # The model the scenario's calibration run would identify (the demo's: extended).
-    model = scenario.calibration.gravity_model
-    save_calibration(path, identify_gravity(poses, wrenches, model=model, geometry=geometry))
-    return path
 
 
 def _station_alone(scenario):
@@ -82,7 +72,14 @@ def _rtf(make, seconds: float) -> float:
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(seconds)
-    return seconds / (time.perf_counter() - start)
+    rtf = seconds / (time.perf_counter() - start)
+    if diagram.HasSubsystemNamed("fault_monitor"):
+        # A latched fault would stop the loop and flatter its speed: say so.
+        monitor = diagram.GetSubsystemByName("fault_monitor")
+        faults = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
+        if faults[FAULT_STATUS_COUNT] > 0:
+            print(f"warning: the fault monitor latched {faults[FAULT_STATUS_COUNT]:g} fault(s) in this case")
+    return rtf
 
 
 def main():
@@ -91,13 +88,16 @@ def main():
     parser.add_argument("--repeats", type=int, default=3, help="rounds; each case keeps its best")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
-        base = load_alignment_scenario()
-        cal = _calibration_file(base, Path(folder))
-        scenario = load_alignment_scenario(overrides=f"calibration: {{run: false, file: {cal}}}")
+        # The model the scenario's calibration run would identify (the demo's: extended), from the design data.
+        scenario = design_calibrated(load_alignment_scenario(), Path(folder))
+        unmonitored = dataclasses.replace(
+            scenario, fault_monitor=dataclasses.replace(scenario.fault_monitor, enabled=False)
+        )
         cases = {
             "station alone": lambda: _station_alone(scenario),
             "closed loop, idle": lambda: _closed_loop(scenario, 0.0),
             "closed loop, moving": lambda: _closed_loop(scenario, 110.0),
+            "moving, monitor off": lambda: _closed_loop(unmonitored, 110.0),
             "moving + demo loggers": lambda: _closed_loop(scenario, 110.0, loggers=True),
         }
         best = dict.fromkeys(cases, 0.0)
@@ -109,7 +109,8 @@ def main():
     print(f"{'case':<24}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
     for name, rtf in best.items():
         print(f"{name:<24}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
-    print("targets (issue 4): closed loop >= 3x real time and >= 0.4 of the station alone")
+    print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
+    print("monitor on >= 0.5 of the station alone (issue 13)")
 
 
 if __name__ == "__main__":

@@ -234,6 +234,25 @@ def _cmd_simulate(args) -> int:
     return _simulate_exit(result.summary)
 
 
+def _cmd_faults(args) -> int:
+    from spft_drake.alignment.fault_campaign import design_calibrated, run_fault_matrix, write_fault_report
+    from spft_drake.alignment.scenario import load_alignment_scenario
+
+    scenario = load_alignment_scenario(args.scenario, overrides=args.set)
+    if scenario.hardware:
+        raise SpftInputError("the fault matrix runs on the simulated station; not with hardware", field="hardware")
+    out = Path(args.output)
+    if args.quick:
+        scenario = design_calibrated(scenario, out)
+    report = run_fault_matrix(scenario, folder=out)
+    paths = write_fault_report(report, out)
+    print(f"spft faults: wrote {paths['markdown']} and {paths['json']}", file=sys.stderr)
+    clean = report["baseline"]["false_alarms"] == 0 and all(
+        row["detected"] and not row["limit_violations"] for row in report["cases"]
+    )
+    return EXIT_OK if clean else EXIT_NOT_CONVERGED
+
+
 def _simulate_exit(summary: dict) -> int:
     """EXIT_FAULT after a fault (whatever else happened), else 0 when aligned, EXIT_NOT_CONVERGED when not."""
     if summary.get("faults"):
@@ -395,16 +414,11 @@ def build_parser() -> argparse.ArgumentParser:
             "Calibrate the gravity model on the simulated station, then let a simulated operator push the"
             " component to its target while the estimator and controller follow. Writes the Meshcat replay"
             " (replay.html), plots (PNG), calibration.yaml, diagram.dot and summary.json to the output folder."
-            " Exit status 0 when aligned within the scenario's tolerances, 1 when not, 2 on bad input."
+            " Exit status 0 when aligned within the scenario's tolerances, 1 when not, 2 on bad input, 3 when"
+            " the fault monitor latched a fault (summary.json lists it, with every protective stop)."
         ),
     )
-    p.add_argument(
-        "scenario",
-        nargs="?",
-        default=str(DEFAULT_ALIGNMENT_SCENARIO),
-        metavar="SCENARIO.yaml",
-        help="alignment scenario (default: %(default)s)",
-    )
+    _add_alignment_scenario(p)
     p.add_argument("-o", "--output", default="out/simulate", metavar="DIR", help="output folder (default: %(default)s)")
     p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
     p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
@@ -429,6 +443,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_simulate)
 
+    p = sub.add_parser(
+        "faults",
+        help="rehearse every fault class on the simulated station: what the safety layer caught, how fast",
+        description=(
+            "Run a fault-free baseline and one run per fault class (NaN readings, a stuck, jumping or offset"
+            " encoder, a consistent pose offset, a load-cell spike, clip or drift, a shove), each striking while"
+            " the operator moves the platform (the drift: while it holds still), or the scenario's own"
+            " station.faults; write faults.md and faults.json: detected, by which check, latency in control"
+            " periods from the fault's observable onset, when the set-point was at rest, the set-point's and the"
+            " true platform's excursion, limits violated. Exit status 0 when every fault was detected, the"
+            " baseline raised nothing and no limit was violated, 1 otherwise, 2 on bad input."
+        ),
+    )
+    _add_alignment_scenario(p)
+    p.add_argument("-o", "--output", default="out/faults", metavar="DIR", help="output folder (default: %(default)s)")
+    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="take the gravity model from the design data instead of identifying it in a calibration run",
+    )
+    p.set_defaults(func=_cmd_faults)
+
     # Commands of other packages, each registering its own parsers.
     from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
     from spft_drake.hardware.cli import add_parsers as add_hardware_parsers
@@ -448,6 +485,16 @@ EXIT_FAULT = 3
 DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
 #: The machine link ``--hardware`` applies (``spft_drake.alignment.scenario.DEFAULT_DRIVER_FILE``).
 DEFAULT_DRIVER_FILE = Path(__file__).resolve().parents[1] / "diagrams" / "alignment_hardware.yaml"
+
+
+def _add_alignment_scenario(p) -> None:
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(DEFAULT_ALIGNMENT_SCENARIO),
+        metavar="SCENARIO.yaml",
+        help="alignment scenario (default: %(default)s)",
+    )
 
 
 def main(argv=None) -> int:

@@ -125,6 +125,8 @@ max_alignment_time: 1.5
     lines = []
     result = simulate(scenario, output_dir=tmp_path, progress=lines.append)
     summary = json.loads((tmp_path / "summary.json").read_text())
+    # The demo's loop with the fault monitor on: no fault, no protective stop.
+    assert summary["faults"] == [] and summary["stops"] == [] and summary["monitor"] == "on"
     for key in (
         "converged",
         "final_position_error_mm",

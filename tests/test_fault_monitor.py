@@ -30,12 +30,12 @@ def geometry():
     return load_platform()
 
 
-def limits_for(geometry, **config):
+def limits_for(geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=False, **config):
     return monitor_limits(
         FaultMonitorConfig(**config),
         geometry,
         sample_period=DT,
-        check_period=5 * DT,
+        check_period=check_period,
         resolution=RES,
         encoder_noise=0.0,
         speeds=[(0.02, math.radians(2.0)), (0.04, 0.1)],
@@ -43,6 +43,8 @@ def limits_for(geometry, **config):
         torque_threshold=25.0,
         leg_stiffness=KP,
         leg_damping=KD,
+        hardware=hardware,
+        load_cell_noise=load_cell_noise,
     )
 
 
@@ -74,20 +76,7 @@ def test_the_derived_lag_is_the_servos(geometry):
     # 1 sample for pairing each reading with its tick's command, kd / kp = 2 ms for the PD.
     assert limits_for(geometry).command_lag == 3
     assert limits_for(geometry, command_lag=5).command_lag == 5
-    hardware = monitor_limits(
-        FaultMonitorConfig(),
-        geometry,
-        sample_period=DT,
-        check_period=DT,
-        resolution=RES,
-        encoder_noise=0.0,
-        speeds=[(0.02, 0.03)],
-        force_threshold=60.0,
-        torque_threshold=25.0,
-        leg_stiffness=KP,
-        leg_damping=KD,
-        hardware=True,
-    )
+    hardware = limits_for(geometry, check_period=DT, hardware=True)
     assert hardware.command_lag == 3 + FaultMonitorConfig().link_lag
     assert limits_for(geometry).limb_force_limit == geometry.ratings.limb_force
     assert limits_for(geometry).force_limit == 240.0 and limits_for(geometry).torque_limit == 100.0
@@ -184,6 +173,24 @@ def test_nan_spike_saturation_and_overforce(geometry):
     assert ramp[causes[FAULT_CODES["limb_overforce"]] - 1, 6] <= lim.limb_force_limit
     assert ramp[causes[FAULT_CODES["load_cell_saturated"]], 6] >= 0.98 * geometry.ratings.load_cell_range
     assert ramp[causes[FAULT_CODES["load_cell_saturated"]] - 1, 6] < 0.98 * geometry.ratings.load_cell_range
+
+
+def test_a_cell_clipped_below_its_range_is_found_when_its_reading_goes_flat(geometry):
+    lim = limits_for(geometry)
+    stream = healthy_stream()
+    faulty = stream.copy()
+    faulty[:, 6 + 1] = np.maximum(faulty[:, 6 + 1], -360.0)  # compression clipped at 360 N (reads ~400 N)
+    clipped = np.flatnonzero(faulty[:, 7] == -360.0)
+    runs = np.split(clipped, np.flatnonzero(np.diff(clipped) > 1) + 1)
+    long_run = next(r for r in runs if len(r) > lim.flat_samples)
+    found = run(FaultChecker(lim, geometry), faulty, batch=1)
+    (index, finding), *_ = found
+    assert finding.cause == FAULT_CODES["load_cell_flat"] and finding.limb == 2
+    # At the flat_samples-th repeat of the first run of clipped samples long enough.
+    assert index == long_run[0] + lim.flat_samples
+    # Off for noiseless cells (which may repeat a reading).
+    quiet = limits_for(geometry, load_cell_noise=0.0)
+    assert lim.flat_samples == 8 and quiet.flat_samples == 0
 
 
 def test_the_compensated_wrench_limits_and_fk(geometry):

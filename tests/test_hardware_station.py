@@ -94,9 +94,13 @@ def test_the_alignment_diagram_is_wired_the_same_on_both_stations(tmp_path):
     )
     sim_systems = {s.get_name() for s in sim.GetSystems()}
     hw_systems = {s.get_name() for s in hw.GetSystems()}
-    # Downstream of the station nothing changes; only the operator (a person on hardware) is absent.
-    assert sim_systems - hw_systems == {"simulated_operator"}
-    assert hw_systems == sim_systems - {"simulated_operator"}
+    # Downstream of the station nothing changes; only the operator (a person on hardware) is absent,
+    # and the fault monitor's sample window: on hardware it checks every sample as it comes (every
+    # command period), on the simulated station five at a time behind four zero-order holds.
+    window = {f"fault_monitor_sample_{k}" for k in range(1, 5)} | {"fault_monitor_window"}
+    assert sim_systems - hw_systems == {"simulated_operator"} | window
+    assert hw_systems == sim_systems - {"simulated_operator"} - window
+    assert {"fault_monitor", "fault_monitor_sample"} <= hw_systems
     assert hw.HasInputPort("reenable") and sim.HasInputPort("reenable")
     assert not hw.HasInputPort("external_wrench")
 

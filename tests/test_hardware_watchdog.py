@@ -49,8 +49,15 @@ def scenario(tmp_path_factory):
     wrenches = nominal_gravity_model(base).wrench(poses) + leg_weight_wrench(geometry, poses)
     path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
     save_calibration(path, identify_gravity(poses, wrenches))
+    # The scripted machine below reads the same lengths whatever it is commanded: the link and the
+    # controller's freeze are under test here, so the fault monitor (which would rightly see encoders
+    # that do not follow their commands, tests/test_fault_monitor.py) is off.
     return load_alignment_scenario(
-        overrides=f"hardware: true\ncalibration: {{run: false, file: {path}}}\ndriver: {{lcm: {{lcm_url: 'memq://'}}}}"
+        # A link that delivers every status late from the fault on ("delayed") is also a clock fault
+        # (its stamps fall behind their arrival): this test is about the staleness check alone.
+        overrides=f"hardware: true\ncalibration: {{run: false, file: {path}}}"
+        "\ndriver: {lcm: {lcm_url: 'memq://'}, watchdog: {max_clock_skew: 1.0}}"
+        "\nfault_monitor: {enabled: false}"
     )
 
 

@@ -179,11 +179,14 @@ def test_closed_loop_demo_aligns_on_the_second_platform(tmp_path):
     assert s["converged"] and result.summary["converged"]
     assert s["final_position_error_mm"] <= 0.1 and s["final_orientation_error_deg"] <= 0.01
     assert not s["limits_hit"]
+    assert s["faults"] == [] and s["stops"] == []  # the fault monitor stays quiet on this machine too
     assert s["calibration"]["true_weight_N"] == pytest.approx(resolve_machine(scenario.station).weight)
 
 
 def test_a_failed_calibration_stops_the_run_cleanly(tmp_path, capsys):
     # Load cells offset by +5 kN each in tension: the paper's model finds a negative weight and refuses.
+    # (The fault monitor is off: offsets this large are faults it stops on before the identification,
+    # a limb over-force and encoders that disagree with the cells' sag; tests/test_safety_closed_loop.py.)
     out = tmp_path / "run"
     code = main(
         [
@@ -193,6 +196,7 @@ def test_a_failed_calibration_stops_the_run_cleanly(tmp_path, capsys):
             str(out),
             "--set",
             "station: {sensors: {load_cell_offset: [5000, 5000, 5000, 5000, 5000, 5000]}}\n"
+            "fault_monitor: {enabled: false}\n"
             "calibration: {gravity_model: paper, n_poses: 4, timing: {settle_time: 0.05, average_time: 0.05,"
             " max_speed: 0.1, max_angular_speed: 0.3}}",
         ]

@@ -75,7 +75,7 @@ def test_port_contract(quiet_station):
     assert set(inputs) == set(STATION_INPUT_PORTS) | set(SIMULATION_ONLY_INPUT_PORTS)
     assert set(outputs) == set(STATION_OUTPUT_PORTS) | set(SIMULATION_ONLY_OUTPUT_PORTS)
     assert STATION_INPUT_PORTS == {"limb_length_command": 6}
-    assert STATION_OUTPUT_PORTS == {"limb_lengths_measured": 6, "limb_forces_measured": 6, "station_status": 6}
+    assert STATION_OUTPUT_PORTS == {"limb_lengths_measured": 6, "limb_forces_measured": 6, "station_status": 7}
     for table, ports in (
         (STATION_INPUT_PORTS | SIMULATION_ONLY_INPUT_PORTS, inputs),
         (STATION_OUTPUT_PORTS | SIMULATION_ONLY_OUTPUT_PORTS, outputs),

@@ -141,6 +141,7 @@ def fault_monitor_limits(scenario: AlignmentScenario, check_period: float) -> Mo
         leg_stiffness=machine.multibody.leg.kp or None,
         leg_damping=machine.multibody.leg.kd,
         hardware=scenario.hardware,
+        load_cell_noise=sensors.load_cell_noise_std,
     )
 
 

@@ -19,6 +19,7 @@ from spft_drake.core.fault_monitor import (
     FAULT_CAUSES,
     FAULT_STATUS_CAUSE,
     FAULT_STATUS_COUNT,
+    FAULT_STATUS_FAULTED,
     FAULT_STATUS_LIMB,
     FAULT_STATUS_TIME,
     FAULT_STATUS_VALUE,
@@ -91,8 +92,13 @@ def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) 
     angular = np.linalg.norm(np.diff(q[:, 3:], axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
     rises = np.flatnonzero(stopped & ~np.r_[False, stopped[:-1]])
     for k in rises:
-        # A log row shows the state after the update one row before it: the stop began there.
+        # A log row shows the state after an update since the row before it: the stop began in between,
+        # at the fault that caused it when that is known (the latest one shown by then).
+        shown = float(times[k])
         start = float(times[k - 1] if k > 0 else times[k])
+        cause = [f for f in faults if f["time_s"] <= shown + 1e-9]
+        if cause and start < cause[-1]["time_s"] <= shown + 1e-9:
+            start = cause[-1]["time_s"]
         ends = np.flatnonzero(~stopped[k:])
         end = float(times[k + ends[0]]) if ends.size else None
         # Set-point intervals from the start on (the update at the start made the first braking step).
@@ -103,7 +109,6 @@ def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) 
         before = after[0] - 1 if after.size and after[0] > 0 else None
         v0 = float(speed[before]) if before is not None else 0.0
         w0 = float(angular[before]) if before is not None else 0.0
-        cause = [f for f in faults if f["reported_s"] <= start + 1e-9]
         stops.append(
             {
                 "start_s": start,
@@ -113,7 +118,9 @@ def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) 
                 "angular_speed_at_start_rad_per_s": w0,
                 "max_speed_after_start_m_per_s": float(speed[braking].max()) if braking.size else 0.0,
                 "cleared_s": end,
-                "cause": cause[-1]["description"] if cause else "station not OK (link)",
+                "cause": cause[-1]["description"]
+                if cause
+                else ("start-up: until the link is up and the first enable" if k == 0 else "station not OK (link)"),
             }
         )
     return stops
@@ -163,3 +170,29 @@ def safety_summary(logs: dict, *, injected=(), control_period: float | None = No
     if limits is not None:
         out["monitor_limits"] = limits.to_dict()
     return out
+
+
+def run_safety_summary(scenario, logs: dict, monitor) -> dict:
+    """``safety_summary`` of a run of ``scenario`` (``monitor``: its fault monitor, or None), and ``fault``.
+
+    ``fault`` is the first fault in words, when there was one.
+    """
+    out = safety_summary(
+        logs,
+        injected=scenario.station.faults,
+        control_period=scenario.controller.period,
+        limits=monitor.limits if monitor is not None else None,
+    )
+    if out["faults"]:
+        out["fault"] = out["faults"][0]["description"]
+    return out
+
+
+def latched_fault(monitor, context) -> tuple[int, str]:
+    """(faults latched so far, the latest in words: its sample's time and cause) from a monitor in a Context."""
+    status = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
+    cause = describe_fault(status[FAULT_STATUS_CAUSE], status[FAULT_STATUS_LIMB], status[FAULT_STATUS_VALUE])
+    text = f"t = {status[FAULT_STATUS_TIME]:.3f} s: {cause}"
+    if not status[FAULT_STATUS_FAULTED] > 0.5:
+        text += " (cleared)"
+    return int(status[FAULT_STATUS_COUNT]), text

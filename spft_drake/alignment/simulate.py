@@ -28,16 +28,8 @@ from spft_drake.alignment.builder import (
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
-from spft_drake.alignment.safety_report import safety_summary
+from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
-from spft_drake.core.fault_monitor import (
-    FAULT_STATUS_CAUSE,
-    FAULT_STATUS_COUNT,
-    FAULT_STATUS_LIMB,
-    FAULT_STATUS_TIME,
-    FAULT_STATUS_VALUE,
-    describe_fault,
-)
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
 
@@ -54,12 +46,14 @@ class SimulationResult:
         logs: Logged signals: name -> (times (k,), values (k, size)).
         outputs: Files written: role -> path.
         limb_log: Every sensor sample (``run_logs.limb_log_columns``).
+        identification: The calibration run's ``GravityIdentification`` (None without one, or when it failed).
     """
 
     summary: dict
     logs: dict = field(default_factory=dict)
     outputs: dict = field(default_factory=dict)
     limb_log: dict = field(default_factory=dict)
+    identification: object = None
 
 
 def _logs(diagram, context, with_operator: bool) -> dict:
@@ -109,6 +103,15 @@ def simulate(
     if meshcat is not None and recording:
         meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
 
+    link = [f.kind for f in scenario.station.faults if f.on_link]
+    if link:
+        from spft_drake.errors import SpftInputError
+
+        raise SpftInputError(
+            f"{', '.join(sorted(set(link)))} are faults of the machine link: the fake hardware plays them;"
+            " run with --hardware --in-process (or spft fake-hardware)",
+            field="station.faults",
+        )
     diagram = build_alignment_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -150,7 +153,7 @@ def simulate(
         failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
         if failure is None and faults_reported and calibration is not None and t < t_calibration:
             # The calibration run drives the legs itself: a fault during it ends it (and the run).
-            failure = f"stopped by a fault during the calibration run ({_latched_fault(monitor, context)})"
+            failure = f"stopped by a fault during the calibration run ({latched_fault(monitor, context)[1]})"
         if failure is not None:
             # Nothing after a failed calibration can be trusted: stop the run here.
             say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
@@ -175,7 +178,7 @@ def simulate(
     machine = machine_of(scenario)
     if failure is not None:
         summary = calibration_failure_summary(machine, failure, sim_time, wall)
-        summary.update(_safety(scenario, logs, monitor))
+        summary.update(run_safety_summary(scenario, logs, monitor))
         result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
         if out is not None:
             # What the sensors read is what a user needs to see why the calibration failed.
@@ -189,7 +192,7 @@ def simulate(
         calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
     )
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
-    summary.update(_safety(scenario, logs, monitor))
+    summary.update(run_safety_summary(scenario, logs, monitor))
     summary["real_time_factor"] = sim_time / wall
     summary["simulated_time_s"] = sim_time
     summary["wall_time_s"] = wall
@@ -205,7 +208,7 @@ def simulate(
         summary["calibration"]["note"] = f"loaded from {scenario.calibration.file}"
         summary["calibration"]["nominal_weight_N"] = model.weight
 
-    result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
+    result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log, identification=identification)
     if out is not None:
         result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
         result.outputs["loop_log"] = write_loop_log(out / "loop_log.csv", logs)
@@ -216,32 +219,11 @@ def simulate(
     return result
 
 
-def _safety(scenario, logs, monitor) -> dict:
-    """The summary's faults, stops and limits (and ``fault``: the first fault in words)."""
-    out = safety_summary(
-        logs,
-        injected=scenario.station.faults,
-        control_period=scenario.controller.period,
-        limits=monitor.limits if monitor is not None else None,
-    )
-    if out["faults"]:
-        out["fault"] = out["faults"][0]["description"]
-    return out
-
-
-def _latched_fault(monitor, context) -> str:
-    """The monitor's latched fault in words: its sample's time and cause."""
-    status = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
-    cause = describe_fault(status[FAULT_STATUS_CAUSE], status[FAULT_STATUS_LIMB], status[FAULT_STATUS_VALUE])
-    return f"t = {status[FAULT_STATUS_TIME]:.3f} s: {cause}"
-
-
 def _report_faults(monitor, context, reported: int, say) -> int:
     """Say the fault the monitor latched since the last look (its own time and cause); the new count."""
-    status = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
-    count = int(status[FAULT_STATUS_COUNT])
+    count, text = latched_fault(monitor, context)
     if count > reported:
-        say(f"  t = {context.get_time():6.1f} s  PROTECTIVE STOP at {_latched_fault(monitor, context)}")
+        say(f"  t = {context.get_time():6.1f} s  PROTECTIVE STOP at {text}")
     return count
 
 

@@ -23,15 +23,23 @@ encoder check's sag term wrong):
   reading is ``c[j - lag] + f / kp`` to within half a quantum and a few
   micrometres (measured on the simulated station: 28.8 um worst case at
   0.05 mm resolution, moving at calibration speed); the tolerance is half a
-  quantum, ``tracking_margin``, the noise, and the command's travel over one
-  sample either side of the lag. A stuck, jumping or offset encoder, or a
-  consistent pose offset (all six), ends here or in ``encoder_rate``.
+  quantum, ``tracking_margin``, the noise, the command's travel over one
+  sample either side of the lag, and the sag's change while the force
+  changes (a shove moves the forces at once, the legs over the lag). The
+  sag is the measured force's: a load cell offset by more than about
+  400 N (20 um of sag at kp = 2e7 N/m) makes its encoder fail this check.
+  A stuck, jumping or offset encoder, or a consistent pose offset (all
+  six), ends here or in ``encoder_rate``.
 - ``encoder_stuck``: that, on a reading that has not changed since before
   the last sample that tracked (named so, since it says more).
 - ``load_cell_saturated``: ``|f| >= (1 - saturation_margin)`` x the rated range.
 - ``load_cell_step``: a force changed between two samples by more than
   ``load_cell_step_limit`` (a spike; a real load on the legs changes slower).
 - ``limb_overforce``: ``|f|`` beyond the limb force limit (the rating).
+- ``load_cell_flat``: a reading repeated exactly for ``flat_samples``
+  samples, though the cell's noise moves every reading: a cell that clips
+  silently below its rated range, or a frozen one (a saturated gauge
+  repeats its last value).
 
 Per batch:
 
@@ -75,6 +83,7 @@ FAULT_CAUSES = {
     15: ("station_limb_flag", "the machine flagged a limb (fault or saturation) or sent a non-finite reading"),
     16: ("station_machine_stop", "the machine reported its own protective stop"),
     17: ("station_clock", "the machine's time stamps went back or drifted from their arrival"),
+    18: ("load_cell_flat", "load-cell reading repeats exactly (clipped or stuck) though its noise should move it"),
 }
 #: Cause name -> code.
 FAULT_CODES = {name: code for code, (name, _) in FAULT_CAUSES.items()}
@@ -138,6 +147,10 @@ class FaultMonitorConfig:
             status back), for the derived ``command_lag``.
         tracking_margin: Added to every encoder tolerance, m.
         speed_margin: Factor on the fastest limb speed the commands ask for.
+        flat_samples: A load-cell reading repeated exactly this many samples
+            in a row is a fault (0: off). Only checked when the cells are
+            noisy (``sensors.load_cell_noise_std`` > 0): a healthy noisy
+            cell never repeats a reading twice.
         leg_stiffness: Servo stiffness of a leg, N/m (for the static sag
             |f|/kp); None: the multibody data's ``leg.kp``.
     """
@@ -156,6 +169,7 @@ class FaultMonitorConfig:
     link_lag: int = integer(2, ge=0, le=1000)
     tracking_margin: float = number(2.0e-5, ge=0.0, le=0.1, unit="m")
     speed_margin: float = number(1.5, ge=1.0, le=100.0)
+    flat_samples: int = integer(8, ge=0, le=100000)
     leg_stiffness: float | None = number(None, gt=0.0, le=1e12, unit="N/m", optional=True)
 
 
@@ -178,6 +192,7 @@ class MonitorLimits:
         torque_limit: Largest compensated |M|, N·m.
         drift_limit, drift_residual, drift_lever: The at-rest single-cell check.
         drift_alpha: Weight of a new batch in its low-pass (check period / time constant).
+        flat_samples: Repeats of a load-cell reading that are a fault (0: not checked).
     """
 
     sample_period: float
@@ -196,6 +211,7 @@ class MonitorLimits:
     drift_residual: float
     drift_lever: float
     drift_alpha: float
+    flat_samples: int = 0
 
     @property
     def rate_limit(self) -> float:
@@ -228,6 +244,7 @@ def monitor_limits(
     leg_stiffness: float | None,
     leg_damping: float = 0.0,
     hardware: bool = False,
+    load_cell_noise: float = 0.0,
 ) -> MonitorLimits:
     """The monitor's numbers from its config, the machine and the loop.
 
@@ -244,6 +261,7 @@ def monitor_limits(
         leg_stiffness: kp of a leg (N/m) when the config does not give one; None: no sag term.
         leg_damping: kd of a leg's servo (N s/m), for the derived lag.
         hardware: The hardware path (the bus adds ``link_lag`` to the derived lag).
+        load_cell_noise: The cells' noise std, N (the flat-reading check needs some).
     """
     kp = config.leg_stiffness if config.leg_stiffness is not None else leg_stiffness
     ratings = geometry.ratings
@@ -267,6 +285,7 @@ def monitor_limits(
         drift_residual=float(config.drift_residual),
         drift_lever=float(config.drift_lever),
         drift_alpha=min(1.0, check_period / config.drift_time_constant),
+        flat_samples=int(config.flat_samples) if load_cell_noise > 0 else 0,
     )
 
 
@@ -277,7 +296,8 @@ SAMPLE_SIZE = 18
 _PREV_L = 0  # last sample's lengths (6)
 _PREV_F = 6  # last sample's forces (6)
 _REF_L = 12  # per limb: its reading at the last sample that tracked its command (6)
-_CMDS = 18  # the last command_lag + 1 commands, oldest first (6 each)
+_FLAT = 18  # per limb: samples in a row its force reading repeated the one before (6)
+_CMDS = 24  # the last command_lag + 1 [command (6), force (6)] pairs, oldest first
 
 
 def _commands_kept(limits: MonitorLimits) -> int:
@@ -287,7 +307,7 @@ def _commands_kept(limits: MonitorLimits) -> int:
 
 def memory_size(limits: MonitorLimits) -> int:
     """Floats of checker memory: samples before plus the low-passed wrench (6)."""
-    return _CMDS + 6 * _commands_kept(limits) + 6
+    return _CMDS + 12 * _commands_kept(limits) + 6
 
 
 @dataclass(frozen=True)
@@ -308,12 +328,14 @@ class FaultChecker:
         self._geometry = geometry
         self._lag = limits.command_lag
         self._kept = _commands_kept(limits)
-        self._wrench_at = _CMDS + 6 * self._kept
+        self._wrench_at = _CMDS + 12 * self._kept
         self.size = memory_size(limits)
         self._A = platform_joints(geometry)
 
     def initial_memory(self) -> list[float]:
-        return [math.nan] * self.size
+        memory = [math.nan] * self.size
+        memory[_FLAT : _FLAT + 6] = [0.0] * 6
+        return memory
 
     def check(
         self,
@@ -358,16 +380,16 @@ class FaultChecker:
             found(station_cause, 0, math.nan, -1)
         res, rate_limit, step_limit = lim.resolution, lim.rate_limit, lim.load_cell_step_limit
         compliance = lim.leg_compliance
-        sat, fmax = lim.saturation_level, lim.limb_force_limit
+        sat, fmax, flat = lim.saturation_level, lim.limb_force_limit, lim.flat_samples
         base_tol = 0.5 * res + lim.tracking_margin + 8.0 * lim.encoder_noise
-        # Commands c[j - lag - 1] .. c[j - 1] before sample j; with c[j] appended, c[j - lag - 1],
-        # c[j - lag] and c[j - lag + 1] (lag >= 1) sit at offsets 0, 6 and 12.
+        # [c, f] of samples j - lag - 1 .. j - 1 before sample j; with sample j's appended, c[j - lag - 1],
+        # c[j - lag], f[j - lag] and c[j - lag + 1] (lag >= 1) sit at offsets 0, 12, 18 and 24.
         history = memory[_CMDS : self._wrench_at]
         isfinite = math.isfinite
         n = len(samples) // SAMPLE_SIZE
         for j in range(n):
             s = samples[j * SAMPLE_SIZE : (j + 1) * SAMPLE_SIZE]
-            history = history + s[12:18]
+            history = history + s[12:18] + s[6:12]
             for i in range(6):
                 l, f = s[i], s[6 + i]
                 if not isfinite(l):
@@ -382,23 +404,30 @@ class FaultChecker:
                 prev_f = memory[_PREV_F + i]
                 if isfinite(prev_f) and abs(f - prev_f) > step_limit:
                     found(8, i + 1, f - prev_f, j)
+                if flat:
+                    repeats = memory[_FLAT + i] + 1.0 if f == prev_f else 0.0
+                    memory[_FLAT + i] = repeats
+                    if repeats >= flat:
+                        found(18, i + 1, f, j)
                 if abs(f) > fmax:
                     found(10, i + 1, f, j)
                 prev_l = memory[_PREV_L + i]
                 if isfinite(prev_l) and abs(l - prev_l) > rate_limit:
                     found(2, i + 1, l - prev_l, j)
-                c0, c1, c2 = history[i], history[6 + i], history[12 + i]
+                c0, c1, f1, c2 = history[i], history[12 + i], history[18 + i], history[24 + i]
                 if isfinite(c0) and isfinite(c1) and isfinite(c2):
-                    # Where the servo puts the leg: its command lag samples back, sagged by its force.
+                    # Where the servo puts the leg: its command lag samples back, sagged by its force
+                    # (by one between this force and the one then, while the force changes: a shove).
                     error = l - c1 - f * compliance
-                    if abs(error) > base_tol + abs(c2 - c0):
+                    sagging = abs(f - f1) * compliance if isfinite(f1) else 0.0
+                    if abs(error) > base_tol + abs(c2 - c0) + sagging:
                         # Stuck when the reading has not changed since it last tracked.
                         found(4 if l == memory[_REF_L + i] else 3, i + 1, error, j)
                     else:
                         memory[_REF_L + i] = l
             memory[_PREV_L : _PREV_L + 6] = s[0:6]
             memory[_PREV_F : _PREV_F + 6] = s[6:12]
-            history = history[6:]
+            history = history[12:]
         memory[_CMDS : self._wrench_at] = history
 
         if not fk_valid:

@@ -47,12 +47,19 @@ class WatchdogConfig:
         settle_time: The link is established once the statuses have been
             fresh and faultless this long, s; until then the station reads
             NaN and reports not fresh, and nothing counts as a trip.
+        max_clock_skew: The machine's time stamps may drift from the
+            statuses' arrival (against their recent average, so a clock's
+            ppm drift is followed) by at most this, s; a time stamp that
+            goes back is a clock fault at once.
+        clock_time_constant: Time constant of that average, s.
     """
 
     max_status_age: float = number(0.003, gt=0.0, le=10.0, unit="s")
     max_sequence_skip: int = integer(2, ge=0, le=100)
     stop_on_limb_flags: list[str] = choice(["fault", "saturated"], tuple(LIMB_FLAG_BITS), many=True)
     settle_time: float = number(0.1, ge=0.0, le=60.0, unit="s")
+    max_clock_skew: float = number(0.01, gt=0.0, le=60.0, unit="s")
+    clock_time_constant: float = number(10.0, gt=0.0, le=1e5, unit="s")
 
     def flag_mask(self) -> int:
         """The ``limb_flags`` bits that count as a fault."""

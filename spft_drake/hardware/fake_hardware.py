@@ -71,6 +71,9 @@ class FakeMachine(LeafSystem):
     holds; ``limb_lengths_measured`` and ``limb_forces_measured`` are the
     simulated station's sensors; ``limb_faults`` (6), optional, flags limb i
     ``LIMB_FAULT`` while > 0.5 (fault injection; unconnected: none).
+    With ``link_faults`` the messages carry the scenario's link faults
+    (``stations.faults``: a silent machine, sequence numbers that skip, go
+    back or repeat, time stamps that go back or run fast, flags).
     ``limb_length_command`` (6, m) goes to the station: every ``period`` a
     periodic update applies the newest command if it is fresh (seen within
     ``command_timeout``), enabled, finite and within the strokes, and
@@ -87,6 +90,7 @@ class FakeMachine(LeafSystem):
         stroke: StrokeLimits,
         period: float,
         config: FakeHardwareConfig | None = None,
+        link_faults=None,
     ):
         """Builds the system.
 
@@ -95,6 +99,8 @@ class FakeMachine(LeafSystem):
             stroke: The limbs' stroke limits (a command outside is refused).
             period: Status and command period, s.
             config: Timeout and load-cell range; defaults if None.
+            link_faults: ``stations.faults.LinkFaults`` to play in the status
+                messages (sequence, time stamps, flags); None: none.
         """
         super().__init__()
         config = FakeHardwareConfig() if config is None else config
@@ -108,6 +114,7 @@ class FakeMachine(LeafSystem):
         self._timeout = float(config.command_timeout)
         self._range = float(config.load_cell_range)
         self._stroke = (float(stroke.min_length), float(stroke.max_length))
+        self._link_faults = link_faults if link_faults is not None and link_faults.faults else None
 
         self._message_port = self.DeclareAbstractInputPort("command_message", AbstractValue.Make(no_command()))
         self._lengths_port = self.DeclareVectorInputPort("limb_lengths_measured", 6)
@@ -156,18 +163,20 @@ class FakeMachine(LeafSystem):
         if self._faults_port.HasValue(context):
             faults = self._faults_port.Eval(context).tolist()
             flags = [flag | (LIMB_FAULT if fault > 0.5 else 0) for flag, fault in zip(flags, faults, strict=True)]
+        sequence, stamp = round(t / self._period), t
+        if self._link_faults is not None:
+            sequence, stamp, flags = self._link_faults.message_fields(t, sequence, stamp, flags)
         memory = context.get_discrete_state(self._memory_index).get_value()
-        output.set_value(
-            status_message(
-                t,
-                round(t / self._period),
-                lengths,
-                forces,
-                flags,
-                protective_stop=memory[_HOLDING] > 0.5,
-                command_sequence=int(memory[_APPLIED]),
-            )
+        msg = status_message(
+            stamp,
+            sequence,
+            lengths,
+            forces,
+            flags,
+            protective_stop=memory[_HOLDING] > 0.5,
+            command_sequence=int(memory[_APPLIED]),
         )
+        output.set_value(msg)
 
 
 @dataclass
@@ -235,11 +244,16 @@ def MakeFakeHardware(
     )
     # Before the first command the legs hold the pose the station starts at (as the station's own
     # PD does when its command input is the initial pose's lengths).
+    from spft_drake.stations.faults import LinkFaults
     from spft_drake.stations.stewart_station import initial_pose
 
     machine = builder.AddSystem(
         FakeMachine(
-            inverse_kinematics(geometry, initial_pose(station_config)), geometry.stroke, period, driver.fake_hardware
+            inverse_kinematics(geometry, initial_pose(station_config)),
+            geometry.stroke,
+            period,
+            driver.fake_hardware,
+            link_faults=LinkFaults(station_config.faults, period),
         )
     )
     builder.Connect(subscriber.get_output_port(), machine.GetInputPort("command_message"))

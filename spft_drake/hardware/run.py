@@ -44,6 +44,7 @@ from spft_drake.alignment.builder import (
     target_pose,
 )
 from spft_drake.alignment.metrics import pose_errors
+from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulate import SimulationResult
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_text
@@ -197,6 +198,8 @@ def run_on_hardware(
         moving = controller.GetOutputPort("controller_status").Eval(controller_context)[CONTROLLER_STATUS_MOVING]
         return ep[0] <= scenario.position_tolerance and er[0] <= scenario.orientation_tolerance and not moving > 0.5
 
+    monitor = alignment.GetSubsystemByName("fault_monitor") if alignment.HasSubsystemNamed("fault_monitor") else None
+    faults_reported = 0
     wall0 = time.perf_counter()
     simulator.Initialize()
     enabled_once = False
@@ -228,11 +231,15 @@ def run_on_hardware(
             if pressed:
                 reenable.FixValue(context, [0.0])
                 pressed = False
+            latest = latched_fault(monitor, context) if monitor is not None else (0, "")
             if stopped != stopped_reported:
                 stopped_reported = stopped
                 if stopped and enabled_once:
                     hint = " press Enter to re-enable once it is OK" if reenable_from_stdin else ""
-                    say(f"  t = {t:6.1f} s  PROTECTIVE STOP: station {describe_station_status(status)};{hint}")
+                    # The cause as latched when it happened (the status now may be OK again already).
+                    cause = latest[1] if latest[0] > faults_reported else f"station {describe_station_status(status)}"
+                    faults_reported = latest[0]
+                    say(f"  t = {t:6.1f} s  PROTECTIVE STOP: {cause};{hint}")
                 elif not stopped:
                     say(f"  t = {t:6.1f} s  enabled")
             steady = station_ok(status) and status[STATION_STATUS_TRIPS] == trips_seen
@@ -288,6 +295,7 @@ def run_on_hardware(
             logs[name] = (log.sample_times().copy(), log.data().T.copy())
 
     summary = _summary(scenario, logs, fk, fk_context, station, station_context, target, t_start, in_process)
+    summary.update(run_safety_summary(scenario, logs, monitor))
     summary.update(
         {
             "time_to_align_s": None if first_aligned is None else first_aligned - t_start,

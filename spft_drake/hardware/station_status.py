@@ -24,21 +24,25 @@ STATION_STATUS_PROTECTIVE_STOP = 4
 #: Times the station went from OK to not OK since the start; never decreases, so a reader
 #: that samples less often than the watchdog still sees a short trip.
 STATION_STATUS_TRIPS = 5
-STATION_STATUS_SIZE = 6
+#: 1.0: the machine's time stamp went back, or drifted from the statuses' arrival by more than
+#: ``max_clock_skew`` (appended after the original six, whose indices are unchanged).
+STATION_STATUS_CLOCK = 6
+STATION_STATUS_SIZE = 7
 
 #: What the simulated station reports: always fresh, never a fault or a stop.
-SIMULATED_STATION_STATUS = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+SIMULATED_STATION_STATUS = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 #: Names of the status entries, in order (for logs and summaries).
-STATION_STATUS_NAMES = ("fresh", "stale", "sequence_gap", "fault", "protective_stop", "trips")
+STATION_STATUS_NAMES = ("fresh", "stale", "sequence_gap", "fault", "protective_stop", "trips", "clock")
 
 
 def station_ok(status) -> bool:
-    """Whether a ``station_status`` vector lets the controller move: fresh, no fault, no stop."""
+    """Whether a ``station_status`` vector lets the controller move: fresh, no fault, no stop, a sane clock."""
     return (
         status[STATION_STATUS_FRESH] > 0.5
         and not status[STATION_STATUS_FAULT] > 0.5
         and not status[STATION_STATUS_PROTECTIVE_STOP] > 0.5
+        and not status[STATION_STATUS_CLOCK] > 0.5
     )
 
 
@@ -51,6 +55,7 @@ def describe_station_status(status) -> str:
             ("sequence gap", STATION_STATUS_SEQUENCE_GAP),
             ("limb fault", STATION_STATUS_FAULT),
             ("machine in protective stop", STATION_STATUS_PROTECTIVE_STOP),
+            ("machine clock went back or drifted", STATION_STATUS_CLOCK),
         )
         if status[index] > 0.5
     ]

@@ -20,6 +20,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from spft_drake.hardware.config import WatchdogConfig
 from spft_drake.hardware.messages import command_message, no_command, no_status
 from spft_drake.hardware.station_status import (
+    STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_FRESH,
     STATION_STATUS_PROTECTIVE_STOP,
@@ -37,7 +38,10 @@ _TRIPS = 3  # OK -> not OK transitions so far
 _WAS_OK = 4  # 1.0 if the station was OK at the last tick
 _OK_SINCE = 5  # start-up: since when the link has been fresh and faultless, s (NaN: it is not)
 _ESTABLISHED = 6  # 1.0 once it has been so for settle_time
-_MEMORY_SIZE = 7
+_UTIME = 7  # machine time of the newest status, s (NaN: none yet)
+_OFFSET = 8  # recent average of arrival - machine time, s (NaN: none yet)
+_CLOCK_BAD = 9  # 1.0 while the newest status's time stamp went back or is off the average
+_MEMORY_SIZE = 10
 
 # Slack of time comparisons: tick times are multiples of the period.
 _TIME_SLACK = 1e-9
@@ -73,6 +77,10 @@ class StatusWatchdog(LeafSystem):
     - fault when a limb has one of ``stop_on_limb_flags``, or a reading is
       not finite;
     - protective stop as the machine reports it;
+    - clock when the newest status's time stamp went back, or differs from
+      its arrival by more than ``max_clock_skew`` from the recent average
+      of that difference (a frozen or racing machine clock); it stays until
+      a status whose stamp is sane;
     - trips counts the ticks at which the station went from OK (fresh, no
       fault, no stop) to not OK.
 
@@ -108,9 +116,11 @@ class StatusWatchdog(LeafSystem):
         self._max_step = 1 + int(config.max_sequence_skip)
         self._mask = config.flag_mask()
         self._settle = float(config.settle_time)
+        self._max_skew = float(config.max_clock_skew)
+        self._clock_alpha = min(1.0, period / config.clock_time_constant)
 
         self._message_port = self.DeclareAbstractInputPort("status_message", AbstractValue.Make(no_status()))
-        memory = np.array([-1.0, -1.0, math.nan, 0.0, 0.0, math.nan, 0.0])
+        memory = np.array([-1.0, -1.0, math.nan, 0.0, 0.0, math.nan, 0.0, math.nan, math.nan, 0.0])
         self._memory_index = self.DeclareDiscreteState(BasicVector(memory))
         readings = {self._message_port.ticket(), self.discrete_state_ticket(self._memory_index)}
         self.DeclareVectorOutputPort("limb_lengths_measured", 6, self._CalcLengths, prerequisites_of_calc=readings)
@@ -148,10 +158,21 @@ class StatusWatchdog(LeafSystem):
         t = context.get_time()
         msg = self._message_port.Eval(context)
         memory = context.get_discrete_state(self._memory_index).get_value().tolist()
-        seq, previous, arrival, trips, was_ok, ok_since, established = memory
+        seq, previous, arrival, trips, was_ok, ok_since, established, utime, offset, clock_bad = memory
         have = msg.sequence >= 0
         if have and msg.sequence != seq:
             previous, seq, arrival = seq, float(msg.sequence), t
+            # The machine's clock: never back, and in step with the arrivals (against their recent
+            # average offset, which follows a clock's slow drift).
+            machine_time = msg.utime * 1e-6
+            skew = t - machine_time
+            clock_bad = float(
+                (not math.isnan(utime) and machine_time < utime)
+                or (not math.isnan(offset) and abs(skew - offset) > self._max_skew)
+            )
+            utime = machine_time
+            if not clock_bad:
+                offset = skew if math.isnan(offset) else offset + self._clock_alpha * (skew - offset)
         stale = not (arrival <= t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
         gap = previous >= 0 and not (1 <= seq - previous <= self._max_step)
         fault = have and (
@@ -159,15 +180,16 @@ class StatusWatchdog(LeafSystem):
             or not math.isfinite(sum(msg.limb_lengths) + sum(msg.limb_forces))
         )
         stop = have and bool(msg.protective_stop)
+        clock = clock_bad > 0.5
         fresh = not stale and not gap
         if not established > 0.5:
-            if fresh and not fault:
+            if fresh and not fault and not clock:
                 ok_since = t if math.isnan(ok_since) else ok_since
                 established = float(t - ok_since >= self._settle - _TIME_SLACK)
             else:
                 ok_since = math.nan
             fresh = fresh and established > 0.5
-        ok = fresh and not fault and not stop
+        ok = fresh and not fault and not stop and not clock
         if was_ok > 0.5 and not ok:
             trips += 1.0
         status = [0.0] * STATION_STATUS_SIZE
@@ -177,7 +199,8 @@ class StatusWatchdog(LeafSystem):
         status[STATION_STATUS_FAULT] = float(fault)
         status[STATION_STATUS_PROTECTIVE_STOP] = float(stop)
         status[STATION_STATUS_TRIPS] = trips
-        return status, [seq, previous, arrival, trips, float(ok), ok_since, established]
+        status[STATION_STATUS_CLOCK] = float(clock)
+        return status, [seq, previous, arrival, trips, float(ok), ok_since, established, utime, offset, clock_bad]
 
 
 class CommandSender(LeafSystem):
@@ -241,7 +264,11 @@ class CommandSender(LeafSystem):
 
     def _link_ok(self, context) -> bool:
         status = self._status_port.Eval(context)
-        return status[STATION_STATUS_FRESH] > 0.5 and not status[STATION_STATUS_FAULT] > 0.5
+        return (
+            status[STATION_STATUS_FRESH] > 0.5
+            and not status[STATION_STATUS_FAULT] > 0.5
+            and not status[STATION_STATUS_CLOCK] > 0.5
+        )
 
     def _Latch(self, context, discrete_state):
         # The input and the verdict are those of this tick's message (published just before).

@@ -18,7 +18,19 @@ load_cell_clip     ``limb``'s load cell clips silently at +-``magnitude`` N
 load_cell_drift    ``limb``'s load cell drifts by ``magnitude`` N/s
 shove              a force of ``magnitude`` N along ``direction`` (in B) at
                    ``point`` (in P) pushes the platform
+status_drop        the machine goes silent (no new status arrives)
+sequence_jump      the status sequence skips ``magnitude`` numbers (and stays so)
+sequence_back      the status sequence goes back ``magnitude`` numbers (a restart)
+sequence_repeat    statuses keep the sequence number of the one before ``start``
+timestamp_back     the machine's time stamps go back ``magnitude`` s (and stay so)
+timestamp_skew     the machine's clock runs ``magnitude`` s per s fast
+limb_flag          the machine flags ``limb`` LIMB_FAULT
+saturation_flag    the machine flags ``limb``'s load cell LIMB_SATURATED
 =================  ==========================================================
+
+The last eight are faults of the machine link: only the fake hardware plays
+them (``spft fake-hardware``, ``spft simulate --hardware --in-process``); a
+simulated station without it refuses them.
 
 ``SensorFaults`` applies them, sample by sample, inside the station's one
 Python system (``multibody.readout.StewartPlantIO``); with no faults it is
@@ -43,6 +55,19 @@ STATION_FAULT_KINDS = (
     "load_cell_drift",
     "shove",
 )
+#: Fault kinds of the machine link, played by the fake hardware (``spft fake-hardware``, or
+#: ``spft simulate --hardware --in-process``): what the machine's status messages carry.
+LINK_FAULT_KINDS = (
+    "status_drop",
+    "sequence_jump",
+    "sequence_back",
+    "sequence_repeat",
+    "timestamp_back",
+    "timestamp_skew",
+    "limb_flag",
+    "saturation_flag",
+)
+FAULT_KINDS = STATION_FAULT_KINDS + LINK_FAULT_KINDS
 
 
 @dataclasses.dataclass
@@ -56,14 +81,15 @@ class FaultSpec:
         duration: How long it lasts, s; None: to the end of the run.
         sensor: For nan_reading: ``encoder`` or ``load_cell``.
         magnitude: m (encoder_jump), N (load_cell_spike, load_cell_clip,
-            shove) or N/s (load_cell_drift).
+            shove), N/s (load_cell_drift), sequence numbers (sequence_jump,
+            sequence_back), s (timestamp_back) or s/s (timestamp_skew).
         offset: For pose_offset: [x, y, z, alpha, beta, gamma] added to the
             true pose, m and rad.
         direction: For shove: the force's direction in B (normalised).
         point: For shove: where it acts, m, in P.
     """
 
-    kind: str = choice("nan_reading", STATION_FAULT_KINDS)
+    kind: str = choice("nan_reading", FAULT_KINDS)
     limb: int = integer(1, ge=1, le=6)
     start: float = number(0.0, ge=0.0, le=1e6, unit="s")
     duration: float | None = number(None, gt=0.0, le=1e6, unit="s", optional=True)
@@ -83,7 +109,63 @@ class FaultSpec:
             return "magnitude", "a clip level must be a positive number of N"
         if self.kind == "shove" and not math.sqrt(sum(d * d for d in self.direction)) > 0:
             return "direction", "a shove needs a non-zero direction"
+        if self.kind in ("sequence_jump", "sequence_back") and not (
+            self.magnitude >= 1 and float(self.magnitude).is_integer()
+        ):
+            return "magnitude", "a number of sequence numbers must be a whole number >= 1"
+        if self.kind in ("timestamp_back", "timestamp_skew") and not self.magnitude > 0:
+            return "magnitude", "must be positive (s, or s per s)"
         return None
+
+    @property
+    def on_link(self) -> bool:
+        """Whether the fake hardware plays it (a fault of the machine link)."""
+        return self.kind in LINK_FAULT_KINDS
+
+
+class LinkFaults:
+    """Applies the link faults of a ``FaultSpec`` list to the fake machine's status messages.
+
+    Args:
+        faults: The faults (those not on the link are ignored).
+        period: The status period, s.
+    """
+
+    def __init__(self, faults, period: float):
+        self.faults = [f for f in faults if f.on_link]
+        self._period = float(period)
+
+    def message_fields(self, t: float, sequence: int, utime: float, flags: list[int]):
+        """(sequence, time stamp s, flags) of the status message at t.
+
+        A dropped status is played as one the receiver does not take as new:
+        the sequence number and time stamp of the last one before the drop.
+        """
+        from spft_drake.hardware.messages import LIMB_FAULT, LIMB_SATURATED
+
+        flags = list(flags)
+        for f in self.faults:
+            kind = f.kind
+            if kind in ("sequence_jump", "sequence_back"):
+                if t >= f.start - 1e-9:  # from then on, for good
+                    sequence += int(f.magnitude) if kind == "sequence_jump" else -int(f.magnitude)
+            elif kind == "timestamp_back":
+                if t >= f.start - 1e-9:
+                    utime -= f.magnitude
+            elif kind == "timestamp_skew":
+                if t >= f.start - 1e-9:
+                    utime += f.magnitude * (t - f.start)
+            elif f.active(t):
+                last = round(f.start / self._period) - 1
+                if kind == "status_drop":
+                    sequence, utime = last, last * self._period
+                elif kind == "sequence_repeat":
+                    sequence = last
+                elif kind == "limb_flag":
+                    flags[f.limb - 1] |= LIMB_FAULT
+                elif kind == "saturation_flag":
+                    flags[f.limb - 1] |= LIMB_SATURATED
+        return sequence, utime, flags
 
 
 class SensorFaults:

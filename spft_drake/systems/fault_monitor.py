@@ -41,6 +41,7 @@ from spft_drake.core.fault_monitor import (
 )
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.hardware.station_status import (
+    STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_PROTECTIVE_STOP,
     STATION_STATUS_SEQUENCE_GAP,
@@ -61,6 +62,7 @@ _LATCH_SIZE = FAULT_STATUS_SIZE + 4
 
 #: Which station_status entry names a trip's cause, in order of precedence.
 _STATION_CAUSES = (
+    (STATION_STATUS_CLOCK, FAULT_CODES["station_clock"]),
     (STATION_STATUS_STALE, FAULT_CODES["station_stale"]),
     (STATION_STATUS_SEQUENCE_GAP, FAULT_CODES["station_sequence_gap"]),
     (STATION_STATUS_FAULT, FAULT_CODES["station_limb_flag"]),
@@ -93,7 +95,9 @@ class FaultMonitor(LeafSystem):
     outputs, ``external_wrench`` the compensated wrench the intention reads,
     ``station_status`` the station's, ``intention`` and
     ``controller_status`` tell when the loop is at rest and idle (the
-    single-cell drift check runs only then; unconnected: never).
+    single-cell drift check runs only then; unconnected: never) and when a
+    calibration run holds it (the compensated wrench is not checked then:
+    its gravity model is not identified yet).
     ``reenable`` rising through 0.5 clears a latched fault whose cause is no
     longer present.
 
@@ -191,16 +195,20 @@ class FaultMonitor(LeafSystem):
                     (code for index, code in _STATION_CAUSES if station[index] > 0.5), FAULT_CODES["station_stale"]
                 )
             latch[_TRIPS_SEEN] = trips
-        at_rest_idle = False
-        if self._intention_port.HasValue(context) and self._controller_port.HasValue(context):
+        at_rest_idle = held = False
+        if self._controller_port.HasValue(context):
             status = self._controller_port.Eval(context)
+            # Held: a calibration run drives the legs, the gravity model is not identified yet, so the
+            # compensated wrench means nothing (the limb forces are still checked).
+            held = status[CONTROLLER_STATUS_HELD] > 0.5
             at_rest_idle = (
-                self._intention_port.Eval(context)[INTENTION_MOTION] == 0.0
+                self._intention_port.HasValue(context)
+                and self._intention_port.Eval(context)[INTENTION_MOTION] == 0.0
                 and not status[CONTROLLER_STATUS_MOVING] > 0.5
-                and not status[CONTROLLER_STATUS_HELD] > 0.5
+                and not held
                 and not status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
             )
-        wrench = self._wrench_port.Eval(context) if self._wrench_port.HasValue(context) else None
+        wrench = self._wrench_port.Eval(context) if self._wrench_port.HasValue(context) and not held else None
         finding, memory = self._checker.check(
             samples,
             memory,
