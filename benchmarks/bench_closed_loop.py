@@ -16,7 +16,7 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
   the controller's motion law and the plant's motion cost what they cost
   during alignment.
 - "moving, monitor off": the same without the fault monitor (its cost is the
-  difference: one Python check per 5 ms behind four C++ zero-order holds).
+  difference: one Python check per 5 ms behind a C++ zero-order hold).
 - "moving + demo loggers": the same with the loggers ``spft simulate`` adds
   for its summary and plots (truth signals every 5 ms): evaluation cost, not
   part of the loop a machine would run.

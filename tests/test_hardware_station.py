@@ -96,8 +96,8 @@ def test_the_alignment_diagram_is_wired_the_same_on_both_stations(tmp_path):
     hw_systems = {s.get_name() for s in hw.GetSystems()}
     # Downstream of the station nothing changes; only the operator (a person on hardware) is absent,
     # and the fault monitor's sample window: on hardware it checks every sample as it comes (every
-    # command period), on the simulated station five at a time behind four zero-order holds.
-    window = {f"fault_monitor_sample_{k}" for k in range(1, 5)} | {"fault_monitor_window"}
+    # command period), on the simulated station five at a time behind a zero-order hold.
+    window = {"fault_monitor_history", "fault_monitor_shift", "fault_monitor_kept", "fault_monitor_window"}
     assert sim_systems - hw_systems == {"simulated_operator"} | window
     assert hw_systems == sim_systems - {"simulated_operator"} - window
     assert {"fault_monitor", "fault_monitor_sample"} <= hw_systems

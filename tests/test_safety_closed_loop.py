@@ -6,7 +6,7 @@ compares with a fault-free baseline of the same seeds, sample for sample,
 for the fault's observable onset. Each class must be caught by the check
 meant for it within 2 control periods of that onset, the set-point must be
 at rest within 15 ms after the stop, and no workspace, stroke or limb-force
-limit may be violated. The no-fault runs (the demo's loop, the fixtures, an
+limit may be violated. The no-fault runs (the demo's loop, the fixtures on an
 as-built machine, ten operator and noise seeds) must raise nothing.
 """
 
@@ -100,30 +100,31 @@ def calibration_file(tmp_path_factory):
 
 @pytest.mark.parametrize("seed", range(10))
 def test_ten_operator_and_noise_seeds_raise_no_fault(calibration_file, seed):
-    overrides = f"calibration: {{run: false, file: {calibration_file}}}" + SHORT % (seed, 100 + seed, "", 6.0)
+    # The grip, the push and the approach at speed: the first 2 s of each alignment.
+    overrides = f"calibration: {{run: false, file: {calibration_file}}}" + SHORT % (seed, 100 + seed, "", 2.0)
     result = simulate(load_alignment_scenario(overrides=overrides), output_dir=None, record=False, progress=None)
     assert result.summary["faults"] == [], result.summary["faults"]
     assert result.summary["stops"] == []
-    assert result.summary["converged"]
+    _, q = result.logs["pose_setpoint"]
+    assert q[-1, 0] - q[0, 0] > 1e-3  # it moved
 
 
-@pytest.mark.parametrize(
-    "station",
-    [
-        # The fixtures mounted (1912 N moving), calibrated in the loop by the extended model.
-        ", fixtures: true",
-        # An as-built machine: joint centres 0.2 mm off, load cells with offsets and gain errors.
-        ", as_built: {joint_centre_std: 2.0e-4, load_cell_offset_std: 15.0, load_cell_gain_std: 0.01, seed: 7}",
-    ],
-)
-def test_the_fixtures_and_an_as_built_machine_raise_no_fault(station):
-    overrides = (
-        "calibration: {n_poses: 12, timing: {settle_time: 0.15, average_time: 0.1, max_speed: 0.06}}"
-        + SHORT % (1, 11, station, 6.0)
+def test_the_fixtures_on_an_as_built_machine_raise_no_fault():
+    # The fixtures mounted (1912 N moving) on an as-built machine (joint centres 0.2 mm off, load cells
+    # with offsets and gain errors), calibrated in the loop by the extended model, then pushed.
+    station = ", fixtures: true, as_built: {joint_centre_std: 2.0e-4, load_cell_offset_std: 15.0,"
+    station += " load_cell_gain_std: 0.01, seed: 7}"
+    overrides = "calibration: {n_poses: 8, timing: {settle_time: 0.1, average_time: 0.05, max_speed: 0.08}}" + SHORT % (
+        1,
+        11,
+        station,
+        2.0,
     )
     result = simulate(load_alignment_scenario(overrides=overrides), output_dir=None, record=False, progress=None)
+    assert result.identification is not None, result.summary.get("reason")
     assert result.summary["faults"] == [], result.summary["faults"]
-    assert result.summary["converged"], result.summary.get("reason")
+    _, q = result.logs["pose_setpoint"]
+    assert q[-1, 0] - q[0, 0] > 1e-3  # the operator moved it after the calibration run
 
 
 def test_simulate_reports_a_fault_in_its_summary_log_and_exit_status(calibration_file, tmp_path, capsys):

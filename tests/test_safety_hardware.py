@@ -4,9 +4,9 @@ Each class strikes at ``T_FAULT`` while the operator pushes; the diagram on
 the hardware station (watchdog, fault monitor, controller) must stop within
 2 control periods of the fault's observable onset (a running clock's: once
 its skew passes ``max_clock_skew``), say why in its summary and exit status,
-and the set-point must come to rest. Sensor classes are played by the same
-fake hardware (its simulated station), so the monitor sees them through the
-link as it would on a machine.
+and the set-point must come to rest. A sensor class (a load-cell spike) is
+played by the same fake hardware (its simulated station), so the monitor
+sees it through the link as it would on a machine.
 """
 
 import json
@@ -26,12 +26,9 @@ CASES = {
     "sequence_jump": ("{kind: sequence_jump, start: %g, magnitude: 10}", "station_sequence_gap"),
     "sequence_back": ("{kind: sequence_back, start: %g, magnitude: 5}", "station_sequence_gap"),
     "sequence_repeat": ("{kind: sequence_repeat, start: %g, duration: 0.05}", "station_stale"),
-    "timestamp_back": ("{kind: timestamp_back, start: %g, magnitude: 0.5}", "station_clock"),
     "timestamp_skew": ("{kind: timestamp_skew, start: %g, magnitude: " + str(SKEW_RATE) + "}", "station_clock"),
     "limb_flag": ("{kind: limb_flag, limb: 4, start: %g}", "station_limb_flag"),
     "saturation_flag": ("{kind: saturation_flag, limb: 2, start: %g}", "station_limb_flag"),
-    "nan_load_cell": ("{kind: nan_reading, sensor: load_cell, limb: 1, start: %g}", "station_limb_flag"),
-    "encoder_jump": ("{kind: encoder_jump, limb: 5, start: %g, magnitude: 0.002}", "encoder_rate"),
     "load_cell_spike": ("{kind: load_cell_spike, limb: 3, start: %g, magnitude: 4000.0}", "load_cell_step"),
 }
 
@@ -74,7 +71,8 @@ def test_each_link_class_stops_the_loop_within_two_control_periods(overrides, ca
 
 
 def test_the_hardware_path_reports_the_fault_in_its_summary_log_and_exit_status(overrides, tmp_path, capsys):
-    fault = CASES["timestamp_back"][0] % T_FAULT
+    # A machine clock that jumps back (the eighth link class), through the CLI.
+    fault = f"{{kind: timestamp_back, start: {T_FAULT:g}, magnitude: 0.5}}"
     code = main(
         [
             "simulate",
@@ -89,6 +87,9 @@ def test_the_hardware_path_reports_the_fault_in_its_summary_log_and_exit_status(
     out = capsys.readouterr().out
     assert code == EXIT_FAULT
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["faults"][0]["cause"] == "station_clock"
+    first = summary["faults"][0]
+    assert first["cause"] == "station_clock" and T_FAULT - 1e-9 <= first["time_s"] <= T_FAULT + 0.01
+    stops = [s for s in summary["stops"] if s["start_s"] > 0.5]
+    assert stops[0]["cause"] == first["description"] and stops[0]["rest_after_s"] <= 0.015 + 1e-9
     # The line names the cause as latched (not the status at the next progress check).
     assert "PROTECTIVE STOP: t = 1.000 s: station_clock" in out

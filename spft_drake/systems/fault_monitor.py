@@ -7,13 +7,14 @@ what the estimator chain and the controller derive from it (FK status and
 pose, the compensated wrench, the intention, the controller's status), so it
 runs unchanged on the simulated station and on a machine.
 
-``add_fault_monitor`` puts in front of it a sample window of C++ zero-order
-holds: each check sees the last ``check_period / sample_period`` samples of
-[lengths, forces, command], oldest first, so at 200 Hz nothing of the 1 kHz
-stream goes unseen while Python runs once per 5 ms. Its ``fault_status``
-output is computed from the inputs at the instant it is read, so the
-controller, reading it at the same tick, stops on the batch just checked
-(no one-check lag); a periodic update at the same ticks remembers the verdict.
+``add_sample_window`` puts in front of it a sample window (one C++
+zero-order hold that shifts itself): each check sees the last
+``check_period / sample_period`` samples of [lengths, forces, command], so
+at 200 Hz nothing of the 1 kHz stream goes unseen while Python runs once
+per 5 ms. The batch is checked once per tick, into a cache entry: the
+``fault_status`` output is computed from it when read, so the controller,
+reading it at the same tick, stops on the batch just checked (no one-check
+lag), and a periodic update at the same ticks remembers the verdict.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.primitives import Multiplexer, ZeroOrderHold
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort, ValueProducer
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, ZeroOrderHold
 
 from spft_drake.core.fault_monitor import (
     FAULT_CODES,
@@ -90,7 +92,7 @@ class FaultMonitor(LeafSystem):
 
     ``limb_samples`` (``SAMPLE_SIZE`` x ``samples_per_check``) is the sample
     window: per sample six lengths (m), six forces (N) and the six commanded
-    lengths (m) the legs were following, oldest first (``add_fault_monitor``
+    lengths (m) the legs were following, newest first (``add_sample_window``
     builds it). ``fk_status`` and ``X_BP`` are the forward kinematics'
     outputs, ``external_wrench`` the compensated wrench the intention reads,
     ``station_status`` the station's, ``intention`` and
@@ -148,6 +150,11 @@ class FaultMonitor(LeafSystem):
         latch = np.zeros(_LATCH_SIZE)
         latch[FAULT_STATUS_TIME] = latch[FAULT_STATUS_VALUE] = latch[_LAST_CHECK] = math.nan
         self._latch_index = self.DeclareDiscreteState(BasicVector(latch))
+        # The batch's verdict, computed once per Context: the output and the update both read it.
+        self._verdict = self.DeclareCacheEntry(
+            "the batch checked at this tick: (checker memory, latch)",
+            ValueProducer(allocate=lambda: AbstractValue.Make(([], [])), calc=self._CalcVerdict),
+        )
         self.DeclareVectorOutputPort("fault_status", FAULT_STATUS_SIZE, self._CalcStatus)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Remember)
         self.set_name("fault_monitor")
@@ -156,11 +163,14 @@ class FaultMonitor(LeafSystem):
     def limits(self) -> MonitorLimits:
         return self._limits
 
+    def _CalcVerdict(self, context, value):
+        value.set_value(self._assess(context))
+
     def _CalcStatus(self, context, output):
-        output.SetFromVector(self._assess(context)[1][:FAULT_STATUS_SIZE])
+        output.SetFromVector(self._verdict.Eval(context)[1][:FAULT_STATUS_SIZE])
 
     def _Remember(self, context, discrete_state):
-        memory, latch = self._assess(context)
+        memory, latch = self._verdict.Eval(context)
         discrete_state.set_value(self._memory_index, np.array(memory))
         if latch != context.get_discrete_state(self._latch_index).get_value().tolist():
             discrete_state.set_value(self._latch_index, np.array(latch))
@@ -182,7 +192,9 @@ class FaultMonitor(LeafSystem):
             # since the last batch, or this batch is done; the verdict is the last check's.
             return memory, latch
         latch[_LAST_CHECK] = t
-        samples = self._samples_port.Eval(context).tolist()
+        window = self._samples_port.Eval(context).tolist()  # newest first
+        n, size = self._n, SAMPLE_SIZE
+        samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
         fk = self._fk_status_port.Eval(context)
         fk_valid = fk[FK_STATUS_VALID] > 0.5
         station_cause, station_fine = 0, True
@@ -258,11 +270,12 @@ def add_sample_window(
     sample_period: float,
     samples: int,
 ) -> OutputPort:
-    """The last ``samples`` sensor samples as one vector, oldest first, from C++ zero-order holds.
+    """The last ``samples`` sensor samples as one vector, newest first, from one C++ zero-order hold.
 
     Each sample is [lengths (6), forces (6), command (6)] as they stood at a
-    sample tick; hold k keeps the sample k ticks before the newest (each
-    hold samples the one before it at the same tick, so they shift).
+    sample tick. One hold of the ``samples - 1`` samples before the newest
+    shifts itself: at each tick it takes the newest sample and the first
+    ``samples - 2`` it held (one periodic event for the whole window).
 
     Returns:
         The window's output port (``SAMPLE_SIZE * samples``).
@@ -273,12 +286,18 @@ def add_sample_window(
     builder.Connect(command, now.get_input_port(2))
     if samples == 1:
         return now.get_output_port()
-    chain = [now.get_output_port()]
-    for k in range(1, samples):
-        hold = builder.AddNamedSystem(f"fault_monitor_sample_{k}", ZeroOrderHold(sample_period, SAMPLE_SIZE))
-        builder.Connect(chain[-1], hold.get_input_port())
-        chain.append(hold.get_output_port())
-    window = builder.AddNamedSystem("fault_monitor_window", Multiplexer([SAMPLE_SIZE] * samples))
-    for i, port in enumerate(reversed(chain)):
-        builder.Connect(port, window.get_input_port(i))
+    older = SAMPLE_SIZE * (samples - 1)
+    hold = builder.AddNamedSystem("fault_monitor_history", ZeroOrderHold(sample_period, older))
+    if samples == 2:
+        builder.Connect(now.get_output_port(), hold.get_input_port())
+    else:
+        shift = builder.AddNamedSystem("fault_monitor_shift", Multiplexer([SAMPLE_SIZE, older - SAMPLE_SIZE]))
+        kept = builder.AddNamedSystem("fault_monitor_kept", Demultiplexer([older - SAMPLE_SIZE, SAMPLE_SIZE]))
+        builder.Connect(now.get_output_port(), shift.get_input_port(0))
+        builder.Connect(hold.get_output_port(), kept.get_input_port())
+        builder.Connect(kept.get_output_port(0), shift.get_input_port(1))
+        builder.Connect(shift.get_output_port(), hold.get_input_port())
+    window = builder.AddNamedSystem("fault_monitor_window", Multiplexer([SAMPLE_SIZE, older]))
+    builder.Connect(now.get_output_port(), window.get_input_port(0))
+    builder.Connect(hold.get_output_port(), window.get_input_port(1))
     return window.get_output_port()
