@@ -14,7 +14,7 @@ import json
 
 import pytest
 
-from spft_drake.alignment.fault_campaign import design_calibrated, run_fault_matrix
+from spft_drake.alignment.fault_campaign import default_cases, design_calibrated, run_fault_matrix
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import EXIT_FAULT, main
@@ -37,7 +37,9 @@ EXPECTED = {
 def matrix(tmp_path_factory):
     folder = tmp_path_factory.mktemp("faults")
     scenario = design_calibrated(load_alignment_scenario(), folder)
-    return run_fault_matrix(scenario, folder=folder, progress=None)
+    # The simulated station's classes (the link's run on the hardware path: tests/test_safety_hardware.py).
+    cases = [case for case in default_cases(scenario) if not case.on_link]
+    return run_fault_matrix(scenario, cases=cases, folder=folder, progress=None)
 
 
 def test_the_fault_free_baselines_raise_nothing(matrix):
@@ -141,7 +143,9 @@ def test_simulate_reports_a_fault_in_its_summary_log_and_exit_status(calibration
     (fault,) = summary["faults"]
     assert fault["cause"] == "load_cell_step" and fault["limb"] == 2
     # The first sample at or after the start: 1.204 s.
-    assert fault["time_s"] == pytest.approx(1.204, abs=1e-9) and fault["latency_s"] < 1e-3
+    assert fault["time_s"] == pytest.approx(1.204, abs=1e-9)
+    assert fault["detected_s"] == pytest.approx(1.205, abs=1e-9)  # the next check: the controller stops there
+    assert fault["latency_s"] == pytest.approx(1.205 - 1.2034, abs=1e-9)
     assert summary["stops"][0]["cause"] == fault["description"]
     assert summary["injected_faults"][0]["kind"] == "load_cell_spike"
     assert summary["monitor_limits"]["load_cell_step_limit"] == 1000.0

@@ -62,10 +62,11 @@ def test_each_link_class_stops_the_loop_within_two_control_periods(overrides, ca
     if case == "timestamp_skew":
         onset += scenario.driver.watchdog.max_clock_skew / SKEW_RATE  # observable once past the limit
     period = scenario.controller.period
-    assert onset - 1e-9 <= first["time_s"] <= onset + 2 * period + 1e-9, first
+    assert onset - 1e-9 <= first["time_s"] <= first["detected_s"] <= onset + 2 * period + 1e-9, first
     # The controller stopped (after the start-up stop, which the first enable ended) and came to rest.
     stops = [s for s in summary["stops"] if s["start_s"] > 0.5]
-    assert stops and stops[0]["start_s"] <= first["time_s"] + 2 * period + 1e-9
+    # (seen at the check, braking from the next update of the motion law)
+    assert stops and stops[0]["start_s"] <= first["detected_s"] + period + 1e-9
     assert stops[0]["rest_after_s"] is not None and stops[0]["rest_after_s"] <= 0.015 + 1e-9
     assert stops[0]["cause"] == first["description"]
 

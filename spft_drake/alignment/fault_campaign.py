@@ -33,15 +33,25 @@ from spft_drake.stations.faults import FaultSpec
 AFTER_ONSET = 0.6
 #: When the cases strike, after the operator's first push (s): the platform is moving by then.
 STRIKE_AFTER_START = 1.0
+#: How fast the skewed machine clock of the default case runs, s per s.
+SKEW_RATE = 0.1
 
 
 @dataclass
 class FaultCase:
-    """One row of the matrix: a name, the faults, the operator's start delay it needs (None: the scenario's)."""
+    """One row of the matrix: a name, the faults, the operator's start delay it needs (None: the scenario's).
+
+    A case with a link fault runs on the hardware path (``spft simulate --hardware --in-process``).
+    """
 
     name: str
     faults: list[FaultSpec] = field(default_factory=list)
     operator_start_delay: float | None = None
+
+    @property
+    def on_link(self) -> bool:
+        """A fault of the machine link: run on the hardware station against the fake hardware."""
+        return any(f.on_link for f in self.faults)
 
 
 def calibrated(scenario: AlignmentScenario, folder: Path, say=None) -> AlignmentScenario:
@@ -125,15 +135,30 @@ def default_cases(scenario: AlignmentScenario) -> list[FaultCase]:
             "shove",
             [FaultSpec(kind="shove", start=t, duration=0.3, magnitude=3000.0, direction=[1, 0, 0], point=handle)],
         ),
+        # The machine link, played by the fake hardware.
+        FaultCase("status_drop", [FaultSpec(kind="status_drop", start=t, duration=0.05)]),
+        FaultCase("sequence_jump", [FaultSpec(kind="sequence_jump", start=t, magnitude=10)]),
+        FaultCase("sequence_back", [FaultSpec(kind="sequence_back", start=t, magnitude=5)]),
+        FaultCase("sequence_repeat", [FaultSpec(kind="sequence_repeat", start=t, duration=0.05)]),
+        FaultCase("timestamp_back", [FaultSpec(kind="timestamp_back", start=t, magnitude=0.5)]),
+        FaultCase("timestamp_skew", [FaultSpec(kind="timestamp_skew", start=t, magnitude=SKEW_RATE)]),
+        FaultCase("limb_flag", [FaultSpec(kind="limb_flag", limb=4, start=t)]),
+        FaultCase("saturation_flag", [FaultSpec(kind="saturation_flag", limb=2, start=t)]),
     ]
 
 
-def _observable_onset(case: FaultCase, base, faulty, limits, check_period: float) -> float | None:
+def _observable_onset(
+    case: FaultCase, base, faulty, limits, check_period: float, max_clock_skew: float
+) -> float | None:
     """The first sample time whose readings differ from the baseline's (a drift: by more than drift_limit)."""
     start = min(f.start for f in case.faults)
     sample_period, drift_limit, drift_alpha = limits.sample_period, limits.drift_limit, limits.drift_alpha
     if any(f.kind == "shove" for f in case.faults):
         return start
+    if case.on_link:
+        # Wrong at once, but a skewed clock: once its skew passes the watchdog's limit.
+        skews = [f for f in case.faults if f.kind == "timestamp_skew"]
+        return start + (max_clock_skew / skews[0].magnitude if skews else 0.0)
     tb, tf = base["t"], faulty["t"]
     n = min(len(tb), len(tf))
     a = np.hstack([base["lengths"][:n], base["forces"][:n]])
@@ -179,6 +204,8 @@ def _excursion(times, values, t0) -> tuple[float, float]:
 
 def _limit_violations(scenario, result, after: float) -> list[str]:
     """Workspace, stroke and limb-force limits the true platform broke after ``after``."""
+    from spft_drake.core.kinematics import inverse_kinematics
+
     machine = machine_of(scenario)
     geometry = machine.nominal
     out = []
@@ -187,17 +214,18 @@ def _limit_violations(scenario, result, after: float) -> list[str]:
     k = t >= after
     if np.any(q[k] < lo - 1e-6) or np.any(q[k] > hi + 1e-6):
         out.append("workspace")
-    t, lengths = result.logs["limb_lengths_true"]
-    if np.any(lengths[t >= after] < geometry.stroke.min_length) or np.any(
-        lengths[t >= after] > geometry.stroke.max_length
-    ):
+    lengths = np.array([inverse_kinematics(machine.as_built, pose) for pose in q[k]]).reshape(-1, 6)
+    if np.any(lengths < geometry.stroke.min_length) or np.any(lengths > geometry.stroke.max_length):
         out.append("stroke")
-    # Healthy cells only: a faulty one reads what the fault makes it read.
-    faulty = {f.limb - 1 for f in scenario.station.faults if f.kind.startswith("load_cell") or f.sensor == "load_cell"}
-    forces = result.limb_log["forces"][result.limb_log["t"] >= after]
-    healthy = [i for i in range(6) if i not in faulty]
-    if forces.size and np.nanmax(np.abs(forces[:, healthy])) > geometry.ratings.limb_force:
-        out.append("limb force")
+    if result.limb_log:
+        # Healthy cells only: a faulty one reads what the fault makes it read.
+        faulty = {
+            f.limb - 1 for f in scenario.station.faults if f.kind.startswith("load_cell") or f.sensor == "load_cell"
+        }
+        forces = result.limb_log["forces"][result.limb_log["t"] >= after]
+        healthy = [i for i in range(6) if i not in faulty]
+        if forces.size and np.nanmax(np.abs(forces[:, healthy])) > geometry.ratings.limb_force:
+            out.append("limb force")
     return out
 
 
@@ -215,6 +243,10 @@ def run_case(scenario, case: FaultCase, *, duration: float):
         max_alignment_time=duration,
         hold_after_aligned=AFTER_ONSET,
     )
+    if case.on_link:
+        from spft_drake.hardware.run import run_on_hardware
+
+        return run, run_on_hardware(run, in_process=True, progress=None)
     return run, simulate(run, output_dir=None, record=False, progress=None)
 
 
@@ -225,7 +257,9 @@ def fault_row(scenario, case: FaultCase, run, result, baseline) -> dict:
     period = scenario.controller.period
     limits = fault_monitor_limits(run, period)
     start = min(f.start for f in case.faults)
-    onset = _observable_onset(case, baseline.limb_log, result.limb_log, limits, period)
+    onset = _observable_onset(
+        case, baseline.limb_log, result.limb_log, limits, period, run.driver.watchdog.max_clock_skew
+    )
     faults = result.summary.get("faults", [])
     first = faults[0] if faults else None
     row = {
@@ -236,14 +270,17 @@ def fault_row(scenario, case: FaultCase, run, result, baseline) -> dict:
         "detected": first is not None,
         "detected_by": first["cause"] if first else None,
         "limb": first["limb"] if first else None,
-        "detected_s": round(first["time_s"], 9) if first else None,
+        "shown_by_sample_s": round(first["time_s"], 9) if first else None,
+        "detected_s": round(first["detected_s"], 9) if first else None,
     }
     if first is not None:
+        # To the check that latched it: the controller's protective stop starts at that tick.
         row["latency_from_start_s"] = row["detected_s"] - start
         ref = onset if onset is not None else start
         row["latency_s"] = row["detected_s"] - ref
         row["latency_control_periods"] = row["latency_s"] / period
-    stops = result.summary.get("stops", [])
+    # The stop this fault caused (on the hardware path the start-up's comes first).
+    stops = [x for x in result.summary.get("stops", []) if x["start_s"] >= start - 1e-9]
     stop = stops[0] if stops else None
     row["stop_s"] = stop["start_s"] if stop else None
     row["setpoint_at_rest_after_stop_s"] = stop["rest_after_s"] if stop else None
@@ -286,7 +323,10 @@ def run_fault_matrix(scenario, *, cases=None, folder: Path, progress=print) -> d
     }
     for case in cases:
         say(f"spft faults: {case.name}")
-        delay = case.operator_start_delay
+        delay = "hardware" if case.on_link else case.operator_start_delay
+        if delay == "hardware" and delay not in baselines:
+            baselines[delay] = run_case(scenario, _hardware_baseline(), duration=duration)[1]
+            out["baseline"]["false_alarms"] += len(baselines[delay].summary.get("faults", []))
         if delay not in baselines:
             baselines[delay] = run_case(scenario, FaultCase("baseline", operator_start_delay=delay), duration=duration)[
                 1
@@ -297,6 +337,11 @@ def run_fault_matrix(scenario, *, cases=None, folder: Path, progress=print) -> d
         out["cases"].append(row)
         say("  " + _row_line(row))
     return out
+
+
+def _hardware_baseline() -> FaultCase:
+    """The fault-free run on the hardware path: a link fault that never strikes."""
+    return FaultCase("baseline (hardware)", [FaultSpec(kind="limb_flag", start=1e6)])
 
 
 def _row_line(row: dict) -> str:
@@ -323,8 +368,11 @@ def fault_report_markdown(report: dict) -> str:
     lines = [
         "# Fault matrix",
         "",
-        f"Control period {period * 1e3:g} ms. Latency from the observable onset (the first sample that differs"
-        " from the fault-free baseline; a drift's: past the monitor's drift limit). Excursions after that onset.",
+        f"Control period {period * 1e3:g} ms. Latency: from the observable onset (the first sample that differs"
+        " from the fault-free baseline; a drift's: once its low-passed error passes the monitor's drift limit;"
+        " a skewed clock's: once its skew passes the watchdog's limit) to the check that latched the fault,"
+        " at which the controller's protective stop begins. Excursions after that onset. Link faults run on"
+        " the hardware path against the fake hardware.",
         f"Baseline (no fault): {report['baseline']['false_alarms']} false alarms.",
         "",
         "| case | detected by | limb | latency (control periods) | latency from start (ms) | set-point at rest"

@@ -19,6 +19,7 @@ from spft_drake.core.fault_monitor import (
     FAULT_CAUSES,
     FAULT_STATUS_CAUSE,
     FAULT_STATUS_COUNT,
+    FAULT_STATUS_DETECTED,
     FAULT_STATUS_FAULTED,
     FAULT_STATUS_LIMB,
     FAULT_STATUS_TIME,
@@ -37,7 +38,8 @@ REST_SPEED = 1e-9
 
 
 def fault_events(times, fault_status, injected=(), control_period: float | None = None) -> list[dict]:
-    """Every fault the monitor latched, in order.
+    """Every fault the monitor latched, in order: ``time_s`` of the sample that showed it, ``detected_s`` of
+    the check that latched it (the controller stops at that tick).
 
     Args:
         times: Log times (k,), s.
@@ -57,6 +59,7 @@ def fault_events(times, fault_status, injected=(), control_period: float | None 
         cause, limb, value = int(row[FAULT_STATUS_CAUSE]), int(row[FAULT_STATUS_LIMB]), float(row[FAULT_STATUS_VALUE])
         event = {
             "time_s": float(row[FAULT_STATUS_TIME]),
+            "detected_s": float(row[FAULT_STATUS_DETECTED]),
             "reported_s": float(times[k]),
             "cause": FAULT_CAUSES.get(cause, (str(cause), ""))[0],
             "limb": limb or None,
@@ -67,8 +70,9 @@ def fault_events(times, fault_status, injected=(), control_period: float | None 
         previous = count[k]
         before = [s for s in starts if s <= event["time_s"] + 1e-9]
         if before:
+            # From the injected start to the check that stopped the controller.
             event["onset_s"] = before[-1]
-            event["latency_s"] = event["time_s"] - before[-1]
+            event["latency_s"] = event["detected_s"] - before[-1]
             if control_period:
                 event["latency_control_periods"] = event["latency_s"] / control_period
         events.append(event)

@@ -97,7 +97,8 @@ FAULT_STATUS_VALUE = 4  # the value that tripped (m, N, N·m; see the cause)
 FAULT_STATUS_ACTIVE = 5  # code of a cause present in this batch (0: none): a re-enable clears only at 0
 FAULT_STATUS_COUNT = 6  # faults latched so far (never decreases)
 FAULT_STATUS_ARMED = 7  # 1.0 once the monitor has seen a healthy machine (it checks from then on)
-FAULT_STATUS_SIZE = 8
+FAULT_STATUS_DETECTED = 8  # time of the check that latched it, s: the controller stops at that tick (NaN: none)
+FAULT_STATUS_SIZE = 9
 
 
 def describe_fault(cause: int, limb: int = 0, value: float = math.nan) -> str:

@@ -5,14 +5,14 @@ the same exported ports as the simulated station's contract, built from
 Drake's LCM systems on a ``DrakeLcm`` whose URL the scenario gives
 (``driver.lcm``, a ``DrakeLcmParams``):
 
-=========================  ====  ====  ==========================================
+=========================  ====  ====  ============================================
 port                       dir   size  meaning
-=========================  ====  ====  ==========================================
+=========================  ====  ====  ============================================
 ``limb_length_command``    in    6     commanded limb lengths, m
 ``limb_lengths_measured``  out   6     encoder readings, m
 ``limb_forces_measured``   out   6     load-cell readings, N, tension positive
-``station_status``         out   6     fresh, stale, gap, fault, stop, trips
-=========================  ====  ====  ==========================================
+``station_status``         out   7     fresh, stale, gap, fault, stop, trips, clock
+=========================  ====  ====  ============================================
 
 Inside: an ``LcmInterfaceSystem`` (pumps the bus during the simulation), an
 ``LcmSubscriberSystem`` of ``spft_lcm.stewart_status`` on

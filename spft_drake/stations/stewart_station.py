@@ -3,14 +3,14 @@
 The station is the plant side of DESIGN.md section 3. Its port contract is
 the one the hardware interface has too:
 
-=========================  ====  ====  ==========================================
+=========================  ====  ====  ============================================
 port                       dir   size  meaning
-=========================  ====  ====  ==========================================
+=========================  ====  ====  ============================================
 ``limb_length_command``    in    6     commanded limb lengths, m
 ``limb_lengths_measured``  out   6     encoder readings, m
 ``limb_forces_measured``   out   6     load-cell readings, N, tension positive
-``station_status``         out   6     fresh, stale, gap, fault, stop, trips
-=========================  ====  ====  ==========================================
+``station_status``         out   7     fresh, stale, gap, fault, stop, trips, clock
+=========================  ====  ====  ============================================
 
 ``station_status`` is laid out in ``spft_drake.hardware.station_status``; the
 hardware station's watchdog computes it, here it is a constant (fresh, never

@@ -55,7 +55,7 @@ CONTROLLER_STATUS_WORKSPACE_LIMIT = 2  # the set-point was stopped at the worksp
 CONTROLLER_STATUS_STROKE_LIMIT = 3  # the set-point was held back by a limb stroke (less the margin)
 CONTROLLER_STATUS_HOLDING_FOR_FK = 4  # fk_status says not valid: the intention is ignored
 CONTROLLER_STATUS_HELD = 5  # the hold input is > 0.5: the intention is ignored
-CONTROLLER_STATUS_PROTECTIVE_STOP = 6  # the station was not OK: frozen until OK again and re-enabled
+CONTROLLER_STATUS_PROTECTIVE_STOP = 6  # a fault or a station not OK: stopped until the cause clears and a re-enable
 CONTROLLER_STATUS_SIZE = 7
 
 # Layout of the protective-stop state group.
@@ -249,7 +249,12 @@ class AlignmentController(LeafSystem):
                 discrete_state.set_value(self._status_index, np.array(status))
             return
         if self._checks_per_update > 1 and round(context.get_time() / self._check_period) % self._checks_per_update:
-            return  # a check between two updates of the motion law
+            # A check between two updates of the motion law: a braking stop starts braking at the next
+            # one (the set-point moves only there), and says so from now.
+            last = self._last_status(context)
+            if stop and not last[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5:
+                discrete_state.set_value(self._status_index, np.array([*last[:-1], 1.0]))
+            return
         motion = 0
         if not (held or fk_invalid or stop):
             v = self._intention_port.Eval(context).tolist()

@@ -32,6 +32,7 @@ from spft_drake.core.fault_monitor import (
     FAULT_STATUS_ARMED,
     FAULT_STATUS_CAUSE,
     FAULT_STATUS_COUNT,
+    FAULT_STATUS_DETECTED,
     FAULT_STATUS_FAULTED,
     FAULT_STATUS_LIMB,
     FAULT_STATUS_SIZE,
@@ -149,6 +150,7 @@ class FaultMonitor(LeafSystem):
         self._memory_index = self.DeclareDiscreteState(BasicVector(self._checker.initial_memory()))
         latch = np.zeros(_LATCH_SIZE)
         latch[FAULT_STATUS_TIME] = latch[FAULT_STATUS_VALUE] = latch[_LAST_CHECK] = math.nan
+        latch[FAULT_STATUS_DETECTED] = math.nan
         self._latch_index = self.DeclareDiscreteState(BasicVector(latch))
         # The batch's verdict, computed once per Context: the output and the update both read it.
         self._verdict = self.DeclareCacheEntry(
@@ -258,6 +260,7 @@ class FaultMonitor(LeafSystem):
             # The newest sample of the window was taken one sample period before the check.
             latch[FAULT_STATUS_TIME] = t - (self._n - sample) * dt
             latch[FAULT_STATUS_VALUE] = finding.value
+            latch[FAULT_STATUS_DETECTED] = t
             latch[FAULT_STATUS_COUNT] += 1.0
         return memory, latch
 
