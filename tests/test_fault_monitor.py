@@ -190,7 +190,7 @@ def test_a_cell_clipped_below_its_range_is_found_when_its_reading_goes_flat(geom
     assert index == long_run[0] + lim.flat_samples
     # Off for noiseless cells (which may repeat a reading).
     quiet = limits_for(geometry, load_cell_noise=0.0)
-    assert lim.flat_samples == 8 and quiet.flat_samples == 0
+    assert lim.flat_samples == FaultMonitorConfig().flat_samples > 0 and quiet.flat_samples == 0
 
 
 def test_the_compensated_wrench_limits_and_fk(geometry):

@@ -151,7 +151,8 @@ class FaultMonitorConfig:
         flat_samples: A load-cell reading repeated exactly this many samples
             in a row is a fault (0: off). Only checked when the cells are
             noisy (``sensors.load_cell_noise_std`` > 0): a healthy noisy
-            cell never repeats a reading twice.
+            cell never repeats a reading twice. 5 (5 ms) keeps the latency
+            within two 5 ms control periods wherever the checks fall.
         leg_stiffness: Servo stiffness of a leg, N/m (for the static sag
             |f|/kp); None: the multibody data's ``leg.kp``.
     """
@@ -170,7 +171,7 @@ class FaultMonitorConfig:
     link_lag: int = integer(2, ge=0, le=1000)
     tracking_margin: float = number(2.0e-5, ge=0.0, le=0.1, unit="m")
     speed_margin: float = number(1.5, ge=1.0, le=100.0)
-    flat_samples: int = integer(8, ge=0, le=100000)
+    flat_samples: int = integer(5, ge=0, le=100000)
     leg_stiffness: float | None = number(None, gt=0.0, le=1e12, unit="N/m", optional=True)
 
 
@@ -301,14 +302,14 @@ _FLAT = 18  # per limb: samples in a row its force reading repeated the one befo
 _CMDS = 24  # the last command_lag + 1 [command (6), force (6)] pairs, oldest first
 
 
-def _commands_kept(limits: MonitorLimits) -> int:
-    """Commands before the current one the tracking check needs: c[j - lag - 1] .. c[j - 1]."""
+def _pairs_kept(limits: MonitorLimits) -> int:
+    """[command, force] pairs before the current sample the tracking check needs: j - lag - 1 .. j - 1."""
     return limits.command_lag + 1
 
 
 def memory_size(limits: MonitorLimits) -> int:
     """Floats of checker memory: samples before plus the low-passed wrench (6)."""
-    return _CMDS + 12 * _commands_kept(limits) + 6
+    return _CMDS + 12 * _pairs_kept(limits) + 6
 
 
 @dataclass(frozen=True)
@@ -327,9 +328,7 @@ class FaultChecker:
     def __init__(self, limits: MonitorLimits, geometry: PlatformGeometry):
         self.limits = limits
         self._geometry = geometry
-        self._lag = limits.command_lag
-        self._kept = _commands_kept(limits)
-        self._wrench_at = _CMDS + 12 * self._kept
+        self._wrench_at = _CMDS + 12 * _pairs_kept(limits)
         self.size = memory_size(limits)
         self._A = platform_joints(geometry)
 

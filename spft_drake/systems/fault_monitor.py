@@ -53,6 +53,12 @@ from spft_drake.hardware.station_status import (
     STATION_STATUS_TRIPS,
     station_ok,
 )
+from spft_drake.systems.alignment_controller import (
+    CONTROLLER_STATUS_HELD,
+    CONTROLLER_STATUS_MOVING,
+    CONTROLLER_STATUS_PROTECTIVE_STOP,
+    CONTROLLER_STATUS_SIZE,
+)
 from spft_drake.systems.forward_kinematics import FK_STATUS_RESIDUAL, FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import INTENTION_MOTION, INTENTION_SIZE
 
@@ -145,7 +151,7 @@ class FaultMonitor(LeafSystem):
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
         self._station_port = self.DeclareVectorInputPort("station_status", STATION_STATUS_SIZE)
         self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
-        self._controller_port = self.DeclareVectorInputPort("controller_status", 7)
+        self._controller_port = self.DeclareVectorInputPort("controller_status", CONTROLLER_STATUS_SIZE)
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._memory_index = self.DeclareDiscreteState(BasicVector(self._checker.initial_memory()))
         latch = np.zeros(_LATCH_SIZE)
@@ -179,12 +185,6 @@ class FaultMonitor(LeafSystem):
 
     def _assess(self, context) -> tuple[list, list]:
         """(checker memory, latch) after the batch at the Context's time."""
-        from spft_drake.systems.alignment_controller import (
-            CONTROLLER_STATUS_HELD,
-            CONTROLLER_STATUS_MOVING,
-            CONTROLLER_STATUS_PROTECTIVE_STOP,
-        )
-
         t = context.get_time()
         latch = context.get_discrete_state(self._latch_index).get_value().tolist()
         memory = context.get_discrete_state(self._memory_index).get_value().tolist()
