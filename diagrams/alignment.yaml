@@ -61,6 +61,21 @@ controller:
     max_acceleration: 0.05
     max_angular_acceleration: 0.0873
     stroke_margin: 0.002
+    # A protective stop, and the approach to a workspace or stroke wall, brake at these:
+    # 20 mm/s and 2 deg/s come to rest in 10 ms (two updates), never in one step.
+    stop_deceleration: 2.0            # m/s^2 (40 x max_acceleration)
+    stop_angular_deceleration: 4.0    # rad/s^2
+
+# The safety layer (spft_drake.core.fault_monitor.FaultMonitorConfig; README "Safety layer").
+# Its rated limits come from the platform file's `ratings:`; what is left here are the
+# monitor's own numbers, at their defaults.
+fault_monitor:
+  enabled: true
+  load_cell_step_limit: 1000.0      # N between two samples: a spike
+  force_limit_factor: 4.0           # x the intention's thresholds: 240 N, 100 N·m
+  torque_limit_factor: 4.0
+  drift_limit: 25.0                 # N of one cell's error, at rest, before it moves anything
+  flat_samples: 5                   # exact repeats of a noisy cell's reading
 
 operator:
   handle_point: [0.4, 0.0, 0.35]

@@ -178,3 +178,21 @@ def test_a_fault_kind_with_a_wrong_magnitude_is_refused(capsys):
     code = main(["simulate", "--no-replay", "--set", "station: {faults: [{kind: smoke, start: 1.0}]}"])
     assert code == 2
     assert "smoke" in capsys.readouterr().err
+
+
+def test_a_fault_during_the_calibration_run_ends_it_with_the_cause(tmp_path, capsys):
+    overrides = (
+        "calibration: {n_poses: 4, timing: {settle_time: 0.05, average_time: 0.05, max_speed: 0.08}}\n"
+        "station: {faults: [{kind: stuck_encoder, limb: 6, start: 0.3}]}\n"
+        "hold_after_aligned: 0.0"
+    )
+    code = main(["simulate", "--no-replay", "-o", str(tmp_path), "--set", overrides])
+    out = capsys.readouterr().out
+    assert code == EXIT_FAULT
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["converged"] is False and summary["calibration"]["failed"]
+    assert "stopped by a fault during the calibration run" in summary["reason"]
+    assert summary["faults"][0]["cause"] == "encoder_stuck" and summary["faults"][0]["limb"] == 6
+    assert "CALIBRATION FAILED" in out and "encoder_stuck on limb 6" in out
+    assert (tmp_path / "limb_log.csv").stat().st_size > 1000
+    assert summary["simulated_time_s"] < 1.0

@@ -146,17 +146,22 @@ def simulate(
             faults_reported = _report_faults(monitor, context, faults_reported, say)
             if faults_reported and fault_seen is None:
                 fault_seen = t
-        if fault_seen is not None and t - fault_seen >= scenario.hold_after_aligned - 1e-9:
-            # The platform is stopped and holds; the operator cannot align it now.
-            say(f"  t = {t:6.1f} s  run stopped after the fault")
-            break
         failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
-        if failure is None and faults_reported and calibration is not None and t < t_calibration:
+        if (
+            failure is None
+            and faults_reported
+            and calibration is not None
+            and not calibration.is_done(calibration.GetMyContextFromRoot(context))
+        ):
             # The calibration run drives the legs itself: a fault during it ends it (and the run).
             failure = f"stopped by a fault during the calibration run ({latched_fault(monitor, context)[1]})"
         if failure is not None:
             # Nothing after a failed calibration can be trusted: stop the run here.
             say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
+            break
+        if fault_seen is not None and t - fault_seen >= scenario.hold_after_aligned - 1e-9:
+            # The platform is stopped and holds; the operator cannot align it now.
+            say(f"  t = {t:6.1f} s  run stopped after the fault")
             break
         aligned = operator.GetOutputPort("aligned").Eval(operator_context)[0] > 0.5 and t > t_start
         if aligned and aligned_since is None:
