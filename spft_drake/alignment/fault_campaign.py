@@ -94,7 +94,8 @@ def design_calibrated(scenario: AlignmentScenario, folder: Path) -> AlignmentSce
     wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "calibration.yaml"
-    save_calibration(path, identify_gravity(poses, wrenches))
+    model = scenario.calibration.gravity_model
+    save_calibration(path, identify_gravity(poses, wrenches, model=model, geometry=geometry))
     return dataclasses.replace(
         scenario, calibration=dataclasses.replace(scenario.calibration, run=False, file=str(path))
     )
