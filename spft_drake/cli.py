@@ -10,7 +10,6 @@ output file is left untouched, since outputs are written whole by a rename).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -26,7 +25,7 @@ from spft_drake.core.precision import precision
 from spft_drake.core.wrench import screw_matrix
 from spft_drake.demo import DEMO_SEED, print_demo, run_demo
 from spft_drake.errors import SpftInputError
-from spft_drake.fileio import atomic_write_text
+from spft_drake.fileio import atomic_write_text, json_text
 from spft_drake.logio import LOG_FORMATS, iter_log, log_format
 from spft_drake.logs import DEFAULT_GROUP_TOLERANCE, calibrate_log, estimate_file, read_estimate_wrenches
 
@@ -63,19 +62,8 @@ def _vec(v) -> str:
     return "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
-def _finite_json(value):
-    """JSON has no NaN: undefined figures (e.g. a direction of a zero force) become null."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_json(v) for v in value]
-    return value
-
-
 def _print_json(data) -> None:
-    print(json.dumps(_finite_json(data), indent=2, allow_nan=False))
+    print(json_text(data), end="")
 
 
 # --------------------------------------------------------------------------- commands

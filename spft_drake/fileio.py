@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -15,6 +19,33 @@ def atomic_write_text(path: Path, text: str) -> None:
     """
     with atomic_output(Path(path)) as tmp, open(tmp, "w", newline="") as f:
         f.write(text)
+
+
+def jsonable(x):
+    """numpy and NaN-free JSON data: arrays and numpy scalars as Python ones, NaN and infinities as null."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    return x
+
+
+def json_text(data) -> str:
+    """``data`` as indented JSON text (``jsonable`` first), with a final newline."""
+    return json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n"
+
+
+def atomic_write_json(path: Path, data) -> None:
+    """``json_text(data)`` written atomically (``atomic_write_text``)."""
+    atomic_write_text(path, json_text(data))
 
 
 @contextlib.contextmanager

@@ -12,3 +12,39 @@ def geometry():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+@pytest.fixture
+def calibrate_on_station():
+    """``run(station_scenario, config, poses, *, machine=None) -> (GravityIdentification, CalibrationData)``.
+
+    A calibration run (extended model) driving the simulated station through its ports until
+    it is done; asserts that it identified.
+    """
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from spft_drake.stations import MakeStewartStation
+    from spft_drake.stations.machine import resolve_machine
+    from spft_drake.systems.calibration_run import STATUS_IDENTIFIED, CalibrationRun
+
+    def run(scenario, config, poses, *, machine=None):
+        machine = machine or resolve_machine(scenario)
+        builder = DiagramBuilder()
+        station = builder.AddSystem(MakeStewartStation(scenario, machine=machine))
+        calibration = builder.AddSystem(
+            CalibrationRun(machine.nominal, config, poses, initial_pose=machine.initial_pose, gravity_model="extended")
+        )
+        for name in ("limb_lengths_measured", "limb_forces_measured"):
+            builder.Connect(station.GetOutputPort(name), calibration.GetInputPort(name))
+        builder.Connect(calibration.GetOutputPort("limb_length_command"), station.GetInputPort("limb_length_command"))
+        simulator = Simulator(builder.Build())
+        context = calibration.GetMyContextFromRoot(simulator.get_context())
+        t = 0.0
+        while not calibration.is_done(context) and t < 30.0:
+            t += 0.5
+            simulator.AdvanceTo(t)
+        assert calibration.status(context) == STATUS_IDENTIFIED
+        return calibration.get_identification(context), calibration.get_calibration_data(context)
+
+    return run

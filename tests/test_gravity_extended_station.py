@@ -10,23 +10,20 @@ leaves tens of newtons.
 """
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.gravity import identify_gravity
 from spft_drake.core.gravity_extended import true_leg_parameters
-from spft_drake.stations import MakeStewartStation, load_scenario
+from spft_drake.stations import load_scenario
 from spft_drake.stations.stewart_station import (
     as_built_sensor_config,
-    initial_pose,
     nominal_geometry,
     rigid_system_mass,
 )
-from spft_drake.systems.calibration_run import STATUS_IDENTIFIED, CalibrationRun, CalibrationRunConfig
+from spft_drake.systems.calibration_run import CalibrationRunConfig
 
 
-def test_extended_identification_on_the_station_recovers_legs_offsets_weight_and_barycenter():
+def test_extended_identification_on_the_station_recovers_legs_offsets_weight_and_barycenter(calibrate_on_station):
     scenario = load_scenario(
         overrides=(
             "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}\n"
@@ -35,23 +32,7 @@ def test_extended_identification_on_the_station_recovers_legs_offsets_weight_and
     )
     geometry = nominal_geometry(scenario)
     config = CalibrationRunConfig(settle_time=0.2, average_time=0.05, max_speed=0.1, max_angular_speed=0.3)
-    poses = calibration_poses(geometry, 12)
-    builder = DiagramBuilder()
-    station = builder.AddSystem(MakeStewartStation(scenario))
-    calibration = builder.AddSystem(
-        CalibrationRun(geometry, config, poses, initial_pose=initial_pose(scenario), gravity_model="extended")
-    )
-    for name in ("limb_lengths_measured", "limb_forces_measured"):
-        builder.Connect(station.GetOutputPort(name), calibration.GetInputPort(name))
-    builder.Connect(calibration.GetOutputPort("limb_length_command"), station.GetInputPort("limb_length_command"))
-    simulator = Simulator(builder.Build())
-    context = calibration.GetMyContextFromRoot(simulator.get_context())
-    t = 0.0
-    while not calibration.is_done(context) and t < 30.0:
-        t += 0.5
-        simulator.AdvanceTo(t)
-    assert calibration.status(context) == STATUS_IDENTIFIED
-    ident = calibration.get_identification(context)
+    ident, data = calibrate_on_station(scenario, config, calibration_poses(geometry, 12))
     model = ident.model
     assert model.model == "extended"
 
@@ -70,7 +51,6 @@ def test_extended_identification_on_the_station_recovers_legs_offsets_weight_and
     assert ident.residual_rms_force < 1e-4 and ident.residual_rms_torque < 1e-4
 
     # The paper's model on the same data cannot: tens of newtons of misfit.
-    data = calibration.get_calibration_data(context)
     paper = identify_gravity(data.poses, data.wrenches)
     assert paper.residual_rms_force > 100 * ident.residual_rms_force
     assert paper.residual_rms_force > 2.0

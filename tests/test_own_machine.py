@@ -11,7 +11,6 @@ import json
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from spft_drake import MODELS_DIR
 from spft_drake.alignment.scenario import load_alignment_scenario
@@ -26,7 +25,7 @@ from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
 from spft_drake.stations import MakeStewartStation, load_scenario
 from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import set_station_pose
-from spft_drake.systems.calibration_run import STATUS_IDENTIFIED, CalibrationRun, CalibrationRunConfig
+from spft_drake.systems.calibration_run import CalibrationRunConfig
 
 COMPACT = MODELS_DIR / "examples" / "compact_hexapod.yaml"
 QUIET = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}"
@@ -135,34 +134,12 @@ def test_reference_inertia_is_the_demo_figure():
     assert machine.leg_own_inertia == pytest.approx(0.341, abs=1e-3)
 
 
-def test_calibration_identifies_the_files_weight(platform):
+def test_calibration_identifies_the_files_weight(platform, calibrate_on_station):
     # Noise-free sensors: the extended model (legs' weight and load-cell offsets) recovers the file's masses.
     scenario = load_scenario(overrides=f"platform: {platform}\nfixtures: true\n{QUIET}")
     machine = resolve_machine(scenario)
-    geometry = machine.nominal
     config = CalibrationRunConfig(settle_time=0.1, average_time=0.05, max_speed=0.1, max_angular_speed=0.3)
-    builder = DiagramBuilder()
-    station = builder.AddSystem(MakeStewartStation(scenario, machine=machine))
-    calibration = builder.AddSystem(
-        CalibrationRun(
-            geometry,
-            config,
-            calibration_poses(geometry, 12),
-            initial_pose=machine.initial_pose,
-            gravity_model="extended",
-        )
-    )
-    for name in ("limb_lengths_measured", "limb_forces_measured"):
-        builder.Connect(station.GetOutputPort(name), calibration.GetInputPort(name))
-    builder.Connect(calibration.GetOutputPort("limb_length_command"), station.GetInputPort("limb_length_command"))
-    simulator = Simulator(builder.Build())
-    context = calibration.GetMyContextFromRoot(simulator.get_context())
-    t = 0.0
-    while not calibration.is_done(context) and t < 30.0:
-        t += 0.5
-        simulator.AdvanceTo(t)
-    assert calibration.status(context) == STATUS_IDENTIFIED
-    ident = calibration.get_identification(context)
+    ident, _ = calibrate_on_station(scenario, config, calibration_poses(machine.nominal, 12), machine=machine)
     # Within its own standard error, and within 0.5 N (the PD's sag, the legs' dynamics at rest).
     assert abs(ident.model.weight - machine.weight) <= max(ident.weight_std, 0.5)
     np.testing.assert_allclose(ident.model.barycenter, machine.barycenter, atol=5e-4)

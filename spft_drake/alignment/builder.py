@@ -23,6 +23,7 @@ from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
+from spft_drake.errors import SpftInputError
 from spft_drake.hardware.hardware_station import require_station_port
 from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import (
@@ -184,8 +185,17 @@ def build_alignment_diagram(
 
     Raises:
         ValueError: if a part asked for needs a simulation-only port on hardware.
+        SpftInputError: for link faults in ``station.faults`` on the simulated station (only the fake
+            hardware plays them).
     """
     hardware = scenario.hardware
+    link = sorted({f.kind for f in scenario.station.faults if f.on_link})
+    if link and not hardware:
+        raise SpftInputError(
+            f"{', '.join(link)} are faults of the machine link: the fake hardware plays them;"
+            " run with --hardware --in-process (or spft fake-hardware)",
+            field="station.faults",
+        )
     if with_operator is None:
         with_operator = not hardware
     # Resolved once (scenario -> machine -> diagram): the station, estimator, controller,

@@ -20,7 +20,6 @@ up to its fault and ``AFTER_ONSET`` seconds after.
 """
 
 import dataclasses
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -215,7 +214,7 @@ def _limit_violations(scenario, result, after: float) -> list[str]:
     k = t >= after
     if np.any(q[k] < lo - 1e-6) or np.any(q[k] > hi + 1e-6):
         out.append("workspace")
-    lengths = np.array([inverse_kinematics(machine.as_built, pose) for pose in q[k]]).reshape(-1, 6)
+    lengths = inverse_kinematics(machine.as_built, q[k])
     if np.any(lengths < geometry.stroke.min_length) or np.any(lengths > geometry.stroke.max_length):
         out.append("stroke")
     if result.limb_log:
@@ -403,11 +402,10 @@ def fault_report_markdown(report: dict) -> str:
 
 def write_fault_report(report: dict, folder: Path) -> dict:
     """``faults.json`` and ``faults.md`` in ``folder`` (each written whole)."""
-    from spft_drake.alignment.simulate import _jsonable
-    from spft_drake.fileio import atomic_write_text
+    from spft_drake.fileio import atomic_write_json, atomic_write_text
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = {"json": folder / "faults.json", "markdown": folder / "faults.md"}
-    atomic_write_text(paths["json"], json.dumps(_jsonable(report), indent=2) + "\n")
+    atomic_write_json(paths["json"], report)
     atomic_write_text(paths["markdown"], fault_report_markdown(report))
     return paths

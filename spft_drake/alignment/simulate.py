@@ -6,7 +6,6 @@ Meshcat replay (HTML), plots (PNG), the calibration file, a GraphViz picture
 of the diagram and a JSON summary.
 """
 
-import json
 import math
 import shutil
 import subprocess
@@ -31,7 +30,7 @@ from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, writ
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.core.gravity import save_calibration
-from spft_drake.fileio import atomic_write_text
+from spft_drake.fileio import atomic_write_json, atomic_write_text
 
 #: Simulated seconds between progress lines and stop checks.
 _CHUNK = 0.1
@@ -103,15 +102,6 @@ def simulate(
     if meshcat is not None and recording:
         meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
 
-    link = [f.kind for f in scenario.station.faults if f.on_link]
-    if link:
-        from spft_drake.errors import SpftInputError
-
-        raise SpftInputError(
-            f"{', '.join(sorted(set(link)))} are faults of the machine link: the fake hardware plays them;"
-            " run with --hardware --in-process (or spft fake-hardware)",
-            field="station.faults",
-        )
     diagram = build_alignment_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -190,7 +180,7 @@ def simulate(
             result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
             summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
             result.outputs["summary"] = out / "summary.json"
-            atomic_write_text(result.outputs["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
+            atomic_write_json(result.outputs["summary"], summary)
         say(f"NOT CONVERGED: {summary['reason']}")
         return result
     identification = (
@@ -300,21 +290,5 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
         files["replay"] = write_recording_html(meshcat, out / "replay.html")
     summary["outputs"] = {k: str(v) for k, v in {**outputs_so_far, **files}.items()}
     files["summary"] = out / "summary.json"
-    atomic_write_text(files["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
+    atomic_write_json(files["summary"], summary)
     return files
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x

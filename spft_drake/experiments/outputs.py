@@ -8,8 +8,6 @@ half-written folder (an older one stays until the new one is complete).
 import csv
 import dataclasses
 import io
-import json
-import math
 import os
 import shutil
 import tempfile
@@ -18,29 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from spft_drake.errors import SpftInputError
-from spft_drake.fileio import atomic_write_text
+from spft_drake.fileio import atomic_write_text, json_text
 
 #: Name of the machine-readable summary in every experiment folder.
 SUMMARY_JSON = "summary.json"
 #: Name of the human-readable summary in every experiment folder.
 SUMMARY_MD = "summary.md"
-
-
-def jsonable(x):
-    """numpy and NaN-free JSON data (NaN and infinities become null)."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(float(x)) else None
-    return x
 
 
 def csv_text(header: list[str], rows) -> str:
@@ -94,7 +75,7 @@ class OutputFolder:
         return self.files[name]
 
     def write_json(self, name: str, data) -> Path:
-        return self.write_text(name, json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
+        return self.write_text(name, json_text(data))
 
     def write_csv(self, name: str, header: list[str], rows) -> Path:
         return self.write_text(name, csv_text(header, rows))

@@ -23,7 +23,6 @@ shows it without a second terminal.
 """
 
 import dataclasses
-import json
 import math
 import select
 import sys
@@ -47,7 +46,7 @@ from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulate import SimulationResult
 from spft_drake.core.gravity import save_calibration
-from spft_drake.fileio import atomic_write_text
+from spft_drake.fileio import atomic_write_json, atomic_write_text
 from spft_drake.hardware.station_status import (
     STATION_STATUS_FRESH,
     STATION_STATUS_NAMES,
@@ -328,7 +327,7 @@ def run_on_hardware(
         result.outputs["diagram_dot"] = dot
         result.outputs["summary"] = out / "summary.json"
         summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
-        atomic_write_text(result.outputs["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
+        atomic_write_json(result.outputs["summary"], summary)
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
     which = "true" if in_process else "estimated"
     say(
@@ -383,19 +382,3 @@ def _progress_line(fk, fk_context, calibration, context, t, t_start, target, sce
     q = fk.GetOutputPort("X_BP").Eval(fk_context)
     ep, er = pose_errors(q[None, :], target)
     return f"t = {t:6.1f} s  aligning: estimated error {ep[0] * 1e3:8.3f} mm, {math.degrees(er[0]):7.4f} deg"
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x

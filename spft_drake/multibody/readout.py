@@ -360,11 +360,10 @@ class StewartPlantIO(LeafSystem):
         if self._initial_forces is None:
             self._Sample(context, discrete_state)
             return
-        lengths = self._legs.lengths(self._signals_in.Eval(context))
+        signals = self._signals_in.Eval(context)
         readings = discrete_state.get_mutable_value(self._readings)
-        measured = self._sensors.measure(0, list(lengths), self._initial_forces)
+        measured = self._sensors.measure(0, list(self._legs.lengths(signals)), self._initial_forces)
         if self._faults is not None:
-            signals = self._signals_in.Eval(context)
             self._faults.apply(context.get_time(), measured, measured[:], lambda: self._legs.pose(signals))
         readings[:] = measured + [1.0]
 
