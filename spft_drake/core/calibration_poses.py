@@ -260,3 +260,18 @@ def tour_duration(poses, start, final, max_speed: float, max_angular_speed: floa
         move_duration(a, b, max_speed, max_angular_speed, min_duration=min_duration)
         for a, b in zip(path[:-1], path[1:], strict=True)
     )
+
+
+def tour_order(geometry, poses, start) -> np.ndarray:
+    """A short visiting order (greedy nearest neighbour from ``start``), distances scaled by the workspace."""
+    scale = geometry.workspace.half_widths
+    X = (np.asarray(poses, dtype=float) - geometry.home_pose) / scale
+    here = (np.asarray(start, dtype=float) - geometry.home_pose) / scale
+    left = list(range(X.shape[0]))
+    order = []
+    while left:
+        d = np.linalg.norm(X[left] - here, axis=1)
+        k = left.pop(int(np.argmin(d)))
+        order.append(k)
+        here = X[k]
+    return np.array(order, dtype=int)

@@ -98,11 +98,12 @@ def estimate_batch(
 
     Args:
         geometry: The platform (the estimator's nominal model).
-        lengths: (n, 6) limb lengths, m.
+        lengths: (n, 6) encoder readings, m (less the geometry's
+            ``encoder_offsets``, the joint-centre distances).
         forces: (n, 6) axial limb forces, N, tension positive.
         gravity: Gravity model to compensate with; None gives the raw G f.
     """
-    lengths = np.asarray(lengths, dtype=float)
+    lengths = geometry.lengths_from_readings(lengths)
     forces = np.asarray(forces, dtype=float)
     if forces.shape != lengths.shape:
         raise ValueError(f"forces must have the shape of lengths {lengths.shape}, got {forces.shape}")
@@ -135,12 +136,16 @@ class OfflineEstimator:
         self._solver = fk_solver(geometry)
         self._wrench = _WrenchMap(geometry, gravity)
         self._track: FkTrack | None = None
+        self._encoder_offsets = np.array(geometry.encoder_offsets) if geometry.has_encoder_offsets else None
 
     def reset(self) -> None:
         self._track = None
 
     def estimate(self, lengths, forces) -> tuple[FkResult, np.ndarray]:
-        """Returns (FK result, wrench); the wrench is NaN when FK failed."""
+        """Returns (FK result, wrench) of one sample of encoder readings and forces; the wrench is NaN
+        when FK failed."""
+        if self._encoder_offsets is not None:
+            lengths = np.asarray(lengths, dtype=float) - self._encoder_offsets
         fk, track = self._solver.solve_tracked(lengths, self._track)
         if track is None:
             return fk, np.full(6, np.nan)

@@ -95,6 +95,10 @@ class PlatformGeometry:
         legs: Leg masses (the estimator is not told them).
         ratings: Load-cell range and limb force rating (the file's optional
             ``ratings`` section; ``LimbRatings`` defaults without it).
+        encoder_offsets: Zero offset of each limb's encoder, m: its reading
+            minus the joint-centre distance (the file's optional
+            ``encoder_offsets``, zero without it; a kinematic calibration,
+            ``spft calibrate-kinematics``, writes it).
         multibody: The multibody data file (shapes, actuators, payloads) of
             this machine, absolute; the file's optional ``multibody`` key,
             relative to the platform file, or ``models/multibody.yaml``.
@@ -112,6 +116,7 @@ class PlatformGeometry:
     fixtures: RigidBodyMass
     legs: LegMasses
     ratings: LimbRatings = LimbRatings()
+    encoder_offsets: np.ndarray = field(default_factory=lambda: np.zeros(6))
     multibody: str = str(MODELS_DIR / "multibody.yaml")
     source: str = field(default="", compare=False)
 
@@ -119,6 +124,21 @@ class PlatformGeometry:
     def home_pose(self) -> np.ndarray:
         """The paper's pose {0, 0, 0, 0, 0, 0}: [0, 0, h, 0, 0, 0]."""
         return np.array([0.0, 0.0, self.nominal_height, 0.0, 0.0, 0.0])
+
+    @property
+    def has_encoder_offsets(self) -> bool:
+        """Whether any encoder reads other than the joint-centre distance."""
+        return bool(np.any(self.encoder_offsets != 0.0))
+
+    def lengths_from_readings(self, readings) -> np.ndarray:
+        """Joint-centre distances (m) from encoder readings: ``readings - encoder_offsets``."""
+        readings = np.asarray(readings, dtype=float)
+        return readings - self.encoder_offsets if self.has_encoder_offsets else readings
+
+    def readings_from_lengths(self, lengths) -> np.ndarray:
+        """What the encoders read (m) at these joint-centre distances: ``lengths + encoder_offsets``."""
+        lengths = np.asarray(lengths, dtype=float)
+        return lengths + self.encoder_offsets if self.has_encoder_offsets else lengths
 
     def pose_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners of the workspace box, as absolute poses."""
@@ -166,6 +186,7 @@ class PlatformGeometry:
                     "rod_barycenter_from_platform": self.legs.rod_barycenter_from_platform,
                 },
             },
+            "encoder_offsets": self.encoder_offsets.tolist(),
             "ratings": {"load_cell_range": self.ratings.load_cell_range, "limb_force": self.ratings.limb_force},
             "units": "SI (m, rad, kg, m/s^2)",
         }
@@ -277,6 +298,7 @@ def load_platform(path: Path | str = REFERENCE_PLATFORM) -> PlatformGeometry:
         fixtures=RigidBodyMass(r.number("fixtures.mass", lo=0.0, hi=1e6), r.array("fixtures.barycenter", (3,))),
         legs=legs,
         ratings=_ratings(r),
+        encoder_offsets=_encoder_offsets(r),
         multibody=_multibody_file(r, path),
         source=str(path),
     )
@@ -296,6 +318,26 @@ def _ratings(r: _Reader) -> LimbRatings:
         if name in section:
             values[name] = r.number(f"ratings.{name}", lo=0.0, hi=1e7, open_lo=True)
     return LimbRatings(**values)
+
+
+#: Largest encoder zero offset a platform file may state, m.
+MAX_ENCODER_OFFSET = 0.01
+
+
+def _encoder_offsets(r: _Reader) -> np.ndarray:
+    """The optional ``encoder_offsets`` (six, m; zero without it)."""
+    if "encoder_offsets" not in r.data:
+        return np.zeros(6)
+    offsets = r.array("encoder_offsets", (6,))
+    bad = np.flatnonzero(np.abs(offsets) > MAX_ENCODER_OFFSET)
+    if bad.size:
+        raise SpftInputError(
+            f"{offsets[bad[0]]!r} (leg {bad[0] + 1}) is outside the accepted range"
+            f" [-{MAX_ENCODER_OFFSET}, {MAX_ENCODER_OFFSET}] m",
+            path=r.path,
+            field="encoder_offsets",
+        )
+    return offsets
 
 
 def _multibody_file(r: _Reader, path: Path) -> str:

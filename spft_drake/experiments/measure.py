@@ -128,7 +128,7 @@ def _plan(geometry, start, poses, samples, motion: MotionConfig, dt: float) -> _
         times.append(times[0] + dt)
         commands.append(q_prev)
     commands = np.array(commands, dtype=float)
-    return _Plan(windows, np.array(times), inverse_kinematics(geometry, commands))
+    return _Plan(windows, np.array(times), geometry.readings_from_lengths(inverse_kinematics(geometry, commands)))
 
 
 def measure_poses(
@@ -263,7 +263,7 @@ def pose_means(geometry, samples: PoseSamples) -> PoseMeans:
     forces = np.array([f.mean(axis=0) for f in samples.forces])
     poses = np.full(lengths.shape, np.nan)
     for j in range(lengths.shape[0]):
-        fk = forward_kinematics(geometry, lengths[j], samples.poses[j])
+        fk = forward_kinematics(geometry, geometry.lengths_from_readings(lengths[j]), samples.poses[j])
         if fk.status in _SOLVED:
             poses[j] = fk.pose
     wrenches = np.full(lengths.shape, np.nan)

@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from spft_drake.core.calibration_poses import tour_order
 from spft_drake.core.gravity import identify_gravity
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments import paper, plots
@@ -34,21 +35,6 @@ from spft_drake.stations.stewart_station import nominal_geometry
 EXPERIMENT = "pose-count"
 #: Quantiles of the draws drawn as the band.
 BAND = (0.1, 0.9)
-
-
-def tour_order(geometry, poses, start) -> np.ndarray:
-    """A short visiting order (greedy nearest neighbour from ``start``), distances scaled by the workspace."""
-    scale = geometry.workspace.half_widths
-    X = (np.asarray(poses, dtype=float) - geometry.home_pose) / scale
-    here = (np.asarray(start, dtype=float) - geometry.home_pose) / scale
-    left = list(range(X.shape[0]))
-    order = []
-    while left:
-        d = np.linalg.norm(X[left] - here, axis=1)
-        k = left.pop(int(np.argmin(d)))
-        order.append(k)
-        here = X[k]
-    return np.array(order, dtype=int)
 
 
 def needed_pose_count(ns, median, tolerance: float):

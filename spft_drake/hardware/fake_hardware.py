@@ -249,7 +249,7 @@ def MakeFakeHardware(
 
     machine = builder.AddSystem(
         FakeMachine(
-            inverse_kinematics(geometry, initial_pose(station_config)),
+            geometry.readings_from_lengths(inverse_kinematics(geometry, initial_pose(station_config))),
             geometry.stroke,
             period,
             driver.fake_hardware,

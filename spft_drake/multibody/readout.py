@@ -274,6 +274,7 @@ class StewartPlantIO(LeafSystem):
         sensors: LimbSensorConfig,
         initial_truth=None,
         faults: SensorFaults | None = None,
+        encoder_offset=None,
     ):
         """Builds the system.
 
@@ -289,11 +290,13 @@ class StewartPlantIO(LeafSystem):
                 the lengths from the state, as always). None: sample as usual.
             faults: Faults to rehearse (``stations.faults``): they change the
                 readings, and a shove the load, while they act. None: none.
+            encoder_offset: Each encoder's zero offset, m (what it reads at
+                zero joint-centre distance); None: zero.
         """
         super().__init__()
         self.set_name("stewart_plant_io")
         self._legs = LegReadout(plant, model)
-        self._sensors = LimbSensorModel(sensors)
+        self._sensors = LimbSensorModel(sensors, encoder_offset)
         self._sampler = self._legs.make_sampler(self._sensors)
         self._body_index = model.platform.index()
         self._signals_in = self.DeclareVectorInputPort(PLANT_SIGNALS, self._legs.num_signals)

@@ -25,6 +25,7 @@ import numpy as np
 
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
+from spft_drake.core.kinematic_calibration import draw_as_built
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
@@ -51,8 +52,9 @@ class Machine:
     Attributes:
         nominal: The platform file's geometry at the scenario's gravity: what
             the estimator and the controller are told.
-        as_built: The simulated plant's geometry (nominal plus the seeded
-            joint-centre draw of ``as_built``).
+        as_built: The simulated plant's geometry: the drawing it was built
+            to (``as_built.platform``, by default the platform file) plus the
+            seeded joint-centre and encoder-offset draws of ``as_built``.
         multibody: Shapes, actuators and payloads (the platform file's
             ``multibody`` file).
         sensors: The sensor figures with the seeded as-built offset and gain draws.
@@ -121,6 +123,14 @@ def platform_path(scenario: StationScenario) -> Path:
     return path if path.is_absolute() else MODELS_DIR / path
 
 
+def drawing_path(scenario: StationScenario) -> Path:
+    """The file the simulated machine was built to: ``as_built.platform``, or the platform file."""
+    if not scenario.as_built.platform:
+        return platform_path(scenario)
+    path = Path(scenario.as_built.platform)
+    return path if path.is_absolute() else MODELS_DIR / path
+
+
 def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str = "station.") -> Machine:
     """The machine of a station scenario (cached by content; see the module docstring).
 
@@ -136,7 +146,10 @@ def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str =
     platform = platform_path(scenario)
     if not platform.is_file():
         raise SpftInputError(f"no such platform file: {platform}", path=path, field=field_prefix + "platform")
-    key = (repr(scenario), file_stamp(platform))
+    drawing = drawing_path(scenario)
+    if not drawing.is_file():
+        raise SpftInputError(f"no such platform file: {drawing}", path=path, field=field_prefix + "as_built.platform")
+    key = (repr(scenario), file_stamp(platform), file_stamp(drawing))
     machine = _CACHE.get(key)
     if machine is None:
         try:
@@ -221,13 +234,13 @@ def _multibody(geometry: PlatformGeometry) -> MultibodyData:
 
 
 def _as_built_geometry(scenario: StationScenario, nominal: PlatformGeometry) -> PlatformGeometry:
-    std = scenario.as_built.joint_centre_std
-    if std == 0:
-        return nominal
-    rng = np.random.default_rng([scenario.as_built.seed, 0])
-    return dataclasses.replace(
-        nominal, A=nominal.A + rng.normal(0.0, std, (6, 3)), B=nominal.B + rng.normal(0.0, std, (6, 3))
-    )
+    """The drawing plus the seeded draws (``draw_as_built``), at the platform file's everything else."""
+    ab = scenario.as_built
+    drawing = nominal
+    if ab.platform:
+        built_to = load_platform(drawing_path(scenario))
+        drawing = dataclasses.replace(nominal, A=built_to.A, B=built_to.B, encoder_offsets=built_to.encoder_offsets)
+    return draw_as_built(drawing, ab.joint_centre_std, ab.encoder_offset_std, ab.seed)
 
 
 def _as_built_sensors(scenario: StationScenario) -> LimbSensorConfig:

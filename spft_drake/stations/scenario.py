@@ -31,12 +31,23 @@ class AsBuiltConfig:
             added to ``sensors.load_cell_offset``.
         load_cell_gain_std: Seeded draw of each cell's relative gain error,
             added to ``sensors.load_cell_gain_error``.
+        encoder_offset_std: Seeded draw of each encoder's zero offset (m),
+            added to the platform file's ``encoder_offsets``: the encoder
+            reads the joint-centre distance plus it, and the machine's servo,
+            which closes on the encoder, holds the leg at the command minus it.
+        platform: The drawing the machine was built to, when it is not the
+            station's ``platform`` (relative to ``models/`` or absolute;
+            empty: the same file). The draws apply to this file, while the
+            estimator reads ``platform``: e.g. the drawing here and its
+            kinematic calibration (``spft calibrate-kinematics``) there.
         seed: Seed of these draws (made once, when the station is built).
     """
 
     joint_centre_std: float = number(0.0, ge=0.0, le=0.01, unit="m")
     load_cell_offset_std: float = number(0.0, ge=0.0, le=1e4, unit="N")
     load_cell_gain_std: float = number(0.0, ge=0.0, le=0.5)
+    encoder_offset_std: float = number(0.0, ge=0.0, le=0.002, unit="m")
+    platform: str = ""
     seed: int = integer(0, ge=0, le=2**32 - 1)
 
 

@@ -44,7 +44,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, Multiplexer
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
@@ -190,7 +190,16 @@ def MakeStewartStation(
     zero_rate = builder.AddNamedSystem("zero_rate_command", ConstantVectorSource(np.zeros(6)))
     builder.Connect(zero_rate.get_output_port(), mux.get_input_port(1))
     builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(model.instance))
-    builder.ExportInput(mux.get_input_port(0), "limb_length_command")
+    if geometry.has_encoder_offsets:
+        # The machine's servo closes on its encoder, which reads the length plus its offset: it holds
+        # the leg at the command minus that offset (two C++ primitives, no Python in the step).
+        offset = builder.AddNamedSystem("encoder_offset", ConstantVectorSource(-geometry.encoder_offsets))
+        servo = builder.AddNamedSystem("servo_target", Adder(2, 6))
+        builder.Connect(offset.get_output_port(), servo.get_input_port(1))
+        builder.Connect(servo.get_output_port(), mux.get_input_port(0))
+        builder.ExportInput(servo.get_input_port(0), "limb_length_command")
+    else:
+        builder.ExportInput(mux.get_input_port(0), "limb_length_command")
 
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
@@ -205,7 +214,14 @@ def MakeStewartStation(
             lambda q: inverse_kinematics(geometry, q),
         )
     io = builder.AddSystem(
-        StewartPlantIO(plant, model, machine.sensors, initial_truth=resting_truth(machine), faults=faults)
+        StewartPlantIO(
+            plant,
+            model,
+            machine.sensors,
+            initial_truth=resting_truth(machine),
+            faults=faults,
+            encoder_offset=geometry.encoder_offsets,
+        )
     )
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))

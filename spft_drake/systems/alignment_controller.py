@@ -124,7 +124,8 @@ class AlignmentController(LeafSystem):
     optional, clears a protective stop when it rises through 0.5 while the
     station is OK and the monitor not faulted; unconnected means never.
     ``limb_length_command`` (6, m)
-    is ``inverse_kinematics(pose_setpoint)``; ``pose_setpoint`` (6) is
+    is ``inverse_kinematics(pose_setpoint)`` plus the platform file's
+    encoder offsets (what the encoders read there); ``pose_setpoint`` (6) is
     [x, y, z, alpha, beta, gamma] of P in B (m, rad); ``controller_status``
     (7), see the ``CONTROLLER_STATUS_*`` constants. ``limb_length_step`` (6,
     m) is the last update's change of ``limb_length_command`` divided by
@@ -221,7 +222,11 @@ class AlignmentController(LeafSystem):
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
-        self._command_index = self.DeclareDiscreteState(BasicVector(inverse_kinematics(geometry, q0)))
+        # Commands are encoder readings (the servo closes on the encoder): lengths plus the encoder offsets.
+        self._command_index = self.DeclareDiscreteState(
+            BasicVector(geometry.readings_from_lengths(inverse_kinematics(geometry, q0)))
+        )
+        self._readings_from_lengths = geometry.readings_from_lengths if geometry.has_encoder_offsets else None
         self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
         self._step_index = self.DeclareDiscreteState(6)
         self._stop_index = self.DeclareDiscreteState(_STOP_SIZE)
@@ -277,6 +282,8 @@ class AlignmentController(LeafSystem):
             )
             discrete_state.set_value(self._pose_index, q_new)
             discrete_state.set_value(self._velocity_index, v_new)
+            if self._readings_from_lengths is not None:
+                lengths = self._readings_from_lengths(lengths)
             old = context.get_discrete_state(self._command_index).get_value()
             discrete_state.set_value(self._command_index, lengths)
             discrete_state.set_value(self._step_index, (lengths - old) / self._substeps)

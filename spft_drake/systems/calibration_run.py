@@ -238,6 +238,7 @@ class CalibrationRun(LeafSystem):
         # IK per update while moving, from plain arrays: L = [A 1] [R^T; M^T] - B.
         self._Ah = np.ascontiguousarray(np.hstack([np.asarray(geometry.A, dtype=float), np.ones((6, 1))]))
         self._B = np.array(geometry.B, dtype=float)
+        self._encoder_offsets = np.array(geometry.encoder_offsets) if geometry.has_encoder_offsets else None
         self._config = config
         self._poses = poses
         self._final_pose = final_pose
@@ -366,7 +367,8 @@ class CalibrationRun(LeafSystem):
     # -- update ----------------------------------------------------------------
 
     def _lengths(self, q) -> np.ndarray:
-        """inverse_kinematics(geometry, q) for one pose, in a third of its time."""
+        """The command at pose q: inverse_kinematics(geometry, q) in a third of its time, plus the
+        encoder offsets (the servo closes on the encoders)."""
         x, y, z, a, b, c = (float(v) for v in q)
         ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
         T = np.array(
@@ -379,7 +381,8 @@ class CalibrationRun(LeafSystem):
         )
         L = self._Ah @ T
         L -= self._B
-        return np.sqrt((L * L).sum(axis=1))
+        lengths = np.sqrt((L * L).sum(axis=1))
+        return lengths + self._encoder_offsets if self._encoder_offsets is not None else lengths
 
     def _evaluate_means(self, rows) -> CalibrationData:
         lengths, forces, samples = rows[:, 0:6], rows[:, 6:12], rows[:, 12]
@@ -387,7 +390,7 @@ class CalibrationRun(LeafSystem):
         for j in range(self._n):
             if not np.all(np.isfinite(rows[j])):
                 continue
-            fk = forward_kinematics(self._geometry, lengths[j], self._poses[j])
+            fk = forward_kinematics(self._geometry, self._geometry.lengths_from_readings(lengths[j]), self._poses[j])
             if fk.status in _SOLVED:
                 poses[j] = fk.pose
         wrenches = np.full((self._n, 6), np.nan)
@@ -475,7 +478,7 @@ class CalibrationRun(LeafSystem):
                 self._finish_pose(context, discrete_state, seq.copy(), sums, t)
             return EventStatus.Succeeded()
         if phase == PHASE_START:
-            lengths = self._lengths_port.Eval(context)
+            lengths = self._geometry.lengths_from_readings(self._lengths_port.Eval(context))
             fk = forward_kinematics(self._geometry, lengths)
             if fk.status not in _SOLVED:
                 return EventStatus.DidNothing()

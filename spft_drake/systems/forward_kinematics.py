@@ -80,7 +80,8 @@ class ForwardKinematicsSystem(LeafSystem):
         - fk_status
         - limb_forces_sampled
 
-    ``limb_lengths_measured`` (6, m) is the station's encoder port.
+    ``limb_lengths_measured`` (6, m) is the station's encoder port; FK
+    solves from the readings less the platform file's ``encoder_offsets``.
     ``X_BP`` (6) is the pose of P in B as [x, y, z, alpha, beta, gamma]
     (m, rad; ``R = Rz(alpha) Ry(beta) Rx(gamma)``), not a RigidTransform.
     ``fk_status`` (5) is [valid, code, iterations, residual, failures]; see
@@ -124,6 +125,8 @@ class ForwardKinematicsSystem(LeafSystem):
         self._geometry = geometry
         # The core's solver for this geometry, held so each sample skips the cache look-up.
         self._solver = fk_solver(geometry)
+        # Encoder readings minus these are joint-centre distances (None: the encoders have no offsets).
+        self._encoder_offsets = np.array(geometry.encoder_offsets) if geometry.has_encoder_offsets else None
         self._config = config
         self._tolerance = float(config.tolerance)
         self._max_iterations = int(config.max_iterations)
@@ -169,6 +172,8 @@ class ForwardKinematicsSystem(LeafSystem):
         # discrete_state arrives holding the current state: a failed sample
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
+        if self._encoder_offsets is not None:
+            lengths = lengths - self._encoder_offsets
         forces = self._forces_port.Eval(context) if self._forces_port.HasValue(context) else None
         q0 = context.get_discrete_state(self._pose_index).get_value()
         evaluation = context.get_discrete_state(self._evaluation_index).get_value()

@@ -137,9 +137,13 @@ class LimbSensorModel:
     ``readout.StewartPlantIO``.
     """
 
-    def __init__(self, config: LimbSensorConfig):
+    def __init__(self, config: LimbSensorConfig, encoder_offset=None):
+        """Args: config: the sensor figures; encoder_offset: each encoder's zero offset, m (None: zero),
+        added to the length with the encoder's noise, before quantisation."""
         self._config = config
         self._noise = SampleNoise(config)
+        offset = np.zeros(6) if encoder_offset is None else np.asarray(encoder_offset, dtype=float)
+        self._encoder_offset = offset.tolist() if np.any(offset != 0.0) else None
         self._resolution = config.encoder_resolution
         self._gain = (1.0 + np.asarray(config.load_cell_gain_error, dtype=float)).tolist()
         self._offset = np.asarray(config.load_cell_offset, dtype=float).tolist()
@@ -162,12 +166,17 @@ class LimbSensorModel:
         return self._offset
 
     def noise(self, k: int) -> tuple[list[float], list[float], float]:
-        """Sample k's (encoder, load_cell, common) noise (``SampleNoise.row``)."""
-        return self._noise.row(k)
+        """Sample k's (encoder, load_cell, common) noise (``SampleNoise.row``), the encoder offsets
+        added to the encoder part."""
+        row = self._noise.row(k)
+        if self._encoder_offset is None:
+            return row
+        encoder, load_cell, common = row
+        return [e + o for e, o in zip(encoder, self._encoder_offset, strict=True)], load_cell, common
 
     def measure(self, k: int, lengths, forces) -> list[float]:
         """Sample k's readings: six encoder lengths (m) then six load-cell forces (N)."""
-        encoder, load_cell, common = self._noise.row(k)
+        encoder, load_cell, common = self.noise(k)
         res = self._resolution
         try:
             if res > 0:
