@@ -29,7 +29,8 @@ lint: $(STAMP)
 	$(BIN)/ruff check spft_drake tests benchmarks
 	$(BIN)/ruff format --check spft_drake tests benchmarks
 
-# The paper's experiments and the gravity-model comparison, then one report page:
+# The paper's experiments, the gravity-model comparison and the kinematic
+# calibration, then one report page:
 # $(OUT)/experiments/report.md.
 experiments: $(STAMP)
 	$(BIN)/spft experiment known-load -o $(OUT)/experiments/known-load
@@ -37,6 +38,7 @@ experiments: $(STAMP)
 	$(BIN)/spft experiment precision-map -o $(OUT)/experiments/precision-map
 	$(BIN)/spft experiment precision-map --fixtures -o $(OUT)/experiments/precision-map-fixtures
 	$(BIN)/spft experiment gravity-models -o $(OUT)/experiments/gravity-models
+	$(BIN)/spft experiment kinematics -o $(OUT)/experiments/kinematics
 	$(BIN)/spft report $(OUT)/experiments
 
 bench: $(STAMP)

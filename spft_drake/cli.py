@@ -457,11 +457,13 @@ def build_parser() -> argparse.ArgumentParser:
     # Commands of other packages, each registering its own parsers.
     from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
     from spft_drake.hardware.cli import add_parsers as add_hardware_parsers
+    from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
     from spft_drake.platform_cli import add_parsers as add_platform_parsers
 
     add_experiment_parsers(sub)
     add_hardware_parsers(sub)
     add_platform_parsers(sub)
+    add_kinematics_parsers(sub)
     return parser
 
 

@@ -16,6 +16,7 @@ from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.cli import main
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments.gravity_models import GravityModelsScenario
+from spft_drake.experiments.kinematics import KinematicsScenario
 from spft_drake.experiments.scenario import KnownLoadScenario, PoseCountScenario, PrecisionMapScenario
 from spft_drake.schema import Spec, numeric_leaves
 from spft_drake.stations.scenario import StationScenario, load_scenario
@@ -27,6 +28,7 @@ COMMANDS = {
     "experiment_pose_count.yaml": (PoseCountScenario, ["experiment", "pose-count"], ["--quick"]),
     "experiment_precision_map.yaml": (PrecisionMapScenario, ["experiment", "precision-map"], ["--quick"]),
     "experiment_gravity_models.yaml": (GravityModelsScenario, ["experiment", "gravity-models"], ["--quick"]),
+    "experiment_kinematics.yaml": (KinematicsScenario, ["experiment", "kinematics"], ["--quick"]),
 }
 
 

@@ -125,6 +125,23 @@ def _cmd_gravity_models(args) -> int:
     return 0
 
 
+def _cmd_kinematics(args) -> int:
+    from spft_drake.experiments.kinematics import KinematicsScenario, run_kinematics
+    from spft_drake.experiments.scenario import load_experiment_scenario
+
+    scenario = load_experiment_scenario(KinematicsScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_kinematics(scenario, output_dir=args.output, source=args.scenario, progress=_progress)
+    h = summary["headline"]
+    print(
+        f"kinematics: FK error over the workspace {h['fk_translation_max_before'] * 1e3:.3f} mm"
+        f" {h['fk_rotation_max_before'] * 57.29578:.4f} deg with the drawing, {h['fk_translation_max_after'] * 1e3:.4f}"
+        f" mm {h['fk_rotation_max_after'] * 57.29578:.5f} deg calibrated"
+        f" ({'meets' if h['meets_target'] else 'misses'} 0.02 mm, 0.002 deg);"
+        f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    return 0
+
+
 def _cmd_report(args) -> int:
     from spft_drake.experiments.report import write_report
 
@@ -216,6 +233,20 @@ def add_parsers(sub) -> None:
     )
     _add_common(q, DIAGRAMS_DIR / "experiment_gravity_models.yaml", "gravity-models")
     q.set_defaults(func=_cmd_gravity_models)
+
+    q = exp.add_parser(
+        "kinematics",
+        help="calibrate an as-built machine's kinematics on the simulated station (issue 17)",
+        description=(
+            "Measure an as-built station at designed poses with a simulated laser tracker, identify its joint"
+            " centres and encoder offsets, write the tracker log and the calibrated platform file, and check"
+            " the FK error over the workspace, the gravity-compensated wrench on the station (each with the"
+            " drawing and with the calibrated file) and, over further machines, that the reported standard"
+            " errors are honest."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_kinematics.yaml", "kinematics")
+    q.set_defaults(func=_cmd_kinematics)
 
     p = sub.add_parser(
         "report",

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spft_drake.errors import SpftInputError
-from spft_drake.experiments import gravity_models_report, known_load, pose_count, precision_map
+from spft_drake.experiments import gravity_models_report, kinematics, known_load, pose_count, precision_map
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.outputs import SUMMARY_JSON
 from spft_drake.fileio import atomic_write_text
@@ -55,8 +55,17 @@ register(
     gravity_models_report.EXPERIMENT, Section(gravity_models_report.markdown, gravity_models_report.headline_rows, 40)
 )
 
+register(kinematics.EXPERIMENT, Section(kinematics.markdown, kinematics.headline_rows, 50))
+
 #: The folders ``spft experiment ...`` writes by default, for the "not run" note.
-EXPECTED_FOLDERS = ("known-load", "pose-count", "precision-map", "precision-map-fixtures", "gravity-models")
+EXPECTED_FOLDERS = (
+    "known-load",
+    "pose-count",
+    "precision-map",
+    "precision-map-fixtures",
+    "gravity-models",
+    "kinematics",
+)
 
 
 def find_summaries(outdir: Path) -> list[tuple[str, dict]]:
