@@ -36,11 +36,16 @@ sensors:
   seed: 1
 
 # The nominal machine: no manufacturing error. E.g. joint_centre_std: 2.0e-4
-# for 0.2 mm per axis.
+# for 0.2 mm per axis; encoder_offset_std: 3.0e-4 for encoders whose zero is
+# off by 0.3 mm (the servo closes on them). `platform: FILE` builds the machine
+# to another file than the one the estimator reads (station.platform): the
+# drawing here, its kinematic calibration there (spft calibrate-kinematics).
 as_built:
   joint_centre_std: 0.0
   load_cell_offset_std: 0.0
   load_cell_gain_std: 0.0
+  encoder_offset_std: 0.0
+  platform: ""
   seed: 2
 
 visualization:

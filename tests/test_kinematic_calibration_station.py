@@ -198,3 +198,11 @@ def test_kinematic_poses_writes_a_well_conditioned_tour(tmp_path, capsys):
     random_cond = kc.condition_number(geometry, geometry.sample_workspace(30, np.random.default_rng(0)))
     assert cond < random_cond / 2
     assert math.isfinite(cond)
+
+
+def test_a_missing_drawing_is_named():
+    from spft_drake.errors import SpftInputError
+
+    with pytest.raises(SpftInputError, match="as_built.platform") as e:
+        load_scenario(overrides="as_built: {platform: no_such_drawing.yaml}")
+    assert "no_such_drawing.yaml" in str(e.value)

@@ -493,7 +493,9 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         f"**Are the standard errors honest?** Over {mc['machines']} further machines measured at the same poses,"
         f" (identified − true) / standard error has standard deviation {mc['normalised_error_std']:.2f} (1 if"
         f" honest); {mc['within_1_se']:.0%} lie within 1 s.e. (68 % expected) and {mc['within_2_se']:.0%}"
-        f" within 2 (95 %). {mc['fraction_meeting_target']:.0%} of these machines meet the FK target.",
+        f" within 2 (95 %). {mc['fraction_meeting_target']:.0%} of these machines meet the FK target (their"
+        f" worst held-out pose: {max(mc['translation_max']) * 1e3:.4f} mm,"
+        f" {math.degrees(max(mc['rotation_max'])):.5f}°).",
         "",
         "What limits it: the encoders' 0.05 mm quantum (its 14 µm standard deviation is larger than the"
         " tracker's noise), averaged over the poses; an encoder offset trades off against its leg's joint"
