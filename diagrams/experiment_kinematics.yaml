@@ -13,10 +13,16 @@ station:
     seed: 7
 
 # Measurement poses chosen for a well-conditioned fit (greedy D-optimal over
-# the workspace box). 0.02 mm everywhere needs a few hundred: the encoders'
-# 0.05 mm quantum is the largest error in each reading.
+# the workspace box): at least `poses`, and as many more as it takes for the
+# FK error the design predicts (3x the largest RMS over the workspace) to be
+# within the targets, 0.02 mm and 0.002 deg (3.4907e-5 rad); targets 0: just
+# `poses`. The encoders' 0.05 mm quantum is the largest error in each
+# reading: the reference platform needs about 190 poses, a compact one more.
 design:
-  poses: 300
+  poses: 100
+  target_translation: 2.0e-5
+  target_rotation: 3.4906585039886593e-05
+  max_poses: 1500
   candidates: 3000
   seed: 0
 samples_per_pose: 20
@@ -57,7 +63,7 @@ motion:
 
 # --quick (what the tests run): few poses, short windows.
 quick: |
-  design: {poses: 24, candidates: 600}
+  design: {poses: 24, target_translation: 0.0, candidates: 600}
   samples_per_pose: 5
   evaluation_poses: 200
   wrench: {calibration_poses: 8, held_out_poses: 3, samples_per_pose: 5}

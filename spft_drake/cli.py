@@ -87,6 +87,7 @@ def _cmd_model(args) -> int:
         f"  fixtures         {g.fixtures.mass:g} kg, barycenter {_vec(g.fixtures.barycenter)} m in P",
         f"  legs             cylinder {g.legs.cylinder_mass:g} kg, rod {g.legs.rod_mass:g} kg",
         f"  multibody data   {g.multibody}",
+        f"  encoder offsets  [{', '.join(f'{v * 1e3:+.4f}' for v in g.encoder_offsets)}] mm (reading minus length)",
         "  joint centres (m)   A_i in P                          B_i in B",
     ]
     for i in range(6):

@@ -191,8 +191,16 @@ def _cmd_kinematic_poses(args) -> int:
 
     if not 7 <= args.count <= 5000:
         raise SpftInputError(f"expected an integer in [7, 5000], got {args.count}", field="COUNT")
+    target = None
+    if args.target is not None:
+        mm, deg = args.target
+        if not (math.isfinite(mm) and math.isfinite(deg) and 0 < mm <= 10 and 0 < deg <= 5):
+            raise SpftInputError(
+                f"expected two numbers in (0, 10] mm and (0, 5] deg, got {mm!r} {deg!r}", field="--target"
+            )
+        target = (mm * 1e-3, math.radians(deg))
     geometry = load_platform(args.platform)
-    design = design_poses(geometry, args.count, noise=_noise(args), seed=args.seed)
+    design = design_poses(geometry, args.count, noise=_noise(args), seed=args.seed, target=target, max_poses=5000)
     from spft_drake.core.calibration_poses import tour_order
 
     poses = design.poses[tour_order(geometry, design.poses, geometry.home_pose)]
@@ -200,9 +208,14 @@ def _cmd_kinematic_poses(args) -> int:
         atomic_write_text(Path(args.output), tracker_log_text(poses))
     except OSError as e:
         raise SpftInputError(f"cannot write file: {e.strerror}", path=args.output)
+    met = ""
+    if target is not None:
+        ok = design.predicted_translation <= target[0] and design.predicted_rotation <= target[1]
+        met = " (meets the target)" if ok else " (does NOT meet the target even with 5000 poses)"
     print(
-        f"kinematic-poses: {args.count} poses, condition number {design.condition_number:.0f} (random poses:"
-        f" {design.random_condition_number:.0f}); wrote {args.output}"
+        f"kinematic-poses: {poses.shape[0]} poses, condition number {design.condition_number:.0f} (random poses:"
+        f" {design.random_condition_number:.0f}), predicted FK error {design.predicted_translation * 1e3:.4f} mm"
+        f" {math.degrees(design.predicted_rotation):.5f} deg{met}; wrote {args.output}"
     )
     return 0
 
@@ -245,10 +258,19 @@ def add_parsers(sub) -> None:
         help="choose the poses to measure for a kinematic calibration",
         description=(
             "Pick COUNT poses in the workspace that make the kinematic fit well conditioned (greedy D-optimal"
-            " design) and write them, in a short tour order, as CSV (x, y, z, alpha, beta, gamma; m, rad)."
+            " design), or with --target as many as the FK error the design predicts needs, and write them,"
+            " in a short tour order, as CSV (x, y, z, alpha, beta, gamma; m, rad). The prediction is 3x the"
+            " largest RMS FK error over the workspace for the stated noise."
         ),
     )
-    q.add_argument("count", type=int, metavar="COUNT", help="poses to measure (100 or more for 0.02 mm)")
+    q.add_argument("count", type=int, metavar="COUNT", help="poses to measure (with --target: the least)")
+    q.add_argument(
+        "--target",
+        nargs=2,
+        type=float,
+        metavar=("MM", "DEG"),
+        help="add poses until the predicted FK error over the workspace is within MM and DEG (e.g. 0.02 0.002)",
+    )
     q.add_argument("-o", "--output", required=True, metavar="POSES.csv")
     q.add_argument("--seed", type=int, default=0, help="seed of the random candidates (default 0)")
     _add_noise_options(q)

@@ -193,3 +193,38 @@ def test_encoder_offsets_in_a_platform_file(tmp_path):
         with pytest.raises(SpftInputError, match=message) as e:
             load_platform(path)
         assert "encoder_offsets" in str(e.value)
+
+
+@pytest.mark.parametrize("platform", ["reference_platform.yaml", "examples/compact_hexapod.yaml"])
+def test_the_predicted_fk_error_bounds_what_machines_show(platform):
+    from spft_drake import MODELS_DIR
+
+    nominal = load_platform(MODELS_DIR / platform)
+    poses = kc.design_poses(nominal, 100, seed=6).poses
+    held = kc.evaluation_poses(nominal, 500, 22)
+    predicted_t, predicted_r = kc.predicted_fk_error(nominal, poses, NOISE)
+    worst_t, worst_r = [], []
+    for seed in range(400, 408):
+        truth = kc.draw_as_built(nominal, 3e-4, 3e-4, seed)
+        q, r = kc.synthetic_log(truth, poses, NOISE, RESOLUTION, np.random.default_rng([seed, 3]))
+        t, a = kc.fk_model_error(truth, kc.identify_kinematics(nominal, q, r, NOISE).geometry, held)
+        worst_t.append(np.nanmax(t))
+        worst_r.append(np.nanmax(a))
+    # Every machine's worst pose stays under the prediction, and the prediction is not idly loose.
+    assert max(worst_t) <= predicted_t and max(worst_r) <= predicted_r
+    assert np.mean(worst_t) >= predicted_t / 3 and np.mean(worst_r) >= predicted_r / 3
+
+
+def test_a_target_takes_as_many_poses_as_it_needs():
+    loose = kc.design_poses(NOMINAL, 20, target=(0.04e-3, math.radians(0.004)), seed=7)
+    tight = kc.design_poses(NOMINAL, 20, target=(0.02e-3, math.radians(0.002)), seed=7)
+    assert 20 <= loose.poses.shape[0] < tight.poses.shape[0]
+    for design, (t, r) in ((loose, (0.04e-3, math.radians(0.004))), (tight, (0.02e-3, math.radians(0.002)))):
+        assert design.predicted_translation <= t and design.predicted_rotation <= r
+        # The design's own figure is predicted_fk_error of its poses.
+        again = kc.predicted_fk_error(NOMINAL, design.poses, NOISE)
+        assert again[0] == pytest.approx(design.predicted_translation, rel=0.05)
+        assert again[1] == pytest.approx(design.predicted_rotation, rel=0.05)
+    # One pose fewer would not have met it (greedy: the first picks are the smaller design).
+    fewer = kc.predicted_fk_error(NOMINAL, tight.poses[:-1], NOISE)
+    assert fewer[0] > 0.02e-3 or fewer[1] > math.radians(0.002)

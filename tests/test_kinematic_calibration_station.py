@@ -198,6 +198,15 @@ def test_kinematic_poses_writes_a_well_conditioned_tour(tmp_path, capsys):
     random_cond = kc.condition_number(geometry, geometry.sample_workspace(30, np.random.default_rng(0)))
     assert cond < random_cond / 2
     assert math.isfinite(cond)
+    # With a target, as many poses as the prediction needs, and it says so.
+    assert main(["kinematic-poses", "20", "--target", "0.04", "0.004", "-o", str(out)]) == 0
+    line = capsys.readouterr().out
+    assert "meets the target" in line
+    poses = np.loadtxt(out, delimiter=",", skiprows=1)
+    t, r = kc.predicted_fk_error(geometry, poses)
+    assert poses.shape[0] > 20 and t <= 0.04e-3 and r <= math.radians(0.004)
+    assert main(["kinematic-poses", "20", "--target", "0", "0.004", "-o", str(out)]) == 2
+    assert "--target" in capsys.readouterr().err
 
 
 def test_a_missing_drawing_is_named():
@@ -206,3 +215,46 @@ def test_a_missing_drawing_is_named():
     with pytest.raises(SpftInputError, match="as_built.platform") as e:
         load_scenario(overrides="as_built: {platform: no_such_drawing.yaml}")
     assert "no_such_drawing.yaml" in str(e.value)
+
+
+def test_the_estimator_and_controller_work_in_encoder_readings():
+    # A platform file with encoder offsets: FK subtracts them from the readings, the controller
+    # adds them to its commands (what the machine's servo and encoders work in).
+    import dataclasses
+
+    from spft_drake.core.intention import Intention, Motion
+    from spft_drake.systems.alignment_controller import AlignmentController, AlignmentControllerConfig
+    from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID, ForwardKinematicsSystem
+    from spft_drake.systems.intention_recognition import intention_to_vector
+
+    plain = load_platform()
+    offsets = np.array([3e-4, -2e-4, 1e-4, 0.0, -4e-4, 2.5e-4])
+    geometry = dataclasses.replace(plain, encoder_offsets=offsets)
+    q = plain.home_pose + np.array([0.01, -0.02, 0.015, 0.02, -0.03, 0.01])
+    fk = ForwardKinematicsSystem(geometry)
+    context = fk.CreateDefaultContext()
+    fk.GetInputPort("limb_lengths_measured").FixValue(context, inverse_kinematics(plain, q) + offsets)
+    context.SetDiscreteState(fk.EvalUniquePeriodicDiscreteUpdate(context))
+    assert fk.GetOutputPort("fk_status").Eval(context)[FK_STATUS_VALID] == 1.0
+    np.testing.assert_allclose(fk.GetOutputPort("X_BP").Eval(context), q, atol=1e-10)
+
+    config = AlignmentControllerConfig()
+    commands = []
+    for g in (plain, geometry):
+        controller = AlignmentController(g, config, q)
+        c = controller.CreateDefaultContext()
+        status = np.zeros(FK_STATUS_SIZE)
+        status[FK_STATUS_VALID] = 1.0
+        controller.GetInputPort("fk_status").FixValue(c, status)
+        push = Intention(Motion.TRANSLATE, np.array([1.0, 0.0, 0.0]), 100.0, 40.0)
+        controller.GetInputPort("intention").FixValue(c, intention_to_vector(push))
+        for _ in range(20):
+            c.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(c))
+        setpoint = controller.GetOutputPort("pose_setpoint").Eval(c)
+        command = controller.GetOutputPort("limb_length_command").Eval(c)
+        np.testing.assert_allclose(command, g.readings_from_lengths(inverse_kinematics(g, setpoint)), atol=1e-12)
+        commands.append((setpoint, command))
+    # The same motion; the commands differ by the offsets exactly.
+    np.testing.assert_allclose(commands[0][0], commands[1][0], atol=1e-15)
+    np.testing.assert_allclose(commands[1][1] - commands[0][1], offsets, atol=1e-12)
+    assert commands[0][0][0] > q[0]  # it moved

@@ -54,7 +54,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import forward_kinematics_batch, inverse_kinematics, rotation_matrix
+from spft_drake.core.kinematics import (
+    angular_velocity_map,
+    forward_kinematics_batch,
+    inverse_kinematics,
+    length_jacobian,
+    rotation_matrix,
+)
 
 #: Parameter names, in the order of ``KinematicFit.parameters``.
 PARAMETER_NAMES = tuple(
@@ -71,6 +77,12 @@ DEFAULT_RCOND = 1e-7
 MAX_ITERATIONS = 20
 #: Gauss-Newton stops when the step is smaller than this (m).
 STEP_TOLERANCE = 1e-13
+#: ``predicted_fk_error`` is this many times the largest predicted RMS error over the workspace. Measured
+#: on both shipped platforms (12 seeded machines each, 100 and 300 poses): a machine's realised worst pose
+#: is 1.7-1.9 times that RMS on average and at most 2.7 times.
+PREDICTION_FACTOR = 3.0
+#: Held-out poses (besides the 64 corners) over which ``predicted_fk_error`` takes its largest value.
+PREDICTION_POSES = 200
 
 
 @dataclass(frozen=True)
@@ -304,14 +316,14 @@ def identify_kinematics(
     theta = theta0.copy()
     iterations = 0
     for iterations in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (reported)
-        Jw, rw, W = _whitened(theta, poses, readings, noise)
+        Jw, rw, _ = _whitened(theta, poses, readings, noise)
         U, s, Vt = np.linalg.svd(Jw, full_matrices=False)
         keep = s > rcond * s[0]
         step = Vt[keep].T @ ((U[:, keep].T @ -rw) / s[keep])
         theta = theta + step
         if float(np.max(np.abs(step))) < STEP_TOLERANCE:
             break
-    Jw, rw, W = _whitened(theta, poses, readings, noise)
+    Jw, rw, _ = _whitened(theta, poses, readings, noise)
     U, s, Vt = np.linalg.svd(Jw, full_matrices=False)
     keep = s > rcond * s[0]
     rank = int(np.count_nonzero(keep))
@@ -374,12 +386,52 @@ class PoseDesign:
         random_condition_number: Median over ``random_trials`` sets of as
             many uniform random poses in the same box (the comparison).
         candidates: How many feasible candidates the design chose from.
+        predicted_translation: ``predicted_fk_error`` of these poses, m.
+        predicted_rotation: ``predicted_fk_error`` of these poses, rad.
     """
 
     poses: np.ndarray
     condition_number: float
     random_condition_number: float
     candidates: int
+    predicted_translation: float = math.nan
+    predicted_rotation: float = math.nan
+
+
+class _FkPrediction:
+    """The FK error a parameter covariance predicts over the workspace (see ``predicted_fk_error``)."""
+
+    def __init__(self, geometry: PlatformGeometry, evaluation=None):
+        E = evaluation_poses(geometry, PREDICTION_POSES, 17) if evaluation is None else np.atleast_2d(evaluation)
+        # FK with parameters off by dtheta, from exact readings: J_q dq + J_p dtheta = 0.
+        P = -np.linalg.solve(length_jacobian(geometry, E), parameter_jacobian(parameters_of(geometry), E))
+        self._translation = P[:, :3]
+        self._rotation = angular_velocity_map(E[:, 3:]) @ P[:, 3:]  # angle rates -> rotation vector in B
+
+    def __call__(self, covariance: np.ndarray) -> tuple[float, float]:
+        t = np.einsum("eip,pq,eiq->e", self._translation, covariance, self._translation)
+        r = np.einsum("eip,pq,eiq->e", self._rotation, covariance, self._rotation)
+        return PREDICTION_FACTOR * math.sqrt(float(np.max(t))), PREDICTION_FACTOR * math.sqrt(float(np.max(r)))
+
+
+def predicted_fk_error(
+    geometry: PlatformGeometry, poses, noise: MeasurementNoise | None = None, *, evaluation=None
+) -> tuple[float, float]:
+    """The FK error over the workspace a fit from these poses should leave, before any is measured.
+
+    ``PREDICTION_FACTOR`` times the largest, over the workspace (its corners
+    and ``PREDICTION_POSES`` uniform poses, or ``evaluation``), of the RMS
+    translation and rotation error that the fit's parameter covariance (at
+    the nominal geometry, for the stated noise) gives FK: what a machine's
+    worst pose should stay under.
+
+    Returns:
+        (translation, m; rotation, rad).
+    """
+    Jw = whitened_jacobian(geometry, poses, noise or MeasurementNoise())
+    _, s, Vt = np.linalg.svd(Jw, full_matrices=False)
+    keep = s > DEFAULT_RCOND * s[0]
+    return _FkPrediction(geometry, evaluation)((Vt[keep].T / s[keep] ** 2) @ Vt[keep])
 
 
 def design_poses(
@@ -391,8 +443,10 @@ def design_poses(
     candidates: int = 3000,
     seed: int = 0,
     random_trials: int = 5,
+    target: tuple[float, float] | None = None,
+    max_poses: int = 2000,
 ) -> PoseDesign:
-    """Pick ``n`` poses in the workspace that make the kinematic fit well conditioned.
+    """Pick ``n`` poses (or more, for a ``target``) in the workspace that make the kinematic fit well conditioned.
 
     Greedy D-optimal design: from feasible candidates (the box's corners and
     edge midpoints, and uniform random poses, all within ``fraction`` of the
@@ -401,6 +455,11 @@ def design_poses(
     rank-6 update per pose). The fit's weak directions (an encoder offset
     against its leg's joint centres along the leg) need the legs to turn
     far, so the design takes large rotations and translations together.
+
+    With ``target`` = (translation m, rotation rad), ``n`` is the least: the
+    design goes on adding poses, up to ``max_poses``, until
+    ``predicted_fk_error`` is within the target (how many poses a machine
+    needs, before it is measured).
 
     Raises:
         ValueError: n < 7, or fewer than n feasible candidates.
@@ -419,7 +478,10 @@ def design_poses(
     info = 1e-6 * scale * np.eye(N_PARAMETERS)  # a weak prior, so the first picks are defined
     chosen = []
     available = np.ones(cand.shape[0], dtype=bool)
-    for _ in range(n):
+    predict = _FkPrediction(geometry)
+    predicted = (math.nan, math.nan)
+    limit = n if target is None else max(n, min(int(max_poses), cand.shape[0]))
+    while len(chosen) < limit:
         # log det(I + J_c M^-1 J_c^T) for every candidate at once (M = L L^T: X = J_c L^-T).
         X = np.linalg.solve(np.linalg.cholesky(info), Jw.reshape(-1, N_PARAMETERS).T).T.reshape(Jw.shape)
         gain = np.linalg.slogdet(np.eye(6) + X @ X.transpose(0, 2, 1))[1]
@@ -428,7 +490,14 @@ def design_poses(
         chosen.append(j)
         available[j] = False
         info = info + Jw[j].T @ Jw[j]
+        if target is not None and len(chosen) >= n:
+            predicted = predict(np.linalg.inv(info))
+            if predicted[0] <= target[0] and predicted[1] <= target[1]:
+                break
     poses = cand[chosen]
+    n = len(chosen)
+    if target is None:
+        predicted = predict(np.linalg.inv(info))
     randoms = []
     for trial in range(random_trials):
         r = np.random.default_rng([seed, 8, trial])
@@ -438,6 +507,8 @@ def design_poses(
         condition_number=condition_number(geometry, poses, noise),
         random_condition_number=float(np.median(randoms)),
         candidates=int(cand.shape[0]),
+        predicted_translation=predicted[0],
+        predicted_rotation=predicted[1],
     )
 
 

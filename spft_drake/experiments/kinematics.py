@@ -81,14 +81,29 @@ class DesignConfig:
     """The measurement poses (``design_poses``).
 
     Attributes:
-        poses: How many.
+        poses: How many, or with a target the least.
+        target_translation: With ``target_rotation``, add poses until the
+            predicted FK error (``predicted_fk_error``) is within these, m;
+            0 for exactly ``poses``.
+        target_rotation: rad (see ``target_translation``).
+        max_poses: The most poses a target may take.
         candidates: Uniform random candidates besides the box's corners and edges.
         seed: Seed of the candidates.
     """
 
-    poses: int = integer(300, ge=7, le=5000)
+    poses: int = integer(100, ge=7, le=5000)
+    target_translation: float = number(TARGET_TRANSLATION, ge=0.0, le=0.01, unit="m")
+    target_rotation: float = number(TARGET_ROTATION, ge=0.0, le=0.1, unit="rad")
+    max_poses: int = integer(1500, ge=7, le=5000)
     candidates: int = integer(3000, ge=100, le=100000)
     seed: int = integer(0, ge=0, le=2**32 - 1)
+
+    @property
+    def target(self):
+        """(translation, rotation) or None."""
+        if self.target_translation > 0 and self.target_rotation > 0:
+            return (self.target_translation, self.target_rotation)
+        return None
 
 
 @dataclasses.dataclass
@@ -178,10 +193,17 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
     nominal, truth = machine.nominal, machine.as_built
     noise = measurement_noise(scenario)
     d = scenario.design
-    say(f"spft experiment kinematics: designing {d.poses} measurement poses")
-    design = kc.design_poses(nominal, d.poses, noise=noise, candidates=d.candidates, seed=d.seed)
+    wanted = f"{d.poses}" if d.target is None else f"at least {d.poses}, as many as the target needs,"
+    say(f"spft experiment kinematics: designing {wanted} measurement poses")
+    design = kc.design_poses(
+        nominal, d.poses, noise=noise, candidates=d.candidates, seed=d.seed, target=d.target, max_poses=d.max_poses
+    )
     poses = design.poses[tour_order(nominal, design.poses, nominal.home_pose)]
-    say(f"  condition number {design.condition_number:.0f} (random poses {design.random_condition_number:.0f})")
+    say(
+        f"  {poses.shape[0]} poses, condition number {design.condition_number:.0f} (random poses"
+        f" {design.random_condition_number:.0f}), predicted FK error {design.predicted_translation * 1e3:.4f} mm"
+        f" {math.degrees(design.predicted_rotation):.5f}°"
+    )
     samples = measure_poses(
         station, poses, scenario.samples_per_pose, motion=scenario.motion, progress=say, label="tracker run"
     )
@@ -226,6 +248,9 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
         },
         "station": station_parameters(station),
         "design": {
+            "poses": int(poses.shape[0]),
+            "predicted_translation": design.predicted_translation,
+            "predicted_rotation": design.predicted_rotation,
             "condition_number": design.condition_number,
             "random_condition_number": design.random_condition_number,
             "candidates": design.candidates,
@@ -456,7 +481,14 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         f"An as-built machine (joint centres ±{ab['joint_centre_std'] * 1e3:g} mm per axis, encoder offsets"
         f" ±{ab['encoder_offset_std'] * 1e3:g} mm, seed {ab['seed']}) measured at {sc['poses']} designed poses"
         f" (condition number {s['design']['condition_number']:.0f}; random poses"
-        f" {s['design']['random_condition_number']:.0f}) by a tracker with"
+        f" {s['design']['random_condition_number']:.0f}; predicted FK error"
+        f" {s['design']['predicted_translation'] * 1e3:.4f} mm, {math.degrees(s['design']['predicted_rotation']):.5f}°"
+        + (
+            ", as many poses as that prediction needed to meet the target"
+            if sc["design"]["target_translation"] > 0 and sc["design"]["target_rotation"] > 0
+            else ""
+        )
+        + ") by a tracker with"
         f" {sc['tracker']['position_std'] * 1e3:g} mm and {math.degrees(sc['tracker']['rotation_std']):g}°"
         f" noise, encoders averaged over {sc['samples_per_pose']} samples. The fit: rms residual"
         f" {fit['rms_residual'] * 1e6:.2f} µm, reduced chi-square {fit['reduced_chi_square']:.2f},"
