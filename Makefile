@@ -39,6 +39,7 @@ experiments: $(STAMP)
 	$(BIN)/spft experiment precision-map --fixtures -o $(OUT)/experiments/precision-map-fixtures
 	$(BIN)/spft experiment gravity-models -o $(OUT)/experiments/gravity-models
 	$(BIN)/spft experiment kinematics -o $(OUT)/experiments/kinematics
+	$(BIN)/spft experiment tolerance -o $(OUT)/experiments/tolerance
 	$(BIN)/spft report $(OUT)/experiments
 
 bench: $(STAMP)

@@ -64,7 +64,10 @@ def test_report_gathers_sections(outdir, capsys):
         "60 N at x = -40 mm",
     ):
         assert needle in text, needle
-    assert "Not run (no output folder here): pose-count, precision-map-fixtures, gravity-models, kinematics." in text
+    assert (
+        "Not run (no output folder here): pose-count, precision-map-fixtures, gravity-models, kinematics, tolerance."
+        in text
+    )
 
 
 def test_report_bad_input(tmp_path, capsys):

@@ -18,6 +18,7 @@ from spft_drake.errors import SpftInputError
 from spft_drake.experiments.gravity_models import GravityModelsScenario
 from spft_drake.experiments.kinematics import KinematicsScenario
 from spft_drake.experiments.scenario import KnownLoadScenario, PoseCountScenario, PrecisionMapScenario
+from spft_drake.experiments.tolerance import ToleranceScenario
 from spft_drake.schema import Spec, numeric_leaves
 from spft_drake.stations.scenario import StationScenario, load_scenario
 
@@ -29,6 +30,7 @@ COMMANDS = {
     "experiment_precision_map.yaml": (PrecisionMapScenario, ["experiment", "precision-map"], ["--quick"]),
     "experiment_gravity_models.yaml": (GravityModelsScenario, ["experiment", "gravity-models"], ["--quick"]),
     "experiment_kinematics.yaml": (KinematicsScenario, ["experiment", "kinematics"], ["--quick"]),
+    "experiment_tolerance.yaml": (ToleranceScenario, ["experiment", "tolerance"], ["--quick", "--serial"]),
 }
 
 

@@ -142,6 +142,37 @@ def _cmd_kinematics(args) -> int:
     return 0
 
 
+def _cmd_tolerance(args) -> int:
+    from spft_drake.experiments.campaign import engine_of
+    from spft_drake.experiments.scenario import load_experiment_scenario
+    from spft_drake.experiments.tolerance import ToleranceScenario, run_tolerance
+
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        from spft_drake.errors import SpftInputError
+
+        raise SpftInputError(f"expected an integer in [1, 256], got {args.workers}", field="--workers")
+    scenario = load_experiment_scenario(ToleranceScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_tolerance(
+        scenario,
+        output_dir=args.output,
+        source=args.scenario,
+        engine=engine_of(args.serial, args.scheduler),
+        workers=args.workers,
+        progress=_progress,
+    )
+    h = summary["headline"]
+    print(
+        f"tolerance: {summary['completed']}/{scenario.machines} machines; within {h['force_target']:g} N everywhere:"
+        f" paper model {100 * h['paper_within_force_target']:.0f} %,"
+        f" extended {100 * h['extended_within_force_target']:.0f} %;"
+        f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    if summary["failed"]:
+        print(f"tolerance: {len(summary['failed'])} machines FAILED (listed in summary.json)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _cmd_report(args) -> int:
     from spft_drake.experiments.report import write_report
 
@@ -247,6 +278,27 @@ def add_parsers(sub) -> None:
     )
     _add_common(q, DIAGRAMS_DIR / "experiment_kinematics.yaml", "kinematics")
     q.set_defaults(func=_cmd_kinematics)
+
+    q = exp.add_parser(
+        "tolerance",
+        help="tolerance analysis across as-built machines, on Dask (issue 14)",
+        description=(
+            "Draw as-built machines from the scenario's tolerances; calibrate each with the paper's and the"
+            " extended gravity model and check it on held-out poses, unloaded and with a known load; write the"
+            " distribution of each machine's worst pose per model. The machines run as Dask tasks: an embedded"
+            " local cluster (one worker process per core) by default, a running scheduler with --scheduler"
+            " (or DASK_SCHEDULER_ADDRESS), or in this process with --serial; the results are the same. Exit 1"
+            " when a machine failed (the others are written)."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_tolerance.yaml", "tolerance")
+    engine = q.add_mutually_exclusive_group()
+    engine.add_argument("--serial", action="store_true", help="run the machines one after the other in this process")
+    engine.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)"
+    )
+    q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
+    q.set_defaults(func=_cmd_tolerance)
 
     p = sub.add_parser(
         "report",

@@ -16,7 +16,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spft_drake.errors import SpftInputError
-from spft_drake.experiments import gravity_models_report, kinematics, known_load, pose_count, precision_map
+from spft_drake.experiments import (
+    gravity_models_report,
+    kinematics,
+    known_load,
+    pose_count,
+    precision_map,
+    tolerance,
+)
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.outputs import SUMMARY_JSON
 from spft_drake.fileio import atomic_write_text
@@ -56,6 +63,7 @@ register(
 )
 
 register(kinematics.EXPERIMENT, Section(kinematics.markdown, kinematics.headline_rows, 50))
+register(tolerance.EXPERIMENT, Section(tolerance.markdown, tolerance.headline_rows, 60))
 
 #: The folders ``spft experiment ...`` writes by default, for the "not run" note.
 EXPECTED_FOLDERS = (
@@ -65,6 +73,7 @@ EXPECTED_FOLDERS = (
     "precision-map-fixtures",
     "gravity-models",
     "kinematics",
+    "tolerance",
 )
 
 

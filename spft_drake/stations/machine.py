@@ -54,7 +54,8 @@ class Machine:
             the estimator and the controller are told.
         as_built: The simulated plant's geometry: the drawing it was built
             to (``as_built.platform``, by default the platform file) plus the
-            seeded joint-centre and encoder-offset draws of ``as_built``.
+            seeded joint-centre, encoder-offset and leg-mass draws of
+            ``as_built``.
         multibody: Shapes, actuators and payloads (the platform file's
             ``multibody`` file).
         sensors: The sensor figures with the seeded as-built offset and gain draws.
@@ -240,7 +241,15 @@ def _as_built_geometry(scenario: StationScenario, nominal: PlatformGeometry) -> 
     if ab.platform:
         built_to = load_platform(drawing_path(scenario))
         drawing = dataclasses.replace(nominal, A=built_to.A, B=built_to.B, encoder_offsets=built_to.encoder_offsets)
-    return draw_as_built(drawing, ab.joint_centre_std, ab.encoder_offset_std, ab.seed)
+    built = draw_as_built(drawing, ab.joint_centre_std, ab.encoder_offset_std, ab.seed)
+    if ab.leg_mass_std > 0:
+        cylinder, rod = 1.0 + np.random.default_rng([ab.seed, 3]).normal(0.0, ab.leg_mass_std, 2)
+        legs = built.legs
+        legs = dataclasses.replace(
+            legs, cylinder_mass=legs.cylinder_mass * max(cylinder, 0.1), rod_mass=legs.rod_mass * max(rod, 0.1)
+        )
+        built = dataclasses.replace(built, legs=legs)
+    return built
 
 
 def _as_built_sensors(scenario: StationScenario) -> LimbSensorConfig:

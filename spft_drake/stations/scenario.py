@@ -35,6 +35,9 @@ class AsBuiltConfig:
             added to the platform file's ``encoder_offsets``: the encoder
             reads the joint-centre distance plus it, and the machine's servo,
             which closes on the encoder, holds the leg at the command minus it.
+        leg_mass_std: Seeded relative spread of the legs' masses: the
+            cylinders' and the rods' masses are the platform file's times
+            (1 + draw), one draw each, the same for all six legs.
         platform: The drawing the machine was built to, when it is not the
             station's ``platform`` (relative to ``models/`` or absolute;
             empty: the same file). The draws apply to this file, while the
@@ -47,6 +50,7 @@ class AsBuiltConfig:
     load_cell_offset_std: float = number(0.0, ge=0.0, le=1e4, unit="N")
     load_cell_gain_std: float = number(0.0, ge=0.0, le=0.5)
     encoder_offset_std: float = number(0.0, ge=0.0, le=0.002, unit="m")
+    leg_mass_std: float = number(0.0, ge=0.0, le=0.3)
     platform: str = ""
     seed: int = integer(0, ge=0, le=2**32 - 1)
 
