@@ -200,7 +200,10 @@ def _cmd_kinematic_poses(args) -> int:
             )
         target = (mm * 1e-3, math.radians(deg))
     geometry = load_platform(args.platform)
-    design = design_poses(geometry, args.count, noise=_noise(args), seed=args.seed, target=target, max_poses=5000)
+    try:
+        design = design_poses(geometry, args.count, noise=_noise(args), seed=args.seed, target=target, max_poses=5000)
+    except ValueError as e:
+        raise SpftInputError(f"{e} in the workspace of {geometry.name}", field="COUNT") from None
     from spft_drake.core.calibration_poses import tour_order
 
     poses = design.poses[tour_order(geometry, design.poses, geometry.home_pose)]

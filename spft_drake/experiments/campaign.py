@@ -36,6 +36,7 @@ import os
 import sys
 import time
 import traceback
+import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -188,8 +189,10 @@ def _run_dask(task, arguments, labels, engine, workers, say, progress_bar, t0) -
         n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
         dashboard = client.dashboard_link or ""
         say(f"  Dask: {where}, {n_workers} workers; dashboard {dashboard or '(none)'}")
+        # Keys unique to this campaign: two campaigns may share a scheduler.
+        token = uuid.uuid4().hex[:8]
         futures = [
-            client.submit(task, argument, key=f"{label.replace(' ', '-')}-{k}", pure=False)
+            client.submit(task, argument, key=f"{label.replace(' ', '-')}-{k}-{token}", pure=False)
             for k, (argument, label) in enumerate(zip(arguments, labels, strict=True))
         ]
         if progress_bar:

@@ -44,6 +44,7 @@ import numpy as np
 from spft_drake.core import kinematic_calibration as kc
 from spft_drake.core.calibration_poses import calibration_poses, tour_order
 from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.measure import identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import OutputFolder, station_parameters
@@ -169,7 +170,17 @@ class KinematicsScenario:
     quick: str = ""
 
     def check_ranges(self, geometry, path) -> None:
-        """Ranges are declared on the fields; nothing ties them together beyond that."""
+        """The design needs at least as many candidates as poses (and as its target may take)."""
+        from spft_drake.experiments import scenario as sc
+
+        d = self.design
+        most = max(d.poses, d.max_poses) if d.target is not None else d.poses
+        sc._require(
+            d.candidates >= most,
+            f"{d.candidates} candidates for up to {most} poses: accepted: at least as many candidates as poses",
+            path,
+            "design.candidates",
+        )
 
 
 def measurement_noise(scenario: KinematicsScenario) -> kc.MeasurementNoise:
@@ -195,9 +206,12 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
     d = scenario.design
     wanted = f"{d.poses}" if d.target is None else f"at least {d.poses}, as many as the target needs,"
     say(f"spft experiment kinematics: designing {wanted} measurement poses")
-    design = kc.design_poses(
-        nominal, d.poses, noise=noise, candidates=d.candidates, seed=d.seed, target=d.target, max_poses=d.max_poses
-    )
+    try:
+        design = kc.design_poses(
+            nominal, d.poses, noise=noise, candidates=d.candidates, seed=d.seed, target=d.target, max_poses=d.max_poses
+        )
+    except ValueError as e:
+        raise SpftInputError(f"{e}: raise design.candidates or lower design.poses", field="design.candidates") from None
     poses = design.poses[tour_order(nominal, design.poses, nominal.home_pose)]
     say(
         f"  {poses.shape[0]} poses, condition number {design.condition_number:.0f} (random poses"
