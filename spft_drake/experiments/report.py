@@ -154,6 +154,12 @@ def _parameters_table(items: list[tuple[str, dict]]) -> str:
         ),
         row("as-built joint-centre error std (mm)", lambda st: md.num(st["as_built"]["joint_centre_std"] * mm)),
         row(
+            "as-built encoder offset std (mm), legs' mass std",
+            lambda st: (
+                f"{st['as_built'].get('encoder_offset_std', 0.0) * mm:g}, {st['as_built'].get('leg_mass_std', 0.0):g}"
+            ),
+        ),
+        row(
             "as-built load-cell offset std (N), gain std",
             lambda st: f"{st['as_built']['load_cell_offset_std']:g}, {st['as_built']['load_cell_gain_std']:g}",
         ),
