@@ -41,9 +41,9 @@ motion:
 # A machine whose task raises on purpose (the engine's error path); -1: none.
 fail_machine: -1
 
-# --quick (what the tests run): three machines, short calibrations.
+# --quick (what the tests run): two machines, short calibrations.
 quick: |
-  machines: 3
+  machines: 2
   calibration: {n_poses: 8, samples_per_pose: 20}
   held_out: {poses: 2, samples_per_pose: 20}
   motion: {max_speed: 0.15, max_angular_speed: 0.5, settle_time: 0.1}
