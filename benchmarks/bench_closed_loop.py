@@ -25,12 +25,23 @@ The calibration run is replaced by a calibration file, so the three cases
 simulate the same kind of seconds. The cases run interleaved, round after
 round, and each keeps its best round (the least disturbed on a shared
 machine). Not a test: it asserts nothing about time.
+
+Then a profile of the moving closed loop (one more run, under cProfile):
+for each Python system, the time of its callbacks that Drake calls
+(updates, output calculations), less what Drake calls back inside them for
+other systems, per 1 ms step (issue 19's profile table). cProfile slows
+Python code down, the more the more small calls it makes, so read the
+figures as an upper bound and compare them with each other; the C++ rest
+is what is left of the step.
 """
 
 import argparse
+import cProfile
 import dataclasses
+import pstats
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +93,49 @@ def _rtf(make, seconds: float) -> float:
     return rtf
 
 
+def _system_of(filename: str) -> str | None:
+    """The Python system a function belongs to, by its module (one system per module here)."""
+    path = filename.replace("\\", "/")
+    for folder in ("spft_drake/systems/", "spft_drake/multibody/", "spft_drake/hardware/"):
+        if folder in path:
+            return path.split(folder)[-1].removesuffix(".py")
+    return None
+
+
+def python_profile(make, seconds: float) -> tuple[dict, float]:
+    """({system: (us per step, callbacks per step)}, profiled wall us per step) of one run under cProfile."""
+    diagram, context = make()
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    profile = cProfile.Profile()
+    start = time.perf_counter()
+    profile.enable()
+    simulator.AdvanceTo(seconds)
+    profile.disable()
+    wall = time.perf_counter() - start
+    stats = pstats.Stats(profile).stats
+    steps = seconds / 1e-3
+    total, calls = defaultdict(float), defaultdict(float)
+    for func, (_cc, _nc, _tt, _ct, callers) in stats.items():
+        system = _system_of(func[0])
+        if system is None:
+            continue
+        for caller, (_c, n, _t, ct) in callers.items():
+            if caller[0] == "~" and "pydrake" in caller[2]:  # called by Drake: a callback
+                total[system] += ct
+                calls[system] += n
+    # What Drake called back for other systems inside a system's callbacks belongs to those systems.
+    for func, (_cc, _nc, _tt, _ct, callers) in stats.items():
+        if func[0] != "~" or "pydrake" not in func[2]:
+            continue
+        for caller, (_c, _n, _t, ct) in callers.items():
+            system = _system_of(caller[0])
+            if system is not None:
+                total[system] -= ct
+    table = {k: (1e6 * v / steps, calls[k] / steps) for k, v in total.items()}
+    return dict(sorted(table.items(), key=lambda kv: -kv[1][0])), 1e6 * wall / steps
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per case")
@@ -104,6 +158,7 @@ def main():
         for _ in range(args.repeats):
             for name, make in cases.items():
                 best[name] = max(best[name], _rtf(make, args.seconds))
+        table, wall = python_profile(lambda: _closed_loop(scenario, 110.0), args.seconds)
     station = best["station alone"]
     print(f"real-time factor, {args.seconds:g} s simulated at 1 ms, best of {args.repeats} (higher is faster)")
     print(f"{'case':<24}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
@@ -111,6 +166,15 @@ def main():
         print(f"{name:<24}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
     print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
     print("monitor on >= 0.5 of the station alone (issue 13)")
+    python = sum(us for us, _ in table.values())
+    print()
+    print(f"Python systems of the moving closed loop, under cProfile ({wall:.0f} us per 1 ms step profiled;")
+    print("cProfile inflates code of many small calls most, e.g. the fault monitor's per-sample loops):")
+    print(f"{'system (module)':<28}{'us/step':>9}{'calls/step':>12}{'share':>8}")
+    for name, (us, calls) in table.items():
+        print(f"{name:<28}{us:>9.1f}{calls:>12.2f}{us / wall:>8.0%}")
+    print(f"{'all Python systems':<28}{python:>9.1f}{'':>12}{python / wall:>8.0%}")
+    print(f"{'the rest (C++: plant, ...)':<28}{wall - python:>9.1f}{'':>12}{(wall - python) / wall:>8.0%}")
 
 
 if __name__ == "__main__":
