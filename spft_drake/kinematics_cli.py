@@ -191,6 +191,8 @@ def _cmd_kinematic_poses(args) -> int:
 
     if not 7 <= args.count <= 5000:
         raise SpftInputError(f"expected an integer in [7, 5000], got {args.count}", field="COUNT")
+    if not 0 <= args.seed < 2**32:
+        raise SpftInputError(f"expected an integer in [0, 2^32), got {args.seed}", field="--seed")
     target = None
     if args.target is not None:
         mm, deg = args.target
@@ -214,7 +216,7 @@ def _cmd_kinematic_poses(args) -> int:
     met = ""
     if target is not None:
         ok = design.predicted_translation <= target[0] and design.predicted_rotation <= target[1]
-        met = " (meets the target)" if ok else " (does NOT meet the target even with 5000 poses)"
+        met = " (meets the target)" if ok else f" (does NOT meet the target, even with all {poses.shape[0]} candidates)"
     print(
         f"kinematic-poses: {poses.shape[0]} poses, condition number {design.condition_number:.0f} (random poses:"
         f" {design.random_condition_number:.0f}), predicted FK error {design.predicted_translation * 1e3:.4f} mm"
