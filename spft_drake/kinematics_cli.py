@@ -24,7 +24,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from spft_drake.core.geometry import REFERENCE_PLATFORM, PlatformGeometry, load_platform, read_yaml
+from spft_drake.core.geometry import (
+    MAX_ENCODER_OFFSET,
+    REFERENCE_PLATFORM,
+    PlatformGeometry,
+    load_platform,
+    read_yaml,
+)
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text
 
@@ -46,7 +52,6 @@ def read_tracker_log(path, geometry: PlatformGeometry) -> tuple[np.ndarray, np.n
             ``WORKSPACE_SLACK``), a reading outside the strokes (with the
             largest encoder offset a platform file may state); or too few rows.
     """
-    from spft_drake.core.geometry import MAX_ENCODER_OFFSET
     from spft_drake.logio import read_table
 
     table = read_table(path, POSE_COLUMNS + READING_COLUMNS, what=TRACKER_LOG_WHAT)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from spft_drake.core import kinematic_calibration as kc
 from spft_drake.core.geometry import load_platform
@@ -59,7 +60,7 @@ def test_pose_noise_jacobian_matches_finite_differences():
             delta[a] = sign * h
             L = (R @ truth.A.T).T
             if a >= 3:  # a small rotation about B's axis a - 3, applied on the left
-                L = (kc._rotation_vector_matrix(delta[3:]) @ L.T).T
+                L = Rotation.from_rotvec(delta[3:]).apply(L)
             L = L + q[:3] + delta[:3] - truth.B
             readings.append(np.linalg.norm(L, axis=1) + truth.encoder_offsets)
         np.testing.assert_allclose(Jt[:, a], (readings[0] - readings[1]) / (2 * h), atol=1e-7)

@@ -52,6 +52,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import (
@@ -544,25 +545,22 @@ def perturb_poses(poses, noise: MeasurementNoise, rng: np.random.Generator) -> n
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     out = poses.copy()
     out[:, :3] += rng.normal(0.0, noise.position, (poses.shape[0], 3))
-    R = rotation_matrix(poses[:, 3:])
-    for k in range(poses.shape[0]):
-        Rk = _rotation_vector_matrix(rng.normal(0.0, noise.rotation, 3)) @ R[k]
-        # [alpha, beta, gamma] of R = Rz(alpha) Ry(beta) Rx(gamma).
-        out[k, 3:] = (
-            math.atan2(Rk[1, 0], Rk[0, 0]),
-            -math.asin(min(1.0, max(-1.0, Rk[2, 0]))),
-            math.atan2(Rk[2, 1], Rk[2, 2]),
-        )
+    turn = Rotation.from_rotvec(rng.normal(0.0, noise.rotation, (poses.shape[0], 3)))
+    # R = Rz(alpha) Ry(beta) Rx(gamma) is scipy's intrinsic "ZYX" sequence.
+    out[:, 3:] = (turn * Rotation.from_euler("ZYX", poses[:, 3:])).as_euler("ZYX")
     return out
 
 
-def _rotation_vector_matrix(w: np.ndarray) -> np.ndarray:
-    theta = float(np.linalg.norm(w))
-    if theta == 0.0:
-        return np.eye(3)
-    k = w / theta
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)
+def pose_error_norms(estimated, true) -> tuple[np.ndarray, np.ndarray]:
+    """(|p_est - p| (n,), m; angle of R_est R^T (n,), rad) of pose pairs; NaN where an estimate is not finite."""
+    estimated, true = np.atleast_2d(estimated), np.atleast_2d(true)
+    translation = np.linalg.norm(estimated[:, :3] - true[:, :3], axis=1)
+    bad = ~np.all(np.isfinite(estimated), axis=1)
+    est = Rotation.from_euler("ZYX", np.nan_to_num(estimated[:, 3:]))
+    rotation = (est * Rotation.from_euler("ZYX", true[:, 3:]).inv()).magnitude()
+    translation[bad] = math.nan
+    rotation[bad] = math.nan
+    return translation, rotation
 
 
 def quantise(readings, resolution: float) -> np.ndarray:
@@ -584,14 +582,7 @@ def fk_model_error(truth: PlatformGeometry, model: PlatformGeometry, poses) -> t
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     readings = predicted_readings(truth, poses)
     fk = forward_kinematics_batch(model, model.lengths_from_readings(readings), poses)
-    translation = np.linalg.norm(fk.poses[:, :3] - poses[:, :3], axis=1)
-    R_fk, R = rotation_matrix(np.nan_to_num(fk.poses[:, 3:])), rotation_matrix(poses[:, 3:])
-    cos = (np.einsum("kab,kab->k", R_fk, R) - 1.0) / 2.0
-    rotation = np.arccos(np.clip(cos, -1.0, 1.0))
-    bad = ~np.all(np.isfinite(fk.poses), axis=1)
-    translation[bad] = math.nan
-    rotation[bad] = math.nan
-    return translation, rotation
+    return pose_error_norms(fk.poses, poses)
 
 
 def evaluation_poses(geometry: PlatformGeometry, n: int, seed: int) -> np.ndarray:

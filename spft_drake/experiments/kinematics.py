@@ -43,7 +43,6 @@ import numpy as np
 
 from spft_drake.core import kinematic_calibration as kc
 from spft_drake.core.calibration_poses import calibration_poses, tour_order
-from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.measure import identify, measure_poses, pose_means
@@ -364,17 +363,14 @@ def _station_check(scenario: KinematicsScenario, nominal, calibrated, say) -> di
     out = {"simulated_time_s": samples.simulated_time, "simulation_wall_time_s": samples.wall_time}
     for label, geometry in (("nominal", nominal), ("calibrated", calibrated)):
         means = pose_means(geometry, samples)
-        model = identify(geometry, _subset(means, slice(0, n_cal)), model=w.gravity_model).model
+        model = identify(geometry, means.rows(slice(0, n_cal)), model=w.gravity_model).model
         rest = slice(n_cal, None)
         compensated = model.compensate(means.poses[rest], means.wrenches[rest])
-        pose_error = means.poses[rest, :3] - samples.true_poses[rest, :3]
-        R_est = rotation_matrix(means.poses[rest, 3:])
-        R_true = rotation_matrix(samples.true_poses[rest, 3:])
-        angle = np.arccos(np.clip((np.einsum("kab,kab->k", R_est, R_true) - 1.0) / 2.0, -1.0, 1.0))
+        distance, angle = kc.pose_error_norms(means.poses[rest], samples.true_poses[rest])
         force = np.linalg.norm(compensated[:, :3], axis=1)
         moment = np.linalg.norm(compensated[:, 3:], axis=1)
         out[label] = {
-            "fk_translation_max": float(np.max(np.linalg.norm(pose_error, axis=1))),
+            "fk_translation_max": float(np.max(distance)),
             "fk_rotation_max": float(np.max(angle)),
             "force_max": float(np.max(force)),
             "force_rms": float(np.sqrt(np.mean(force**2))),
@@ -386,16 +382,6 @@ def _station_check(scenario: KinematicsScenario, nominal, calibrated, say) -> di
         f" N, |M| {out['nominal']['moment_max']:.3f} -> {out['calibrated']['moment_max']:.3f} N·m"
     )
     return out
-
-
-def _subset(means, rows):
-    return dataclasses.replace(
-        means,
-        lengths=means.lengths[rows],
-        forces=means.forces[rows],
-        poses=means.poses[rows],
-        wrenches=means.wrenches[rows],
-    )
 
 
 def _monte_carlo(scenario: KinematicsScenario, nominal, poses, noise, say) -> dict:

@@ -256,6 +256,10 @@ class PoseMeans:
     poses: np.ndarray
     wrenches: np.ndarray
 
+    def rows(self, index) -> "PoseMeans":
+        """The means of some poses only (a slice or indices)."""
+        return PoseMeans(self.lengths[index], self.forces[index], self.poses[index], self.wrenches[index])
+
 
 def pose_means(geometry, samples: PoseSamples) -> PoseMeans:
     """Average each pose's samples, then FK + G f of the means (warm-started at the commanded pose)."""

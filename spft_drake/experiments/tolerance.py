@@ -188,13 +188,7 @@ def measure_machine(argument) -> dict:
     expected = weight_wrench(payload.mass * nominal.gravity, np.asarray(payload.barycenter), loaded.true_poses)
     means_u = pose_means(nominal, unloaded)
     means_l = pose_means(nominal, loaded)
-    calibration_means = dataclasses.replace(
-        means_u,
-        lengths=means_u.lengths[:n],
-        forces=means_u.forces[:n],
-        poses=means_u.poses[:n],
-        wrenches=means_u.wrenches[:n],
-    )
+    calibration_means = means_u.rows(slice(0, n))
     out = {
         "index": index,
         "seed": seed,

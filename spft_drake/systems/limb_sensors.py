@@ -144,6 +144,9 @@ class LimbSensorModel:
         self._noise = SampleNoise(config)
         offset = np.zeros(6) if encoder_offset is None else np.asarray(encoder_offset, dtype=float)
         self._encoder_offset = offset.tolist() if np.any(offset != 0.0) else None
+        #: ``noise(k)``: sample k's (encoder, load_cell, common) noise (``SampleNoise.row``), the encoder
+        #: offsets added to the encoder part; bound once, so the 1 kHz sample pays no extra call without them.
+        self.noise = self._noise.row if self._encoder_offset is None else self._offset_noise
         self._resolution = config.encoder_resolution
         self._gain = (1.0 + np.asarray(config.load_cell_gain_error, dtype=float)).tolist()
         self._offset = np.asarray(config.load_cell_offset, dtype=float).tolist()
@@ -165,13 +168,8 @@ class LimbSensorModel:
     def offset(self) -> list[float]:
         return self._offset
 
-    def noise(self, k: int) -> tuple[list[float], list[float], float]:
-        """Sample k's (encoder, load_cell, common) noise (``SampleNoise.row``), the encoder offsets
-        added to the encoder part."""
-        row = self._noise.row(k)
-        if self._encoder_offset is None:
-            return row
-        encoder, load_cell, common = row
+    def _offset_noise(self, k: int) -> tuple[list[float], list[float], float]:
+        encoder, load_cell, common = self._noise.row(k)
         return [e + o for e, o in zip(encoder, self._encoder_offset, strict=True)], load_cell, common
 
     def measure(self, k: int, lengths, forces) -> list[float]:
