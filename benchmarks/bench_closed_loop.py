@@ -20,6 +20,8 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "moving + demo loggers": the same with the loggers ``spft simulate`` adds
   for its summary and plots (truth signals every 5 ms): evaluation cost, not
   part of the loop a machine would run.
+- "moving, FK at 1 kHz (before)" and "... + demo loggers": the loop as it was
+  before issue 19, FK solving every sample, run side by side with the rest.
 
 The calibration run is replaced by a calibration file, so the three cases
 simulate the same kind of seconds. The cases run interleaved, round after
@@ -54,6 +56,7 @@ from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.fault_monitor import FAULT_STATUS_COUNT
 from spft_drake.stations import MakeStewartStation
+from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 
 
 def _station_alone(scenario):
@@ -147,12 +150,22 @@ def main():
         unmonitored = dataclasses.replace(
             scenario, fault_monitor=dataclasses.replace(scenario.fault_monitor, enabled=False)
         )
+        fk_every_sample = ForwardKinematicsConfig(
+            sample_period=1.0 / scenario.station.sensors.sample_rate,
+            tolerance=scenario.estimator.forward_kinematics.tolerance,
+            max_iterations=scenario.estimator.forward_kinematics.max_iterations,
+        )
+        before = dataclasses.replace(
+            scenario, estimator=dataclasses.replace(scenario.estimator, forward_kinematics=fk_every_sample)
+        )
         cases = {
             "station alone": lambda: _station_alone(scenario),
             "closed loop, idle": lambda: _closed_loop(scenario, 0.0),
             "closed loop, moving": lambda: _closed_loop(scenario, 110.0),
             "moving, monitor off": lambda: _closed_loop(unmonitored, 110.0),
             "moving + demo loggers": lambda: _closed_loop(scenario, 110.0, loggers=True),
+            "moving, FK 1 kHz (before)": lambda: _closed_loop(before, 110.0),
+            "  + demo loggers (before)": lambda: _closed_loop(before, 110.0, loggers=True),
         }
         best = dict.fromkeys(cases, 0.0)
         for _ in range(args.repeats):
@@ -161,11 +174,11 @@ def main():
         table, wall = python_profile(lambda: _closed_loop(scenario, 110.0), args.seconds)
     station = best["station alone"]
     print(f"real-time factor, {args.seconds:g} s simulated at 1 ms, best of {args.repeats} (higher is faster)")
-    print(f"{'case':<24}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
+    print(f"{'case':<28}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
     for name, rtf in best.items():
-        print(f"{name:<24}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
+        print(f"{name:<28}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
     print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
-    print("monitor on >= 0.5 of the station alone (issue 13)")
+    print("monitor on >= 0.5 (issue 13) and >= 0.7 of the station alone, with the demo's loggers >= 0.6 (issue 19)")
     python = sum(us for us, _ in table.values())
     print()
     print(f"Python systems of the moving closed loop, under cProfile ({wall:.0f} us per 1 ms step profiled;")

@@ -8,7 +8,10 @@ station:
   payloads: [off_axis_component]
 
 estimator:
-  forward_kinematics: {sample_period: 0.001}
+  # FK every 5 ms, 1 ms before the intention's ticks: at those ticks the pose is
+  # the sample before last's, as a 1 kHz solve would show, for a fifth of the
+  # Python calls (every sample is still seen by the fault monitor's window).
+  forward_kinematics: {sample_period: 0.005, offset: 0.004}
   gravity_compensation: {model_update_period: 0.1}
   # The inertial wrench of the moving rigid system and of the legs
   # (spft_drake.systems.dynamic_compensation), from the controller's

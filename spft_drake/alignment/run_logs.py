@@ -13,9 +13,11 @@
   ``dynamic_Fx..dynamic_Mz`` (after the dynamic compensation: what the
   intention reads) and the controller's ``setpoint_x..setpoint_gamma``.
 
-The estimator's outputs describe the sample FK solved, which is the one the
-encoders showed one FK period earlier: the loop's row at ``t`` is the
-offline estimate of the limb log's row at ``t - forward_kinematics.sample_period``.
+The estimator's outputs describe the sample FK last solved: the loop's row
+at ``t`` is the offline estimate of the limb log's row at ``t - lag``, with
+``lag = forward_kinematics.log_lag()`` (1 ms in ``diagrams/alignment.yaml``,
+where FK solves every 5 ms, 1 ms before each row, as it was with a 1 kHz
+solve).
 """
 
 from pathlib import Path

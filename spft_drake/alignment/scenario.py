@@ -204,6 +204,14 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
             path=path,
             field="controller.command_period",
         )
+    fk = scenario.estimator.forward_kinematics
+    if not fk.offset < fk.sample_period:
+        raise SpftInputError(
+            f"{fk.offset!r} s: the first solve must come within one sample_period"
+            f" ({fk.sample_period!r} s): accepted range [0, {fk.sample_period!r})",
+            path=path,
+            field="estimator.forward_kinematics.offset",
+        )
     for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
         raise SpftInputError(message, path=path, field=f"driver.{field}")
     for field, check in (

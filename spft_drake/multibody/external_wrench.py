@@ -37,6 +37,16 @@ def true_wrench(wrench, platform_pose) -> np.ndarray:
     return np.concatenate([F_P, M_P + np.cross(w[6:9], F_P)])
 
 
+def wrench_in_platform(wrench: list[float], R: tuple[float, ...]) -> list[float]:
+    """``true_wrench`` on plain floats, with R_BP given row by row (``LegReadout.rotation``)."""
+    fx, fy, fz, mx, my, mz, qx, qy, qz = wrench
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    # R^T F and R^T M, then M + p x F.
+    Fx, Fy, Fz = r00 * fx + r10 * fy + r20 * fz, r01 * fx + r11 * fy + r21 * fz, r02 * fx + r12 * fy + r22 * fz
+    Mx, My, Mz = r00 * mx + r10 * my + r20 * mz, r01 * mx + r11 * my + r21 * mz, r02 * mx + r12 * my + r22 * mz
+    return [Fx, Fy, Fz, Mx + qy * Fz - qz * Fy, My + qz * Fx - qx * Fz, Mz + qx * Fy - qy * Fx]
+
+
 class ExternalWrenchApplier(LeafSystem):
     """Turns ``[F_B, M_B, p_PoQ_P]`` into a spatial force on the platform body.
 

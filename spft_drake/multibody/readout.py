@@ -22,8 +22,8 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlan
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import Multiplexer
 
-from spft_drake.multibody.external_wrench import EXTERNAL_WRENCH_SIZE, applied_spatial_forces, true_wrench
-from spft_drake.multibody.plant import StewartModel, pose_from_rotation
+from spft_drake.multibody.external_wrench import EXTERNAL_WRENCH_SIZE, applied_spatial_forces, wrench_in_platform
+from spft_drake.multibody.plant import StewartModel
 from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensorModel
 
 if TYPE_CHECKING:
@@ -205,19 +205,40 @@ class LegReadout:
 
         return measured
 
+    def rotation(self, s) -> tuple[float, ...]:
+        """R_BP of the platform, row by row (nine floats), from the plant signals (or state)."""
+        k = self._platform_q
+        w, a, b, c = (float(x) for x in s[k : k + 4])
+        n = 1.0 / math.sqrt(w * w + a * a + b * b + c * c)
+        w, a, b, c = w * n, a * n, b * n, c * n
+        return (
+            1 - 2 * (b * b + c * c),
+            2 * (a * b - c * w),
+            2 * (a * c + b * w),
+            2 * (a * b + c * w),
+            1 - 2 * (a * a + c * c),
+            2 * (b * c - a * w),
+            2 * (a * c - b * w),
+            2 * (b * c + a * w),
+            1 - 2 * (a * a + b * b),
+        )
+
     def pose(self, s) -> np.ndarray:
         """Platform pose q = [x, y, z, alpha, beta, gamma] of P in B, from the plant signals (or state)."""
-        k = self._platform_q
-        quaternion = np.asarray(s[k : k + 4], dtype=float)
-        w, a, b, c = quaternion / np.linalg.norm(quaternion)
-        R = np.array(
-            [
-                [1 - 2 * (b * b + c * c), 2 * (a * b - c * w), 2 * (a * c + b * w)],
-                [2 * (a * b + c * w), 1 - 2 * (a * a + c * c), 2 * (b * c - a * w)],
-                [2 * (a * c - b * w), 2 * (b * c + a * w), 1 - 2 * (a * a + b * b)],
-            ]
-        )
-        return pose_from_rotation(R, s[k + 4 : k + 7])
+        return np.array(self.pose_list(s))
+
+    def pose_list(self, s, R=None) -> list[float]:
+        """``pose`` as six floats (R: ``rotation(s)`` when the caller has it)."""
+        r00, _, _, r10, _, _, r20, r21, r22 = self.rotation(s) if R is None else R
+        k = self._platform_q + 4
+        return [
+            float(s[k]),
+            float(s[k + 1]),
+            float(s[k + 2]),
+            math.atan2(r10, r00),
+            -math.asin(min(1.0, max(-1.0, r20))),
+            math.atan2(r21, r22),
+        ]
 
 
 class StewartPlantIO(LeafSystem):
@@ -386,16 +407,16 @@ class StewartPlantIO(LeafSystem):
         output.SetFromVector([-f for f in self._legs.axial_reactions(self._reactions_in.Eval(context))])
 
     def _CalcPose(self, context, output: BasicVector):
-        output.SetFromVector(self._legs.pose(self._signals_in.Eval(context)))
+        output.SetFromVector(self._legs.pose_list(self._signals_in.Eval(context)))
 
     def _shoves(self, context) -> list:
         return self._faults.shoves(context.get_time()) if self._faults is not None else []
 
     def _CalcTrueWrench(self, context, output: BasicVector):
-        pose = self._legs.pose(self._signals_in.Eval(context))
-        total = true_wrench(self._wrench(context), pose)
+        R = self._legs.rotation(self._signals_in.Eval(context))
+        total = wrench_in_platform(self._wrench(context).tolist(), R)
         for shove in self._shoves(context):
-            total = total + true_wrench(shove, pose)
+            total = [a + b for a, b in zip(total, wrench_in_platform(list(shove), R), strict=True)]
         output.SetFromVector(total)
 
     def _CalcSpatialForces(self, context, output: AbstractValue):

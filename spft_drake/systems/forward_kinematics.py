@@ -40,6 +40,8 @@ FK_STATUS_CODES = {
 }
 #: The FkStatus of each code.
 FK_STATUS_FROM_CODE = {code: status for status, code in FK_STATUS_CODES.items()}
+#: How much earlier than ``offset + k sample_period`` an offset solve comes, s (see ``__init__``).
+OFFSET_LEAD = 1e-6
 #: ``fk_status[FK_STATUS_CODE]`` before the first sample has been solved.
 FK_STATUS_NO_SAMPLE = -1
 
@@ -50,6 +52,12 @@ class ForwardKinematicsConfig:
 
     Attributes:
         sample_period: Period of the solve, s (the estimator's rate).
+        offset: Time of the first periodic solve, s (0 <= offset <
+            sample_period). The alignment diagram solves every 5 ms, one
+            sensor sample before the intention's ticks (offset 4 ms): at
+            those ticks the pose is that of the sample before last, the
+            same sample a 1 kHz solve would show there, for a fifth of the
+            Python calls.
         tolerance: Accepted max |l(q) - l_measured|, m. 0.1 nm is 5e5 times
             below the encoder resolution (0.05 mm) and keeps the pose within
             1e-9 m and rad, and so the wrench within ~2e-7 N of an exact
@@ -62,8 +70,22 @@ class ForwardKinematicsConfig:
     """
 
     sample_period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
+    offset: float = number(0.0, ge=0.0, le=1.0, unit="s")
     tolerance: float = number(1e-10, gt=0.0, le=1e-3, unit="m")
     max_iterations: int = integer(MAX_ITERATIONS, ge=1, le=1000)
+
+    def log_lag(self) -> float:
+        """How far a logged ``X_BP`` lags the logged encoders, s, at multiples of ``sample_period``.
+
+        A logger publishes at t before the updates at t (Drake's order), so
+        it records the pose of the last solve before t, which read the
+        sample the encoders' logger recorded ``sample_period - offset``
+        earlier (the solve reads the station's output as it stood entering
+        its tick, which is what a logger records there). 1 ms for a 1 kHz
+        solve, and 1 ms for the alignment diagram's 5 ms solve 1 ms before
+        the intention's ticks: the same pairing.
+        """
+        return self.sample_period - self.offset
 
 
 class ForwardKinematicsSystem(LeafSystem):
@@ -87,8 +109,8 @@ class ForwardKinematicsSystem(LeafSystem):
     ``fk_status`` (5) is [valid, code, iterations, residual, failures]; see
     the ``FK_STATUS_*`` constants of this module.
 
-    Each sample (a periodic discrete update at ``config.sample_period``, plus
-    one at initialization) solves FK from the lengths, starting from the pose
+    Each solve (a periodic discrete update every ``config.sample_period``
+    from ``config.offset``, plus one at initialization) solves FK from the lengths, starting from the pose
     in the state. On failure (no convergence, a length outside the stroke or
     not finite) the state keeps the last good pose, so the next sample starts
     from it, and ``X_BP`` keeps showing it; ``fk_status`` then says valid = 0,
@@ -120,6 +142,8 @@ class ForwardKinematicsSystem(LeafSystem):
             raise ValueError(f"sample_period must be positive and finite, got {config.sample_period!r}")
         if not (math.isfinite(config.tolerance) and config.tolerance > 0):
             raise ValueError(f"tolerance must be positive and finite, got {config.tolerance!r}")
+        if not (math.isfinite(config.offset) and 0.0 <= config.offset < config.sample_period):
+            raise ValueError(f"offset must be in [0, sample_period = {config.sample_period!r}), got {config.offset!r}")
         if int(config.max_iterations) != config.max_iterations or config.max_iterations < 1:
             raise ValueError(f"max_iterations must be a positive integer, got {config.max_iterations!r}")
         self._geometry = geometry
@@ -155,7 +179,11 @@ class ForwardKinematicsSystem(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._forces_index), self._forces_port.ticket()},
         )
         self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
-        self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, 0.0, self._UpdatePose)
+        # A solve at a sensor tick reads the sample shown entering it; at an offset, offset + k period and the
+        # station's k' / sample_rate can round an ulp apart, and a solve an ulp late would read the tick's
+        # new sample: offset solves come OFFSET_LEAD early (between two samples, always the intended one).
+        offset = config.offset - OFFSET_LEAD if config.offset > 0 else 0.0
+        self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, offset, self._UpdatePose)
         self.set_name("forward_kinematics")
 
     @property

@@ -1,0 +1,91 @@
+"""Python at the decision rate (issue 19): FK every 5 ms gives the loop what FK every sample gave it.
+
+The alignment diagram's FK solves every 5 ms, 1 ms before the intention's
+ticks (``forward_kinematics.offset``), so that at those ticks the pose is the
+one a 1 kHz solve would show there. Checked against the same diagram with a
+1 kHz FK: the same wrench, intention, set-points and platform motion.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.alignment.builder import build_alignment_diagram
+from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.errors import SpftInputError
+from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig, ForwardKinematicsSystem
+
+PUSH = np.array([110.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def _run(scenario, seconds=0.6):
+    diagram = build_alignment_diagram(scenario, with_operator=False)
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("external_wrench").FixValue(context, PUSH)
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(seconds)
+    logs = {}
+    for name in ("wrench_estimated", "intention", "pose_setpoint", "pose_true", "fk_status"):
+        log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    fk = diagram.GetSubsystemByName("forward_kinematics")
+    return logs, fk
+
+
+@pytest.fixture(scope="module")
+def both(tmp_path_factory):
+    from spft_drake.alignment.fault_campaign import design_calibrated
+
+    scenario = design_calibrated(load_alignment_scenario(), tmp_path_factory.mktemp("cal"))
+    every_sample = ForwardKinematicsConfig(sample_period=1e-3)
+    before = dataclasses.replace(
+        scenario, estimator=dataclasses.replace(scenario.estimator, forward_kinematics=every_sample)
+    )
+    return scenario, _run(scenario), _run(before)
+
+
+def test_the_scenario_solves_fk_at_the_decision_rate(both):
+    scenario, _, _ = both
+    fk = scenario.estimator.forward_kinematics
+    assert fk.sample_period == pytest.approx(scenario.estimator.intention.sample_period)
+    assert fk.offset == pytest.approx(fk.sample_period - 1.0 / scenario.station.sensors.sample_rate)
+    assert fk.log_lag() == pytest.approx(1e-3)
+    assert ForwardKinematicsConfig(sample_period=1e-3).log_lag() == pytest.approx(1e-3)
+
+
+def test_the_loop_sees_what_a_1khz_fk_gave_it(both):
+    _, (now, _), (before, _) = both
+    t, wrench = now["wrench_estimated"]
+    t_before, wrench_before = before["wrench_estimated"]
+    np.testing.assert_array_equal(t, t_before)
+    # The platform moves (the push is above the threshold), so a sample's difference would show.
+    assert np.ptp(now["pose_true"][1][:, 0]) > 1e-3
+    # FK stops within 1e-10 m of the exact pose, from a different warm start: the wrench to ~1e-6 N.
+    np.testing.assert_allclose(wrench, wrench_before, rtol=0, atol=1e-5)
+    np.testing.assert_array_equal(now["intention"][1][:, 0], before["intention"][1][:, 0])
+    np.testing.assert_allclose(now["intention"][1], before["intention"][1], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(now["pose_setpoint"][1], before["pose_setpoint"][1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(now["pose_true"][1], before["pose_true"][1], rtol=0, atol=1e-8)
+
+
+def test_fewer_solves_same_validity(both):
+    _, (now, fk), (before, fk_before) = both
+    # Every logged status valid in both; the 5 ms FK solved a fifth as often.
+    assert np.all(now["fk_status"][1][1:, 0] == 1.0) and np.all(before["fk_status"][1][1:, 0] == 1.0)
+    assert fk.config.sample_period == pytest.approx(5 * fk_before.config.sample_period)
+
+
+def test_an_offset_outside_the_period_is_refused_by_name():
+    with pytest.raises(SpftInputError, match=r"estimator\.forward_kinematics\.offset.*\[0, 0\.005\)"):
+        load_alignment_scenario(overrides="estimator: {forward_kinematics: {sample_period: 0.005, offset: 0.005}}")
+    with pytest.raises(ValueError, match="offset"):
+        ForwardKinematicsSystem(_geometry(), ForwardKinematicsConfig(sample_period=1e-3, offset=2e-3))
+
+
+def _geometry():
+    from spft_drake.alignment.scenario import machine_of
+
+    return machine_of(load_alignment_scenario()).nominal
