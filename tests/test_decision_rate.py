@@ -89,3 +89,42 @@ def _geometry():
     from spft_drake.alignment.scenario import machine_of
 
     return machine_of(load_alignment_scenario()).nominal
+
+
+SHORT_CALIBRATION = (
+    "calibration: {n_poses: 3, timing: {settle_time: 0.02, average_time: 0.02, max_speed: 0.08,"
+    " max_angular_speed: 0.2}}\nmax_alignment_time: 0.2\n"
+)
+
+
+def test_the_calibration_run_hands_the_station_over_in_cpp():
+    # The station's command is the ramp plus the run's offset: the run's command while it is active
+    # (to round-off), exactly the controller's ramp once it is done, and no Python system in between.
+    scenario = load_alignment_scenario(overrides=SHORT_CALIBRATION)
+    diagram = build_alignment_diagram(scenario, with_loggers=False)
+    assert not diagram.HasSubsystemNamed("command_selector")
+    calibration = diagram.GetSubsystemByName("calibration_run")
+    ports = {
+        "command": diagram.GetSubsystemByName("command_handover").get_output_port(),
+        "calibration": calibration.GetOutputPort("limb_length_command"),
+        "offset": calibration.GetOutputPort("limb_length_command_offset"),
+        "active": calibration.GetOutputPort("calibration_active"),
+        "ramp": diagram.GetSubsystemByName("command_ramp").get_output_port(),
+    }
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = simulator.get_context()
+    data = {name: [] for name in ports}
+    done_for = 0
+    while done_for < 100 and context.get_time() < 20.0:
+        simulator.AdvanceTo(context.get_time() + 1e-3)
+        for name, port in ports.items():
+            data[name].append(port.Eval(port.get_system().GetMyContextFromRoot(context)).copy())
+        done_for += calibration.is_done(calibration.GetMyContextFromRoot(context))
+    data = {k: np.array(v) for k, v in data.items()}
+    active = data["active"][:, 0] > 0.5
+    assert active.any() and (~active).sum() >= 100
+    np.testing.assert_allclose(data["command"][active], data["calibration"][active], rtol=0, atol=1e-15)
+    assert np.ptp(data["calibration"][active], axis=0).max() > 1e-3  # it moved the legs
+    assert np.all(data["offset"][~active] == 0.0)
+    np.testing.assert_array_equal(data["command"][~active], data["ramp"][~active])

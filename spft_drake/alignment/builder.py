@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import Adder, LogVectorOutput
 
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
@@ -32,7 +32,6 @@ from spft_drake.stations.stewart_station import (
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
-from spft_drake.systems.command_selector import CommandSelector
 from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
@@ -236,12 +235,8 @@ def build_alignment_diagram(
             status_period=scenario.controller.command_period if hardware else None,
         )
     )
-    ramp = builder.AddSystem(
-        command_ramp(
-            controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext()),
-            scenario.controller.command_period,
-        )
-    )
+    ramp_start = controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext())
+    ramp = builder.AddSystem(command_ramp(ramp_start, scenario.controller.command_period))
     builder.Connect(controller.GetOutputPort("limb_length_step"), ramp.get_input_port())
 
     lengths = station.GetOutputPort("limb_lengths_measured")
@@ -274,17 +269,20 @@ def build_alignment_diagram(
                 final_pose=start_pose(scenario),
                 initial_pose=machine.initial_pose,
                 gravity_model=scenario.calibration.gravity_model,
+                command_reference=ramp_start,
             )
         )
         builder.Connect(lengths, calibration.GetInputPort("limb_lengths_measured"))
         builder.Connect(forces, calibration.GetInputPort("limb_forces_measured"))
         builder.Connect(calibration.GetOutputPort("gravity_model_update"), gravity.GetInputPort("gravity_model_update"))
         builder.Connect(calibration.GetOutputPort("calibration_active"), controller.GetInputPort("hold"))
-        selector = builder.AddSystem(CommandSelector())
-        builder.Connect(calibration.GetOutputPort("calibration_active"), selector.GetInputPort("calibration_active"))
-        builder.Connect(calibration.GetOutputPort("limb_length_command"), selector.GetInputPort("calibration_command"))
-        builder.Connect(ramp.get_output_port(), selector.GetInputPort("controller_command"))
-        command_source = selector.GetOutputPort("limb_length_command")
+        # The controller holds at ramp_start while the run is active; the run's offset from there is added to
+        # the ramp (exactly zero once it is done): the station takes the run's command, then the controller's,
+        # with no Python per step.
+        handover = builder.AddNamedSystem("command_handover", Adder(2, 6))
+        builder.Connect(ramp.get_output_port(), handover.get_input_port(0))
+        builder.Connect(calibration.GetOutputPort("limb_length_command_offset"), handover.get_input_port(1))
+        command_source = handover.get_output_port()
     builder.Connect(command_source, command)
 
     if scenario.fault_monitor.enabled:

@@ -201,6 +201,7 @@ class CalibrationRun(LeafSystem):
         final_pose=None,
         initial_pose=None,
         gravity_model: str = "paper",
+        command_reference=None,
     ):
         """Builds the system.
 
@@ -215,6 +216,12 @@ class CalibrationRun(LeafSystem):
                 has been read; the home pose if None.
             gravity_model: Which model to identify: "paper" (w, C) or
                 "extended" (also the legs' weight and the load-cell offsets).
+            command_reference: Limb lengths (6, m) the output
+                ``limb_length_command_offset`` is taken from: the command
+                minus these while the run is active, exactly zero once it is
+                done. Added (in C++) to the command of a controller that
+                holds at these lengths during the run, it hands the station
+                over without a Python selector per step. None: no such port.
 
         Raises:
             ValueError: bad poses or config.
@@ -268,6 +275,12 @@ class CalibrationRun(LeafSystem):
         progress[CALIBRATION_PROGRESS_PHASE] = PHASE_START
         self._progress_index = self.DeclareDiscreteState(BasicVector(progress))
 
+        self._reference = None if command_reference is None else np.array(command_reference, dtype=float)
+        if self._reference is not None:
+            if self._reference.shape != (6,) or not np.all(np.isfinite(self._reference)):
+                raise ValueError(f"command_reference must be 6 finite lengths, got {command_reference!r}")
+            self._offset_index = self.DeclareDiscreteState(BasicVector(self._lengths(initial_pose) - self._reference))
+            self.DeclareStateOutputPort("limb_length_command_offset", self._offset_index)
         self._command_port = self.DeclareStateOutputPort("limb_length_command", self._command_index)
         self._update_port = self.DeclareStateOutputPort("gravity_model_update", self._update_index)
         self._active_port = self.DeclareStateOutputPort("calibration_active", self._active_index)
@@ -446,6 +459,11 @@ class CalibrationRun(LeafSystem):
         discrete_state.set_value(self._seq_index, seq)
         self._set_progress(discrete_state, seq)
 
+    def _set_command(self, discrete_state, lengths):
+        discrete_state.set_value(self._command_index, lengths)
+        if self._reference is not None:
+            discrete_state.set_value(self._offset_index, lengths - self._reference)
+
     def _Update(self, context, discrete_state):
         # discrete_state arrives holding the current state: groups not set
         # here keep their values.
@@ -485,7 +503,7 @@ class CalibrationRun(LeafSystem):
             seq = seq.copy()
             seq[_SEQ_POSE] = 0
             discrete_state.set_value(self._setpoint_index, fk.pose)
-            discrete_state.set_value(self._command_index, self._lengths(fk.pose))
+            self._set_command(discrete_state, self._lengths(fk.pose))
             self._begin_move(discrete_state, seq, t, fk.pose, self._poses[0], PHASE_MOVE)
             discrete_state.set_value(self._seq_index, seq)
             self._set_progress(discrete_state, seq)
@@ -500,15 +518,17 @@ class CalibrationRun(LeafSystem):
             s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))  # calibration_poses.minimum_jerk
             q = q_from + s * (q_to - q_from)
             discrete_state.set_value(self._setpoint_index, q)
-            discrete_state.set_value(self._command_index, self._lengths(q))
+            self._set_command(discrete_state, self._lengths(q))
             return EventStatus.Succeeded()
         # Arrived.
         discrete_state.set_value(self._setpoint_index, q_to)
-        discrete_state.set_value(self._command_index, self._lengths(q_to))
+        self._set_command(discrete_state, self._lengths(q_to))
         seq = seq.copy()
         if phase == PHASE_RETURN:
             seq[_SEQ_PHASE] = PHASE_DONE
             discrete_state.set_value(self._active_index, [0.0])
+            if self._reference is not None:
+                discrete_state.set_value(self._offset_index, np.zeros(6))
         else:
             seq[_SEQ_PHASE] = PHASE_SETTLE
             # SETTLE ends at this time (it counts ``settle_samples`` updates from the next one).
