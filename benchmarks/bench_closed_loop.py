@@ -28,19 +28,18 @@ simulate the same kind of seconds. The cases run interleaved, round after
 round, and each keeps its best round (the least disturbed on a shared
 machine). Not a test: it asserts nothing about time.
 
-Then a profile of the moving closed loop (one more run, under cProfile):
-for each Python system, the time of its callbacks that Drake calls
+Then a profile of the moving closed loop (one more run, its callbacks
+timed): for each Python system, the time of its callbacks that Drake calls
 (updates, output calculations), less what Drake calls back inside them for
-other systems, per 1 ms step (issue 19's profile table). cProfile slows
-Python code down, the more the more small calls it makes, so read the
-figures as an upper bound and compare them with each other; the C++ rest
-is what is left of the step.
+other systems, per 1 ms step (issue 19's profile table). Drake's own cost of
+calling into Python (a few microseconds a call, and a few a step for every
+Python system even when it does nothing) is not inside any callback: it is
+in the rest, with the plant and the C++ systems.
 """
 
 import argparse
-import cProfile
 import dataclasses
-import pstats
+import functools
 import tempfile
 import time
 from collections import defaultdict
@@ -48,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import build_alignment_diagram
@@ -96,46 +95,67 @@ def _rtf(make, seconds: float) -> float:
     return rtf
 
 
-def _system_of(filename: str) -> str | None:
-    """The Python system a function belongs to, by its module (one system per module here)."""
-    path = filename.replace("\\", "/")
-    for folder in ("spft_drake/systems/", "spft_drake/multibody/", "spft_drake/hardware/"):
-        if folder in path:
-            return path.split(folder)[-1].removesuffix(".py")
-    return None
+def _python_systems() -> list[type]:
+    """The project's LeafSystem classes (their modules imported by the alignment diagram's builder)."""
+    found, todo = [], [LeafSystem]
+    while todo:
+        for cls in todo.pop().__subclasses__():
+            todo.append(cls)
+            if cls.__module__.startswith("spft_drake."):
+                found.append(cls)
+    return found
 
 
 def python_profile(make, seconds: float) -> tuple[dict, float]:
-    """({system: (us per step, callbacks per step)}, profiled wall us per step) of one run under cProfile."""
-    diagram, context = make()
-    simulator = Simulator(diagram, context)
-    simulator.Initialize()
-    profile = cProfile.Profile()
-    start = time.perf_counter()
-    profile.enable()
-    simulator.AdvanceTo(seconds)
-    profile.disable()
-    wall = time.perf_counter() - start
-    stats = pstats.Stats(profile).stats
+    """({system: (us per step, callbacks per step)}, wall us per step) of one run with timed callbacks.
+
+    Every callback method of the project's systems (``_Calc*``, ``_Update*``,
+    ``_Sample``, ... : the methods handed to Drake's Declare* calls) is wrapped
+    in a timer before the diagram is built; a callback's time less the time
+    of the callbacks Drake ran inside it (an input it evaluated) is its
+    system's. Drake's own cost of calling into Python is not inside any
+    callback: it is in "the rest". The timer adds about a microsecond per call.
+    """
+    stats = defaultdict(lambda: [0.0, 0])
+    nested = []
+
+    def timed(function):
+        @functools.wraps(function)
+        def wrapper(self, *args):
+            start = time.perf_counter()
+            nested.append(0.0)
+            try:
+                return function(self, *args)
+            finally:
+                inner = nested.pop()
+                elapsed = time.perf_counter() - start
+                entry = stats[self.get_name()]
+                entry[0] += elapsed - inner
+                entry[1] += 1
+                if nested:
+                    nested[-1] += elapsed
+
+        return wrapper
+
+    patched = []
+    for cls in _python_systems():
+        for name, function in list(vars(cls).items()):
+            if name[:1] == "_" and name[1:2].isupper() and callable(function):
+                patched.append((cls, name, function))
+                setattr(cls, name, timed(function))
+    try:
+        diagram, context = make()
+        simulator = Simulator(diagram, context)
+        simulator.Initialize()
+        stats.clear()
+        start = time.perf_counter()
+        simulator.AdvanceTo(seconds)
+        wall = time.perf_counter() - start
+    finally:
+        for cls, name, function in patched:
+            setattr(cls, name, function)
     steps = seconds / 1e-3
-    total, calls = defaultdict(float), defaultdict(float)
-    for func, (_cc, _nc, _tt, _ct, callers) in stats.items():
-        system = _system_of(func[0])
-        if system is None:
-            continue
-        for caller, (_c, n, _t, ct) in callers.items():
-            if caller[0] == "~" and "pydrake" in caller[2]:  # called by Drake: a callback
-                total[system] += ct
-                calls[system] += n
-    # What Drake called back for other systems inside a system's callbacks belongs to those systems.
-    for func, (_cc, _nc, _tt, _ct, callers) in stats.items():
-        if func[0] != "~" or "pydrake" not in func[2]:
-            continue
-        for caller, (_c, _n, _t, ct) in callers.items():
-            system = _system_of(caller[0])
-            if system is not None:
-                total[system] -= ct
-    table = {k: (1e6 * v / steps, calls[k] / steps) for k, v in total.items()}
+    table = {k: (1e6 * t / steps, n / steps) for k, (t, n) in stats.items()}
     return dict(sorted(table.items(), key=lambda kv: -kv[1][0])), 1e6 * wall / steps
 
 
@@ -181,13 +201,13 @@ def main():
     print("monitor on >= 0.5 (issue 13) and >= 0.7 of the station alone, with the demo's loggers >= 0.6 (issue 19)")
     python = sum(us for us, _ in table.values())
     print()
-    print(f"Python systems of the moving closed loop, under cProfile ({wall:.0f} us per 1 ms step profiled;")
-    print("cProfile inflates code of many small calls most, e.g. the fault monitor's per-sample loops):")
-    print(f"{'system (module)':<28}{'us/step':>9}{'calls/step':>12}{'share':>8}")
+    print(f"Python systems of the moving closed loop, their callbacks timed ({wall:.0f} us per 1 ms step timed;")
+    print("a callback's own time, less the callbacks it made Drake run; Drake's calls into Python are in the rest):")
+    print(f"{'system':<28}{'us/step':>9}{'calls/step':>12}{'share':>8}")
     for name, (us, calls) in table.items():
         print(f"{name:<28}{us:>9.1f}{calls:>12.2f}{us / wall:>8.0%}")
     print(f"{'all Python systems':<28}{python:>9.1f}{'':>12}{python / wall:>8.0%}")
-    print(f"{'the rest (C++: plant, ...)':<28}{wall - python:>9.1f}{'':>12}{(wall - python) / wall:>8.0%}")
+    print(f"{'the rest (C++, calls into Python)':<28}{wall - python:>9.1f}{'':>12}{(wall - python) / wall:>8.0%}")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ interleaving lets the bare plant and the station see the same load. Not a test.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -69,10 +70,16 @@ def _station(scenario, *, logged: bool = False):
     return diagram, context
 
 
+def _rarely_sampled(scenario):
+    sensors = dataclasses.replace(scenario.sensors, sample_rate=1.0)
+    return _station(dataclasses.replace(scenario, sensors=sensors))
+
+
 CASES = {
     "bare plant (MultibodyPlant+SG)": _bare_plant,
     "station": _station,
     "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
+    "station, sensors at 1 Hz": _rarely_sampled,
 }
 
 
@@ -113,6 +120,9 @@ def main(argv=None) -> int:
         print(f"{name:<32} {wall:8.3f} {wall / steps * 1e6:8.1f} {args.seconds / wall:12.2f}")
     bare, station = best["bare plant (MultibodyPlant+SG)"], best["station"]
     print(f"station overhead over the bare plant: {(station - bare) / steps * 1e6:.1f} us/step ({station / bare:.2f}x)")
+    sample = station - best["station, sensors at 1 Hz"]
+    print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
+    print("of the bare plant's speed (issue 19's target: 0.9; README \"Speed\")")
     return 0
 
 

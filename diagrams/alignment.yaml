@@ -11,6 +11,7 @@ estimator:
   # FK every 5 ms, 1 ms before the intention's ticks: at those ticks the pose is
   # the sample before last's, as a 1 kHz solve would show, for a fifth of the
   # Python calls (every sample is still seen by the fault monitor's window).
+  # On hardware (--hardware) FK solves every sample, for the 1 ms checks there.
   forward_kinematics: {sample_period: 0.005, offset: 0.004}
   gravity_compensation: {model_update_period: 0.1}
   # The inertial wrench of the moving rigid system and of the legs

@@ -10,11 +10,6 @@
 
 hardware: true
 
-# On the machine the controller and the fault monitor check every command
-# period (1 ms): FK solves every sample for them.
-estimator:
-  forward_kinematics: {sample_period: 0.001, offset: 0.0}
-
 driver:
   # Drake's DrakeLcmParams. LCM's default multicast bus, kept on this host
   # (ttl=0); a machine on the network needs ttl=1 and a route, e.g.

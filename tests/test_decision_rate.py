@@ -128,3 +128,18 @@ def test_the_calibration_run_hands_the_station_over_in_cpp():
     assert np.ptp(data["calibration"][active], axis=0).max() > 1e-3  # it moved the legs
     assert np.all(data["offset"][~active] == 0.0)
     np.testing.assert_array_equal(data["command"][~active], data["ramp"][~active])
+
+
+def test_on_hardware_fk_solves_every_sample():
+    # The machine's controller and monitor check every command period; the driver file leaves the
+    # scenario alone, the builder gives FK the sample rate there.
+    from pydrake.lcm import DrakeLcm
+
+    from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE
+
+    scenario = load_alignment_scenario(driver_file=DEFAULT_DRIVER_FILE)
+    assert scenario.estimator.forward_kinematics.sample_period == pytest.approx(5e-3)
+    diagram = build_alignment_diagram(scenario, lcm=DrakeLcm("memq://"), with_loggers=False)
+    config = diagram.GetSubsystemByName("forward_kinematics").config
+    assert config.sample_period == pytest.approx(1.0 / scenario.station.sensors.sample_rate)
+    assert config.offset == 0.0

@@ -214,7 +214,12 @@ def build_alignment_diagram(
         )
     )
 
-    fk = builder.AddSystem(ForwardKinematicsSystem(geometry, scenario.estimator.forward_kinematics))
+    fk_config = scenario.estimator.forward_kinematics
+    if hardware:
+        # On the machine the controller and the fault monitor check every command period: FK solves every
+        # sample for them (the scenario's rate is the simulation's; the driver file leaves it alone).
+        fk_config = dataclasses.replace(fk_config, sample_period=1.0 / station_part.sensors.sample_rate, offset=0.0)
+    fk = builder.AddSystem(ForwardKinematicsSystem(geometry, fk_config))
     wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
     if scenario.calibration.run:
         model = nominal_gravity_model(scenario)
