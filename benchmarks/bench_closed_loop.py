@@ -1,6 +1,6 @@
 """Real-time factor of the whole closed loop (issue 4) next to the station alone, in one run.
 
-    .venv/bin/python benchmarks/bench_closed_loop.py [--seconds 3] [--repeats 3]
+    .venv/bin/python benchmarks/bench_closed_loop.py [--rounds 15] [--chunk 0.2] [--seconds 3]
 
 Cases, all at the scenario's 1 ms step with Meshcat off:
 
@@ -23,10 +23,12 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "moving, FK at 1 kHz (before)" and "... + demo loggers": the loop as it was
   before issue 19, FK solving every sample, run side by side with the rest.
 
-The calibration run is replaced by a calibration file, so the three cases
-simulate the same kind of seconds. The cases run interleaved, round after
-round, and each keeps its best round (the least disturbed on a shared
-machine). Not a test: it asserts nothing about time.
+The calibration run is replaced by a calibration file, so the cases
+simulate the same kind of seconds. They run interleaved: each case's
+simulator advances a short chunk in turn, round after round, and the table
+gives the median time per step and the median of the per-round ratio to the
+station alone (a round's cases see the same load on a shared machine). Not a
+test: it asserts nothing about time.
 
 Then a profile of the moving closed loop (one more run, its callbacks
 timed): for each Python system, the time of its callbacks that Drake calls
@@ -79,20 +81,42 @@ def _closed_loop(scenario, push: float, loggers: bool = False):
     return diagram, context
 
 
-def _rtf(make, seconds: float) -> float:
-    diagram, context = make()
-    simulator = Simulator(diagram, context)
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(seconds)
-    rtf = seconds / (time.perf_counter() - start)
-    if diagram.HasSubsystemNamed("fault_monitor"):
-        # A latched fault would stop the loop and flatter its speed: say so.
-        monitor = diagram.GetSubsystemByName("fault_monitor")
-        faults = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
-        if faults[FAULT_STATUS_COUNT] > 0:
-            print(f"warning: the fault monitor latched {faults[FAULT_STATUS_COUNT]:g} fault(s) in this case")
-    return rtf
+def interleaved(cases: dict, rounds: int, chunk: float) -> tuple[dict, dict]:
+    """({case: median us per 1 ms step}, {case: median ratio of the first case's time to its, per round}).
+
+    Every case's simulator is built and started once; then, round after
+    round, each advances ``chunk`` simulated seconds in turn. A round's
+    cases see the same load on a shared machine, so the per-round ratio to
+    the first case is steadier than either time; medians drop the disturbed
+    rounds.
+    """
+    simulators = {}
+    for name, make in cases.items():
+        diagram, context = make()
+        simulator = Simulator(diagram, context)
+        simulator.Initialize()
+        simulator.AdvanceTo(0.05)  # past the start-up transient
+        simulators[name] = simulator
+    times = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, simulator in simulators.items():
+            t = simulator.get_context().get_time()
+            start = time.perf_counter()
+            simulator.AdvanceTo(t + chunk)
+            times[name].append(time.perf_counter() - start)
+    for name, simulator in simulators.items():
+        diagram, context = simulator.get_system(), simulator.get_context()
+        if diagram.HasSubsystemNamed("fault_monitor"):
+            # A latched fault would stop the loop and flatter its speed: say so.
+            monitor = diagram.GetSubsystemByName("fault_monitor")
+            faults = monitor.GetOutputPort("fault_status").Eval(monitor.GetMyContextFromRoot(context))
+            if faults[FAULT_STATUS_COUNT] > 0:
+                print(f"warning: the fault monitor latched {faults[FAULT_STATUS_COUNT]:g} fault(s) in {name!r}")
+    first = np.array(times[next(iter(cases))])
+    steps = chunk / 1e-3
+    per_step = {name: float(np.median(v)) / steps * 1e6 for name, v in times.items()}
+    ratio = {name: float(np.median(first / np.array(v))) for name, v in times.items()}
+    return per_step, ratio
 
 
 def _python_systems() -> list[type]:
@@ -161,8 +185,9 @@ def python_profile(make, seconds: float) -> tuple[dict, float]:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per case")
-    parser.add_argument("--repeats", type=int, default=3, help="rounds; each case keeps its best")
+    parser.add_argument("--rounds", type=int, default=15, help="interleaved rounds (default 15)")
+    parser.add_argument("--chunk", type=float, default=0.2, help="simulated seconds per case and round (default 0.2)")
+    parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds of the profiled run (default 3)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         # The model the scenario's calibration run would identify (the demo's: extended), from the design data.
@@ -187,16 +212,15 @@ def main():
             "moving, FK 1 kHz (before)": lambda: _closed_loop(before, 110.0),
             "  + demo loggers (before)": lambda: _closed_loop(before, 110.0, loggers=True),
         }
-        best = dict.fromkeys(cases, 0.0)
-        for _ in range(args.repeats):
-            for name, make in cases.items():
-                best[name] = max(best[name], _rtf(make, args.seconds))
+        per_step, ratio = interleaved(cases, args.rounds, args.chunk)
         table, wall = python_profile(lambda: _closed_loop(scenario, 110.0), args.seconds)
-    station = best["station alone"]
-    print(f"real-time factor, {args.seconds:g} s simulated at 1 ms, best of {args.repeats} (higher is faster)")
+    print(
+        f"real-time factor at 1 ms steps: {args.rounds} interleaved rounds of {args.chunk:g} s simulated per case,"
+        " medians (higher is faster)"
+    )
     print(f"{'case':<28}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
-    for name, rtf in best.items():
-        print(f"{name:<28}{rtf:>7.2f}x{1e3 / rtf:>10.0f}{rtf / station:>12.2f}")
+    for name, us in per_step.items():
+        print(f"{name:<28}{1e3 / us:>7.2f}x{us:>10.0f}{ratio[name]:>12.2f}")
     print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
     print("monitor on >= 0.5 (issue 13) and >= 0.7 of the station alone, with the demo's loggers >= 0.6 (issue 19)")
     python = sum(us for us, _ in table.values())
