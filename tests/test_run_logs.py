@@ -40,18 +40,18 @@ def _floats(cells):
     return np.array([float(c) if c != "" else np.nan for c in cells])
 
 
-def _fk_age(scenario) -> float:
+def _fk_lag(scenario) -> float:
     return scenario.estimator.forward_kinematics.log_lag()
 
 
-def _compare(loop_log, estimate, t_from: float, age: float) -> float:
-    """Largest |offline - loop| over the loop's rows from t_from; the loop's row at t is the limb row at t - age."""
+def _compare(loop_log, estimate, t_from: float, lag: float) -> float:
+    """Largest |offline - loop| over the loop's rows from t_from; the loop's row at t is the limb row at t - lag."""
     loop = _read_csv(loop_log)
     offline = _read_csv(estimate)
     t_off = _floats(offline["t"])
     index = {round(t * 1e6): k for k, t in enumerate(t_off)}
     t_loop = _floats(loop["t"])
-    rows = [(j, index[round((t - age) * 1e6)]) for j, t in enumerate(t_loop) if t >= t_from]
+    rows = [(j, index[round((t - lag) * 1e6)]) for j, t in enumerate(t_loop) if t >= t_from]
     assert len(rows) > 100
     worst = 0.0
     for name in WRENCH_COLUMNS:
@@ -95,7 +95,7 @@ def test_offline_estimate_reproduces_the_loop_with_the_extended_model(calibrated
     assert main(args) == 0
     # From the first loop sample after the identified model was latched.
     t_from = result.summary["calibration_end_s"] + scenario.estimator.gravity_compensation.model_update_period
-    worst = _compare(out / "loop_log.csv", est, t_from, _fk_age(scenario))
+    worst = _compare(out / "loop_log.csv", est, t_from, _fk_lag(scenario))
     print(f"offline vs loop: {worst:.3g} N")
     assert worst < 1e-6, worst
     # The same numbers through Parquet, both ways.
@@ -146,6 +146,6 @@ def test_offline_estimate_reproduces_the_loop_with_the_papers_model(tmp_path):
     assert {"limb_log", "loop_log"} <= set(summary["outputs"])
     est = tmp_path / "estimate.csv"
     assert main(["estimate", str(out / "limb_log.csv"), "--calibration", str(cal), "-o", str(est)]) == 0
-    worst = _compare(out / "loop_log.csv", est, 0.01, _fk_age(scenario))
+    worst = _compare(out / "loop_log.csv", est, 0.01, _fk_lag(scenario))
     print(f"offline vs loop: {worst:.3g} N")
     assert worst < 1e-6, worst

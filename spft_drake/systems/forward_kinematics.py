@@ -27,7 +27,7 @@ FK_STATUS_VALID = 0  # 1.0 when X_BP was solved from this sample's lengths, else
 FK_STATUS_CODE = 1  # FK_STATUS_CODES[FkStatus] of this sample, or FK_STATUS_NO_SAMPLE
 FK_STATUS_ITERATIONS = 2  # Newton iterations this sample took
 FK_STATUS_RESIDUAL = 3  # max |l(X_BP) - l_measured| of this sample's solve, m (NaN if not evaluated)
-FK_STATUS_FAILURES = 4  # samples in a row that failed since the last good one (0 when valid)
+FK_STATUS_FAILURES = 4  # solves in a row that failed since the last good one (0 when valid)
 FK_STATUS_SIZE = 5
 
 #: Numeric code of each FK outcome, as carried by ``fk_status[FK_STATUS_CODE]``.
@@ -110,15 +110,17 @@ class ForwardKinematicsSystem(LeafSystem):
     the ``FK_STATUS_*`` constants of this module.
 
     Each solve (a periodic discrete update every ``config.sample_period``
-    from ``config.offset``, plus one at initialization) solves FK from the lengths, starting from the pose
-    in the state. On failure (no convergence, a length outside the stroke or
-    not finite) the state keeps the last good pose, so the next sample starts
-    from it, and ``X_BP`` keeps showing it; ``fk_status`` then says valid = 0,
-    the failure's code, and for how many samples the pose has not been
-    refreshed. Consumers that must not act on an old pose gate on
-    ``fk_status[FK_STATUS_VALID]``. The outputs are the state, so they lag
-    the lengths by one sample. Before the first sample ``X_BP`` is the home
-    pose with valid = 0 and code ``FK_STATUS_NO_SAMPLE``.
+    from ``config.offset``, plus one at initialization) solves FK from the
+    lengths, starting from the pose in the state. On failure (no
+    convergence, a length outside the stroke or not finite) the state keeps
+    the last good pose, so the next solve starts from it, and ``X_BP`` keeps
+    showing it; ``fk_status`` then says valid = 0, the failure's code, and
+    for how many solves in a row the pose has not been refreshed (samples,
+    at one solve per sample). Consumers that must not act on an old pose
+    gate on ``fk_status[FK_STATUS_VALID]``. The outputs are the state: they
+    show the last solve, of the sample the encoders showed then. Before the
+    first solve ``X_BP`` is the home pose with valid = 0 and code
+    ``FK_STATUS_NO_SAMPLE``.
 
     ``limb_forces_sampled`` (6, N) is the ``limb_forces_measured`` read with
     the lengths ``X_BP`` was solved from (kept, like the pose, when a sample
@@ -182,7 +184,7 @@ class ForwardKinematicsSystem(LeafSystem):
         # A solve at a sensor tick reads the sample shown entering it; at an offset, offset + k period and the
         # station's k' / sample_rate can round an ulp apart, and a solve an ulp late would read the tick's
         # new sample: offset solves come OFFSET_LEAD early (between two samples, always the intended one).
-        offset = config.offset - OFFSET_LEAD if config.offset > 0 else 0.0
+        offset = max(config.offset - OFFSET_LEAD, 0.0)
         self.DeclarePeriodicDiscreteUpdateEvent(config.sample_period, offset, self._UpdatePose)
         self.set_name("forward_kinematics")
 
