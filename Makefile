@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench experiments clean venv lcmtypes
+.PHONY: demo test lint bench experiments clean venv lcmtypes browser
 
 venv: $(STAMP)
 
@@ -21,7 +21,22 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/spft simulate diagrams/alignment.yaml -o $(OUT)/demo
 
-test: $(STAMP)
+# The browser tests drive Debian's Chromium and ChromeDriver (tests/test_browser.py): installed
+# here when missing, as root through apt-get; otherwise the line below says what to install.
+CHROMIUM := /usr/bin/chromium
+CHROMEDRIVER := /usr/bin/chromedriver
+
+browser:
+	@if [ ! -x $(CHROMIUM) ] || [ ! -x $(CHROMEDRIVER) ]; then \
+		if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+			echo "installing Debian's chromium and chromium-driver for the browser tests"; \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; \
+		else \
+			echo "the browser tests need Debian's Chromium: sudo apt-get install chromium chromium-driver"; exit 1; \
+		fi; \
+	fi
+
+test: $(STAMP) browser
 	PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg \
 		$(BIN)/python -m pytest -q tests
 

@@ -194,6 +194,11 @@ def _cmd_simulate(args) -> int:
         )
     driver = args.driver if args.hardware else None
     scenario = load_alignment_scenario(args.scenario, overrides=args.set, driver_file=driver)
+    if args.interactive:
+        return _simulate_interactive(scenario, args)
+    if args.duration is not None or args.no_calibration or args.port is not None:
+        given = "--duration" if args.duration is not None else "--no-calibration" if args.no_calibration else "--port"
+        raise SpftInputError(f"{given} is an option of --interactive; give --interactive too", field=given)
     if scenario.hardware:
         if args.meshcat:
             raise SpftInputError("--meshcat draws the simulated station; not with hardware", field="--meshcat")
@@ -221,6 +226,36 @@ def _cmd_simulate(args) -> int:
     if result.outputs:
         print(f"spft simulate: wrote {len(result.outputs)} files to {args.output}", file=sys.stderr)
     return _simulate_exit(result.summary)
+
+
+def _simulate_interactive(scenario, args) -> int:
+    """``spft simulate --interactive``: serve the session, print the address, write the run at the end."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from spft_drake.alignment.interactive import run_interactive
+
+    if scenario.hardware:
+        raise SpftInputError(
+            "--interactive pushes the simulated station; at the machine a person pushes it", field="--interactive"
+        )
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise SpftInputError(
+            f"--duration must be positive (simulated seconds), got {args.duration}", field="--duration"
+        )
+    if args.port is not None and not 1 <= args.port <= 65535:
+        raise SpftInputError(f"--port must be in 1..65535, got {args.port}", field="--port")
+    out = Path(args.output)
+    if args.no_calibration:
+        from spft_drake.alignment.fault_campaign import design_calibrated
+
+        scenario = design_calibrated(scenario, out)
+    meshcat = Meshcat(MeshcatParams(host=args.host, port=args.port))
+    print(f"spft simulate --interactive: open {meshcat.web_url()} in a browser", flush=True)
+    result = run_interactive(
+        scenario, meshcat, output_dir=out, duration=args.duration, progress=lambda line: print(line, flush=True)
+    )
+    print(f"spft simulate: wrote {len(result.outputs)} files to {out}", file=sys.stderr)
+    return EXIT_FAULT if result.summary.get("faults") else EXIT_OK
 
 
 def _cmd_faults(args) -> int:
@@ -412,6 +447,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
     p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
     p.add_argument("--no-replay", action="store_true", help="do not record replay.html")
+    p.add_argument(
+        "--interactive",
+        action="store_true",
+        help="push the component yourself: Meshcat serves sliders, keys, a gamepad and stop / re-enable /"
+        " calibrate-now buttons at real time (the scenario's interactive: section); Ctrl-C ends it and writes"
+        " limb_log.csv, loop_log.csv and summary.json",
+    )
+    p.add_argument(
+        "--duration", type=float, metavar="S", help="with --interactive: end after S simulated s (default: Ctrl-C)"
+    )
+    p.add_argument(
+        "--no-calibration",
+        action="store_true",
+        help="with --interactive: start at once with the design data's gravity model (no calibration tour first;"
+        " 'calibrate now' runs one)",
+    )
+    p.add_argument("--port", type=int, help="with --interactive: Meshcat's port (default: the first free from 7000)")
+    p.add_argument(
+        "--host", default="localhost", help="with --interactive: where Meshcat listens ('*': every interface)"
+    )
     p.add_argument(
         "--hardware",
         action="store_true",

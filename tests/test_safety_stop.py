@@ -118,6 +118,36 @@ def test_the_stop_holds_until_the_cause_clears_and_a_reenable(geometry):
     assert 0.0 < q[0] - q_stopped[0] <= AdmittanceConfig().max_acceleration * PERIOD**2 * (1 + 1e-9)
 
 
+def test_the_stop_button_brakes_like_a_fault_and_holds_until_released_and_reenabled(geometry):
+    system, config, context = make(geometry)
+    q = [update(system, context, push_x(500.0))[0] for _ in range(200)]
+    # The same braking as a fault's, from the same state: compare with a twin stopped by the monitor.
+    twin = context.Clone()
+    set_fault(system, twin, True)
+    system.GetInputPort("stop_request").FixValue(context, [1.0])
+    button, monitor = [], []
+    for _ in range(10):
+        button.append(update(system, context, push_x(500.0)))
+        monitor.append(update(system, twin, push_x(500.0)))
+    for (qb, sb), (qm, sm) in zip(button, monitor, strict=True):
+        np.testing.assert_array_equal(qb, qm)
+        assert sb[CONTROLLER_STATUS_PROTECTIVE_STOP] == sm[CONTROLLER_STATUS_PROTECTIVE_STOP] == 1.0
+    q_stopped = button[-1][0]
+    assert np.linalg.norm(q_stopped[:3] - q[-1][:3]) > 0  # it braked, not froze
+    # A re-enable while the button is still pressed does nothing; released, it still holds until a re-enable.
+    system.GetInputPort("reenable").FixValue(context, [1.0])
+    np.testing.assert_array_equal(update(system, context, push_x(500.0))[0], q_stopped)
+    system.GetInputPort("reenable").FixValue(context, [0.0])
+    system.GetInputPort("stop_request").FixValue(context, [0.0])
+    for _ in range(5):
+        qk, status = update(system, context, push_x(500.0))
+        np.testing.assert_array_equal(qk, q_stopped)
+        assert status[CONTROLLER_STATUS_PROTECTIVE_STOP] == 1.0
+    system.GetInputPort("reenable").FixValue(context, [1.0])
+    qk, status = update(system, context, push_x(500.0))
+    assert status[CONTROLLER_STATUS_PROTECTIVE_STOP] == 0.0 and qk[0] > q_stopped[0]
+
+
 def run_into(stepper, q, direction, steps=4000, motion=Motion.TRANSLATE):
     """Step at the speed cap along ``direction`` until at rest; the poses."""
     poses, v = [np.asarray(q, dtype=float)], [0.0] * 6

@@ -57,7 +57,13 @@ LOGGED_SIGNALS = {
     "controller_status": ("alignment_controller", "controller_status", False),
     "fault_status": ("fault_monitor", "fault_status", False),
     "operator_aligned": ("simulated_operator", "aligned", True),
+    # The interactive session's push, as the person gives it: [F; couple about the handle], in P.
+    "operator_push": ("interactive_operator", "handle_wrench", True),
+    "stop_request": ("interactive_operator", "stop_request", False),
 }
+
+#: The operators a diagram may have (the logged signals of the others are left out).
+OPERATOR_SYSTEMS = ("simulated_operator", "interactive_operator")
 
 
 def start_pose(scenario: AlignmentScenario) -> np.ndarray:
@@ -120,12 +126,14 @@ def make_simulated_operator(scenario: AlignmentScenario) -> SimulatedOperator:
     )
 
 
-def fault_monitor_limits(scenario: AlignmentScenario, check_period: float) -> MonitorLimits:
+def fault_monitor_limits(
+    scenario: AlignmentScenario, check_period: float, *, calibration_on_demand: bool = False
+) -> MonitorLimits:
     """The fault monitor's numbers for a scenario: its config, the machine's ratings, the loop's speed caps."""
     machine = machine_of(scenario)
     sensors = scenario.station.sensors
     speeds = [(scenario.controller.admittance.max_speed, scenario.controller.admittance.max_angular_speed)]
-    if scenario.calibration.run:
+    if scenario.calibration.run or calibration_on_demand:
         speeds.append((scenario.calibration.timing.max_speed, scenario.calibration.timing.max_angular_speed))
     intention = scenario.estimator.intention
     return monitor_limits(
@@ -152,6 +160,8 @@ def build_alignment_diagram(
     with_operator: bool | None = None,
     with_loggers: bool = True,
     lcm=None,
+    operator=None,
+    calibration_on_demand: bool = False,
 ) -> Diagram:
     """Wire the alignment diagram.
 
@@ -172,6 +182,15 @@ def build_alignment_diagram(
         lcm: The ``DrakeLcmInterface`` the hardware station uses instead of
             its own ``DrakeLcm(scenario.driver.lcm)`` (e.g. one ``memq://``
             shared with the fake hardware in the same process).
+        operator: A system that takes the simulated operator's place
+            (``platform_pose_true`` in, ``external_wrench`` out), e.g. the
+            interactive session's ``InteractiveOperator``; its ``reenable``
+            and ``stop_request`` outputs, when it has them, drive the
+            controller's (and the monitor's) instead of the diagram's inputs.
+            Simulation only.
+        calibration_on_demand: With ``calibration.run`` false, build the
+            calibration run anyway, as done (the loaded model in force), so
+            that ``CalibrationRun.restart`` can run it later ("calibrate now").
 
     Returns:
         The Diagram, named ``alignment``. Subsystems are found by name
@@ -180,7 +199,9 @@ def build_alignment_diagram(
         ``setpoint_history`` and ``dynamic_compensation`` (when enabled),
         ``simulated_operator``, ``stewart_station``); loggers are named
         ``log_<signal>`` for each key of ``LOGGED_SIGNALS``. Its ``reenable``
-        input clears the controller's protective stop (rising through 0.5).
+        input clears the controller's protective stop (rising through 0.5);
+        its ``stop_request`` input (> 0.5) starts one (both absent when the
+        operator drives them).
 
     Raises:
         ValueError: if a part asked for needs a simulation-only port on hardware.
@@ -196,12 +217,19 @@ def build_alignment_diagram(
             field="station.faults",
         )
     if with_operator is None:
-        with_operator = not hardware
+        with_operator = not hardware or operator is not None
+    if operator is not None and hardware:
+        raise ValueError("an operator system pushes the simulated station; not with hardware")
+    if operator is not None and not with_operator:
+        raise ValueError("with_operator=False leaves the push to the caller; give no operator system then")
+    on_demand = calibration_on_demand and not scenario.calibration.run
     # Resolved once (scenario -> machine -> diagram): the station, estimator, controller,
     # calibration run and operator all see the same platform.
     machine = machine_of(scenario)
     geometry = machine.nominal
     builder = DiagramBuilder()
+    if operator is not None:
+        builder.AddSystem(operator)
     station_part = station_scenario(scenario)
     station = builder.AddSystem(
         MakeStewartStation(
@@ -261,11 +289,18 @@ def build_alignment_diagram(
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
     builder.Connect(station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
-    builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
+    if operator is not None and operator.HasOutputPort("reenable"):
+        builder.Connect(operator.GetOutputPort("reenable"), controller.GetInputPort("reenable"))
+    else:
+        builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
+    if operator is not None and operator.HasOutputPort("stop_request"):
+        builder.Connect(operator.GetOutputPort("stop_request"), controller.GetInputPort("stop_request"))
+    else:
+        builder.ExportInput(controller.GetInputPort("stop_request"), "stop_request")
 
     command = station.GetInputPort("limb_length_command")
     command_source = ramp.get_output_port()
-    if scenario.calibration.run:
+    if scenario.calibration.run or on_demand:
         calibration = builder.AddSystem(
             CalibrationRun(
                 geometry,
@@ -275,6 +310,7 @@ def build_alignment_diagram(
                 initial_pose=machine.initial_pose,
                 gravity_model=scenario.calibration.gravity_model,
                 command_reference=ramp_start,
+                start_done=on_demand,
             )
         )
         builder.Connect(lengths, calibration.GetInputPort("limb_lengths_measured"))
@@ -300,7 +336,12 @@ def build_alignment_diagram(
                 f" samples ({sample_period!r} s)"
             )
         monitor = builder.AddSystem(
-            FaultMonitor(geometry, fault_monitor_limits(scenario, check_period), check_period, samples)
+            FaultMonitor(
+                geometry,
+                fault_monitor_limits(scenario, check_period, calibration_on_demand=on_demand),
+                check_period,
+                samples,
+            )
         )
         window = add_sample_window(builder, lengths, forces, command_source, sample_period, samples)
         builder.Connect(window, monitor.GetInputPort("limb_samples"))
@@ -310,12 +351,16 @@ def build_alignment_diagram(
         builder.Connect(station.GetOutputPort("station_status"), monitor.GetInputPort("station_status"))
         builder.Connect(intention.GetOutputPort("intention"), monitor.GetInputPort("intention"))
         builder.Connect(controller.GetOutputPort("controller_status"), monitor.GetInputPort("controller_status"))
-        builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
+        if operator is not None and operator.HasOutputPort("reenable"):
+            builder.Connect(operator.GetOutputPort("reenable"), monitor.GetInputPort("reenable"))
+        else:
+            builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
         builder.Connect(monitor.GetOutputPort("fault_status"), controller.GetInputPort("fault_status"))
 
     if with_operator:
-        operator = builder.AddSystem(make_simulated_operator(scenario))
-        who = "the simulated operator"
+        if operator is None:
+            operator = builder.AddSystem(make_simulated_operator(scenario))
+        who = f"the {operator.get_name().replace('_', ' ')}"
         builder.Connect(
             require_station_port(station, "platform_pose_true", needed_by=who),
             operator.GetInputPort("platform_pose_true"),
@@ -328,7 +373,9 @@ def build_alignment_diagram(
         builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
 
     for name, (system_name, port_name, truth) in LOGGED_SIGNALS.items() if with_loggers else ():
-        if (system_name == "simulated_operator" and not with_operator) or (truth and hardware):
+        if system_name in OPERATOR_SYSTEMS and not (with_operator and system_name == operator.get_name()):
+            continue
+        if truth and hardware:
             continue
         if system_name == "fault_monitor" and not scenario.fault_monitor.enabled:
             continue
@@ -354,7 +401,7 @@ def build_alignment_diagram(
         period = 1.0 / station_part.sensors.sample_rate
         LogVectorOutput(lengths, builder, period).set_name("limb_log_lengths")
         LogVectorOutput(forces, builder, period).set_name("limb_log_forces")
-        if scenario.calibration.run:
+        if scenario.calibration.run or on_demand:
             progress = calibration.GetOutputPort("calibration_progress")
             LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 

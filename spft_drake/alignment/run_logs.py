@@ -96,3 +96,36 @@ def write_loop_log(path: Path, logs: dict) -> Path:
     with TableWriter(path) as w:
         w.write(columns)
     return path
+
+
+def write_session_log(path: Path, logs: dict) -> Path:
+    """Write an interactive session's log: what the person did and what the platform did, every log period.
+
+    Columns: ``t``; the push at the handle ``push_Fx..push_Mz`` (N, N·m, in P);
+    ``stop_request`` (the stop button, 0/1); ``protective_stop`` and
+    ``moving`` (the controller's status, 0/1); the intention's ``motion``
+    (0 idle, 1 translate, 2 rotate); the true pose ``x..gamma`` and the
+    set-point ``setpoint_x..setpoint_gamma``. Every logger runs at the same
+    period from t = 0, so the rows line up.
+    """
+    from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
+    from spft_drake.systems.intention_recognition import INTENTION_MOTION
+
+    t, push = logs["operator_push"]
+    n = t.size
+
+    def rows(name):
+        return logs[name][1][:n]
+
+    status = rows("controller_status")
+    columns = {TIME_COLUMN: t}
+    columns.update({f"push_{name}": push[:, k] for k, name in enumerate(WRENCH_COLUMNS)})
+    columns["stop_request"] = rows("stop_request")[:, 0]
+    columns["protective_stop"] = status[:, CONTROLLER_STATUS_PROTECTIVE_STOP]
+    columns["moving"] = status[:, CONTROLLER_STATUS_MOVING]
+    columns["motion"] = rows("intention")[:, INTENTION_MOTION]
+    columns.update({name: rows("pose_true")[:, k] for k, name in enumerate(POSE_COLUMNS)})
+    columns.update({f"setpoint_{name}": rows("pose_setpoint")[:, k] for k, name in enumerate(POSE_COLUMNS)})
+    with TableWriter(path) as w:
+        w.write(columns)
+    return path

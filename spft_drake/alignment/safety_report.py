@@ -79,13 +79,19 @@ def fault_events(times, fault_status, injected=(), control_period: float | None 
     return events
 
 
-def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) -> list[dict]:
+#: The cause of a stop asked for by the stop button (``stop_request``).
+STOP_BUTTON_CAUSE = "stop button"
+
+
+def stop_events(times, controller_status, setpoint_times, setpoints, faults=(), requests=None) -> list[dict]:
     """Every protective stop: when it started, when the set-point was at rest, how hard it braked.
 
     Args:
         times, controller_status: The logged ``controller_status``.
         setpoint_times, setpoints: The logged ``pose_setpoint`` (k, 6).
         faults: ``fault_events`` (the cause of each stop is the latest fault before it).
+        requests: The logged ``stop_request`` of a stop button, (times, values (k, 1)), or None: a
+            stop shown while it was up is the button's.
     """
     stops = []
     stopped = np.asarray(controller_status)[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
@@ -101,6 +107,8 @@ def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) 
         shown = float(times[k])
         start = float(times[k - 1] if k > 0 else times[k])
         cause = [f for f in faults if f["time_s"] <= shown + 1e-9]
+        if requests is not None and _up_at(requests, shown):
+            cause = [{"time_s": start, "description": STOP_BUTTON_CAUSE}]
         if cause and start < cause[-1]["time_s"] <= shown + 1e-9:
             start = cause[-1]["time_s"]
         ends = np.flatnonzero(~stopped[k:])
@@ -130,6 +138,13 @@ def stop_events(times, controller_status, setpoint_times, setpoints, faults=()) 
     return stops
 
 
+def _up_at(log, t: float) -> bool:
+    """Whether a logged 0/1 signal was up at t (its latest row at or before t)."""
+    times, values = log
+    k = int(np.searchsorted(np.asarray(times), t + 1e-9)) - 1
+    return k >= 0 and float(np.asarray(values)[k, 0]) > 0.5
+
+
 def limit_events(times, controller_status) -> dict:
     """Seconds of log (and first time) the set-point met each limit."""
     status = np.asarray(controller_status)
@@ -152,7 +167,8 @@ def safety_summary(logs: dict, *, injected=(), control_period: float | None = No
 
     Args:
         logs: name -> (times, values): ``fault_status`` (absent when the
-            monitor is off), ``controller_status``, ``pose_setpoint``.
+            monitor is off), ``controller_status``, ``pose_setpoint``, and
+            ``stop_request`` when a stop button was wired.
         injected: The scenario's injected faults (``station.faults``).
         control_period: The controller's period, s.
         limits: The monitor's ``MonitorLimits`` (written out, so a reader sees the numbers used).
@@ -160,7 +176,9 @@ def safety_summary(logs: dict, *, injected=(), control_period: float | None = No
     faults = []
     if "fault_status" in logs:
         faults = fault_events(*logs["fault_status"], injected=injected, control_period=control_period)
-    stops = stop_events(*logs["controller_status"], *logs["pose_setpoint"], faults=faults)
+    stops = stop_events(
+        *logs["controller_status"], *logs["pose_setpoint"], faults=faults, requests=logs.get("stop_request")
+    )
     out = {
         "faults": faults,
         "stops": stops,

@@ -25,6 +25,7 @@ from spft_drake.systems.dynamic_compensation import DynamicCompensationConfig
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 from spft_drake.systems.gravity_compensation import GravityCompensationConfig
 from spft_drake.systems.intention_recognition import IntentionRecognitionConfig
+from spft_drake.systems.interactive_operator import InteractiveConfig
 from spft_drake.systems.simulated_operator import SimulatedOperatorConfig
 
 #: The default (demo) scenario.
@@ -111,6 +112,8 @@ class AlignmentScenario:
             fake hardware (``spft fake-hardware``) behaves.
         fault_monitor: The safety layer's limits (``core.fault_monitor``):
             what counts as a faulty encoder, load cell or load.
+        interactive: How ``spft simulate --interactive`` lets a person push
+            (slider ranges, key pushes, gamepad, the pace it holds).
     """
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
@@ -128,6 +131,7 @@ class AlignmentScenario:
     hardware: bool = False
     driver: StewartDriverConfig = dataclasses.field(default_factory=StewartDriverConfig)
     fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=FaultMonitorConfig)
+    interactive: InteractiveConfig = dataclasses.field(default_factory=InteractiveConfig)
 
 
 def load_alignment_scenario(
@@ -211,6 +215,14 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
             f" ({fk.sample_period!r} s): accepted range [0, {fk.sample_period!r})",
             path=path,
             field="estimator.forward_kinematics.offset",
+        )
+    if scenario.interactive.reenable_pulse < scenario.controller.period:
+        raise SpftInputError(
+            f"{scenario.interactive.reenable_pulse!r} s is shorter than the controller's period"
+            f" ({scenario.controller.period!r} s), which might miss it: accepted range"
+            f" [{scenario.controller.period!r}, 10] s",
+            path=path,
+            field="interactive.reenable_pulse",
         )
     for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
         raise SpftInputError(message, path=path, field=f"driver.{field}")

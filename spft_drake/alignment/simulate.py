@@ -55,10 +55,11 @@ class SimulationResult:
     identification: object = None
 
 
-def _logs(diagram, context, with_operator: bool) -> dict:
+def logged_signals(diagram, context) -> dict:
+    """The ``log_<signal>`` loggers of an alignment diagram: name -> (times (k,), values (k, size))."""
     out = {}
-    for name, (system_name, _, _) in LOGGED_SIGNALS.items():
-        if (system_name == "simulated_operator" and not with_operator) or not diagram.HasSubsystemNamed(f"log_{name}"):
+    for name in LOGGED_SIGNALS:
+        if not diagram.HasSubsystemNamed(f"log_{name}"):
             continue
         sink = diagram.GetSubsystemByName(f"log_{name}")
         log = sink.FindLog(context)
@@ -168,7 +169,7 @@ def simulate(
     sim_time = context.get_time()
     say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
 
-    logs = _logs(diagram, context, with_operator=True)
+    logs = logged_signals(diagram, context)
     limb_log = limb_log_columns(diagram, context)
     machine = machine_of(scenario)
     if failure is not None:

@@ -284,7 +284,7 @@ def run_on_hardware(
 
     logs = {}
     for name, (_, _, truth) in LOGGED_SIGNALS.items():
-        if truth:
+        if truth or not alignment.HasSubsystemNamed(f"log_{name}"):
             continue
         log = alignment.GetSubsystemByName(f"log_{name}").FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().T.copy())

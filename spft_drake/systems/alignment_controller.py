@@ -104,6 +104,7 @@ class AlignmentController(LeafSystem):
         - station_status (optional)
         - fault_status (optional)
         - reenable (optional)
+        - stop_request (optional)
         output_ports:
         - limb_length_command
         - pose_setpoint
@@ -123,6 +124,10 @@ class AlignmentController(LeafSystem):
     the set-point to rest; unconnected means never. ``reenable`` (1),
     optional, clears a protective stop when it rises through 0.5 while the
     station is OK and the monitor not faulted; unconnected means never.
+    ``stop_request`` (1), optional, is a stop button (the interactive
+    session's): while > 0.5 a protective stop decelerates the set-point to
+    rest, as a monitor fault does, and stays until a re-enable once it is
+    released; unconnected means never.
     ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)`` plus the platform file's
     encoder offsets (what the encoders read there); ``pose_setpoint`` (6) is
@@ -220,6 +225,7 @@ class AlignmentController(LeafSystem):
         self._station_status_port = self.DeclareVectorInputPort("station_status", STATION_STATUS_SIZE)
         self._fault_port = self.DeclareVectorInputPort("fault_status", FAULT_STATUS_SIZE)
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
+        self._stop_request_port = self.DeclareVectorInputPort("stop_request", 1)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
         # Commands are encoder readings (the servo closes on the encoder): lengths plus the encoder offsets.
@@ -305,7 +311,8 @@ class AlignmentController(LeafSystem):
         watched = self._station_status_port.HasValue(context)
         faults_watched = self._fault_port.HasValue(context)
         reenable_connected = self._reenable_port.HasValue(context)
-        if not (watched or faults_watched or reenable_connected):
+        requested = self._stop_request_port.HasValue(context) and self._stop_request_port.Eval(context)[0] > 0.5
+        if not (watched or faults_watched or reenable_connected or requested):
             return 0
         if self._check_period == self._command_period:
             # The ramp applies this step at this tick; a freeze at the next one needs it.
@@ -322,7 +329,7 @@ class AlignmentController(LeafSystem):
         faulted = faults_watched and self._fault_port.Eval(context)[FAULT_STATUS_FAULTED] > 0.5
         reenable = reenable_connected and self._reenable_port.Eval(context)[0] > 0.5
         rising = reenable and not stop[_REENABLE_SEEN] > 0.5
-        stopped = not station_fine or faulted or (was_stopped and not rising)
+        stopped = not station_fine or faulted or requested or (was_stopped and not rising)
         frozen = stopped and (not station_fine or stop[_FROZEN] > 0.5)
         new = (float(stopped), trips, float(reenable), float(frozen))
         if new != tuple(stop.tolist()):

@@ -202,6 +202,7 @@ class CalibrationRun(LeafSystem):
         initial_pose=None,
         gravity_model: str = "paper",
         command_reference=None,
+        start_done: bool = False,
     ):
         """Builds the system.
 
@@ -222,6 +223,8 @@ class CalibrationRun(LeafSystem):
                 done. Added (in C++) to the command of a controller that
                 holds at these lengths during the run, it hands the station
                 over without a Python selector per step. None: no such port.
+            start_done: Start as a run already done (inactive, offset zero):
+                a calibration on demand, started by ``restart``.
 
         Raises:
             ValueError: bad poses or config.
@@ -259,7 +262,7 @@ class CalibrationRun(LeafSystem):
         self._forces_port = self.DeclareVectorInputPort("limb_forces_measured", 6)
 
         seq = np.zeros(_SEQ_SIZE)
-        seq[_SEQ_PHASE], seq[_SEQ_STATUS] = PHASE_START, STATUS_RUNNING
+        seq[_SEQ_PHASE], seq[_SEQ_STATUS] = PHASE_DONE if start_done else PHASE_START, STATUS_RUNNING
         self._seq_index = self.DeclareDiscreteState(BasicVector(seq))
         # Move from (6) and to (6) poses.
         self._move_index = self.DeclareDiscreteState(BasicVector(np.concatenate([initial_pose, initial_pose])))
@@ -270,16 +273,20 @@ class CalibrationRun(LeafSystem):
         self._setpoint_index = self.DeclareDiscreteState(BasicVector(initial_pose))
         self._command_index = self.DeclareDiscreteState(BasicVector(self._lengths(initial_pose)))
         self._update_index = self.DeclareDiscreteState(GRAVITY_MODEL_UPDATE_SIZE)
-        self._active_index = self.DeclareDiscreteState(BasicVector([1.0]))
+        self._active_index = self.DeclareDiscreteState(BasicVector([0.0 if start_done else 1.0]))
         progress = np.zeros(CALIBRATION_PROGRESS_SIZE)
-        progress[CALIBRATION_PROGRESS_PHASE] = PHASE_START
+        progress[CALIBRATION_PROGRESS_PHASE] = PHASE_DONE if start_done else PHASE_START
         self._progress_index = self.DeclareDiscreteState(BasicVector(progress))
 
-        self._reference = None if command_reference is None else np.array(command_reference, dtype=float)
-        if self._reference is not None:
-            if self._reference.shape != (6,) or not np.all(np.isfinite(self._reference)):
-                raise ValueError(f"command_reference must be 6 finite lengths, got {command_reference!r}")
-            self._offset_index = self.DeclareDiscreteState(BasicVector(self._lengths(initial_pose) - self._reference))
+        self._has_reference = command_reference is not None
+        reference = np.zeros(6) if command_reference is None else np.array(command_reference, dtype=float)
+        if reference.shape != (6,) or not np.all(np.isfinite(reference)):
+            raise ValueError(f"command_reference must be 6 finite lengths, got {command_reference!r}")
+        # Where the run ends and what its offset is taken from: state, so that ``restart`` can move them.
+        self._ends_index = self.DeclareDiscreteState(BasicVector(np.concatenate([final_pose, reference])))
+        if self._has_reference:
+            offset = np.zeros(6) if start_done else self._lengths(initial_pose) - reference
+            self._offset_index = self.DeclareDiscreteState(BasicVector(offset))
             self.DeclareStateOutputPort("limb_length_command_offset", self._offset_index)
         self._command_port = self.DeclareStateOutputPort("limb_length_command", self._command_index)
         self._update_port = self.DeclareStateOutputPort("gravity_model_update", self._update_index)
@@ -377,6 +384,45 @@ class CalibrationRun(LeafSystem):
         save_calibration(Path(path), identification)
         return identification
 
+    def restart(self, context, *, final_pose, command_reference) -> None:
+        """Start the tour again from where the platform is held ("calibrate now").
+
+        Sets this system's ``context`` (between two steps of a simulation)
+        to a run that moves from ``final_pose`` to the first calibration pose
+        now, takes every pose, and ends back at ``final_pose``, handing the
+        station back to a controller that holds ``command_reference`` there:
+        the controller's held set-point and the command it sends. The
+        command is continuous: the first move starts from that set-point
+        (not from a measured pose, which would step the command by the legs'
+        sag). The gravity model in force is kept until the new one is
+        identified (a failed run leaves it).
+
+        Raises:
+            ValueError: the run has no ``limb_length_command_offset`` (built
+                without ``command_reference``), or a bad pose or reference.
+        """
+        if not self._has_reference:
+            raise ValueError("restart needs a run built with command_reference (the command hand-over)")
+        final_pose = np.array(final_pose, dtype=float)
+        reference = np.array(command_reference, dtype=float)
+        check_poses(self._geometry, final_pose[None, :])
+        if reference.shape != (6,) or not np.all(np.isfinite(reference)):
+            raise ValueError(f"command_reference must be 6 finite lengths, got {command_reference!r}")
+        state = context.get_mutable_discrete_state()
+        seq = np.zeros(_SEQ_SIZE)
+        seq[_SEQ_STATUS] = STATUS_RUNNING
+        self._begin_move(state, seq, context.get_time(), final_pose, self._poses[0], PHASE_MOVE)
+        state.set_value(self._seq_index, seq)
+        state.set_value(self._ends_index, np.concatenate([final_pose, reference]))
+        state.set_value(self._sums_index, np.zeros(_SUM_SIZE))
+        state.set_value(self._means_index, np.full(13 * self._n, np.nan))
+        state.set_value(self._setpoint_index, final_pose)
+        command = self._lengths(final_pose)
+        state.set_value(self._command_index, command)
+        state.set_value(self._offset_index, command - reference)
+        state.set_value(self._active_index, np.array([1.0]))
+        self._set_progress(state, seq)
+
     # -- update ----------------------------------------------------------------
 
     def _lengths(self, q) -> np.ndarray:
@@ -455,14 +501,16 @@ class CalibrationRun(LeafSystem):
             self._begin_move(discrete_state, seq, t, self._poses[k], self._poses[k + 1], PHASE_MOVE)
         else:
             self._identify(discrete_state, seq, means.reshape(self._n, 13))
-            self._begin_move(discrete_state, seq, t, self._poses[k], self._final_pose, PHASE_RETURN)
+            final = context.get_discrete_state(self._ends_index).get_value()[0:6]
+            self._begin_move(discrete_state, seq, t, self._poses[k], final, PHASE_RETURN)
         discrete_state.set_value(self._seq_index, seq)
         self._set_progress(discrete_state, seq)
 
-    def _set_command(self, discrete_state, lengths):
+    def _set_command(self, context, discrete_state, lengths):
         discrete_state.set_value(self._command_index, lengths)
-        if self._reference is not None:
-            discrete_state.set_value(self._offset_index, lengths - self._reference)
+        if self._has_reference:
+            reference = context.get_discrete_state(self._ends_index).get_value()[6:12]
+            discrete_state.set_value(self._offset_index, lengths - reference)
 
     def _Update(self, context, discrete_state):
         # discrete_state arrives holding the current state: groups not set
@@ -503,7 +551,7 @@ class CalibrationRun(LeafSystem):
             seq = seq.copy()
             seq[_SEQ_POSE] = 0
             discrete_state.set_value(self._setpoint_index, fk.pose)
-            self._set_command(discrete_state, self._lengths(fk.pose))
+            self._set_command(context, discrete_state, self._lengths(fk.pose))
             self._begin_move(discrete_state, seq, t, fk.pose, self._poses[0], PHASE_MOVE)
             discrete_state.set_value(self._seq_index, seq)
             self._set_progress(discrete_state, seq)
@@ -518,16 +566,16 @@ class CalibrationRun(LeafSystem):
             s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))  # calibration_poses.minimum_jerk
             q = q_from + s * (q_to - q_from)
             discrete_state.set_value(self._setpoint_index, q)
-            self._set_command(discrete_state, self._lengths(q))
+            self._set_command(context, discrete_state, self._lengths(q))
             return EventStatus.Succeeded()
         # Arrived.
         discrete_state.set_value(self._setpoint_index, q_to)
-        self._set_command(discrete_state, self._lengths(q_to))
+        self._set_command(context, discrete_state, self._lengths(q_to))
         seq = seq.copy()
         if phase == PHASE_RETURN:
             seq[_SEQ_PHASE] = PHASE_DONE
             discrete_state.set_value(self._active_index, [0.0])
-            if self._reference is not None:
+            if self._has_reference:
                 discrete_state.set_value(self._offset_index, np.zeros(6))
         else:
             seq[_SEQ_PHASE] = PHASE_SETTLE

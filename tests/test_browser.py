@@ -1,0 +1,249 @@
+"""The interactive session and the replay in a real browser: headless Chromium driven by Selenium.
+
+``spft simulate --interactive`` runs as a person runs it (a subprocess,
+ended by Ctrl-C); the test opens the address it prints, moves a slider,
+presses keys and clicks buttons in the page, then reads the session's own
+logs: a push below the threshold moves nothing, a key push moves the
+platform along its axis, the stop button stops it. The replay that
+``make demo`` writes is opened too and must draw the model.
+
+Needs Debian's ``chromium`` and ``chromium-driver`` (``make test`` installs
+them where it can; the README says how otherwise).
+"""
+
+import json
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spft_drake.browser import headless_chromium, missing_browser
+
+SPFT = Path(sys.executable).with_name("spft")
+
+#: The scenario's thresholds and key push (diagrams/alignment.yaml, InteractiveConfig defaults).
+FORCE_THRESHOLD = 60.0
+KEY_FORCE = 100.0
+BELOW_THRESHOLD = 40.0
+
+
+@pytest.fixture(scope="module")
+def browser():
+    missing = missing_browser()
+    assert not missing, (
+        f"the browser tests need Debian's chromium and chromium-driver ({', '.join(missing)} missing):"
+        " `make test` installs them as root; else apt-get install chromium chromium-driver"
+    )
+    driver = headless_chromium()
+    yield driver
+    driver.quit()
+
+
+class _Session:
+    """``spft simulate --interactive`` in a subprocess, its stdout read on a thread."""
+
+    def __init__(self, out: Path):
+        env = dict(os.environ, PYTHONWARNINGS="error")
+        self.process = subprocess.Popen(
+            [str(SPFT), "simulate", "--interactive", "--no-calibration", "--duration", "120", "-o", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+        )
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.text: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.process.stdout:
+            self.text.append(line)
+            self.lines.put(line)
+
+    def address(self, timeout: float = 60.0) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                line = self.lines.get(timeout=1.0)
+            except queue.Empty:
+                assert self.process.poll() is None, "".join(self.text)
+                continue
+            if " open http" in line:
+                return line.split(" open ", 1)[1].split()[0]
+        raise AssertionError("the session printed no address:\n" + "".join(self.text))
+
+    def end(self) -> int:
+        self.process.send_signal(signal.SIGINT)
+        try:
+            return self.process.wait(timeout=60)
+        finally:
+            if self.process.poll() is None:
+                self.process.kill()
+            self.process.stdout.close()
+
+
+_FIND_CONTROL = """
+for (const name of document.querySelectorAll('.property-name')) {
+  if (name.textContent === arguments[0]) { return name.parentElement; }
+}
+return null;
+"""
+
+
+# Element clicks through WebDriver wait for the page to settle, which a page that draws every
+# frame in software does only now and then (5 s a click here): the controls are worked by
+# events dispatched in the page, as the browser dispatches a user's.
+_CLICK_CONTROL = _FIND_CONTROL.replace("return name.parentElement;", "name.closest('li').click(); return true;")
+_TYPE_INTO_SLIDER = _FIND_CONTROL.replace(
+    "return name.parentElement;",
+    "const field = name.closest('li').querySelector('input');"
+    " field.value = arguments[1]; field.dispatchEvent(new Event('change')); field.blur(); return true;",
+)
+
+
+def _wait_for_control(driver, label: str, timeout: float = 60.0):
+    deadline = time.monotonic() + timeout
+    while driver.execute_script(_FIND_CONTROL, label) is None:
+        assert time.monotonic() < deadline, f"no control {label!r} in the page after {timeout} s"
+        time.sleep(0.2)
+
+
+def _set_slider(driver, label: str, value: float):
+    """Type a value into a slider's field, as a person does (the field's change event)."""
+    assert driver.execute_script(_TYPE_INTO_SLIDER, label, f"{value:g}"), f"no slider {label!r} in the page"
+
+
+def _press_for(driver, key: str, seconds: float, every: float = 0.15):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        ActionChains(driver).send_keys(key).perform()
+        time.sleep(every)
+
+
+def _click(driver, label: str):
+    assert driver.execute_script(_CLICK_CONTROL, label), f"no button {label!r} in the page"
+    print("clicked", label, time.monotonic())
+
+
+def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp_path):
+    from spft_drake.systems.interactive_operator import PUSH_SLIDERS, REENABLE_BUTTON, STOP_BUTTON
+
+    started = time.monotonic()
+    session = _Session(tmp_path / "session")
+    try:
+        browser.get(session.address())
+        _wait_for_control(browser, STOP_BUTTON[0])
+        browser.execute_script("document.querySelector('.close-button').click()")  # "Open Controls"
+        # 1. A steady push below the threshold, from the slider.
+        _set_slider(browser, PUSH_SLIDERS[0], BELOW_THRESHOLD)
+        time.sleep(2.0)
+        _set_slider(browser, PUSH_SLIDERS[0], 0.0)
+        time.sleep(0.5)
+        # 2. Key D: push +x.
+        _press_for(browser, "d", 2.0)
+        time.sleep(1.0)
+        # 3. The stop button, then D again: nothing may move.
+        _click(browser, STOP_BUTTON[0])
+        _press_for(browser, "d", 1.5)
+        time.sleep(0.8)
+        # 4. Re-enable, then key A: push -x.
+        _click(browser, REENABLE_BUTTON[0])
+        _press_for(browser, "a", 1.5)
+        time.sleep(1.0)
+    finally:
+        code = session.end()
+    took = time.monotonic() - started
+    output = "".join(session.text)
+    assert code == 0, output
+    log = np.genfromtxt(tmp_path / "session" / "session_log.csv", delimiter=",", names=True)
+    summary = json.loads((tmp_path / "session" / "summary.json").read_text())
+    fx = np.asarray(log["push_Fx"])
+    other = np.abs(np.column_stack([log[f"push_{c}"] for c in ("Fy", "Fz", "Mx", "My", "Mz")])).max(axis=1)
+    sx = np.asarray(log["setpoint_x"])
+    setpoint = np.column_stack([log[f"setpoint_{c}"] for c in ("x", "y", "z")])
+    stop = np.asarray(log["protective_stop"]) > 0.5
+    request = np.asarray(log["stop_request"]) > 0.5
+
+    # 1. Below the threshold: the push reached the station, the intention stayed idle, nothing moved.
+    below = np.flatnonzero(np.isclose(fx, BELOW_THRESHOLD) & (other == 0))
+    assert below.size > 100, f"the slider's push never arrived ({below.size} rows at {BELOW_THRESHOLD} N)\n{output}"
+    span = slice(below[0], below[-1] + 100)  # and 0.5 s after it
+    assert np.all(np.asarray(log["motion"])[span] == 0)
+    assert np.ptp(setpoint[span], axis=0).max() == 0.0
+    true_x = np.asarray(log["x"])
+    assert np.ptp(true_x[span]) < 0.2e-3  # the legs' sag under 40 N, nothing more
+
+    # 2. Key D: +x only, by millimetres, before any stop.
+    first_stop = np.flatnonzero(request)[0]
+    pushing = np.flatnonzero(np.isclose(fx, KEY_FORCE) & (other == 0))
+    before_stop = pushing[pushing < first_stop]
+    assert before_stop.size > 100
+    moved = setpoint[first_stop] - setpoint[before_stop[0]]
+    assert moved[0] > 5e-3, moved
+    assert np.abs(moved[1:]).max() < 0.02 * moved[0], moved
+    assert true_x[first_stop] - true_x[before_stop[0]] > 4e-3
+
+    # 3. The stop: the controller stops within a control period and holds while D is pressed again.
+    assert stop[first_stop : first_stop + 3].any()
+    cleared = first_stop + np.flatnonzero(~request[first_stop:])[0]
+    during = pushing[(pushing > first_stop) & (pushing < cleared)]
+    assert during.size > 50, "the keys pressed during the stop did not push"
+    at_rest = first_stop + 40  # 0.2 s to brake from any speed
+    assert np.ptp(sx[at_rest:cleared]) < 1e-9
+    assert summary["stops"] and summary["stops"][0]["cause"] == "stop button"
+
+    # 4. After re-enable, key A moves it back.
+    back = np.flatnonzero(np.isclose(fx, -KEY_FORCE) & (other == 0))
+    assert back.size > 50 and back[0] > cleared
+    assert sx[-1] < sx[back[0]] - 3e-3
+    assert summary["faults"] == []
+    print(f"browser session: {took:.1f} s wall, real-time factor {summary['real_time_factor']:.2f}")
+
+
+def _screenshot(driver, url: str, wait: float = 4.0) -> np.ndarray:
+    from io import BytesIO
+
+    from PIL import Image
+
+    driver.get(url)
+    time.sleep(wait)
+    return np.asarray(Image.open(BytesIO(driver.get_screenshot_as_png())).convert("RGB"), dtype=int)
+
+
+def test_the_demo_replay_draws_the_model(browser, tmp_path):
+    from pydrake.geometry import Meshcat
+
+    from spft_drake.alignment.fault_campaign import design_calibrated
+    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.simulate import simulate
+
+    # The replay make demo writes (the same code path), of a short run.
+    scenario = design_calibrated(load_alignment_scenario(overrides="{max_alignment_time: 0.5}"), tmp_path)
+    result = simulate(scenario, output_dir=tmp_path / "demo", progress=None)
+    replay = result.outputs["replay"]
+    blank = tmp_path / "blank.html"
+    blank.write_text(Meshcat().StaticHtml())
+    drawn = _screenshot(browser, replay.resolve().as_uri())
+    empty = _screenshot(browser, blank.resolve().as_uri())
+    assert drawn.shape == empty.shape
+    changed = np.abs(drawn - empty).max(axis=2) > 40
+    # The platform, the legs and the component cover a good part of the default view.
+    assert changed.mean() > 0.02, f"the replay drew {changed.mean():.2%} of the page"
+    # The component (red) and the legs' cylinders (blue) are there; an empty page has neither.
+    red = (drawn[..., 0] > 150) & (drawn[..., 1] < 100) & (drawn[..., 2] < 100)
+    blue = (drawn[..., 2] > 100) & (drawn[..., 0] < 60) & (drawn[..., 1] < 90)
+    assert red.mean() > 0.005 and blue.mean() > 0.001, (red.mean(), blue.mean())
+    # (the empty page's red is the world frame's x axis: a line)
+    assert ((empty[..., 0] > 150) & (empty[..., 1] < 100) & (empty[..., 2] < 100)).mean() < 0.001
+    # ... and an empty page drawn twice is the same page (the comparison can tell).
+    again = _screenshot(browser, blank.resolve().as_uri())
+    assert (np.abs(again - empty).max(axis=2) > 40).mean() < 0.002
