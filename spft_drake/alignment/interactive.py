@@ -292,10 +292,13 @@ def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: flo
     error = _pose_error_dict(parts.true_pose(), target_pose(scenario))
     status = parts.controller_status()
     state = "CALIBRATING (hands off)" if calibrating else ""
+    asked = scenario.interactive.realtime_rate
+    behind = f" (behind the {asked:g}x asked: the machine cannot keep up)" if pace < 0.95 * asked else ""
     if status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5:
         state = "PROTECTIVE STOP (re-enable: R)"
     return (
-        f"t = {t:7.2f} s  pace {pace:4.2f}x  push {np.linalg.norm(push[:3]):5.1f} N {np.linalg.norm(push[3:]):5.1f} N m"
+        f"t = {t:7.2f} s  pace {pace:4.2f}x{behind}"
+        f"  push {np.linalg.norm(push[:3]):5.1f} N {np.linalg.norm(push[3:]):5.1f} N m"
         f"  intention: {motion}  error to target {error['position_mm']:8.3f} mm {error['orientation_deg']:7.4f} deg"
         f"{'  ' + state if state else ''}"
     )
