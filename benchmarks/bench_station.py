@@ -54,7 +54,7 @@ def _bare_plant(scenario):
     return diagram, context
 
 
-def _station(scenario, *, logged: bool = False):
+def _station(scenario, *, logged: bool = False, command_offset=None):
     builder = DiagramBuilder()
     station = builder.AddSystem(MakeStewartStation(scenario))
     if logged:
@@ -63,7 +63,7 @@ def _station(scenario, *, logged: bool = False):
             LogVectorOutput(station.GetOutputPort(name), builder, period)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
-    q = initial_pose(scenario)
+    q = initial_pose(scenario) + (0.0 if command_offset is None else np.asarray(command_offset))
     station.GetInputPort("limb_length_command").FixValue(
         station.GetMyMutableContextFromRoot(context), inverse_kinematics(nominal_geometry(scenario), q)
     )
@@ -75,11 +75,25 @@ def _rarely_sampled(scenario):
     return _station(dataclasses.replace(scenario, sensors=sensors))
 
 
+def _mated(scenario, *, pressed: bool = False):
+    """The mating fixture mounted (issue 15), the pins seated in their bushings; pressed: one bore wall loaded."""
+    from spft_drake.multibody.mating import load_mating_fixture
+
+    fixture = load_mating_fixture()
+    mated = dataclasses.replace(
+        scenario, mating="mating_fixture.yaml", initial_pose_offset=list(fixture.seated_pose_offset)
+    )
+    press = [0.0, fixture.radial_clearance + 5e-5, 0.0, 0.0, 0.0, 0.0] if pressed else None
+    return _station(mated, command_offset=press)
+
+
 CASES = {
     "bare plant (MultibodyPlant+SG)": _bare_plant,
     "station": _station,
     "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
     "station, sensors at 1 Hz": _rarely_sampled,
+    "station, mating fixture seated": _mated,
+    "station, mating fixture pressed": lambda scenario: _mated(scenario, pressed=True),
 }
 
 
@@ -114,12 +128,14 @@ def main(argv=None) -> int:
         f"hold the home pose for {args.seconds:g} s simulated at {h * 1e3:g} ms ({steps} steps), "
         f"best of {args.repeats} interleaved rounds"
     )
-    print(f"{'case':<32} {'wall s':>8} {'us/step':>8} {'real-time x':>12}")
+    print(f"{'case':<34} {'wall s':>8} {'us/step':>8} {'real-time x':>12}")
     best = best_wall_times(scenario, args.seconds, args.repeats)
     for name, wall in best.items():
-        print(f"{name:<32} {wall:8.3f} {wall / steps * 1e6:8.1f} {args.seconds / wall:12.2f}")
+        print(f"{name:<34} {wall:8.3f} {wall / steps * 1e6:8.1f} {args.seconds / wall:12.2f}")
     bare, station = best["bare plant (MultibodyPlant+SG)"], best["station"]
     print(f"station overhead over the bare plant: {(station - bare) / steps * 1e6:.1f} us/step ({station / bare:.2f}x)")
+    for case in ("station, mating fixture seated", "station, mating fixture pressed"):
+        print(f"{case}: +{(best[case] - station) / steps * 1e6:.1f} us/step over the station (point contact, issue 15)")
     sample = station - best["station, sensors at 1 Hz"]
     print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
     print("of the bare plant's speed (issue 19's target: 0.9; README \"Speed\")")

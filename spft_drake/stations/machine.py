@@ -61,6 +61,7 @@ class Machine:
         sensors: The sensor figures with the seeded as-built offset and gain draws.
         parts: Platform, fixtures (when mounted) and payloads, in that order.
         initial_pose: Where the station starts (home plus ``initial_pose_offset``).
+        mating: The mating fixture mounted (``spft_drake.multibody.mating.MatingFixture``), or None.
     """
 
     nominal: PlatformGeometry
@@ -69,6 +70,7 @@ class Machine:
     sensors: LimbSensorConfig
     parts: tuple[RigidPart, ...]
     initial_pose: np.ndarray
+    mating: object = None
 
     @property
     def mass(self) -> float:
@@ -191,7 +193,21 @@ def _resolve(scenario: StationScenario) -> Machine:
         sensors=_as_built_sensors(scenario),
         parts=tuple(parts),
         initial_pose=initial,
+        mating=_mating(scenario),
     )
+
+
+def _mating(scenario: StationScenario):
+    """The scenario's mating fixture (``MatingFixture``), or None."""
+    if not scenario.mating:
+        return None
+    from spft_drake.multibody.mating import load_mating_fixture
+
+    path = Path(scenario.mating)
+    path = path if path.is_absolute() else MODELS_DIR / path
+    if not path.is_file():
+        raise SpftInputError(f"no such mating fixture file: {path}", field="mating")
+    return load_mating_fixture(path)
 
 
 def check_pose(geometry: PlatformGeometry, q, *, field: str, offset, path=None) -> None:

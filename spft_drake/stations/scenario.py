@@ -87,6 +87,9 @@ class StationScenario:
             platform file's. The paper's known-load experiment uses 10.
         faults: Faults to rehearse: wrong readings or a shove, from a given
             time (``spft_drake.stations.faults``); none by default.
+        mating: A mating fixture to mount (``models/mating_fixture.yaml``:
+            pins on the component, bushings beside the platform, point
+            contact), relative to ``models/`` or absolute; empty: none.
     """
 
     platform: str = "reference_platform.yaml"
@@ -99,6 +102,7 @@ class StationScenario:
     visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
     gravity: float | None = number(None, gt=0.0, le=100.0, unit="m/s^2", optional=True)
     faults: list[FaultSpec] = dataclasses.field(default_factory=list)
+    mating: str = ""
 
 
 def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:

@@ -83,9 +83,18 @@ SIMULATION_ONLY_OUTPUT_PORTS = {
 }
 
 
+#: Simulation-only outputs of a station with a mating fixture (``mating:``): the pins' contact
+#: wrench on the platform, [F; M] at o1 in P, from the plant's contact results.
+MATING_OUTPUT_PORTS = {"contact_wrench_true": 6}
+
+
 def is_simulation_only(port_name: str) -> bool:
     """Whether a station port exists only in simulation (never read it in a controller)."""
-    return port_name in SIMULATION_ONLY_INPUT_PORTS or port_name in SIMULATION_ONLY_OUTPUT_PORTS
+    return (
+        port_name in SIMULATION_ONLY_INPUT_PORTS
+        or port_name in SIMULATION_ONLY_OUTPUT_PORTS
+        or port_name in MATING_OUTPUT_PORTS
+    )
 
 
 def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
@@ -179,6 +188,16 @@ def MakeStewartStation(
     # The plant's gravity is the model's (the platform file's, or the scenario's override).
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -geometry.gravity])
     model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
+    if machine.mating is not None:
+        from pydrake.math import RigidTransform, RotationMatrix
+
+        from spft_drake.core.kinematics import rotation_matrix
+        from spft_drake.multibody.mating import add_mating_fixture
+
+        # The bushings stand where the nominal machine's pins are at the seated pose.
+        seated = machine.mating.seated_pose(machine.nominal.home_pose)
+        X_WP = RigidTransform(RotationMatrix(rotation_matrix(seated[3:])), seated[:3])
+        add_mating_fixture(plant, model.platform, machine.mating, X_WP)
     plant.Finalize()
     check_plant_masses(plant, model, machine)
     set_default_configuration(plant, model, settled_pose(machine))
@@ -243,6 +262,11 @@ def MakeStewartStation(
         "actuator_forces_true",
     ):
         builder.ExportOutput(io.GetOutputPort(name), name)
+    if machine.mating is not None:
+        from spft_drake.multibody.mating import add_contact_wrench_readout
+
+        contact = add_contact_wrench_readout(builder, plant, model.platform, io.GetOutputPort("platform_pose_true"))
+        builder.ExportOutput(contact, "contact_wrench_true")
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
