@@ -167,3 +167,36 @@ def test_a_pin_pressed_into_its_bore_pushes_back_and_the_load_cells_see_it(seate
 def test_a_station_without_a_fixture_has_no_contact_port():
     station = MakeStewartStation(load_scenario())
     assert not station.HasOutputPort("contact_wrench_true")
+
+
+def test_a_run_with_the_fixture_reports_and_draws_its_contact_and_the_monitor_stops_it(tmp_path):
+    from pydrake.geometry import Meshcat
+
+    from spft_drake.alignment.fault_campaign import design_calibrated
+    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.simulate import simulate
+
+    fixture = load_mating_fixture()
+    seat = np.asarray(fixture.seated_pose_offset)
+    # Started seated with a pin pressed 0.1 mm into its bore wall: no docking logic yet, so the
+    # contact force (hundreds of newtons) is past the monitor's force limit at once.
+    start = seat + np.array([0.0, fixture.radial_clearance + 1e-4, 0.0, 0.0, 0.0, 0.0])
+    overrides = (
+        f"{{station: {{mating: mating_fixture.yaml}}, start_pose_offset: {start.tolist()},"
+        f" target_pose_offset: {seat.tolist()}, max_alignment_time: 0.5, hold_after_aligned: 0.3}}"
+    )
+    scenario = design_calibrated(load_alignment_scenario(overrides=overrides), tmp_path)
+    meshcat = Meshcat()
+    result = simulate(scenario, meshcat=meshcat, progress=None)
+    contact = result.summary["contact"]
+    t, wrench = result.logs["contact_wrench_true"]
+    true = np.linalg.norm(wrench[:, :3], axis=1)
+    assert contact["peak_force_true_N"] == pytest.approx(true.max()) and true.max() > 300.0
+    assert contact["first_contact_s"] <= 0.01
+    # The estimator saw it: what of the estimate the contact explains, against the plant's.
+    assert contact["rms_force_seen_N"] == pytest.approx(contact["rms_force_true_N"], rel=0.05)
+    # Safe without docking logic: the monitor's force limit stopped the platform within a few ms.
+    assert result.summary["faults"][0]["cause"] == "wrench_overforce"
+    assert result.summary["faults"][0]["time_s"] < 0.05
+    # Drawn with Drake's contact visualizer.
+    assert meshcat.HasPath("/drake/contact_forces")

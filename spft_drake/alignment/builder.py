@@ -60,6 +60,8 @@ LOGGED_SIGNALS = {
     # The interactive session's push, as the person gives it: [F; couple about the handle], in P.
     "operator_push": ("interactive_operator", "handle_wrench", True),
     "stop_request": ("interactive_operator", "stop_request", False),
+    # With a mating fixture (station: {mating: ...}): the pins' contact wrench, from the plant.
+    "contact_wrench_true": ("stewart_station", "contact_wrench_true", True),
 }
 
 #: The operators a diagram may have (the logged signals of the others are left out).
@@ -377,6 +379,8 @@ def build_alignment_diagram(
             continue
         if truth and hardware:
             continue
+        if system_name == "stewart_station" and not station.HasOutputPort(port_name):
+            continue  # contact_wrench_true: only with a mating fixture
         if system_name == "fault_monitor" and not scenario.fault_monitor.enabled:
             continue
         if name == "wrench_estimated":

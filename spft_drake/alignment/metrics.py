@@ -152,3 +152,31 @@ def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: fl
             "moved": bool(creep > 1e-9),
         },
     }
+
+
+#: A contact force below this counts as no contact (N).
+CONTACT_THRESHOLD = 1.0
+
+
+def contact_metrics(logs: dict) -> dict:
+    """The ``contact`` entry of ``summary.json``: the pins' contact force, true and as the estimator saw it.
+
+    True: the station's ``contact_wrench_true`` (the plant's contact results). As the estimator saw
+    it: the compensated wrench the intention read minus the operator's true push (``wrench_true``),
+    both at o1 in P: what of the estimate the contact explains. Every log row counts.
+    """
+    t, contact = logs["contact_wrench_true"]
+    _, estimated = logs["wrench_estimated"]
+    _, push = logs["wrench_true"]
+    n = min(t.size, estimated.shape[0], push.shape[0])
+    true = np.linalg.norm(contact[:n, :3], axis=1)
+    seen = np.linalg.norm(estimated[:n, :3] - push[:n, :3], axis=1)
+    touching = np.flatnonzero(true > CONTACT_THRESHOLD)
+    return {
+        "peak_force_true_N": float(true.max(initial=0.0)),
+        "rms_force_true_N": float(np.sqrt(np.mean(true**2))) if n else 0.0,
+        "peak_force_seen_N": float(seen.max(initial=0.0)),
+        "rms_force_seen_N": float(np.sqrt(np.mean(seen**2))) if n else 0.0,
+        "first_contact_s": float(t[touching[0]]) if touching.size else None,
+        "time_in_contact_s": float(touching.size * (t[1] - t[0])) if touching.size and n > 1 else 0.0,
+    }

@@ -24,7 +24,7 @@ from spft_drake.alignment.builder import (
     start_pose,
     target_pose,
 )
-from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics
+from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics, contact_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
@@ -188,6 +188,8 @@ def simulate(
         calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
     )
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
+    if "contact_wrench_true" in logs:
+        summary["contact"] = contact_metrics(logs)
     summary.update(run_safety_summary(scenario, logs, monitor))
     summary["real_time_factor"] = sim_time / wall
     summary["simulated_time_s"] = sim_time

@@ -275,6 +275,15 @@ def MakeStewartStation(
 
         params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=scenario.visualization.publish_period)
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+        if machine.mating is not None:
+            from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+
+            # The pins' contact forces as arrows (Drake's contact visualizer), at the wrench arrows' scale.
+            contact_params = ContactVisualizerParams(
+                publish_period=scenario.visualization.publish_period,
+                newtons_per_meter=scenario.visualization.newtons_per_meter,
+            )
+            ContactVisualizer.AddToBuilder(builder, plant, meshcat, contact_params)
         add_wrench_arrow(
             builder,
             meshcat,
