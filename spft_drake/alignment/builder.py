@@ -225,6 +225,9 @@ def build_alignment_diagram(
     if operator is not None and not with_operator:
         raise ValueError("with_operator=False leaves the push to the caller; give no operator system then")
     on_demand = calibration_on_demand and not scenario.calibration.run
+    with_calibration = scenario.calibration.run or on_demand
+    # The operator's own re-enable button (the interactive session's), or the diagram's input.
+    operator_reenables = operator is not None and operator.HasOutputPort("reenable")
     # Resolved once (scenario -> machine -> diagram): the station, estimator, controller,
     # calibration run and operator all see the same platform.
     machine = machine_of(scenario)
@@ -291,7 +294,7 @@ def build_alignment_diagram(
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
     builder.Connect(station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
-    if operator is not None and operator.HasOutputPort("reenable"):
+    if operator_reenables:
         builder.Connect(operator.GetOutputPort("reenable"), controller.GetInputPort("reenable"))
     else:
         builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
@@ -302,7 +305,7 @@ def build_alignment_diagram(
 
     command = station.GetInputPort("limb_length_command")
     command_source = ramp.get_output_port()
-    if scenario.calibration.run or on_demand:
+    if with_calibration:
         calibration = builder.AddSystem(
             CalibrationRun(
                 geometry,
@@ -353,7 +356,7 @@ def build_alignment_diagram(
         builder.Connect(station.GetOutputPort("station_status"), monitor.GetInputPort("station_status"))
         builder.Connect(intention.GetOutputPort("intention"), monitor.GetInputPort("intention"))
         builder.Connect(controller.GetOutputPort("controller_status"), monitor.GetInputPort("controller_status"))
-        if operator is not None and operator.HasOutputPort("reenable"):
+        if operator_reenables:
             builder.Connect(operator.GetOutputPort("reenable"), monitor.GetInputPort("reenable"))
         else:
             builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
@@ -405,7 +408,7 @@ def build_alignment_diagram(
         period = 1.0 / station_part.sensors.sample_rate
         LogVectorOutput(lengths, builder, period).set_name("limb_log_lengths")
         LogVectorOutput(forces, builder, period).set_name("limb_log_forces")
-        if scenario.calibration.run or on_demand:
+        if with_calibration:
             progress = calibration.GetOutputPort("calibration_progress")
             LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 

@@ -27,17 +27,17 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Meshcat, Rgba
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram, target_pose
+from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log, write_session_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
 from spft_drake.alignment.simulate import logged_signals
-from spft_drake.core.kinematics import rotation_matrix
-from spft_drake.core.operator_model import pose_error
 from spft_drake.fileio import atomic_write_json
+from spft_drake.multibody.plant import platform_transform
 from spft_drake.systems.alignment_controller import (
     CONTROLLER_STATUS_MOVING,
     CONTROLLER_STATUS_PROTECTIVE_STOP,
@@ -67,7 +67,7 @@ def draw_target_ghost(meshcat: Meshcat, scenario: AlignmentScenario, path: str =
     """Draw the platform disc and the payloads, translucent, at the scenario's target pose."""
     machine = machine_of(scenario)
     q = target_pose(scenario)
-    meshcat.SetTransform(path, RigidTransform(RotationMatrix(rotation_matrix(q[3:])), q[:3]))
+    meshcat.SetTransform(path, platform_transform(q))
     ghost = Rgba(0.2, 0.8, 0.3, 0.3)
     disc = machine.multibody.platform
     meshcat.SetObject(f"{path}/platform_disc", Cylinder(disc.radius, disc.thickness), ghost)
@@ -217,7 +217,6 @@ class _Parts:
             system = diagram.GetSubsystemByName(name)
             return system, system.GetMyContextFromRoot(context)
 
-        self.context = context
         self.operator, self.operator_context = sub("interactive_operator")
         self.station, self.station_context = sub("stewart_station")
         self.controller, self.controller_context = sub("alignment_controller")
@@ -277,8 +276,8 @@ def _calibration_report(parts: _Parts, t: float, say) -> dict:
 
 
 def _pose_error_dict(q, target) -> dict:
-    dp, dr = pose_error(q, target)
-    return {"position_mm": float(np.linalg.norm(dp) * 1e3), "orientation_deg": math.degrees(np.linalg.norm(dr))}
+    position, rotation = pose_errors(np.asarray(q)[None, :], target)
+    return {"position_mm": float(position[0] * 1e3), "orientation_deg": math.degrees(rotation[0])}
 
 
 def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: float, calibrating: bool) -> str:

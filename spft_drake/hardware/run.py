@@ -36,7 +36,6 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import (
-    LOGGED_SIGNALS,
     build_alignment_diagram,
     planned_calibration_time,
     start_pose,
@@ -44,7 +43,7 @@ from spft_drake.alignment.builder import (
 )
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
-from spft_drake.alignment.simulate import SimulationResult
+from spft_drake.alignment.simulate import SimulationResult, logged_signals
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text
 from spft_drake.hardware.station_status import (
@@ -282,12 +281,8 @@ def run_on_hardware(
     sim_time = context.get_time()
     say(f"  ran {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
 
-    logs = {}
-    for name, (_, _, truth) in LOGGED_SIGNALS.items():
-        if truth or not alignment.HasSubsystemNamed(f"log_{name}"):
-            continue
-        log = alignment.GetSubsystemByName(f"log_{name}").FindLog(context)
-        logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    # On hardware the builder made no truth loggers: these are the contract's signals only.
+    logs = logged_signals(alignment, context)
     if in_process:
         for name in ("pose_true", "operator_aligned"):
             log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)

@@ -15,6 +15,9 @@ import math
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import AddContactMaterial, Box, Capsule, ProximityProperties
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import CoulombFriction
 from pydrake.systems.framework import LeafSystem
 
 from spft_drake.core.kinematics import rotation_matrix
@@ -163,35 +166,28 @@ def bushing_shapes(fixture: MatingFixture) -> list[tuple[np.ndarray, np.ndarray,
 
 def add_mating_fixture(plant, platform_body, fixture: MatingFixture, X_WP_seated) -> None:
     """Register the pins on ``platform_body`` and the bushings on the world, with point contact (before Finalize)."""
-    from pydrake.geometry import AddContactMaterial, Box, Capsule, ProximityProperties
-    from pydrake.math import RigidTransform, RotationMatrix
-    from pydrake.multibody.plant import CoulombFriction
-
     contact = fixture.contact
-
-    def proximity():
-        properties = ProximityProperties()
-        AddContactMaterial(
-            dissipation=contact.hunt_crossley_dissipation,
-            point_stiffness=contact.point_stiffness,
-            friction=CoulombFriction(contact.friction, contact.friction),
-            properties=properties,
-        )
-        properties.AddProperty("material", "relaxation_time", contact.relaxation_time)
-        return properties
-
+    # One set of properties for every pin and bushing (the plant copies it per geometry).
+    proximity = ProximityProperties()
+    AddContactMaterial(
+        dissipation=contact.hunt_crossley_dissipation,
+        point_stiffness=contact.point_stiffness,
+        friction=CoulombFriction(contact.friction, contact.friction),
+        properties=proximity,
+    )
+    proximity.AddProperty("material", "relaxation_time", contact.relaxation_time)
     for k, (R, p, radius, length) in enumerate(pin_shapes(fixture)):
         X = RigidTransform(RotationMatrix(R), p)
-        plant.RegisterCollisionGeometry(platform_body, X, Capsule(radius, length), f"pin_{k}", proximity())
+        plant.RegisterCollisionGeometry(platform_body, X, Capsule(radius, length), f"pin_{k}", proximity)
         plant.RegisterVisualGeometry(platform_body, X, Capsule(radius, length), f"pin_{k}", [0.75, 0.75, 0.78, 1.0])
     for k, (R, p, size) in enumerate(bushing_shapes(fixture)):
         X = X_WP_seated.multiply(RigidTransform(RotationMatrix(R), p))
         world = plant.world_body()
-        plant.RegisterCollisionGeometry(world, X, Box(*size), f"bushing_{k}", proximity())
+        plant.RegisterCollisionGeometry(world, X, Box(*size), f"bushing_{k}", proximity)
         plant.RegisterVisualGeometry(world, X, Box(*size), f"bushing_{k}", [0.35, 0.4, 0.5, 0.7])
 
 
-def contact_wrench_on(plant, body_index, contact_results, platform_pose) -> np.ndarray:
+def contact_wrench_on(body_index, contact_results, platform_pose) -> np.ndarray:
     """The contact wrench on one body, [F; M] at o1 (the pose's origin), expressed in P (the ``G f`` convention)."""
     q = np.asarray(platform_pose, dtype=float)
     R = rotation_matrix(q[3:])
@@ -228,7 +224,6 @@ class ContactWrenchReadout(LeafSystem):
 
     def __init__(self, plant, platform_body):
         super().__init__()
-        self._plant = plant
         self._body_index = platform_body.index()
         results = plant.get_contact_results_output_port().Allocate()
         self._results_port = self.DeclareAbstractInputPort("contact_results", results)
@@ -239,7 +234,7 @@ class ContactWrenchReadout(LeafSystem):
     def _CalcContactWrench(self, context, output):
         results = self._results_port.Eval(context)
         pose = self._pose_port.Eval(context)
-        output.SetFromVector(contact_wrench_on(self._plant, self._body_index, results, pose))
+        output.SetFromVector(contact_wrench_on(self._body_index, results, pose))
 
 
 def add_contact_wrench_readout(builder, plant, platform_body, platform_pose_port):

@@ -54,6 +54,7 @@ from spft_drake.multibody.leg_statics import actuator_force_from_tip, gravity_wr
 from spft_drake.multibody.plant import (
     add_stewart_platform,
     find_stewart_model,
+    platform_transform,
     set_configuration,
     set_default_configuration,
 )
@@ -189,15 +190,11 @@ def MakeStewartStation(
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -geometry.gravity])
     model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
     if machine.mating is not None:
-        from pydrake.math import RigidTransform, RotationMatrix
-
-        from spft_drake.core.kinematics import rotation_matrix
         from spft_drake.multibody.mating import add_mating_fixture
 
         # The bushings stand where the nominal machine's pins are at the seated pose.
         seated = machine.mating.seated_pose(machine.nominal.home_pose)
-        X_WP = RigidTransform(RotationMatrix(rotation_matrix(seated[3:])), seated[:3])
-        add_mating_fixture(plant, model.platform, machine.mating, X_WP)
+        add_mating_fixture(plant, model.platform, machine.mating, platform_transform(seated))
     plant.Finalize()
     check_plant_masses(plant, model, machine)
     set_default_configuration(plant, model, settled_pose(machine))

@@ -311,6 +311,7 @@ class CalibrationRun(LeafSystem):
 
     @property
     def final_pose(self) -> np.ndarray:
+        """The constructor's final pose (a ``restart`` sets its own in the Context)."""
         return self._final_pose.copy()
 
     def phase(self, context) -> int:
