@@ -30,8 +30,13 @@ seated_pose_offset: [0.02, 0.0, 0.0, 0.0, 0.0, 0.0]
 seat_depth: 0.025              # pin inserted this far past the entry there
 
 # Point contact in the discrete SAP plant (pins on bushings only).
+# The bushings sit in compliant (floating) mounts, as docking fixtures for
+# large components do: 2 MN/m, 75 um at 150 N. With the legs in series the
+# pins then see about 1.8 MN/m, so at the docking's 2 mm/s a first touch
+# builds 3.6 N per millisecond, which the 200 Hz docking law can catch
+# (a bare steel bushing, about 10 MN/m here, builds 14 N/ms).
 contact:
-  point_stiffness: 1.0e+7      # N/m: 15 um at 150 N
+  point_stiffness: 2.0e+6      # N/m
   hunt_crossley_dissipation: 5.0
   relaxation_time: 0.002       # s, SAP's dissipation
   friction: 0.3

@@ -32,6 +32,8 @@ from spft_drake.stations.stewart_station import (
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
+from spft_drake.systems.docking import DockingSystem
+from spft_drake.systems.docking_operator import DockingOperator, docking_start_pose
 from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
@@ -62,6 +64,8 @@ LOGGED_SIGNALS = {
     "stop_request": ("interactive_operator", "stop_request", False),
     # With a mating fixture (station: {mating: ...}): the pins' contact wrench, from the plant.
     "contact_wrench_true": ("stewart_station", "contact_wrench_true", True),
+    # Docking (docking.enabled): the law's contact estimate, push, jam and limit flags.
+    "docking_status": ("docking", "docking_status", False),
 }
 
 #: The operators a diagram may have (the logged signals of the others are left out).
@@ -69,13 +73,19 @@ OPERATOR_SYSTEMS = ("simulated_operator", "interactive_operator")
 
 
 def start_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where alignment starts (the calibration run ends there)."""
-    return machine_of(scenario).home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
+    """Where alignment starts (the calibration run ends there); docking: at the entry, misaligned."""
+    machine = machine_of(scenario)
+    if scenario.docking.enabled:
+        return docking_start_pose(machine.mating, machine.home_pose, scenario.docking_operator)
+    return machine.home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
 
 
 def target_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the operator wants the component."""
-    return machine_of(scenario).home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
+    """Where the operator wants the component; docking: the mating fixture's seated pose."""
+    machine = machine_of(scenario)
+    if scenario.docking.enabled:
+        return machine.mating.seated_pose(machine.home_pose)
+    return machine.home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
 
 
 def station_scenario(scenario: AlignmentScenario):
@@ -117,8 +127,21 @@ def _calibration_file(scenario: AlignmentScenario) -> Path:
     return path if path.is_absolute() else DIAGRAMS_DIR / path
 
 
-def make_simulated_operator(scenario: AlignmentScenario) -> SimulatedOperator:
-    """The simulated operator of a scenario (simulation only: it reads ``platform_pose_true``)."""
+def make_simulated_operator(scenario: AlignmentScenario):
+    """The simulated operator of a scenario (simulation only: it reads ``platform_pose_true``).
+
+    Docking (``docking.enabled``): the ``DockingOperator``, who leans on the handle along the
+    insertion axis until the pins are seated.
+    """
+    if scenario.docking.enabled:
+        machine = machine_of(scenario)
+        return DockingOperator(
+            scenario.docking_operator,
+            machine.mating,
+            machine.home_pose,
+            scenario.operator.handle_point,
+            start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+        )
     return SimulatedOperator(
         scenario.operator.behaviour,
         target_pose(scenario),
@@ -271,6 +294,11 @@ def build_alignment_diagram(
             scenario.controller,
             start_pose(scenario),
             status_period=scenario.controller.command_period if hardware else None,
+            twist_acceleration=(
+                (scenario.docking.max_acceleration, scenario.docking.max_angular_acceleration)
+                if scenario.docking.enabled
+                else None
+            ),
         )
     )
     ramp_start = controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext())
@@ -291,6 +319,24 @@ def build_alignment_diagram(
         builder, gravity, controller, fk, geometry, with_model_inertia(scenario.estimator.dynamic_compensation, machine)
     )
     builder.Connect(external, intention.GetInputPort("external_wrench"))
+    docking = None
+    if scenario.docking.enabled:
+        from spft_drake.core.docking import DockingGeometry
+
+        docking_window = round(scenario.controller.period * station_part.sensors.sample_rate)
+        docking = builder.AddSystem(
+            DockingSystem(
+                scenario.docking,
+                DockingGeometry.of(machine.mating, scenario.operator.handle_point),
+                scenario.controller.period,
+                platform=geometry,
+                window=docking_window if docking_window > 1 else 0,
+            )
+        )
+        builder.Connect(external, docking.GetInputPort("external_wrench"))
+        builder.Connect(fk.GetOutputPort("X_BP"), docking.GetInputPort("X_BP"))
+        builder.Connect(fk.GetOutputPort("fk_status"), docking.GetInputPort("fk_status"))
+        builder.Connect(docking.GetOutputPort("twist_request"), controller.GetInputPort("twist_request"))
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
     builder.Connect(station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
@@ -322,6 +368,8 @@ def build_alignment_diagram(
         builder.Connect(forces, calibration.GetInputPort("limb_forces_measured"))
         builder.Connect(calibration.GetOutputPort("gravity_model_update"), gravity.GetInputPort("gravity_model_update"))
         builder.Connect(calibration.GetOutputPort("calibration_active"), controller.GetInputPort("hold"))
+        if docking is not None:
+            builder.Connect(calibration.GetOutputPort("calibration_active"), docking.GetInputPort("hold"))
         # The controller holds at ramp_start while the run is active; the run's offset from there is added to
         # the ramp (exactly zero once it is done): the station takes the run's command, then the controller's,
         # with no Python per step.
@@ -350,6 +398,9 @@ def build_alignment_diagram(
         )
         window = add_sample_window(builder, lengths, forces, command_source, sample_period, samples)
         builder.Connect(window, monitor.GetInputPort("limb_samples"))
+        if docking is not None and docking.HasInputPort("limb_samples") and samples == docking_window:
+            builder.Connect(window, docking.GetInputPort("limb_samples"))
+            builder.Connect(fk.GetOutputPort("limb_forces_sampled"), docking.GetInputPort("limb_forces_sampled"))
         builder.Connect(fk.GetOutputPort("fk_status"), monitor.GetInputPort("fk_status"))
         builder.Connect(fk.GetOutputPort("X_BP"), monitor.GetInputPort("X_BP"))
         builder.Connect(external, monitor.GetInputPort("external_wrench"))
@@ -386,6 +437,8 @@ def build_alignment_diagram(
             continue  # contact_wrench_true: only with a mating fixture
         if system_name == "fault_monitor" and not scenario.fault_monitor.enabled:
             continue
+        if system_name == "docking" and docking is None:
+            continue
         if name == "wrench_estimated":
             port = external  # dynamic_compensation's, or gravity_compensation's when that is disabled
         else:
@@ -396,6 +449,7 @@ def build_alignment_diagram(
                 intention,
                 controller,
                 *([monitor] if scenario.fault_monitor.enabled else []),
+                *([docking] if docking is not None else []),
             )
             system = {s.get_name(): s for s in named}.get(system_name)
             port = (operator if system is None else system).GetOutputPort(port_name)

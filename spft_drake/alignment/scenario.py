@@ -12,6 +12,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake import DIAGRAMS_DIR
+from spft_drake.core.docking import DockingConfig
 from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
@@ -21,6 +22,7 @@ from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCE
 from spft_drake.stations.scenario import StationScenario, load_scenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.calibration_run import CalibrationRunConfig
+from spft_drake.systems.docking_operator import DockingOperatorConfig
 from spft_drake.systems.dynamic_compensation import DynamicCompensationConfig
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 from spft_drake.systems.gravity_compensation import GravityCompensationConfig
@@ -114,6 +116,18 @@ class AlignmentScenario:
             what counts as a faulty encoder, load cell or load.
         interactive: How ``spft simulate --interactive`` lets a person push
             (slider ranges, key pushes, gamepad, the pace it holds).
+        docking: The docking law (``core.docking``): with ``enabled`` the
+            controller follows it instead of the intention, to seat the
+            component's pins in the mating fixture (``station.mating``). The
+            target is then the fixture's seated pose, and the start the
+            docking operator's (``target_pose_offset`` and
+            ``start_pose_offset`` are not used).
+        docking_operator: How the simulated operator docks, and the
+            misalignment they bring the component to the entry with.
+        base: Another scenario file (relative to this one) that this file is
+            laid over: its keys first, then this file's (e.g.
+            ``diagrams/docking.yaml`` names only what docking changes in
+            ``alignment.yaml``).
     """
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
@@ -132,6 +146,9 @@ class AlignmentScenario:
     driver: StewartDriverConfig = dataclasses.field(default_factory=StewartDriverConfig)
     fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=FaultMonitorConfig)
     interactive: InteractiveConfig = dataclasses.field(default_factory=InteractiveConfig)
+    docking: DockingConfig = dataclasses.field(default_factory=DockingConfig)
+    docking_operator: DockingOperatorConfig = dataclasses.field(default_factory=DockingOperatorConfig)
+    base: str = ""
 
 
 def load_alignment_scenario(
@@ -150,9 +167,8 @@ def load_alignment_scenario(
         SpftInputError: naming the file when it cannot be read or parsed, or a
             value is out of range.
     """
-    scenario = load_cached(
-        (DEFAULT_STATION_SCENARIO, filename, driver_file), lambda: _load_files(filename, driver_file)
-    )
+    chain = [] if filename is None else base_chain(filename)
+    scenario = load_cached((DEFAULT_STATION_SCENARIO, *chain, driver_file), lambda: _load_files(chain, driver_file))
     if overrides:
         try:
             scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
@@ -162,9 +178,40 @@ def load_alignment_scenario(
     return scenario
 
 
-def _load_files(filename, driver_file) -> AlignmentScenario:
+def base_chain(filename: Path | str) -> list[Path]:
+    """The scenario files to lay one over the other: the ``base:`` files first, ``filename`` last.
+
+    Raises:
+        SpftInputError: naming the file, when a base cannot be read or the chain loops.
+    """
+    import yaml
+
+    chain = [Path(filename)]
+    while True:
+        path = chain[0]
+        if not path.is_file():
+            break  # load_typed_file says so
+        try:
+            data = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as e:
+            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path=path)
+        base = data.get("base") if isinstance(data, dict) else None
+        if not base:
+            break
+        if not isinstance(base, str):
+            raise SpftInputError("base is a scenario file name (relative to this file)", path=path, field="base")
+        parent = (path.parent / base).resolve()
+        if not parent.is_file():
+            raise SpftInputError(f"no such base scenario: {parent}", path=path, field="base")
+        if parent in [p.resolve() for p in chain]:
+            raise SpftInputError(f"{parent} is already in the chain of bases", path=path, field="base")
+        chain.insert(0, parent)
+    return chain
+
+
+def _load_files(chain, driver_file) -> AlignmentScenario:
     scenario = AlignmentScenario(station=load_scenario(DEFAULT_STATION_SCENARIO))
-    if filename is not None:
+    for filename in chain:
         scenario = load_typed_file(AlignmentScenario, filename, scenario, "alignment scenario")
     if driver_file is not None:
         scenario = load_typed_file(AlignmentScenario, driver_file, scenario, "driver file")
@@ -191,10 +238,29 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
 
     raise_first_problem(scenario, path=path)
     validate_station(scenario.station, path=path)
-    geometry = machine_of(scenario).nominal
-    for name in ("start_pose_offset", "target_pose_offset"):
-        offset = getattr(scenario, name)
-        check_pose(geometry, geometry.home_pose + np.asarray(offset, dtype=float), field=name, offset=offset, path=path)
+    machine = machine_of(scenario)
+    geometry = machine.nominal
+    if scenario.docking.enabled:
+        if machine.mating is None:
+            raise SpftInputError(
+                "docking needs a mating fixture: give station.mating (e.g. mating_fixture.yaml)",
+                path=path,
+                field="docking.enabled",
+            )
+        try:
+            scenario.docking.validate()
+        except ValueError as e:
+            raise SpftInputError(str(e), path=path, field="docking")
+        from spft_drake.alignment.builder import start_pose, target_pose
+
+        poses = {"docking_operator": start_pose(scenario), "station.mating": target_pose(scenario)}
+    else:
+        poses = {
+            name: geometry.home_pose + np.asarray(getattr(scenario, name), dtype=float)
+            for name in ("start_pose_offset", "target_pose_offset")
+        }
+    for name, pose in poses.items():
+        check_pose(geometry, pose, field=name, offset=(pose - geometry.home_pose).tolist(), path=path)
     if not scenario.calibration.run:
         if not scenario.calibration.file:
             raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")

@@ -202,12 +202,11 @@ class AdmittanceStepper:
             (new pose (6,) array, new velocity (6,) array, (speed, workspace,
             stroke) flags, limb lengths of the new pose (6,) array).
         """
-        x, y, z, a, b, c = q.tolist()
-        v0, v1, v2, w0, w1, w2 = velocity
-        ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+        a, b, c = q.tolist()[3:]
         t0 = t1 = t2 = u0 = u1 = u2 = 0.0
         speed_limited = False
         if motion == Motion.TRANSLATE or motion == Motion.ROTATE:
+            ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
             cc, sc = math.cos(c), math.sin(c)
             d0, d1, d2 = direction
             # R d, R = Rz(a) Ry(b) Rx(c) as in rotation_matrix().
@@ -224,6 +223,59 @@ class AdmittanceStepper:
                 s = min(ask, self._wmax)
                 speed_limited = ask > self._wmax
                 u0, u1, u2 = r0 * s, r1 * s, r2 * s
+        return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
+
+    def step_twist(self, q: np.ndarray, velocity, twist, centre=None):
+        """One period of the law towards a set-point velocity asked for directly (e.g. by the docking law).
+
+        Args:
+            q: Set-point pose (6,).
+            velocity: Set-point velocity [v; omega] in B, 6 floats.
+            twist: The velocity wanted, [v; omega] in B, 6 floats (m/s, rad/s):
+                ``v`` of the point ``centre``; capped at the speed limits,
+                reached at the acceleration limits, inside the box and the
+                strokes as ``step``.
+            centre: The point whose velocity ``v`` is, in P (3 floats, m);
+                None: o1. The acceleration limits apply to that point's
+                velocity and to omega, and o1's velocity follows from both, so
+                that a turn about the centre stays one while omega is still
+                gathering speed.
+
+        Returns:
+            As ``step``.
+        """
+        t0, t1, t2, u0, u1, u2 = twist
+        speed_limited = False
+        s = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+        if s > self._vmax:
+            k = self._vmax / s
+            t0, t1, t2, speed_limited = t0 * k, t1 * k, t2 * k, True
+        s = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        if s > self._wmax:
+            k = self._wmax / s
+            u0, u1, u2, speed_limited = u0 * k, u1 * k, u2 * k, True
+        if centre is None:
+            return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
+        # r = R c: the centre from o1, in B.
+        _, _, _, a, b, c = q.tolist()
+        R = _rotation(a, b, c)
+        r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+        v0, v1, v2, w0, w1, w2 = velocity
+        # The centre's velocity now: v + omega x r.
+        c0, c1, c2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
+        c0, c1, c2 = _limit_change3(c0, c1, c2, t0, t1, t2, self._dv)
+        w0, w1, w2 = _limit_change3(w0, w1, w2, u0, u1, u2, self._dw)
+        # o1's velocity from the centre's and omega: v = v_c - omega x r.
+        v0, v1, v2 = c0 - (w1 * r2 - w2 * r1), c1 - (w2 * r0 - w0 * r2), c2 - (w0 * r1 - w1 * r0)
+        velocity = (v0, v1, v2, w0, w1, w2)
+        return self._advance(q, velocity, velocity, speed_limited)
+
+    def _advance(self, q: np.ndarray, velocity, target, speed_limited: bool):
+        """The rest of a step: reach ``target`` [v; omega] (B) at the acceleration limits, keep inside the walls."""
+        x, y, z, a, b, c = q.tolist()
+        v0, v1, v2, w0, w1, w2 = velocity
+        t0, t1, t2, u0, u1, u2 = target
+        ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
         v0, v1, v2 = _limit_change3(v0, v1, v2, t0, t1, t2, self._dv)
         w0, w1, w2 = _limit_change3(w0, w1, w2, u0, u1, u2, self._dw)
         # angle_rates_from_angular_velocity, written out.
@@ -283,6 +335,18 @@ class AdmittanceStepper:
             if violation > self._violation(old_lengths):
                 return q.copy(), np.zeros(6), (speed_limited, hit_workspace, True), old_lengths
         return q_new, np.array((v0, v1, v2, w0, w1, w2)), (speed_limited, hit_workspace, stroke_braked), lengths
+
+
+def _rotation(a: float, b: float, c: float) -> np.ndarray:
+    """R = Rz(a) Ry(b) Rx(c), as ``core.kinematics.rotation_matrix``."""
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    return np.array(
+        [
+            [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
+            [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
+            [-sb, cb * sc, cb * cc],
+        ]
+    )
 
 
 def _braking_rate(distance: float, deceleration: float, dt: float) -> float:

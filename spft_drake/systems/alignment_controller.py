@@ -27,6 +27,7 @@ It stays stopped until the station is OK, the monitor no longer faulted,
 given while a cause is present does not count).
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -40,6 +41,12 @@ from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.station_status import STATION_STATUS_SIZE, STATION_STATUS_TRIPS, station_ok
 from spft_drake.schema import number
+from spft_drake.systems.docking import (
+    TWIST_REQUEST_ACTIVE,
+    TWIST_REQUEST_CENTRE,
+    TWIST_REQUEST_SIZE,
+    TWIST_REQUEST_TWIST,
+)
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import (
     INTENTION_DIRECTION,
@@ -105,6 +112,7 @@ class AlignmentController(LeafSystem):
         - fault_status (optional)
         - reenable (optional)
         - stop_request (optional)
+        - twist_request (optional)
         output_ports:
         - limb_length_command
         - pose_setpoint
@@ -128,6 +136,13 @@ class AlignmentController(LeafSystem):
     session's): while > 0.5 a protective stop decelerates the set-point to
     rest, as a monitor fault does, and stays until a re-enable once it is
     released; unconnected means never.
+    ``twist_request`` (10), optional, is the docking law's
+    (``systems.docking``): while its first element is > 0.5 the set-point
+    follows the velocity it asks for ([v of a centre; omega] in B, then the
+    centre in P)
+    at the speed limits and ``twist_acceleration``, inside the workspace and
+    strokes, instead of the intention; a hold, an invalid FK or a protective
+    stop overrides it as it does the intention; unconnected means never.
     ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)`` plus the platform file's
     encoder offsets (what the encoders read there); ``pose_setpoint`` (6) is
@@ -163,6 +178,7 @@ class AlignmentController(LeafSystem):
         initial_pose=None,
         *,
         status_period: float | None = None,
+        twist_acceleration: tuple[float, float] | None = None,
     ):
         """Builds the system.
 
@@ -174,6 +190,9 @@ class AlignmentController(LeafSystem):
             status_period: How often the protective stop is checked, s: a
                 whole number of ``command_period`` that divides ``period``;
                 ``period`` if None (one periodic event either way).
+            twist_acceleration: (m/s^2, rad/s^2): the acceleration limits while
+                following ``twist_request`` (the docking law's); the
+                admittance's if None.
 
         Raises:
             ValueError: on a bad period or an initial pose outside the workspace.
@@ -213,6 +232,12 @@ class AlignmentController(LeafSystem):
         self._period = float(config.period)
         self._stepper = AdmittanceStepper(geometry, self._period, config.admittance)
         self._stop_stepper = AdmittanceStepper(geometry, self._period, config.admittance, stopping=True)
+        twist_config = config.admittance
+        if twist_acceleration is not None:
+            twist_config = dataclasses.replace(
+                twist_config, max_acceleration=twist_acceleration[0], max_angular_acceleration=twist_acceleration[1]
+            )
+        self._twist_stepper = AdmittanceStepper(geometry, self._period, twist_config)
         self._substeps = float(substeps)
         self._ramp_substeps = int(substeps)
         self._check_period = float(check)
@@ -226,6 +251,7 @@ class AlignmentController(LeafSystem):
         self._fault_port = self.DeclareVectorInputPort("fault_status", FAULT_STATUS_SIZE)
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._stop_request_port = self.DeclareVectorInputPort("stop_request", 1)
+        self._twist_port = self.DeclareVectorInputPort("twist_request", TWIST_REQUEST_SIZE)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
         # Commands are encoder readings (the servo closes on the encoder): lengths plus the encoder offsets.
@@ -267,13 +293,23 @@ class AlignmentController(LeafSystem):
                 discrete_state.set_value(self._status_index, np.array([*last[:-1], 1.0]))
             return
         motion = 0
+        twist = None
         if not (held or fk_invalid or stop):
-            v = self._intention_port.Eval(context).tolist()
-            # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
-            if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
-                motion = int(round(v[INTENTION_MOTION]))
+            if self._twist_port.HasValue(context):
+                request = self._twist_port.Eval(context).tolist()
+                if request[TWIST_REQUEST_ACTIVE] > 0.5:
+                    # The docking law drives; a garbled request asks for rest.
+                    if all(map(math.isfinite, request)):
+                        twist, centre = request[TWIST_REQUEST_TWIST], request[TWIST_REQUEST_CENTRE]
+                    else:
+                        twist, centre = [0.0] * 6, None
+            if twist is None:
+                v = self._intention_port.Eval(context).tolist()
+                # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
+                if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
+                    motion = int(round(v[INTENTION_MOTION]))
         velocity = context.get_discrete_state(self._velocity_index).get_value().tolist()
-        if not motion and not any(velocity):
+        if not motion and not any(velocity) and not (twist and any(twist)):
             # At rest and asked for nothing: admittance_step would return the
             # same pose (always inside the box and strokes), so skip it.
             moving = speed = workspace = stroke = False
@@ -282,10 +318,19 @@ class AlignmentController(LeafSystem):
         else:
             q = context.get_discrete_state(self._pose_index).get_value()
             # A braking stop decelerates idle at the stop decelerations.
-            stepper = self._stop_stepper if stop else self._stepper
-            q_new, v_new, (speed, workspace, stroke), lengths = stepper.step(
-                q, velocity, motion, v[INTENTION_DIRECTION] if motion else None, v[INTENTION_EXCESS] if motion else 0.0
-            )
+            if twist is not None:
+                q_new, v_new, (speed, workspace, stroke), lengths = self._twist_stepper.step_twist(
+                    q, velocity, twist, centre
+                )
+            else:
+                stepper = self._stop_stepper if stop else self._stepper
+                q_new, v_new, (speed, workspace, stroke), lengths = stepper.step(
+                    q,
+                    velocity,
+                    motion,
+                    v[INTENTION_DIRECTION] if motion else None,
+                    v[INTENTION_EXCESS] if motion else 0.0,
+                )
             discrete_state.set_value(self._pose_index, q_new)
             discrete_state.set_value(self._velocity_index, v_new)
             if self._readings_from_lengths is not None:

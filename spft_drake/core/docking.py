@@ -1,0 +1,334 @@
+"""Docking: the last millimetres, where the component's locating pins enter their bushings (issue 15).
+
+Pure functions; ``spft_drake.systems.docking`` samples them in the diagram.
+
+**Telling the hand from the contact, by the line of action.** The one
+six-axis measurement (the compensated wrench ``[F; M]`` at o1, in P) holds
+both the operator's push and the contact forces on the pins. The docking
+procedure has the operator push along the insertion axis ``a`` on the handle
+``h``; the contacts act at the pins, near their tips ``c`` (the compliance
+centre, the mean of the tips). A force whose line passes through ``h`` has no
+moment about ``h``; so
+
+- **no contact** when the force across the axis, ``F - (F.a) a``, and the
+  moment about the handle, ``M - h x F``, are both below their thresholds:
+  the whole wrench is the hand, and the hand's push ``f`` is tracked,
+  ``f <- low-pass(F.a)``;
+- **in contact** the hand's push is held at its last contact-free value (a
+  person leaning on a handle changes it slowly), and the contact is the rest:
+  ``F_c = F - f a``, with the couple about the compliance centre
+  ``M_c = M - h x (f a) - c x F_c``.
+
+An axial force at ``h`` and one at ``c`` differ only by a couple, which the
+contact can make too (a pin touching its bore at two depths): no measurement
+tells a change of the hand's push during contact from such a couple. Holding
+``f`` makes that change read as contact, which slows the insertion: the safe
+side. It also means the limit below holds whatever the operator does: a
+harder push is contact force the law refuses to add to.
+
+**The motion.** The set-point moves as a remote centre of compliance at
+``c``: the contact's force across the axis moves ``c`` sideways
+(``lateral_gain``), its couple turns the component about ``c``
+(``rotation_gain``, past a small deadband against noise). Along the axis the
+operator's push asks for insertion (``f`` above ``push_threshold``) at
+``insertion_speed``, and the contact force regulates it: the speed is
+``insertion_gain * (contact_force_target - |F_c|)``, no more than the
+insertion speed and never forwards while the hand no longer out-pushes the
+contact. Above ``contact_force_limit`` the component backs off along the axis.
+So at a chamfer the component advances only as fast as the sideways yield
+lets the contact force stay at the target, and a harder push adds nothing.
+
+**A jam**: in contact, pushed, and less than ``jam_progress`` of insertion
+in ``jam_time``. The law then stops advancing (it still yields and backs off
+above the target) and says so until the operator pulls back and the contact
+is gone.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.schema import number
+
+# Layout of the law's state vector.
+STATE_WRENCH = slice(0, 6)  # the low-passed wrench [F; M] at o1, in P
+STATE_PUSH = 6  # the hand's push along the axis, N (held in contact)
+STATE_JAMMED = 7  # 1.0 while jammed
+STATE_STALL = 8  # time in contact and pushed without progress, s
+STATE_TRAVEL = 9  # insertion travel of the set-point since the docking began, m
+STATE_TRAVEL_MARK = 10  # the travel when the stall timer last restarted, m
+STATE_STARTED = 11  # 1.0 once the filter holds a sample
+STATE_SLOW = slice(12, 18)  # the wrench low-passed more, for telling contact and for the couple
+STATE_FREE_TIME = 18  # how long the wrench has been contact-free, s
+STATE_SINCE_CONTACT = 19  # time since the last sample in contact, s (inf: none yet)
+STATE_TOUCHED = 20  # 1.0 once the pins have touched, until the operator pulls back
+STATE_HAND_AXIAL = 21  # the axial force low-passed at the hand's time constant, N
+STATE_SIZE = 22
+
+# Layout of the ``docking_status`` vector.
+STATUS_IN_CONTACT = 0  # 1.0 when the contact estimate says touching
+STATUS_CONTACT_FORCE = 1  # |F_c|, the estimated contact force, N
+STATUS_CONTACT_COUPLE = 2  # |M_c|, the estimated contact couple about c, N·m
+STATUS_PUSH = 3  # the hand's push along the axis, N
+STATUS_JAMMED = 4  # 1.0 while jammed
+STATUS_LIMIT = 5  # 1.0 when the estimated contact force is above the limit (backing off)
+STATUS_TRAVEL = 6  # insertion travel since the docking began, m
+STATUS_INSERTION_SPEED = 7  # the axial speed asked for, m/s
+STATUS_SIZE = 8
+
+
+@dataclass
+class DockingConfig:
+    """Numbers of the docking law (see the module docstring for what each does).
+
+    Attributes:
+        enabled: Dock: the controller follows this law instead of the intention.
+        contact_force_limit: The estimated contact force is kept below this, N; above it the component backs off.
+        contact_force_target: The insertion regulates the contact force to this while it slides, N.
+        contact_threshold: A force across the axis above this is contact, N.
+        contact_moment_threshold: A moment about the handle above this is contact, N·m.
+        push_threshold: The hand's push along the axis that asks for insertion, N (a pull below
+            minus this retracts).
+        insertion_speed: Largest insertion (and retraction) speed, m/s.
+        contact_speed: Largest insertion speed while the insertion is regulated (in contact, and for
+            ``contact_hold_time`` after), m/s: the next touch comes at this speed.
+        insertion_gain: Axial speed per newton of contact force below the target, m/s per N.
+        lateral_gain: Sideways speed of the compliance centre per newton of contact force across the axis.
+        rotation_gain: Angular speed per N·m of contact couple about the compliance centre.
+        couple_deadband: Contact couples below this turn nothing, N·m (noise, tremor).
+        max_lateral_speed: Largest sideways speed of the compliance centre, m/s.
+        max_angular_speed: Largest angular speed, rad/s.
+        filter_time_constant: Low-pass of the wrench the force regulation and the sideways yield read, s
+            (short: the contact is stiff, and lag in that loop makes it ring).
+        detect_time_constant: Low-pass of the wrench for telling contact, tracking the hand and the
+            couple, s (longer: the load cells' noise through G is several N and N·m a sample).
+        hand_time_constant: Low-pass of the hand's push while contact-free, s.
+        contact_hold_time: After a contact the insertion stays regulated this long, s: a pin sliding
+            on a chamfer touches and lets go many times a second, and meeting it again at the
+            free insertion speed would strike it.
+        hand_free_time: The hand's push is tracked only once the wrench has been contact-free this
+            long, s: an axial contact force has a moment about the handle only through the lever
+            from the handle's line to the pins', and may read as free for a sample or two.
+        jam_time: In contact and pushed this long with less than ``jam_progress`` of insertion: jammed, s.
+        jam_progress: Insertion that counts as progress, m.
+        max_acceleration: The set-point's acceleration limit while docking, m/s^2.
+        max_angular_acceleration: The same for rotation, rad/s^2.
+    """
+
+    enabled: bool = False
+    contact_force_limit: float = number(150.0, gt=0.0, le=1e5, unit="N")
+    contact_force_target: float = number(70.0, gt=0.0, le=1e5, unit="N")
+    contact_threshold: float = number(15.0, gt=0.0, le=1e4, unit="N")
+    contact_moment_threshold: float = number(6.0, gt=0.0, le=1e4, unit="N m")
+    push_threshold: float = number(30.0, gt=0.0, le=1e4, unit="N")
+    insertion_speed: float = number(0.001, gt=0.0, le=0.1, unit="m/s")
+    contact_speed: float = number(0.0005, gt=0.0, le=0.1, unit="m/s")
+    insertion_gain: float = number(2.0e-5, gt=0.0, le=1.0, unit="m/s per N")
+    lateral_gain: float = number(1.5e-5, gt=0.0, le=1.0, unit="m/s per N")
+    rotation_gain: float = number(2.0e-2, gt=0.0, le=10.0, unit="rad/s per N m")
+    couple_deadband: float = number(2.5, ge=0.0, le=1e3, unit="N m")
+    max_lateral_speed: float = number(0.002, gt=0.0, le=0.1, unit="m/s")
+    max_angular_speed: float = number(0.005, gt=0.0, le=1.0, unit="rad/s")
+    filter_time_constant: float = number(0.005, ge=0.0, le=1.0, unit="s")
+    detect_time_constant: float = number(0.03, ge=0.0, le=1.0, unit="s")
+    hand_time_constant: float = number(0.5, gt=0.0, le=10.0, unit="s")
+    hand_free_time: float = number(1.0, ge=0.0, le=60.0, unit="s")
+    contact_hold_time: float = number(0.5, ge=0.0, le=60.0, unit="s")
+    jam_time: float = number(1.5, gt=0.0, le=600.0, unit="s")
+    jam_progress: float = number(2.0e-4, gt=0.0, le=0.1, unit="m")
+    max_acceleration: float = number(0.1, gt=0.0, le=100.0, unit="m/s^2")
+    max_angular_acceleration: float = number(0.05, gt=0.0, le=200.0, unit="rad/s^2")
+
+    def validate(self) -> None:
+        """Raise ValueError naming the field when the numbers contradict each other."""
+        if not self.contact_force_target < self.contact_force_limit:
+            raise ValueError(
+                f"contact_force_target ({self.contact_force_target!r} N) must be below contact_force_limit"
+                f" ({self.contact_force_limit!r} N)"
+            )
+        if not self.contact_threshold < self.contact_force_target:
+            raise ValueError(
+                f"contact_threshold ({self.contact_threshold!r} N) must be below contact_force_target"
+                f" ({self.contact_force_target!r} N)"
+            )
+
+
+@dataclass(frozen=True)
+class DockingGeometry:
+    """Where things are on the component, in P: the insertion axis, the compliance centre, the handle."""
+
+    axis: np.ndarray
+    centre: np.ndarray
+    handle: np.ndarray
+
+    @classmethod
+    def of(cls, fixture, handle) -> "DockingGeometry":
+        """From a ``MatingFixture`` (the pins) and the handle point (m, in P)."""
+        a = fixture.axis
+        tips = np.asarray(fixture.pins, dtype=float) + fixture.pin_length * a
+        return cls(a, tips.mean(axis=0), np.asarray(handle, dtype=float))
+
+
+def initial_state() -> np.ndarray:
+    s = np.zeros(STATE_SIZE)
+    s[STATE_SINCE_CONTACT] = math.inf
+    return s
+
+
+def split_wrench(wrench, push: float, geometry: DockingGeometry):
+    """The contact's part of a wrench, the hand's push along the axis taken as ``push``.
+
+    Returns:
+        (F_c, M_c): the contact force (N, in P) and its couple about the compliance centre (N·m, in P).
+    """
+    w = np.asarray(wrench, dtype=float)
+    a, c, h = geometry.axis, geometry.centre, geometry.handle
+    F_c = w[:3] - push * a
+    M_c = w[3:] - np.cross(h, push * a) - np.cross(c, F_c)
+    return F_c, M_c
+
+
+def contact_free(wrench, geometry: DockingGeometry, config: DockingConfig) -> bool:
+    """True when the wrench is a force along the axis through the handle, to within the thresholds."""
+    w = np.asarray(wrench, dtype=float)
+    F, a = w[:3], geometry.axis
+    across = F - (F @ a) * a
+    about_handle = w[3:] - np.cross(geometry.handle, F)
+    return bool(
+        np.linalg.norm(across) < config.contact_threshold
+        and np.linalg.norm(about_handle) < config.contact_moment_threshold
+    )
+
+
+def _low_pass(previous, sample, tau: float, dt: float, started: bool) -> np.ndarray:
+    if not started or tau == 0.0:
+        return sample.copy()
+    return previous + (-math.expm1(-dt / tau)) * (sample - previous)
+
+
+def _cap(v: np.ndarray, limit: float) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v * (limit / n) if n > limit else v
+
+
+def docking_step(state, wrench, pose, geometry: DockingGeometry, config: DockingConfig, dt: float):
+    """One period of the docking law.
+
+    Args:
+        state: The law's state (``STATE_SIZE``; ``initial_state()`` at first).
+        wrench: The compensated wrench [F; M] at o1, in P (N, N·m), this sample.
+        pose: The platform's pose (6,), for the frame of the velocity asked for.
+        geometry: Axis, compliance centre and handle, in P.
+        config: Gains, thresholds and limits.
+        dt: The period, s.
+
+    Returns:
+        (new state, twist [v of the compliance centre; omega] in B (6,), status (``STATUS_SIZE``)). A non-finite
+        wrench or pose asks for rest and leaves the state alone.
+    """
+    s = np.array(state, dtype=float)
+    w = np.asarray(wrench, dtype=float)
+    q = np.asarray(pose, dtype=float)
+    status = np.zeros(STATUS_SIZE)
+    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(q))):
+        status[STATUS_JAMMED] = s[STATE_JAMMED]
+        status[STATUS_TRAVEL] = s[STATE_TRAVEL]
+        return s, np.zeros(6), status
+    started = s[STATE_STARTED] > 0.5
+    fast = _low_pass(s[STATE_WRENCH], w, config.filter_time_constant, dt, started)
+    slow = _low_pass(s[STATE_SLOW], w, config.detect_time_constant, dt, started)
+    s[STATE_WRENCH], s[STATE_SLOW] = fast, slow
+    a = geometry.axis
+    axial = float(slow[:3] @ a)
+    free = contact_free(slow, geometry, config)
+    s[STATE_FREE_TIME] = s[STATE_FREE_TIME] + dt if free else 0.0
+    if not started:
+        s[STATE_PUSH] = s[STATE_HAND_AXIAL] = axial
+    else:
+        s[STATE_HAND_AXIAL] += (-math.expm1(-dt / config.hand_time_constant)) * (axial - s[STATE_HAND_AXIAL])
+        if s[STATE_TOUCHED] < 0.5:
+            if free and s[STATE_FREE_TIME] >= config.hand_free_time:
+                s[STATE_PUSH] = s[STATE_HAND_AXIAL]
+        else:
+            # Once the pins have touched, a contact may resist along the axis unseen (sliding friction
+            # has no moment about the handle but through the lever between the lines): the push is held,
+            # and raised only by evidence, since a contact never pulls the pins in (F.a <= the push).
+            s[STATE_PUSH] = max(s[STATE_PUSH], s[STATE_HAND_AXIAL])
+    s[STATE_STARTED] = 1.0
+    push = float(s[STATE_PUSH])
+    F_c, _ = split_wrench(fast, push, geometry)
+    _, M_c = split_wrench(slow, push, geometry)
+    force = float(np.linalg.norm(F_c))
+    # An axial contact has a moment about the handle only through the lever between the handle's
+    # line and the pins': it shows first as the push falling short of the hand's.
+    in_contact = not free or force > config.contact_threshold
+    if in_contact and push > config.push_threshold:
+        s[STATE_TOUCHED] = 1.0
+    s[STATE_SINCE_CONTACT] = 0.0 if in_contact else s[STATE_SINCE_CONTACT] + dt
+    regulated = s[STATE_SINCE_CONTACT] < config.contact_hold_time
+    pushing = push > config.push_threshold and axial > 0.0
+    pulling = axial < -config.push_threshold
+    if pulling:
+        s[STATE_TOUCHED] = 0.0  # pulled back: the push is tracked afresh
+
+    # Along the axis: the push asks, the contact force regulates.
+    if pulling:
+        v_axial = -config.insertion_speed
+    elif force > config.contact_force_limit:
+        v_axial = -config.insertion_speed
+    elif pushing:
+        v_axial = config.insertion_speed
+        if regulated:
+            # Slower as the contact force nears the target, and no further past it (backing off is for
+            # the limit: a push easing off reads as contact too).
+            v_axial = max(0.0, min(config.contact_speed, config.insertion_gain * (config.contact_force_target - force)))
+    else:
+        v_axial = 0.0
+
+    # A jam: in contact and pushed without progress.
+    if s[STATE_JAMMED] > 0.5:
+        if pulling or (free and not pushing):
+            s[STATE_JAMMED] = 0.0
+            s[STATE_STALL] = 0.0
+            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+    elif in_contact and pushing:
+        if s[STATE_TRAVEL] - s[STATE_TRAVEL_MARK] >= config.jam_progress:
+            s[STATE_STALL] = 0.0
+            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+        else:
+            s[STATE_STALL] += dt
+            if s[STATE_STALL] >= config.jam_time:
+                s[STATE_JAMMED] = 1.0
+    else:
+        s[STATE_STALL] = 0.0
+        s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+    if s[STATE_JAMMED] > 0.5:
+        v_axial = min(v_axial, 0.0)
+    s[STATE_TRAVEL] += v_axial * dt
+
+    # Across the axis and in rotation: a remote centre of compliance at c.
+    if in_contact:
+        across = F_c - (F_c @ a) * a
+        v_lateral = _cap(config.lateral_gain * across, config.max_lateral_speed)
+        couple = float(np.linalg.norm(M_c))
+        excess = max(0.0, couple - config.couple_deadband)
+        omega = np.zeros(3)
+        if excess:
+            omega = _cap(M_c * (config.rotation_gain * excess / couple), config.max_angular_speed)
+    else:
+        v_lateral, omega = np.zeros(3), np.zeros(3)
+    v_centre = v_axial * a + v_lateral
+    R = rotation_matrix(q[3:])
+    twist = np.concatenate([R @ v_centre, R @ omega])
+
+    status[STATUS_IN_CONTACT] = float(in_contact)
+    status[STATUS_CONTACT_FORCE] = force
+    status[STATUS_CONTACT_COUPLE] = float(np.linalg.norm(M_c))
+    status[STATUS_PUSH] = push
+    status[STATUS_JAMMED] = s[STATE_JAMMED]
+    status[STATUS_LIMIT] = float(force > config.contact_force_limit)
+    status[STATUS_TRAVEL] = s[STATE_TRAVEL]
+    status[STATUS_INSERTION_SPEED] = v_axial
+    return s, twist, status
