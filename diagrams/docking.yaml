@@ -27,7 +27,7 @@ docking_operator:
 docking:
   enabled: true
   contact_force_limit: 150.0
-  contact_force_target: 40.0
+  contact_force_target: 60.0
   insertion_speed: 0.002
   contact_speed: 0.001
   insertion_gain: 3.0e-5

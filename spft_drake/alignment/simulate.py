@@ -24,11 +24,13 @@ from spft_drake.alignment.builder import (
     start_pose,
     target_pose,
 )
+from spft_drake.alignment.docking_report import docking_metrics, write_docking_plot
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics, contact_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.core.docking import STATUS_CONTACT_FORCE, STATUS_JAMMED
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text
 
@@ -124,6 +126,9 @@ def simulate(
     wall0 = time.perf_counter()
     simulator.Initialize()
     aligned_since = None
+    jammed_since = None
+    docking = diagram.GetSubsystemByName("docking") if diagram.HasSubsystemNamed("docking") else None
+    docking_context = docking.GetMyContextFromRoot(context) if docking is not None else None
     next_report = 0.0
     failure = None
     monitor = diagram.GetSubsystemByName("fault_monitor") if diagram.HasSubsystemNamed("fault_monitor") else None
@@ -154,10 +159,20 @@ def simulate(
             # The platform is stopped and holds; the operator cannot align it now.
             say(f"  t = {t:6.1f} s  run stopped after the fault")
             break
+        if docking is not None:
+            jammed = docking.GetOutputPort("docking_status").Eval(docking_context)[STATUS_JAMMED] > 0.5
+            if jammed and jammed_since is None:
+                jammed_since = t
+                say(f"  t = {t:6.1f} s  docking: JAMMED, the pins stop (pull back to clear)")
+            elif not jammed:
+                jammed_since = None
+            if jammed_since is not None and t - jammed_since >= scenario.hold_after_aligned - 1e-9:
+                say(f"  t = {t:6.1f} s  run stopped: jammed")
+                break
         aligned = operator.GetOutputPort("aligned").Eval(operator_context)[0] > 0.5 and t > t_start
         if aligned and aligned_since is None:
             aligned_since = t
-            say(f"  t = {t:6.1f} s  operator: aligned, lets go")
+            say(f"  t = {t:6.1f} s  operator: {'seated' if docking else 'aligned'}, lets go")
         elif not aligned:
             aligned_since = None
         if aligned_since is not None and t - aligned_since >= scenario.hold_after_aligned:
@@ -190,6 +205,10 @@ def simulate(
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
     if "contact_wrench_true" in logs:
         summary["contact"] = contact_metrics(logs)
+    if docking is not None:
+        summary["docking"] = docking_metrics(scenario, logs, t_start=t_start)
+        # Docking is done when the pins are seated (the pose error at o1 is then the bores' play).
+        summary["converged"] = summary["docking"]["seated"]
     summary.update(run_safety_summary(scenario, logs, monitor))
     summary["real_time_factor"] = sim_time / wall
     summary["simulated_time_s"] = sim_time
@@ -254,12 +273,21 @@ def _progress_line(diagram, context, calibration, t, t_start, scenario) -> str:
     q = station.GetOutputPort("platform_pose_true").Eval(station.GetMyContextFromRoot(context))
     from spft_drake.core.operator_model import pose_error
 
+    if diagram.HasSubsystemNamed("docking"):
+        docking = diagram.GetSubsystemByName("docking")
+        status = docking.GetOutputPort("docking_status").Eval(docking.GetMyContextFromRoot(context))
+        machine = machine_of(scenario)
+        depth = machine.mating.insertion_depth(q, machine.home_pose) * 1e3
+        jam = "  JAMMED" if status[STATUS_JAMMED] > 0.5 else ""
+        return f"t = {t:6.1f} s  docking: depth {depth:7.2f} mm, contact {status[STATUS_CONTACT_FORCE]:6.1f} N{jam}"
     dp, dr = pose_error(q, target_pose(scenario))
     ep, er = np.linalg.norm(dp) * 1e3, math.degrees(np.linalg.norm(dr))
     return f"t = {t:6.1f} s  aligning: error {ep:8.3f} mm, {er:7.4f} deg"
 
 
 def _summary_line(summary: dict) -> str:
+    if "docking" in summary:
+        return _docking_line(summary)
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
     if summary.get("faults"):
         verdict = f"FAULT ({summary['fault']}), {verdict}"
@@ -279,6 +307,8 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
         files["calibration"] = out / "calibration.yaml"
         save_calibration(files["calibration"], identification)
     files.update(write_plots(out, scenario, logs, t_alignment=summary["calibration_end_s"] + MODEL_SETTLE))
+    if "docking" in summary:
+        files["plot_docking"] = write_docking_plot(out, scenario, logs, t_start=summary["operator_start_s"])
     dot = out / "diagram.dot"
     atomic_write_text(dot, diagram.GetGraphvizString(max_depth=1))
     files["diagram_dot"] = dot
@@ -295,3 +325,17 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
     files["summary"] = out / "summary.json"
     atomic_write_json(files["summary"], summary)
     return files
+
+
+def _docking_line(summary: dict) -> str:
+    d = summary["docking"]
+    verdict = d["outcome"].upper()
+    if summary.get("faults"):
+        verdict = f"FAULT ({summary['fault']}), {verdict}"
+    seat = "-" if d["time_to_seat_s"] is None else f"{d['time_to_seat_s']:.1f} s"
+    return (
+        f"{verdict}: depth {d['final_depth_mm']:.2f} of {d['seat_depth_mm']:.1f} mm, pins"
+        f" {max(d['pin_offsets_mm']):.3f} mm off their bores' axes; time to seat {seat}; contact force peak"
+        f" {d['peak_contact_force_true_N']:.1f} N true, {d['peak_contact_force_seen_N']:.1f} N seen"
+        f" (limit {d['contact_force_limit_N']:.0f} N); jams {d['jams']}; limits hit: {summary['limits_hit'] or 'none'}"
+    )

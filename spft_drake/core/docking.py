@@ -273,17 +273,19 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     if pulling:
         s[STATE_TOUCHED] = 0.0  # pulled back: the push is tracked afresh
 
-    # Along the axis: the push asks, the contact force regulates.
-    if pulling:
+    # Along the axis: the push asks, the contact force regulates. Back (at most at the contact speed)
+    # only past the relief level halfway to the limit: between the target and it the insertion holds,
+    # since a push easing off when the pins are home reads as contact too, and must not pull them out.
+    relief = 0.5 * (config.contact_force_target + config.contact_force_limit)
+    if pulling or force > config.contact_force_limit:
         v_axial = -config.insertion_speed
-    elif force > config.contact_force_limit:
-        v_axial = -config.insertion_speed
+    elif in_contact and force > relief:
+        v_axial = max(-config.contact_speed, config.insertion_gain * (config.contact_force_target - force))
+    elif pushing and regulated:
+        # Slower as the contact force nears the target, and no further past it.
+        v_axial = max(0.0, min(config.contact_speed, config.insertion_gain * (config.contact_force_target - force)))
     elif pushing:
         v_axial = config.insertion_speed
-        if regulated:
-            # Slower as the contact force nears the target, and no further past it (backing off is for
-            # the limit: a push easing off reads as contact too).
-            v_axial = max(0.0, min(config.contact_speed, config.insertion_gain * (config.contact_force_target - force)))
     else:
         v_axial = 0.0
 
@@ -304,8 +306,9 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     else:
         s[STATE_STALL] = 0.0
         s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
-    if s[STATE_JAMMED] > 0.5:
-        v_axial = min(v_axial, 0.0)
+    if s[STATE_JAMMED] > 0.5 and not pulling:
+        # Jammed: never forwards; back off until the parts are unloaded, then hold.
+        v_axial = -config.contact_speed if force > config.contact_threshold else min(v_axial, 0.0)
     s[STATE_TRAVEL] += v_axial * dt
 
     # Across the axis and in rotation: a remote centre of compliance at c.

@@ -173,6 +173,40 @@ def _cmd_tolerance(args) -> int:
     return 0
 
 
+def _cmd_docking(args) -> int:
+    from spft_drake.experiments.campaign import engine_of
+    from spft_drake.experiments.docking import load_docking_experiment, run_docking
+
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        from spft_drake.errors import SpftInputError
+
+        raise SpftInputError(f"expected an integer in [1, 256], got {args.workers}", field="--workers")
+    scenario = load_docking_experiment(args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_docking(
+        scenario,
+        output_dir=args.output,
+        source=args.scenario,
+        engine=engine_of(args.serial, args.scheduler),
+        workers=args.workers,
+        progress=_progress,
+    )
+    h = summary["headline"]
+    capture = ", ".join(
+        f"{float(k):.2f} deg: {'none' if v is None else format(v, 'g') + ' mm'}"
+        for k, v in h["capture_range_lateral_mm"].items()
+    )
+    print(
+        f"docking: {summary['completed']} runs; capture range (lateral, per tilt) {capture}; inside it"
+        f" {100 * h['success_rate_inside']:.0f} % seated, peak contact {h['peak_contact_inside_N']:.1f} N;"
+        f" outside {h['outside_jammed']}/{h['outside_runs']} jammed; real time x{h['real_time_factor_mean']:.2f};"
+        f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    if summary["failed"]:
+        print(f"docking: {len(summary['failed'])} runs FAILED (listed in summary.json)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _cmd_report(args) -> int:
     from spft_drake.experiments.report import write_report
 
@@ -299,6 +333,26 @@ def add_parsers(sub) -> None:
     )
     q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
     q.set_defaults(func=_cmd_tolerance)
+
+    q = exp.add_parser(
+        "docking",
+        help="docking with contact over a grid of misalignments and seeds (issue 15)",
+        description=(
+            "Dock the component's pins in the mating fixture from each cell of a grid of lateral misalignments"
+            " and tilts, several seeded runs a cell, through the estimator, the docking law and the plant's"
+            " contact; write the success rate, the runs that jammed, the peak contact force and the time to"
+            " seat per cell (cells.csv, runs.csv, docking.png, summary.md), and the capture range. The runs are"
+            " Dask tasks as the tolerance campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed."
+        ),
+    )
+    _add_common(q, DIAGRAMS_DIR / "experiment_docking.yaml", "docking")
+    engine = q.add_mutually_exclusive_group()
+    engine.add_argument("--serial", action="store_true", help="run one after the other in this process")
+    engine.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)"
+    )
+    q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
+    q.set_defaults(func=_cmd_docking)
 
     p = sub.add_parser(
         "report",

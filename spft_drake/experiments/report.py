@@ -17,6 +17,7 @@ from pathlib import Path
 
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import (
+    docking,
     gravity_models_report,
     kinematics,
     known_load,
@@ -64,6 +65,7 @@ register(
 
 register(kinematics.EXPERIMENT, Section(kinematics.markdown, kinematics.headline_rows, 50))
 register(tolerance.EXPERIMENT, Section(tolerance.markdown, tolerance.headline_rows, 60))
+register(docking.EXPERIMENT, Section(docking.markdown, docking.headline_rows, 70))
 
 #: The folders ``spft experiment ...`` writes by default, for the "not run" note.
 EXPECTED_FOLDERS = (
@@ -74,6 +76,7 @@ EXPECTED_FOLDERS = (
     "gravity-models",
     "kinematics",
     "tolerance",
+    "docking",
 )
 
 

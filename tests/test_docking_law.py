@@ -1,0 +1,217 @@
+"""The docking law (spft_drake.core.docking), against closed forms: the split by the line of action,
+the regulation, the compliance about the pins' tips, the hand estimate and the jam."""
+
+import math
+
+import numpy as np
+import pytest
+
+from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
+from spft_drake.core.docking import (
+    STATE_PUSH,
+    STATUS_CONTACT_FORCE,
+    STATUS_IN_CONTACT,
+    STATUS_INSERTION_SPEED,
+    STATUS_JAMMED,
+    STATUS_LIMIT,
+    DockingConfig,
+    DockingGeometry,
+    contact_free,
+    docking_step,
+    initial_state,
+    split_wrench,
+)
+from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.multibody.mating import load_mating_fixture
+from spft_drake.stations.machine import resolve_machine
+from spft_drake.stations.scenario import load_scenario
+
+DT = 0.005
+HANDLE = np.array([0.4, 0.0, 0.35])
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    return DockingGeometry.of(load_mating_fixture(), HANDLE)
+
+
+def hand(push, g):
+    """A push along the axis through the handle, as [F; M at o1]."""
+    F = push * g.axis
+    return np.concatenate([F, np.cross(g.handle, F)])
+
+
+def at(point, force, couple=(0.0, 0.0, 0.0)):
+    """A force through ``point`` (and a couple), as [F; M at o1]."""
+    F = np.asarray(force, dtype=float)
+    return np.concatenate([F, np.cross(point, F) + np.asarray(couple, dtype=float)])
+
+
+def settle(g, config, wrench, steps=400, state=None, pose=np.zeros(6)):
+    s = initial_state() if state is None else state
+    for _ in range(steps):
+        s, twist, status = docking_step(s, wrench, pose, g, config, DT)
+    return s, twist, status
+
+
+def test_geometry_centre_is_the_mean_of_the_pin_tips():
+    fixture = load_mating_fixture()
+    g = DockingGeometry.of(fixture, HANDLE)
+    tips = [np.asarray(p) + fixture.pin_length * fixture.axis for p in fixture.pins]
+    np.testing.assert_allclose(g.centre, np.mean(tips, axis=0))
+    np.testing.assert_allclose(g.axis, fixture.axis)
+
+
+def test_split_recovers_a_contact_force_and_couple_beside_a_known_push(geometry):
+    g = geometry
+    F_c, M_c = np.array([-30.0, 12.0, -7.0]), np.array([1.5, -2.0, 0.5])
+    wrench = hand(80.0, g) + at(g.centre, F_c, M_c)
+    f, m = split_wrench(wrench, 80.0, g)
+    np.testing.assert_allclose(f, F_c, atol=1e-12)
+    np.testing.assert_allclose(m, M_c, atol=1e-12)
+
+
+def test_a_push_through_the_handle_is_free_and_contact_at_the_pins_is_not(geometry):
+    g, config = geometry, DockingConfig()
+    assert contact_free(hand(120.0, g), g, config)
+    # Across the axis at the pins: the force across it.
+    assert not contact_free(hand(80.0, g) + at(g.centre, [0.0, 20.0, 0.0]), g, config)
+    # Along the axis at the pins: only its moment about the handle, (c - h) x a F, tells it.
+    lever = np.linalg.norm(np.cross(g.centre - g.handle, g.axis))
+    seen = config.contact_moment_threshold / lever
+    assert contact_free(hand(80.0, g) + at(g.centre, -0.8 * seen * g.axis), g, config)
+    assert not contact_free(hand(80.0, g) + at(g.centre, -1.2 * seen * g.axis), g, config)
+
+
+def test_free_insertion_moves_the_centre_along_the_axis_in_b(geometry):
+    g, config = geometry, DockingConfig()
+    pose = np.array([0.01, -0.02, 1.1, 0.02, -0.01, 0.03])
+    _, twist, status = settle(g, config, hand(80.0, g), pose=pose)
+    R = rotation_matrix(pose[3:])
+    np.testing.assert_allclose(twist[:3], config.insertion_speed * (R @ g.axis), atol=1e-12)
+    np.testing.assert_allclose(twist[3:], 0.0, atol=1e-15)
+    assert status[STATUS_IN_CONTACT] == 0.0
+
+
+def test_no_push_no_motion_and_a_pull_retracts(geometry):
+    g, config = geometry, DockingConfig()
+    _, twist, _ = settle(g, config, hand(0.5 * config.push_threshold, g))
+    np.testing.assert_array_equal(twist, np.zeros(6))
+    _, twist, _ = settle(g, config, hand(-2.0 * config.push_threshold, g))
+    np.testing.assert_allclose(twist[:3], -config.insertion_speed * g.axis, atol=1e-12)
+
+
+def touched(g, config, push=80.0):
+    """The law after a contact-free approach, then a first touch: the push is held from here on."""
+    s, _, _ = settle(g, config, hand(push, g))
+    s, _, status = settle(g, config, hand(push, g) + at(g.centre, [0.0, 0.0, 30.0]), steps=40, state=s)
+    assert status[STATUS_IN_CONTACT] == 1.0
+    return s
+
+
+def test_the_insertion_slows_to_rest_at_the_target_and_backs_off_past_the_relief_and_the_limit(geometry):
+    # The scenario's target: past the relief level the 80 N push still out-pushes the contact.
+    g, config = geometry, DockingConfig(contact_force_target=40.0)
+    s = touched(g, config)
+    k, target = config.insertion_gain, config.contact_force_target
+    relief = 0.5 * (target + config.contact_force_limit)
+    for force, speed in (
+        (0.5 * target, min(config.contact_speed, k * 0.5 * target)),
+        (target, 0.0),
+        (0.5 * (target + relief), 0.0),  # between target and relief: hold, do not pull the pins out
+        (relief + 10.0, max(-config.contact_speed, k * (target - relief - 10.0))),
+        (config.contact_force_limit + 10.0, -config.insertion_speed),
+    ):
+        # A contact resisting along the axis at the pins' tips, 5 N across.
+        contact = np.array([-force, 5.0, 0.0])
+        contact *= force / np.linalg.norm(contact)
+        state, _, status = settle(g, config, hand(80.0, g) + at(g.centre, contact), steps=60, state=s.copy())
+        assert status[STATUS_CONTACT_FORCE] == pytest.approx(force, rel=1e-6)
+        assert status[STATUS_INSERTION_SPEED] == pytest.approx(speed, abs=1e-12), force
+        assert status[STATUS_LIMIT] == float(force > config.contact_force_limit)
+
+
+def test_the_centre_yields_along_the_contact_force_across_the_axis_and_turns_along_its_couple(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    across, couple = np.array([0.0, 20.0, -10.0]), np.array([0.0, 3.0, -1.0])
+    _, twist, _ = settle(g, config, hand(80.0, g) + at(g.centre, across, couple), steps=100, state=s)
+    np.testing.assert_allclose(twist[1:3], config.lateral_gain * across[1:], rtol=1e-6)
+    n = np.linalg.norm(couple)
+    expected = couple / n * min(config.rotation_gain * (n - config.couple_deadband), config.max_angular_speed)
+    np.testing.assert_allclose(twist[3:], expected, rtol=1e-6)
+    slow = DockingConfig(rotation_gain=1e-3)
+    _, twist, _ = settle(g, slow, hand(80.0, g) + at(g.centre, across, couple), steps=100, state=s)
+    np.testing.assert_allclose(twist[3:], couple / n * 1e-3 * (n - slow.couple_deadband), rtol=1e-6)
+    # Inside the deadband the couple turns nothing.
+    small = couple / n * 0.5 * config.couple_deadband
+    _, twist, _ = settle(g, config, hand(80.0, g) + at(g.centre, across, small), steps=100, state=s)
+    np.testing.assert_array_equal(twist[3:], np.zeros(3))
+
+
+def test_after_the_first_touch_the_push_is_held_against_axial_resistance_and_raised_by_evidence(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config, push=80.0)
+    assert s[STATE_PUSH] == pytest.approx(80.0, abs=0.5)
+    # Axial resistance at the pins small enough to read as contact-free by the moment: still held.
+    lever = np.linalg.norm(np.cross(g.centre - g.handle, g.axis))
+    quiet = -0.5 * config.contact_moment_threshold / lever
+    s2, _, status = settle(g, config, hand(80.0, g) + at(g.centre, quiet * g.axis), steps=1000, state=s.copy())
+    assert s2[STATE_PUSH] == pytest.approx(s[STATE_PUSH], abs=1e-9)
+    assert status[STATUS_CONTACT_FORCE] == pytest.approx(-quiet, rel=1e-3)
+    # A harder push is a push: F.a above the held push cannot be contact.
+    s3, _, _ = settle(g, config, hand(110.0, g), steps=1000, state=s.copy())
+    assert s3[STATE_PUSH] == pytest.approx(110.0, abs=0.5)
+
+
+def test_a_stall_in_contact_jams_backs_off_and_a_pull_clears_it(geometry):
+    g, config = geometry, DockingConfig(jam_time=0.5)
+    s = touched(g, config)
+    s, _, _ = settle(g, config, hand(80.0, g), steps=100, state=s)  # free again: the stall timer restarts
+    stuck = hand(80.0, g) + at(g.centre, -config.contact_force_target * g.axis)
+    steps = math.ceil(config.jam_time / DT)
+    s, _, status = settle(g, config, stuck, steps=steps - 10, state=s)
+    assert status[STATUS_JAMMED] == 0.0
+    s, _, status = settle(g, config, stuck, steps=20, state=s)
+    assert status[STATUS_JAMMED] == 1.0
+    # Jammed: backs off while loaded, never forwards.
+    assert status[STATUS_INSERTION_SPEED] == -config.contact_speed
+    s, _, status = settle(g, config, hand(80.0, g), steps=50, state=s)
+    assert status[STATUS_JAMMED] == 1.0 and status[STATUS_INSERTION_SPEED] <= 0.0
+    s, _, status = settle(g, config, hand(-2.0 * config.push_threshold, g), steps=30, state=s)
+    assert status[STATUS_JAMMED] == 0.0
+
+
+def test_a_non_finite_wrench_asks_for_rest_and_keeps_the_state(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    bad = hand(80.0, g)
+    bad[2] = math.nan
+    s2, twist, _ = docking_step(s, bad, np.zeros(6), g, config, DT)
+    np.testing.assert_array_equal(twist, np.zeros(6))
+    np.testing.assert_array_equal(s2, s)
+
+
+def test_config_refuses_a_target_above_the_limit():
+    with pytest.raises(ValueError, match="contact_force_target"):
+        DockingConfig(contact_force_target=200.0).validate()
+    with pytest.raises(ValueError, match="contact_threshold"):
+        DockingConfig(contact_threshold=80.0).validate()
+
+
+def test_a_turn_asked_about_a_centre_keeps_the_centre_still_while_omega_gathers_speed():
+    geometry = resolve_machine(load_scenario()).nominal
+    stepper = AdmittanceStepper(geometry, DT, AdmittanceConfig(max_angular_acceleration=0.05))
+    centre = np.array([0.56, 0.08, 0.49])
+    q = geometry.home_pose.copy()
+    velocity = [0.0] * 6
+    start = q[:3] + rotation_matrix(q[3:]) @ centre
+    for _ in range(40):
+        q, v, _, _ = stepper.step_twist(q, velocity, [0.0, 0.0, 0.0, 0.0, 0.004, -0.003], centre)
+        velocity = v.tolist()
+    # omega reached its target at the acceleration limit; the centre moved only to second order.
+    np.testing.assert_allclose(velocity[3:], [0.0, 0.004, -0.003], atol=1e-12)
+    moved = q[:3] + rotation_matrix(q[3:]) @ centre - start
+    turned = 40 * DT * 0.005
+    assert np.linalg.norm(moved) < 0.6 * np.linalg.norm(centre) * turned**2
+    assert np.linalg.norm(q[:3] - geometry.home_pose[:3]) > 100 * np.linalg.norm(moved)
