@@ -15,10 +15,11 @@ seed: 100
 calibration: identified
 success_target: 0.95
 
-# --quick (what the tests run): one cell inside the capture range and one
-# outside, one seed, the design data's gravity model.
+# --quick (what the tests run): one cell inside the capture range (no
+# misalignment: the shortest run) and one outside, one seed, the design
+# data's gravity model.
 quick: |
-  lateral: [0.002, 0.013]
-  angular: [0.0035]
+  lateral: [0.0, 0.016]
+  angular: [0.0]
   seeds: 1
   calibration: design

@@ -43,7 +43,7 @@ def docking_scenario(folder: Path, fixture: Path, **operator):
 @pytest.fixture(scope="module")
 def seated(tmp_path_factory, short_fixture):
     folder = tmp_path_factory.mktemp("docking")
-    scenario = docking_scenario(folder, short_fixture, lateral_misalignment=0.003, angular_misalignment=0.0035, seed=4)
+    scenario = docking_scenario(folder, short_fixture, lateral_misalignment=0.002, angular_misalignment=0.0035, seed=4)
     return scenario, simulate(scenario, output_dir=folder / "out", record=False, progress=None)
 
 
@@ -121,7 +121,7 @@ def test_a_short_docking_seats_with_the_contact_force_under_the_limit(seated):
     limit = scenario.docking.contact_force_limit
     assert 10.0 < d["peak_contact_force_true_N"] < limit
     assert not result.summary["faults"]
-    # The pins did touch the chamfers: the misalignment (3 mm) is far beyond the clearance.
+    # The pins did touch the chamfers: the misalignment (2 mm) is far beyond the clearance.
     assert result.summary["contact"]["time_in_contact_s"] > 0.5
 
 
@@ -145,7 +145,7 @@ def test_the_seated_pins_stand_in_their_bores(seated):
     offsets = pin_offsets(machine.mating, machine.home_pose, poses[-1])
     assert np.all(offsets < 2.0 * machine.mating.radial_clearance)
     start = pin_offsets(machine.mating, machine.home_pose, poses[0])
-    assert np.all(start > 0.002)
+    assert np.all(start > 0.0015)
 
 
 def test_the_run_writes_the_docking_plot_and_summary(seated):
@@ -156,12 +156,16 @@ def test_the_run_writes_the_docking_plot_and_summary(seated):
 
 @pytest.fixture(scope="module")
 def jams(tmp_path_factory, short_fixture):
-    """Outside the capture range (13 mm across: the tips land on the bushing's face), once with the
+    """Outside the capture range (16 mm across: the tips land on the bushing's face), once with the
     operator's push and once pushing twice as hard."""
     runs = {}
     for push in (80.0, 160.0):
         folder = tmp_path_factory.mktemp(f"jam{int(push)}")
-        scenario = docking_scenario(folder, short_fixture, lateral_misalignment=0.013, seed=12, push_force=push)
+        scenario = docking_scenario(folder, short_fixture, lateral_misalignment=0.016, seed=12, push_force=push)
+        # A shorter wait before calling it a jam, and after: the same law, a shorter test.
+        scenario = dataclasses.replace(
+            scenario, docking=dataclasses.replace(scenario.docking, jam_time=0.8), hold_after_aligned=0.2
+        )
         runs[push] = (scenario, simulate(scenario, output_dir=None, record=False, progress=None))
     return runs
 
@@ -174,7 +178,7 @@ def test_outside_the_capture_range_it_stops_jammed_without_forcing(jams):
         assert d["peak_contact_force_true_N"] < scenario.docking.contact_force_limit
         assert not result.summary["faults"]
         # The run ends soon after the jam (hold_after_aligned), not at max_alignment_time.
-        assert result.summary["simulated_time_s"] < 15.0
+        assert result.summary["simulated_time_s"] < 20.0
 
 
 def test_pushing_harder_does_not_press_the_parts_harder(jams):

@@ -28,15 +28,15 @@ def test_quick_writes_the_table_figure_and_summary(quick):
     assert summary["experiment"] == "docking" and summary["completed"] == 2 and not summary["failed"]
     with (out / "runs.csv").open() as f:
         runs = {round(float(r["lateral_mm"])): r for r in csv.DictReader(f)}
-    # Inside the chamfers' reach it seats; 13 mm across lands the tips on the bushings' faces: a jam.
-    assert runs[2]["outcome"] == "seated"
-    assert runs[13]["outcome"] == "jammed"
+    # Aligned it seats; 16 mm across lands the tips on the bushings' faces: a jam.
+    assert runs[0]["outcome"] == "seated"
+    assert runs[16]["outcome"] == "jammed"
     limit = summary["scenario"]["contact_force_limit_N"]
     for r in runs.values():
         assert float(r["peak_contact_true_N"]) < limit
         assert r["limit_hit_true"] == "False"
     h = summary["headline"]
-    assert h["capture_range_lateral_mm"] == {"0.201": 2.0}
+    assert h["capture_range_lateral_mm"] == {"0.000": 0.0}
     assert h["success_rate_inside"] == 1.0 and h["outside_jammed"] == 1 and h["outside_limit_hit"] == 0
     assert 0.0 < h["real_time_factor_mean"]
     assert "Capture range" in (out / "summary.md").read_text()

@@ -65,8 +65,8 @@ def test_report_gathers_sections(outdir, capsys):
     ):
         assert needle in text, needle
     assert (
-        "Not run (no output folder here): pose-count, precision-map-fixtures, gravity-models, kinematics, tolerance."
-        in text
+        "Not run (no output folder here): pose-count, precision-map-fixtures, gravity-models, kinematics, tolerance,"
+        " docking." in text
     )
 
 

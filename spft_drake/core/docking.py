@@ -11,37 +11,41 @@ centre, the mean of the tips). A force whose line passes through ``h`` has no
 moment about ``h``; so
 
 - **no contact** when the force across the axis, ``F - (F.a) a``, and the
-  moment about the handle, ``M - h x F``, are both below their thresholds:
-  the whole wrench is the hand, and the hand's push ``f`` is tracked,
-  ``f <- low-pass(F.a)``;
-- **in contact** the hand's push is held at its last contact-free value (a
-  person leaning on a handle changes it slowly), and the contact is the rest:
-  ``F_c = F - f a``, with the couple about the compliance centre
-  ``M_c = M - h x (f a) - c x F_c``.
+  moment about the handle, ``M - h x F``, are both below their thresholds
+  (and the contact force below is small): the wrench is the hand's, and its
+  push ``f`` along the axis is tracked (low-passed, once free for
+  ``hand_free_time``);
+- **once the pins have touched** the push is held, and raised only by
+  evidence (a contact never pulls the pins in, so ``F.a`` can only fall short
+  of the push); the contact is the rest: ``F_c = F - f a``, with the couple
+  about the compliance centre ``M_c = M - h x (f a) - c x F_c``.
 
 An axial force at ``h`` and one at ``c`` differ only by a couple, which the
 contact can make too (a pin touching its bore at two depths): no measurement
-tells a change of the hand's push during contact from such a couple. Holding
-``f`` makes that change read as contact, which slows the insertion: the safe
-side. It also means the limit below holds whatever the operator does: a
-harder push is contact force the law refuses to add to.
+tells a change of the hand's push during contact from such a couple, and an
+axial contact's moment about the handle is only its force times the lever
+between the two lines (0.13 m here), too small to see under 50 N. Holding
+``f`` makes a push easing off read as contact, which slows the insertion:
+the safe side.
 
 **The motion.** The set-point moves as a remote centre of compliance at
 ``c``: the contact's force across the axis moves ``c`` sideways
 (``lateral_gain``), its couple turns the component about ``c``
-(``rotation_gain``, past a small deadband against noise). Along the axis the
-operator's push asks for insertion (``f`` above ``push_threshold``) at
-``insertion_speed``, and the contact force regulates it: the speed is
-``insertion_gain * (contact_force_target - |F_c|)``, no more than the
-insertion speed and never forwards while the hand no longer out-pushes the
-contact. Above ``contact_force_limit`` the component backs off along the axis.
-So at a chamfer the component advances only as fast as the sideways yield
-lets the contact force stay at the target, and a harder push adds nothing.
+(``rotation_gain``, past a deadband against noise). Along the axis the push
+(``f`` above ``push_threshold``) asks for ``insertion_speed`` until the first
+touch; in contact, and ``contact_hold_time`` after, the insertion is
+regulated on the contact force: ``insertion_gain * (contact_force_target -
+|F_c|)``, at most ``contact_speed``, zero past the target, backing off (at
+most at the contact speed) only past the relief level halfway to the limit,
+and at the insertion speed past ``contact_force_limit``. So at a chamfer the
+component advances only as fast as the sideways yield keeps the contact
+force at the target, and a harder push adds nothing: the speed is the
+contact's, not the push's.
 
 **A jam**: in contact, pushed, and less than ``jam_progress`` of insertion
-in ``jam_time``. The law then stops advancing (it still yields and backs off
-above the target) and says so until the operator pulls back and the contact
-is gone.
+in ``jam_time``. The law then never advances, backs off until the contact
+force is under ``contact_threshold`` (it still yields), and says so until the
+operator pulls back, or lets go with the contact gone.
 """
 
 import math
