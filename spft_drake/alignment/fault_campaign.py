@@ -53,27 +53,41 @@ class FaultCase:
         return any(f.on_link for f in self.faults)
 
 
-def calibrated(scenario: AlignmentScenario, folder: Path, say=None) -> AlignmentScenario:
-    """The scenario with ``calibration: {run: false, file: ...}``: its own file, or one identified now."""
+def calibrated(scenario: AlignmentScenario, folder: Path, say=None, *, with_identification: bool = False):
+    """The scenario with ``calibration: {run: false, file: ...}``: its own file, or one identified now.
+
+    A docking scenario's calibration run is made away from the mating fixture (the station without
+    it, the operator absent): its tour would drive the pins into the bushings. That is the order on
+    a real cell too: calibrate the loaded platform, then bring it to the fixture.
+
+    Returns:
+        The scenario; with ``with_identification``, (scenario, the identification or None).
+    """
     from spft_drake.alignment.simulate import simulate
     from spft_drake.core.gravity import save_calibration
 
     if not scenario.calibration.run:
-        return scenario
+        return (scenario, None) if with_identification else scenario
     if say:
-        say("spft faults: identifying the gravity model once (the scenario's calibration run)")
-    short = dataclasses.replace(
-        scenario, max_alignment_time=0.1, hold_after_aligned=0.0, station=_without_faults(scenario.station)
-    )
+        where = " away from the mating fixture" if scenario.docking.enabled else ""
+        say(f"identifying the gravity model once (the scenario's calibration run{where})")
+    station = _without_faults(scenario.station)
+    short = dataclasses.replace(scenario, max_alignment_time=0.1, hold_after_aligned=0.0, station=station)
+    if scenario.docking.enabled:
+        short = dataclasses.replace(
+            short,
+            station=dataclasses.replace(station, mating=""),
+            docking=dataclasses.replace(scenario.docking, enabled=False),
+        )
     result = simulate(short, output_dir=None, record=False, progress=None)
     if result.identification is None:
         raise RuntimeError(f"the calibration run failed: {result.summary.get('reason')}")
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "calibration.yaml"
     save_calibration(path, result.identification)
-    return dataclasses.replace(
-        scenario, calibration=dataclasses.replace(scenario.calibration, run=False, file=str(path))
-    )
+    loaded = dataclasses.replace(scenario.calibration, run=False, file=str(path))
+    out = dataclasses.replace(scenario, calibration=loaded)
+    return (out, result.identification) if with_identification else out
 
 
 def design_calibrated(scenario: AlignmentScenario, folder: Path) -> AlignmentScenario:

@@ -9,6 +9,7 @@ of the diagram and a JSON summary.
 import math
 import shutil
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,7 +106,21 @@ def simulate(
     if meshcat is not None and recording:
         meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
 
-    diagram = build_alignment_diagram(scenario, meshcat=meshcat)
+    identified_before = None
+    if scenario.docking.enabled and scenario.calibration.run:
+        # The calibration tour would drive the pins into the bushings: it runs first, away from the fixture.
+        from spft_drake.alignment.fault_campaign import calibrated
+
+        say("spft simulate: docking; the calibration run first, away from the mating fixture")
+        scratch = None if out is not None else Path(tempfile.mkdtemp(prefix="spft-docking-"))
+        try:
+            scenario, identified_before = calibrated(scenario, out or scratch, say, with_identification=True)
+            diagram = build_alignment_diagram(scenario, meshcat=meshcat)
+        finally:
+            if scratch is not None:
+                shutil.rmtree(scratch, ignore_errors=True)
+    else:
+        diagram = build_alignment_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
@@ -200,7 +215,9 @@ def simulate(
         say(f"NOT CONVERGED: {summary['reason']}")
         return result
     identification = (
-        calibration.get_identification(calibration.GetMyContextFromRoot(context)) if calibration is not None else None
+        calibration.get_identification(calibration.GetMyContextFromRoot(context))
+        if calibration is not None
+        else identified_before
     )
     summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
     if "contact_wrench_true" in logs:
@@ -214,12 +231,14 @@ def simulate(
     summary["simulated_time_s"] = sim_time
     summary["wall_time_s"] = wall
     summary["calibration"] = {
-        "ran": calibration is not None,
+        "ran": calibration is not None or identified_before is not None,
         "true_weight_N": machine.weight,
         "true_barycenter_m": np.asarray(machine.barycenter).tolist(),
     }
     if identification is not None:
         summary["calibration"].update(identification.to_dict())
+        if identified_before is not None:
+            summary["calibration"]["note"] = "identified before docking, away from the mating fixture"
     elif calibration is None:
         model = nominal_gravity_model(scenario)
         summary["calibration"]["note"] = f"loaded from {scenario.calibration.file}"

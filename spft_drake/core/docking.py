@@ -263,12 +263,16 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     s[STATE_STARTED] = 1.0
     push = float(s[STATE_PUSH])
     F_c, _ = split_wrench(fast, push, geometry)
-    _, M_c = split_wrench(slow, push, geometry)
+    F_slow, M_c = split_wrench(slow, push, geometry)
     force = float(np.linalg.norm(F_c))
     # An axial contact has a moment about the handle only through the lever between the handle's
-    # line and the pins': it shows first as the push falling short of the hand's.
-    in_contact = not free or force > config.contact_threshold
-    if in_contact and push > config.push_threshold:
+    # line and the pins': it shows first as the push falling short of the hand's. Told on the slower
+    # filter: the fast one holds a sample's noise (14 N along z of P), which would switch the
+    # compliance on in free space, and the motion it makes shakes the estimate further.
+    in_contact = not free or float(np.linalg.norm(F_slow)) > config.contact_threshold
+    if not free and push > config.push_threshold:
+        # The pins touched: a force across the axis or a moment about the handle (the axial shortfall
+        # alone may be the hand's push still gathering, or the estimate's own error along the axis).
         s[STATE_TOUCHED] = 1.0
     s[STATE_SINCE_CONTACT] = 0.0 if in_contact else s[STATE_SINCE_CONTACT] + dt
     regulated = s[STATE_SINCE_CONTACT] < config.contact_hold_time
