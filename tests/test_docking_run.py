@@ -12,7 +12,7 @@ import yaml
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
 from spft_drake.alignment.builder import build_alignment_diagram, machine_of, start_pose, target_pose
-from spft_drake.alignment.docking_report import pin_offsets
+from spft_drake.alignment.docking_report import bore_play, pin_offsets
 from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
@@ -75,6 +75,13 @@ def test_docking_without_a_mating_fixture_is_refused():
     assert e.value.field == "docking.enabled"
 
 
+def test_the_bore_play_is_that_of_the_polygon_bore():
+    fixture = machine_of(load_alignment_scenario(DOCKING)).mating
+    # 12 flat faces tangent to 8.075 mm: the corners at 8.075 / cos(15 deg) = 8.360 mm, the pin 8 mm.
+    assert bore_play(fixture) == pytest.approx(8.075e-3 / math.cos(math.pi / 12) - 8e-3, rel=1e-12)
+    assert 0.3e-3 < bore_play(fixture) < 0.4e-3
+
+
 def test_the_start_is_the_entry_backed_off_and_misaligned_as_asked():
     scenario = load_alignment_scenario(DOCKING)
     machine = machine_of(scenario)
@@ -115,7 +122,7 @@ def test_a_short_docking_seats_with_the_contact_force_under_the_limit(seated):
     assert d["outcome"] == "seated" and d["seated"] and result.summary["converged"]
     # The operator let go within seat_tolerance of the seat; the legs give back a little of the push.
     assert d["final_depth_mm"] >= 16.0 - 2.0 * scenario.docking_operator.seat_tolerance * 1e3
-    assert max(d["pin_offsets_mm"]) <= 2.0 * d["radial_clearance_mm"]
+    assert max(d["pin_offsets_mm"]) <= d["bore_play_mm"] + 0.05
     assert d["time_to_seat_s"] is not None and d["time_to_seat_s"] > 0.0
     assert d["jams"] == 0 and not d["limit_hit_true"]
     limit = scenario.docking.contact_force_limit
@@ -143,7 +150,7 @@ def test_the_seated_pins_stand_in_their_bores(seated):
     machine = machine_of(scenario)
     _, poses = result.logs["pose_true"]
     offsets = pin_offsets(machine.mating, machine.home_pose, poses[-1])
-    assert np.all(offsets < 2.0 * machine.mating.radial_clearance)
+    assert np.all(offsets < bore_play(machine.mating) + 5e-5)
     start = pin_offsets(machine.mating, machine.home_pose, poses[0])
     assert np.all(start > 0.0015)
 

@@ -19,9 +19,15 @@ from spft_drake.core.docking import (
 )
 from spft_drake.core.kinematics import rotation_matrix
 
-#: A pin counts as in its bore when its tip is this many radial clearances from the bore's axis, at most
-#: (the contact's own give lets it press a little past the clearance).
-IN_BORE_CLEARANCES = 2.0
+#: A pin counts as in its bore when its tip is off the bore's axis by at most the play of the bore as
+#: built (``bore_play``) plus this, m: the contact's own give (2 MN/m: 25 um at 50 N).
+IN_BORE_GIVE = 5.0e-5
+
+
+def bore_play(fixture) -> float:
+    """How far a pin's axis can stand off the bore's (m): the bore is a polygon of ``segments`` flat
+    faces tangent to the bore radius, so its corners lie at ``bore_radius / cos(pi / segments)``."""
+    return fixture.bore_radius / math.cos(math.pi / fixture.segments) - fixture.pin_radius
 
 
 def insertion_depths(fixture, home, poses) -> np.ndarray:
@@ -51,8 +57,8 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
 
     Seated: the pins reached ``seat_depth`` (less the operator's ``seat_tolerance``, where the
     operator lets go), stayed within twice that of it to the end (the legs give back a little of the
-    push once it is gone), and each tip stands in its bore (within ``IN_BORE_CLEARANCES`` radial
-    clearances of the bore's axis) at the end.
+    push once it is gone), and each tip stands in its bore (off its axis by no more than the bore's
+    play, ``bore_play``, and the contact's give) at the end.
     """
     machine = machine_of(scenario)
     fixture, home = machine.mating, machine.home_pose
@@ -61,7 +67,7 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
     tolerance = scenario.docking_operator.seat_tolerance
     reach = fixture.seat_depth - tolerance
     offsets = pin_offsets(fixture, home, poses[-1])
-    in_bores = bool(np.all(offsets <= IN_BORE_CLEARANCES * fixture.radial_clearance))
+    in_bores = bool(np.all(offsets <= bore_play(fixture) + IN_BORE_GIVE))
     reached = np.flatnonzero((depth >= reach) & (t >= t_start))
     seated = bool(reached.size and depth[-1] >= fixture.seat_depth - 2.0 * tolerance and in_bores)
     ts, status = logs["docking_status"]
@@ -81,6 +87,7 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
         "seat_depth_mm": fixture.seat_depth * 1e3,
         "pin_offsets_mm": (offsets * 1e3).tolist(),
         "radial_clearance_mm": fixture.radial_clearance * 1e3,
+        "bore_play_mm": bore_play(fixture) * 1e3,
         "time_to_seat_s": float(t[reached[0]] - t_start) if reached.size and seated else None,
         "jams": _rises(jammed),
         "jammed_at_end": bool(jammed.size and jammed[-1]),
