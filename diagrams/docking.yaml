@@ -23,17 +23,13 @@ docking_operator:
   seed: 1
   seat_tolerance: 2.0e-4
 
-# The docking law (spft_drake.core.docking; README "Docking").
+# The docking law (spft_drake.core.docking; README "Docking"). Its other
+# numbers (speeds, gains, thresholds, the jam's) are the dataclass's
+# defaults, measured on this station and fixture.
 docking:
   enabled: true
-  contact_force_limit: 150.0
-  contact_force_target: 60.0
-  insertion_speed: 0.002
-  contact_speed: 0.001
-  insertion_gain: 3.0e-5
-  lateral_gain: 3.0e-5
-  max_lateral_speed: 0.001
-  max_acceleration: 0.2
+  contact_force_limit: 150.0     # N on the parts: backs off past it
+  contact_force_target: 60.0     # N: the insertion regulates the contact to it
 
 operator:
   start_delay: 0.5

@@ -87,6 +87,10 @@ STATUS_SIZE = 8
 class DockingConfig:
     """Numbers of the docking law (see the module docstring for what each does).
 
+    The defaults are those measured on the reference station with its mating fixture (README
+    "Docking"): the gains against the contact's stiffness with the legs in series (1.8 MN/m) at the
+    200 Hz law; a stiffer fixture or a faster loop needs them measured again.
+
     Attributes:
         enabled: Dock: the controller follows this law instead of the intention.
         contact_force_limit: The estimated contact force is kept below this, N; above it the component backs off.
@@ -123,17 +127,17 @@ class DockingConfig:
 
     enabled: bool = False
     contact_force_limit: float = number(150.0, gt=0.0, le=1e5, unit="N")
-    contact_force_target: float = number(70.0, gt=0.0, le=1e5, unit="N")
+    contact_force_target: float = number(60.0, gt=0.0, le=1e5, unit="N")
     contact_threshold: float = number(15.0, gt=0.0, le=1e4, unit="N")
     contact_moment_threshold: float = number(6.0, gt=0.0, le=1e4, unit="N m")
     push_threshold: float = number(30.0, gt=0.0, le=1e4, unit="N")
-    insertion_speed: float = number(0.001, gt=0.0, le=0.1, unit="m/s")
-    contact_speed: float = number(0.0005, gt=0.0, le=0.1, unit="m/s")
-    insertion_gain: float = number(2.0e-5, gt=0.0, le=1.0, unit="m/s per N")
-    lateral_gain: float = number(1.5e-5, gt=0.0, le=1.0, unit="m/s per N")
+    insertion_speed: float = number(0.002, gt=0.0, le=0.1, unit="m/s")
+    contact_speed: float = number(0.001, gt=0.0, le=0.1, unit="m/s")
+    insertion_gain: float = number(3.0e-5, gt=0.0, le=1.0, unit="m/s per N")
+    lateral_gain: float = number(3.0e-5, gt=0.0, le=1.0, unit="m/s per N")
     rotation_gain: float = number(2.0e-2, gt=0.0, le=10.0, unit="rad/s per N m")
     couple_deadband: float = number(2.5, ge=0.0, le=1e3, unit="N m")
-    max_lateral_speed: float = number(0.002, gt=0.0, le=0.1, unit="m/s")
+    max_lateral_speed: float = number(0.001, gt=0.0, le=0.1, unit="m/s")
     max_angular_speed: float = number(0.005, gt=0.0, le=1.0, unit="rad/s")
     filter_time_constant: float = number(0.005, ge=0.0, le=1.0, unit="s")
     detect_time_constant: float = number(0.03, ge=0.0, le=1.0, unit="s")
@@ -142,7 +146,7 @@ class DockingConfig:
     contact_hold_time: float = number(0.5, ge=0.0, le=60.0, unit="s")
     jam_time: float = number(1.5, gt=0.0, le=600.0, unit="s")
     jam_progress: float = number(2.0e-4, gt=0.0, le=0.1, unit="m")
-    max_acceleration: float = number(0.1, gt=0.0, le=100.0, unit="m/s^2")
+    max_acceleration: float = number(0.2, gt=0.0, le=100.0, unit="m/s^2")
     max_angular_acceleration: float = number(0.05, gt=0.0, le=200.0, unit="rad/s^2")
 
     def validate(self) -> None:
