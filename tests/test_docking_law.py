@@ -215,3 +215,13 @@ def test_a_turn_asked_about_a_centre_keeps_the_centre_still_while_omega_gathers_
     turned = 40 * DT * 0.005
     assert np.linalg.norm(moved) < 0.6 * np.linalg.norm(centre) * turned**2
     assert np.linalg.norm(q[:3] - geometry.home_pose[:3]) > 100 * np.linalg.norm(moved)
+
+
+def test_a_couple_about_the_insertion_axis_turns_at_the_roll_gain(geometry):
+    # About the axis the two pins' contacts act across their spacing: far stiffer than a tilt.
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    across, couple = np.array([0.0, 20.0, -10.0]), 6.0 * g.axis
+    _, twist, _ = settle(g, config, hand(80.0, g) + at(g.centre, across, couple), steps=100, state=s)
+    np.testing.assert_allclose(twist[3:], config.roll_gain * (6.0 - config.couple_deadband) * g.axis, rtol=1e-6)
+    assert config.roll_gain < 0.1 * config.rotation_gain

@@ -104,7 +104,12 @@ class DockingConfig:
             ``contact_hold_time`` after), m/s: the next touch comes at this speed.
         insertion_gain: Axial speed per newton of contact force below the target, m/s per N.
         lateral_gain: Sideways speed of the compliance centre per newton of contact force across the axis.
-        rotation_gain: Angular speed per N·m of contact couple about the compliance centre.
+        rotation_gain: Angular speed per N·m of contact couple about the compliance centre, across the
+            insertion axis (a pin's tilt in its bore: the couple's lever is the engagement, stiffness
+            about 1.4 kN·m/rad here).
+        roll_gain: The same about the insertion axis: there the two pins' contacts act across their
+            spacing, about 40 times stiffer (5e4 N·m/rad here), and ``rotation_gain`` would make the
+            roll ring (the pins bound in turn, +-40 N·m every 0.1 s).
         couple_deadband: Contact couples below this turn nothing, N·m (noise, tremor).
         max_lateral_speed: Largest sideways speed of the compliance centre, m/s.
         max_angular_speed: Largest angular speed, rad/s.
@@ -136,6 +141,7 @@ class DockingConfig:
     insertion_gain: float = number(3.0e-5, gt=0.0, le=1.0, unit="m/s per N")
     lateral_gain: float = number(3.0e-5, gt=0.0, le=1.0, unit="m/s per N")
     rotation_gain: float = number(2.0e-2, gt=0.0, le=10.0, unit="rad/s per N m")
+    roll_gain: float = number(1.0e-3, gt=0.0, le=10.0, unit="rad/s per N m")
     couple_deadband: float = number(2.5, ge=0.0, le=1e3, unit="N m")
     max_lateral_speed: float = number(0.001, gt=0.0, le=0.1, unit="m/s")
     max_angular_speed: float = number(0.005, gt=0.0, le=1.0, unit="rad/s")
@@ -331,7 +337,9 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
         excess = max(0.0, couple - config.couple_deadband)
         omega = np.zeros(3)
         if excess:
-            omega = _cap(M_c * (config.rotation_gain * excess / couple), config.max_angular_speed)
+            past = M_c * (excess / couple)
+            roll = (past @ a) * a
+            omega = _cap(config.rotation_gain * (past - roll) + config.roll_gain * roll, config.max_angular_speed)
     else:
         v_lateral, omega = np.zeros(3), np.zeros(3)
     v_centre = v_axial * a + v_lateral
