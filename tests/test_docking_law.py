@@ -223,5 +223,7 @@ def test_a_couple_about_the_insertion_axis_turns_at_the_roll_gain(geometry):
     s = touched(g, config)
     across, couple = np.array([0.0, 20.0, -10.0]), 6.0 * g.axis
     _, twist, _ = settle(g, config, hand(80.0, g) + at(g.centre, across, couple), steps=100, state=s)
-    np.testing.assert_allclose(twist[3:], config.roll_gain * (6.0 - config.couple_deadband) * g.axis, rtol=1e-6, atol=1e-15)
+    np.testing.assert_allclose(
+        twist[3:], config.roll_gain * (6.0 - config.couple_deadband) * g.axis, rtol=1e-6, atol=1e-15
+    )
     assert config.roll_gain < 0.1 * config.rotation_gain
