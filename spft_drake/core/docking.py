@@ -69,7 +69,8 @@ STATE_FREE_TIME = 18  # how long the wrench has been contact-free, s
 STATE_SINCE_CONTACT = 19  # time since the last sample in contact, s (inf: none yet)
 STATE_TOUCHED = 20  # 1.0 once the pins have touched, until the operator pulls back
 STATE_HAND_AXIAL = 21  # the axial force low-passed at the hand's time constant, N
-STATE_SIZE = 22
+STATE_NULL_TIME = 22  # how long the wrench has been nothing at all (no hand, no contact), s
+STATE_SIZE = 23
 
 # Layout of the ``docking_status`` vector.
 STATUS_IN_CONTACT = 0  # 1.0 when the contact estimate says touching
@@ -257,9 +258,22 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     a = geometry.axis
     axial = float(slow[:3] @ a)
     free = contact_free(slow, geometry, config)
+    # Nothing at all (no force past the threshold, no moment about the handle) for ``hand_free_time``:
+    # the hand has let go and nothing touches; the push is what is left, and a new push is tracked
+    # afresh. (Not at once: a contact may balance the push for a sample or two.)
+    null = free and abs(axial) < config.contact_threshold
+    s[STATE_NULL_TIME] = s[STATE_NULL_TIME] + dt if null else 0.0
+    # An axial force falling short of the push is a contact (the pins meeting the chamfers or a bore's
+    # end along the axis), even while its line is too near the hand's to tell by the moment: the
+    # hand's push does not fall by the contact threshold between two samples of the slow filter.
+    # Without this the hand's estimate would follow the axial force down, and the push it misses
+    # reads as a couple about the compliance centre ((c - h) x a per newton), which turns the pins.
+    if started and not null and s[STATE_PUSH] - axial > config.contact_threshold:
+        free = False
     s[STATE_FREE_TIME] = s[STATE_FREE_TIME] + dt if free else 0.0
-    if not started:
+    if not started or s[STATE_NULL_TIME] >= config.hand_free_time:
         s[STATE_PUSH] = s[STATE_HAND_AXIAL] = axial
+        s[STATE_TOUCHED] = 0.0
     else:
         s[STATE_HAND_AXIAL] += (-math.expm1(-dt / config.hand_time_constant)) * (axial - s[STATE_HAND_AXIAL])
         if s[STATE_TOUCHED] < 0.5:
@@ -279,7 +293,14 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     # line and the pins': it shows first as the push falling short of the hand's. Told on the slower
     # filter: the fast one holds a sample's noise (14 N along z of P), which would switch the
     # compliance on in free space, and the motion it makes shakes the estimate further.
-    in_contact = not free or float(np.linalg.norm(F_slow)) > config.contact_threshold
+    # Along the axis the noise is a few newtons (the legs stand across it), and a first touch at the
+    # insertion speed builds several newtons a millisecond: the fast filter's axial shortfall tells it
+    # a period or two before the slow filter would.
+    in_contact = (
+        not free
+        or float(np.linalg.norm(F_slow)) > config.contact_threshold
+        or -float(F_c @ a) > config.contact_threshold
+    )
     if not free and push > config.push_threshold:
         # The pins touched: a force across the axis or a moment about the handle (the axial shortfall
         # alone may be the hand's push still gathering, or the estimate's own error along the axis).
