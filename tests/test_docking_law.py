@@ -9,6 +9,7 @@ import pytest
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.docking import (
     STATE_PUSH,
+    STATUS_CONTACT_COUPLE,
     STATUS_CONTACT_FORCE,
     STATUS_IN_CONTACT,
     STATUS_INSERTION_SPEED,
@@ -162,6 +163,56 @@ def test_after_the_first_touch_the_push_is_held_against_axial_resistance_and_rai
     # A harder push is a push: F.a above the held push cannot be contact.
     s3, _, _ = settle(g, config, hand(110.0, g), steps=1000, state=s.copy())
     assert s3[STATE_PUSH] == pytest.approx(110.0, abs=0.5)
+
+
+def test_an_axial_contact_too_near_the_hands_line_to_show_a_moment_is_contact_and_holds_the_push(geometry):
+    # A chamfer resisting along the axis at the pins: its moment about the handle is under the
+    # threshold, so only the axial force falling short of the push tells it. The hand's estimate must
+    # not follow the axial force down: the push it would miss reads as a couple (c - h) x a per newton.
+    g, config = geometry, DockingConfig()
+    lever = np.linalg.norm(np.cross(g.centre - g.handle, g.axis))
+    resist = 0.8 * config.contact_moment_threshold / lever
+    assert resist > config.contact_threshold
+    wrench = hand(80.0, g) + at(g.centre, -resist * g.axis)
+    assert contact_free(wrench, g, config)
+    s, _, _ = settle(g, config, hand(80.0, g))
+    s, twist, status = settle(g, config, wrench, steps=1000, state=s)
+    assert status[STATUS_IN_CONTACT] == 1.0
+    assert s[STATE_PUSH] == pytest.approx(80.0, abs=0.5)
+    assert status[STATUS_CONTACT_FORCE] == pytest.approx(resist, abs=0.5)
+    # The couple about the pins is the contact's (none), not the lever's share of a missed push.
+    assert status[STATUS_CONTACT_COUPLE] < 0.05 * lever * resist
+    np.testing.assert_array_equal(twist[3:], np.zeros(3))
+
+
+def test_a_first_touch_along_the_axis_is_told_in_the_first_period(geometry):
+    # The fast filter's shortfall: one period of a 30 N axial contact (the slow filter holds a sixth).
+    g, config = geometry, DockingConfig()
+    s, _, status = settle(g, config, hand(80.0, g))
+    assert status[STATUS_IN_CONTACT] == 0.0
+    s, _, status = docking_step(s, hand(80.0, g) + at(g.centre, -30.0 * g.axis), np.zeros(6), g, config, DT)
+    assert status[STATUS_IN_CONTACT] == 1.0
+    assert status[STATUS_INSERTION_SPEED] <= config.contact_speed
+
+
+def test_letting_go_holds_still_and_after_hand_free_time_the_push_is_tracked_afresh(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    steps = math.ceil(config.hand_free_time / DT)
+    # Let go: nothing at all in the wrench. Within hand_free_time the held push reads as a contact,
+    # which holds the pins where they are (never forwards).
+    s, twist, status = settle(g, config, np.zeros(6), steps=steps - 5, state=s)
+    assert s[STATE_PUSH] == pytest.approx(80.0, abs=0.5)
+    assert status[STATUS_INSERTION_SPEED] <= 0.0
+    # (The slow filter falls under the thresholds within 0.2 s.)
+    s, twist, status = settle(g, config, np.zeros(6), steps=5 + math.ceil(0.2 / DT), state=s)
+    assert s[STATE_PUSH] == pytest.approx(0.0, abs=1e-6)
+    assert status[STATUS_IN_CONTACT] == 0.0 and status[STATUS_JAMMED] == 0.0
+    np.testing.assert_array_equal(twist, np.zeros(6))
+    # A new push is tracked afresh and inserts.
+    s, twist, status = settle(g, config, hand(60.0, g), steps=2 * steps, state=s)
+    assert s[STATE_PUSH] == pytest.approx(60.0, abs=1.0)
+    assert status[STATUS_INSERTION_SPEED] == config.insertion_speed
 
 
 def test_a_stall_in_contact_jams_backs_off_and_a_pull_clears_it(geometry):

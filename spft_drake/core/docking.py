@@ -15,10 +15,23 @@ moment about ``h``; so
   (and the contact force below is small): the wrench is the hand's, and its
   push ``f`` along the axis is tracked (low-passed, once free for
   ``hand_free_time``);
+- **an axial force falling short of the push** by the contact threshold is
+  contact too, even while the line of action cannot show it (an axial
+  contact's moment about ``h`` is only its force times the lever between the
+  lines): the pins meeting the chamfers resist mostly along the axis, and a
+  hand estimate that followed that resistance down would miss the push by it;
+  a missed push reads as a couple ``(c - h) x a`` per newton about the
+  compliance centre, which turns the pins out of line (it wedged them 19 mrad
+  tilted before this rule). On the fast filter this also tells a first touch
+  a period or two before the slow one;
 - **once the pins have touched** the push is held, and raised only by
   evidence (a contact never pulls the pins in, so ``F.a`` can only fall short
   of the push); the contact is the rest: ``F_c = F - f a``, with the couple
-  about the compliance centre ``M_c = M - h x (f a) - c x F_c``.
+  about the compliance centre ``M_c = M - h x (f a) - c x F_c``;
+- **nothing at all** (no force past the contact threshold, no moment about
+  the handle) for ``hand_free_time``: the hand has let go and nothing
+  touches; the estimate starts afresh. Until then the held push reads as a
+  contact, which holds the pins still.
 
 An axial force at ``h`` and one at ``c`` differ only by a couple, which the
 contact can make too (a pin touching its bore at two depths): no measurement
