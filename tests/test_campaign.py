@@ -6,6 +6,7 @@ test can kill), stopped at the end of the module.
 """
 
 import json
+import logging
 import os
 import signal
 import subprocess
@@ -207,3 +208,13 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "scheduler" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_local_campaign_with_its_progress_bar_ends_without_a_logged_traceback(capfd, caplog):
+    # The scheduler logged the progress bar's feed, cancelled when the cluster closed, as an error
+    # with its traceback (on stderr in the commands; pytest catches the log records).
+    with caplog.at_level(logging.ERROR, logger="distributed"):
+        run = run_campaign(abs, [-1.0, 2.0, -3.0], ["a", "b", "c"], engine="local", workers=1, progress_bar=True)
+    assert [o.result for o in run.outcomes] == [1.0, 2.0, 3.0]
+    assert "100% Completed" in capfd.readouterr().err
+    assert [r for r in caplog.records if r.levelno >= logging.ERROR] == []

@@ -31,7 +31,9 @@ other task still runs.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import logging
 import os
 import sys
 import time
@@ -164,11 +166,35 @@ def _tail(text: str, lines: int = 6) -> str:
     return "\n".join(text.strip().splitlines()[-lines:])
 
 
+class _ProgressFeedCancelled(logging.Filter):
+    """Drops the scheduler's log of the progress bar's feed cancelled at shutdown.
+
+    The scheduler feeds the progress bar every ``interval`` until a write fails; a cluster closed
+    within that interval after the bar has finished cancels the feed's sleep, which the scheduler
+    logs as an error with its traceback, though nothing went wrong (distributed 2026.11).
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not isinstance(exc, asyncio.CancelledError)
+
+
+@contextlib.contextmanager
+def _quiet_feed_cancellation():
+    logger, quiet = logging.getLogger("distributed.scheduler"), _ProgressFeedCancelled()
+    logger.addFilter(quiet)
+    try:
+        yield
+    finally:
+        logger.removeFilter(quiet)
+
+
 def _run_dask(task, arguments, labels, engine, workers, say, progress_bar, t0) -> CampaignRun:
     import dask
     from distributed import Client, LocalCluster, wait
 
     with contextlib.ExitStack() as stack:
+        stack.enter_context(_quiet_feed_cancellation())
         # The scheduler reruns a task whose worker died; give up after this many losses.
         stack.enter_context(dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}))
         if engine == "local":
