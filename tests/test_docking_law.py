@@ -185,6 +185,21 @@ def test_an_axial_contact_too_near_the_hands_line_to_show_a_moment_is_contact_an
     np.testing.assert_array_equal(twist[3:], np.zeros(3))
 
 
+def test_a_push_building_up_in_free_space_is_followed_at_once_and_turns_nothing(geometry):
+    # The operator's ramp: a force along the axis through the handle more than the push is the hand's.
+    # Tracked slowly, the push gathering read as a contact pulling the pins in, whose couple about the
+    # tips, (c - h) x a per newton, tilted the component before it touched anything.
+    g, config = geometry, DockingConfig()
+    s, _, _ = settle(g, config, np.zeros(6), steps=50)
+    for k in range(1, 61):
+        s, twist, status = docking_step(s, hand(80.0 * min(1.0, k / 60), g), np.zeros(6), g, config, DT)
+        assert status[STATUS_IN_CONTACT] == 0.0, k
+        np.testing.assert_array_equal(twist[3:], np.zeros(3))
+    s, twist, status = settle(g, config, hand(80.0, g), steps=20, state=s)
+    assert s[STATE_PUSH] == pytest.approx(80.0, abs=0.5)
+    assert status[STATUS_INSERTION_SPEED] == config.insertion_speed
+
+
 def test_a_first_touch_along_the_axis_is_told_in_the_first_period(geometry):
     # The fast filter's shortfall: one period of a 30 N axial contact (the slow filter holds a sixth).
     g, config = geometry, DockingConfig()

@@ -290,7 +290,13 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     else:
         s[STATE_HAND_AXIAL] += (-math.expm1(-dt / config.hand_time_constant)) * (axial - s[STATE_HAND_AXIAL])
         if s[STATE_TOUCHED] < 0.5:
-            if free and s[STATE_FREE_TIME] >= config.hand_free_time:
+            if free and axial > s[STATE_PUSH]:
+                # More force along the axis through the handle than the push is the hand's (a contact
+                # never pulls the pins in): the estimate follows a push building up at once. Left to the
+                # slow tracking, a push gathering read as a contact pulling the pins in, with the couple
+                # (c - h) x a per newton of it, and the compliance tilted the component in free space.
+                s[STATE_PUSH] = axial
+            elif free and s[STATE_FREE_TIME] >= config.hand_free_time:
                 s[STATE_PUSH] = s[STATE_HAND_AXIAL]
         else:
             # Once the pins have touched, a contact may resist along the axis unseen (sliding friction
