@@ -13,7 +13,8 @@ moment about ``h``; so
 - **no contact** when the force across the axis, ``F - (F.a) a``, and the
   moment about the handle, ``M - h x F``, are both below their thresholds
   (and the contact force below is small): the wrench is the hand's, and its
-  push ``f`` along the axis is tracked (low-passed, once free for
+  push ``f`` along the axis is tracked (followed at once as it grows, since
+  a contact never pulls the pins in; low-passed as it eases, once free for
   ``hand_free_time``);
 - **an axial force falling short of the push** by the contact threshold is
   contact too, even while the line of action cannot show it (an axial
@@ -277,10 +278,10 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     null = free and abs(axial) < config.contact_threshold
     s[STATE_NULL_TIME] = s[STATE_NULL_TIME] + dt if null else 0.0
     # An axial force falling short of the push is a contact (the pins meeting the chamfers or a bore's
-    # end along the axis), even while its line is too near the hand's to tell by the moment: the
-    # hand's push does not fall by the contact threshold between two samples of the slow filter.
-    # Without this the hand's estimate would follow the axial force down, and the push it misses
-    # reads as a couple about the compliance centre ((c - h) x a per newton), which turns the pins.
+    # end along the axis), even while its line is too near the hand's to tell by the moment. Without
+    # this the hand's estimate would follow the axial force down, and the push it misses reads as a
+    # couple about the compliance centre ((c - h) x a per newton), which turns the pins. A hand easing
+    # off by the threshold within its time constant reads as contact too: the law slows, the safe side.
     if started and not null and s[STATE_PUSH] - axial > config.contact_threshold:
         free = False
     s[STATE_FREE_TIME] = s[STATE_FREE_TIME] + dt if free else 0.0
@@ -311,8 +312,8 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     # An axial contact has a moment about the handle only through the lever between the handle's
     # line and the pins': it shows first as the push falling short of the hand's. Told on the slower
     # filter: the fast one holds a sample's noise (14 N along z of P), which would switch the
-    # compliance on in free space, and the motion it makes shakes the estimate further.
-    # Along the axis the noise is a few newtons (the legs stand across it), and a first touch at the
+    # compliance on in free space, and the motion it makes shakes the estimate further. Along the
+    # axis, though, the noise is a few newtons (the legs stand across it), and a first touch at the
     # insertion speed builds several newtons a millisecond: the fast filter's axial shortfall tells it
     # a period or two before the slow filter would.
     in_contact = (
@@ -321,8 +322,8 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
         or -float(F_c @ a) > config.contact_threshold
     )
     if not free and push > config.push_threshold:
-        # The pins touched: a force across the axis or a moment about the handle (the axial shortfall
-        # alone may be the hand's push still gathering, or the estimate's own error along the axis).
+        # The pins touched: a force across the axis, a moment about the handle, or the axial force
+        # short of the push (not the fast filter's shortfall alone, which may be a sample's noise).
         s[STATE_TOUCHED] = 1.0
     s[STATE_SINCE_CONTACT] = 0.0 if in_contact else s[STATE_SINCE_CONTACT] + dt
     regulated = s[STATE_SINCE_CONTACT] < config.contact_hold_time
