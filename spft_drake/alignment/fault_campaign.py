@@ -53,21 +53,26 @@ class FaultCase:
         return any(f.on_link for f in self.faults)
 
 
-def calibrated(scenario: AlignmentScenario, folder: Path, say=None, *, with_identification: bool = False):
-    """The scenario with ``calibration: {run: false, file: ...}``: its own file, or one identified now.
+def calibrated(scenario: AlignmentScenario, folder: Path, say=None) -> AlignmentScenario:
+    """The scenario with ``calibration: {run: false, file: ...}``: its own file, or one identified now."""
+    return identified_first(scenario, folder, say)[0]
+
+
+def identified_first(scenario: AlignmentScenario, folder: Path, say=None):
+    """As ``calibrated``, with the identification the calibration run made (None when none ran).
 
     A docking scenario's calibration run is made away from the mating fixture (the station without
     it, the operator absent): its tour would drive the pins into the bushings. That is the order on
     a real cell too: calibrate the loaded platform, then bring it to the fixture.
 
     Returns:
-        The scenario; with ``with_identification``, (scenario, the identification or None).
+        (the scenario, the identification or None).
     """
     from spft_drake.alignment.simulate import simulate
     from spft_drake.core.gravity import save_calibration
 
     if not scenario.calibration.run:
-        return (scenario, None) if with_identification else scenario
+        return scenario, None
     if say:
         where = " away from the mating fixture" if scenario.docking.enabled else ""
         say(f"identifying the gravity model once (the scenario's calibration run{where})")
@@ -86,8 +91,7 @@ def calibrated(scenario: AlignmentScenario, folder: Path, say=None, *, with_iden
     path = folder / "calibration.yaml"
     save_calibration(path, result.identification)
     loaded = dataclasses.replace(scenario.calibration, run=False, file=str(path))
-    out = dataclasses.replace(scenario, calibration=loaded)
-    return (out, result.identification) if with_identification else out
+    return dataclasses.replace(scenario, calibration=loaded), result.identification
 
 
 def design_calibrated(scenario: AlignmentScenario, folder: Path) -> AlignmentScenario:

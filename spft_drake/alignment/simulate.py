@@ -106,21 +106,20 @@ def simulate(
     if meshcat is not None and recording:
         meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
 
-    identified_before = None
-    if scenario.docking.enabled and scenario.calibration.run:
-        # The calibration tour would drive the pins into the bushings: it runs first, away from the fixture.
-        from spft_drake.alignment.fault_campaign import calibrated
+    identified_before, scratch = None, None
+    try:
+        if scenario.docking.enabled and scenario.calibration.run:
+            # The calibration tour would drive the pins into the bushings: it runs first, away from the fixture.
+            from spft_drake.alignment.fault_campaign import identified_first
 
-        say("spft simulate: docking; the calibration run first, away from the mating fixture")
-        scratch = None if out is not None else Path(tempfile.mkdtemp(prefix="spft-docking-"))
-        try:
-            scenario, identified_before = calibrated(scenario, out or scratch, say, with_identification=True)
-            diagram = build_alignment_diagram(scenario, meshcat=meshcat)
-        finally:
-            if scratch is not None:
-                shutil.rmtree(scratch, ignore_errors=True)
-    else:
-        diagram = build_alignment_diagram(scenario, meshcat=meshcat)
+            say("spft simulate: docking; the calibration run first, away from the mating fixture")
+            if out is None:
+                scratch = Path(tempfile.mkdtemp(prefix="spft-docking-"))
+            scenario, identified_before = identified_first(scenario, out or scratch, say)
+        diagram = build_alignment_diagram(scenario, meshcat=meshcat)  # reads the calibration file
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
