@@ -12,7 +12,7 @@ import yaml
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
 from spft_drake.alignment.builder import build_alignment_diagram, machine_of, start_pose, target_pose
-from spft_drake.alignment.docking_report import bore_play, pin_offsets
+from spft_drake.alignment.docking_report import IN_BORE_GIVE, bore_play, pin_offsets
 from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
@@ -122,7 +122,7 @@ def test_a_short_docking_seats_with_the_contact_force_under_the_limit(seated):
     assert d["outcome"] == "seated" and d["seated"] and result.summary["converged"]
     # The operator let go within seat_tolerance of the seat; the legs give back a little of the push.
     assert d["final_depth_mm"] >= 16.0 - 2.0 * scenario.docking_operator.seat_tolerance * 1e3
-    assert max(d["pin_offsets_mm"]) <= d["bore_play_mm"] + 0.05
+    assert max(d["pin_offsets_mm"]) <= d["bore_play_mm"] + IN_BORE_GIVE * 1e3
     assert d["time_to_seat_s"] is not None and d["time_to_seat_s"] > 0.0
     assert d["jams"] == 0 and not d["limit_hit_true"]
     limit = scenario.docking.contact_force_limit
@@ -150,7 +150,7 @@ def test_the_seated_pins_stand_in_their_bores(seated):
     machine = machine_of(scenario)
     _, poses = result.logs["pose_true"]
     offsets = pin_offsets(machine.mating, machine.home_pose, poses[-1])
-    assert np.all(offsets < bore_play(machine.mating) + 5e-5)
+    assert np.all(offsets < bore_play(machine.mating) + IN_BORE_GIVE)
     start = pin_offsets(machine.mating, machine.home_pose, poses[0])
     assert np.all(start > 0.0015)
 
