@@ -11,6 +11,15 @@ simulated time at the scenario's 1 ms step:
   its outputs (the sensors still sample every 1 ms).
 - "station, outputs logged": the same with the two measured ports logged at
   1 kHz (what an estimator reading them every step adds in the framework).
+- "bare plant + one idle Python system": a LeafSystem with no port and no
+  event beside the plant. Drake asks every Python system for its witness
+  functions after each of the plant's steps, so this is the floor of any
+  station with Python in it.
+- "prototype: 200 Hz Python sensors": issue 19's proposed design for the
+  sensors, measured before it is built (``batched_sensors_prototype.py``):
+  read as the alignment diagram would (the window every 5 ms, the newest
+  sample 1 ms before), read only once per 5 ms (its best case), and not
+  read at all (what its C++ window and an idle Python system cost).
 
 The cases run interleaved, round after round, and each keeps its best round:
 on a shared machine the best of several runs is the least disturbed one, and
@@ -24,6 +33,7 @@ import dataclasses
 import time
 
 import numpy as np
+from batched_sensors_prototype import IdlePythonSystem, batched_sensor_station
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -36,7 +46,7 @@ from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import initial_pose, nominal_geometry
 
 
-def _bare_plant(scenario):
+def _bare_plant(scenario, *, idle_python: bool = False):
     machine = resolve_machine(scenario)
     geometry = machine.as_built
     platform_sdf, attachments = machine.sdf_texts()
@@ -46,6 +56,8 @@ def _bare_plant(scenario):
     plant.Finalize()
     q = initial_pose(scenario)
     set_default_configuration(plant, model, q)
+    if idle_python:
+        builder.AddSystem(IdlePythonSystem())
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant.get_desired_state_input_port(model.instance).FixValue(
@@ -87,8 +99,18 @@ def _mated(scenario, *, pressed: bool = False):
     return _station(mated, command_offset=press)
 
 
+BARE = "bare plant (MultibodyPlant+SG)"
+IDLE = "bare plant + one idle Python system"
+PROTOTYPE = "prototype: 200 Hz Python sensors"
+PROTOTYPE_ONE_READ = "  the same, one read per 5 ms"
+PROTOTYPE_UNREAD = "  the same, nothing read"
+
 CASES = {
-    "bare plant (MultibodyPlant+SG)": _bare_plant,
+    BARE: _bare_plant,
+    IDLE: lambda scenario: _bare_plant(scenario, idle_python=True),
+    PROTOTYPE: batched_sensor_station,
+    PROTOTYPE_ONE_READ: lambda scenario: batched_sensor_station(scenario, reads="window"),
+    PROTOTYPE_UNREAD: lambda scenario: batched_sensor_station(scenario, reads="none"),
     "station": _station,
     "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
     "station, sensors at 1 Hz": _rarely_sampled,
@@ -132,13 +154,25 @@ def main(argv=None) -> int:
     best = best_wall_times(scenario, args.seconds, args.repeats)
     for name, wall in best.items():
         print(f"{name:<34} {wall:8.3f} {wall / steps * 1e6:8.1f} {args.seconds / wall:12.2f}")
-    bare, station = best["bare plant (MultibodyPlant+SG)"], best["station"]
+    bare, station = best[BARE], best["station"]
     print(f"station overhead over the bare plant: {(station - bare) / steps * 1e6:.1f} us/step ({station / bare:.2f}x)")
     for case in ("station, mating fixture seated", "station, mating fixture pressed"):
         print(f"{case}: +{(best[case] - station) / steps * 1e6:.1f} us/step over the station (point contact, issue 15)")
     sample = station - best["station, sensors at 1 Hz"]
     print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
     print("of the bare plant's speed (issue 19's target: 0.9; README \"Speed\")")
+    idle = best[IDLE]
+    print(
+        f"the floor of any station with a Python system in it: {bare / idle:.2f} of the bare plant"
+        f" (+{(idle - bare) / steps * 1e6:.1f} us/step for one that does nothing)"
+    )
+    prototype = best[PROTOTYPE]
+    print(
+        f"issue 19's design, prototyped (a C++ window of the plant's signals, the sensor model in Python on five"
+        f" samples at 200 Hz;\nbenchmarks/batched_sensors_prototype.py): {bare / prototype:.2f} of the bare plant,"
+        f" +{(prototype - bare) / steps * 1e6:.1f} us/step; read once per 5 ms,"
+        f" {bare / best[PROTOTYPE_ONE_READ]:.2f}; its C++ window alone, {bare / best[PROTOTYPE_UNREAD]:.2f}"
+    )
     return 0
 
 
