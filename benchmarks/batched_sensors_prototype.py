@@ -61,12 +61,14 @@ class BatchedSensors(LeafSystem):
         output.SetFromVector(self._readings(self._window.Eval(context).tolist(), 0))
 
 
-def batched_sensor_station(scenario, *, samples: int = 5, decision_period: float = 0.005, reads: str = "both"):
-    """The bare plant with the prototype's sensors and its 200 Hz C++ readers: (diagram, context).
+def bare_plant(scenario, add=None):
+    """The plant (and SceneGraph) holding the scenario's initial pose, the PD's desired state fixed.
 
-    reads: "both": the window every 5 ms and the newest sample alone 1 ms before (where forward
-    kinematics reads it today); "window": only the window, once per 5 ms (FK would take its sample
-    from it); "none": nothing is read (the C++ window's own cost, with the Python system idle).
+    Args:
+        add: ``add(builder, plant, model, machine)``, called before the diagram is built (more systems).
+
+    Returns:
+        (diagram, context).
     """
     machine = resolve_machine(scenario)
     geometry = machine.as_built
@@ -77,41 +79,56 @@ def batched_sensor_station(scenario, *, samples: int = 5, decision_period: float
     plant.Finalize()
     q = initial_pose(scenario)
     set_default_configuration(plant, model, q)
-    readout = LegReadout(plant, model)
-    period = 1.0 / machine.sensors.sample_rate
-    row = readout.num_signals + 1
-    # Sample index of the row a hold takes at tick j: j + 1 (0 marks a row not taken yet).
-    counter = builder.AddNamedSystem(
-        "sample_counter",
-        AffineSystem(np.eye(1), np.zeros((1, 0)), [1.0], np.eye(1), np.zeros((1, 0)), [0.0], period),
-    )
-    now = builder.AddNamedSystem("signal_now", Multiplexer([readout.num_signals, 1]))
-    builder.Connect(add_plant_signals(builder, plant), now.get_input_port(0))
-    builder.Connect(counter.get_output_port(), now.get_input_port(1))
-    older = row * (samples - 1)
-    shift = builder.AddNamedSystem("signal_shift", Multiplexer([row, older]))
-    hold = builder.AddNamedSystem("signal_window", ZeroOrderHold(period, row * samples))
-    kept = builder.AddNamedSystem("signal_kept", Demultiplexer([older, row]))
-    builder.Connect(now.get_output_port(), shift.get_input_port(0))
-    builder.Connect(hold.get_output_port(), kept.get_input_port())
-    builder.Connect(kept.get_output_port(0), shift.get_input_port(1))
-    builder.Connect(shift.get_output_port(), hold.get_input_port())
-    sensors = builder.AddSystem(BatchedSensors(readout, LimbSensorModel(machine.sensors), samples))
-    builder.Connect(hold.get_output_port(), sensors.GetInputPort("signal_window"))
-    if reads in ("both", "window"):
-        window = builder.AddNamedSystem("window_reader", ZeroOrderHold(decision_period, 12 * samples))
-        builder.Connect(sensors.GetOutputPort("limb_samples_measured"), window.get_input_port())
-    if reads == "both":
-        newest = builder.AddNamedSystem(
-            "newest_reader", ZeroOrderHold(decision_period, 12, offset_sec=decision_period - period)
-        )
-        builder.Connect(sensors.GetOutputPort("limb_readings_measured"), newest.get_input_port())
+    if add is not None:
+        add(builder, plant, model, machine)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant.get_desired_state_input_port(model.instance).FixValue(
         plant.GetMyMutableContextFromRoot(context), np.concatenate([inverse_kinematics(geometry, q), np.zeros(6)])
     )
     return diagram, context
+
+
+def batched_sensor_station(scenario, *, samples: int = 5, decision_period: float = 0.005, reads: str = "both"):
+    """The bare plant with the prototype's sensors and its 200 Hz C++ readers: (diagram, context).
+
+    reads: "both": the window every 5 ms and the newest sample alone 1 ms before (where forward
+    kinematics reads it today); "window": only the window, once per 5 ms (FK would take its sample
+    from it); "none": nothing is read (the C++ window's own cost, with the Python system idle).
+    """
+
+    def add(builder, plant, model, machine):
+        readout = LegReadout(plant, model)
+        period = 1.0 / machine.sensors.sample_rate
+        row = readout.num_signals + 1
+        # Sample index of the row a hold takes at tick j: j + 1 (0 marks a row not taken yet).
+        counter = builder.AddNamedSystem(
+            "sample_counter",
+            AffineSystem(np.eye(1), np.zeros((1, 0)), [1.0], np.eye(1), np.zeros((1, 0)), [0.0], period),
+        )
+        now = builder.AddNamedSystem("signal_now", Multiplexer([readout.num_signals, 1]))
+        builder.Connect(add_plant_signals(builder, plant), now.get_input_port(0))
+        builder.Connect(counter.get_output_port(), now.get_input_port(1))
+        older = row * (samples - 1)
+        shift = builder.AddNamedSystem("signal_shift", Multiplexer([row, older]))
+        hold = builder.AddNamedSystem("signal_window", ZeroOrderHold(period, row * samples))
+        kept = builder.AddNamedSystem("signal_kept", Demultiplexer([older, row]))
+        builder.Connect(now.get_output_port(), shift.get_input_port(0))
+        builder.Connect(hold.get_output_port(), kept.get_input_port())
+        builder.Connect(kept.get_output_port(0), shift.get_input_port(1))
+        builder.Connect(shift.get_output_port(), hold.get_input_port())
+        sensors = builder.AddSystem(BatchedSensors(readout, LimbSensorModel(machine.sensors), samples))
+        builder.Connect(hold.get_output_port(), sensors.GetInputPort("signal_window"))
+        if reads in ("both", "window"):
+            window = builder.AddNamedSystem("window_reader", ZeroOrderHold(decision_period, 12 * samples))
+            builder.Connect(sensors.GetOutputPort("limb_samples_measured"), window.get_input_port())
+        if reads == "both":
+            newest = builder.AddNamedSystem(
+                "newest_reader", ZeroOrderHold(decision_period, 12, offset_sec=decision_period - period)
+            )
+            builder.Connect(sensors.GetOutputPort("limb_readings_measured"), newest.get_input_port())
+
+    return bare_plant(scenario, add)
 
 
 class IdlePythonSystem(LeafSystem):

@@ -33,37 +33,18 @@ import dataclasses
 import time
 
 import numpy as np
-from batched_sensors_prototype import IdlePythonSystem, batched_sensor_station
-from pydrake.multibody.plant import AddMultibodyPlant
+from batched_sensors_prototype import IdlePythonSystem, bare_plant, batched_sensor_station
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.core.kinematics import inverse_kinematics
-from spft_drake.multibody.plant import add_stewart_platform, set_default_configuration
 from spft_drake.stations import MakeStewartStation, load_scenario
-from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import initial_pose, nominal_geometry
 
 
 def _bare_plant(scenario, *, idle_python: bool = False):
-    machine = resolve_machine(scenario)
-    geometry = machine.as_built
-    platform_sdf, attachments = machine.sdf_texts()
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(scenario.plant_config, builder)
-    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
-    plant.Finalize()
-    q = initial_pose(scenario)
-    set_default_configuration(plant, model, q)
-    if idle_python:
-        builder.AddSystem(IdlePythonSystem())
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant.get_desired_state_input_port(model.instance).FixValue(
-        plant.GetMyMutableContextFromRoot(context), np.concatenate([inverse_kinematics(geometry, q), np.zeros(6)])
-    )
-    return diagram, context
+    return bare_plant(scenario, (lambda builder, *_: builder.AddSystem(IdlePythonSystem())) if idle_python else None)
 
 
 def _station(scenario, *, logged: bool = False, command_offset=None):
