@@ -134,6 +134,6 @@ def batched_sensor_station(scenario, *, samples: int = 5, decision_period: float
 class IdlePythonSystem(LeafSystem):
     """A Python system that does nothing: what its presence alone costs a step."""
 
-    def __init__(self):
+    def __init__(self, name: str = "idle_python_system"):
         super().__init__()
-        self.set_name("idle_python_system")
+        self.set_name(name)

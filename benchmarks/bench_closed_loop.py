@@ -7,6 +7,8 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
 - "station alone": ``MakeStewartStation`` holding its pose, its two measured
   ports logged at 1 kHz (the sensors sample every step, as when an
   estimator reads them).
+- "station + N idle Python": the same beside N Python systems that do
+  nothing, N the number of the loop's (the floor their presence alone sets).
 - "closed loop, idle": the alignment diagram as ``diagrams/alignment.yaml``
   sets its rates (FK at 1 kHz; G f, gravity compensation and intention
   at 200 Hz, as the intention samples them; the motion law at 200 Hz, with
@@ -48,6 +50,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+from batched_sensors_prototype import IdlePythonSystem
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
@@ -60,9 +63,11 @@ from spft_drake.stations import MakeStewartStation
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 
 
-def _station_alone(scenario):
+def _station_alone(scenario, idle_python: int = 0):
     builder = DiagramBuilder()
     station = builder.AddSystem(MakeStewartStation(scenario.station))
+    for i in range(idle_python):
+        builder.AddSystem(IdlePythonSystem(f"idle_python_system_{i}"))
     period = 1.0 / scenario.station.sensors.sample_rate
     for name in ("limb_lengths_measured", "limb_forces_measured"):
         LogVectorOutput(station.GetOutputPort(name), builder, period)
@@ -79,6 +84,12 @@ def _closed_loop(scenario, push: float, loggers: bool = False):
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("external_wrench").FixValue(context, np.array([push, 0, 0, 0, 0, 0, 0, 0, 0.0]))
     return diagram, context
+
+
+def loop_python_systems(scenario) -> int:
+    """How many of the moving loop's systems are Python ones, the station's left out."""
+    diagram = build_alignment_diagram(scenario, with_operator=False)
+    return sum(type(s).__module__.startswith("spft_drake.") for s in diagram.GetSystems())
 
 
 def interleaved(cases: dict, rounds: int, chunk: float) -> tuple[dict, dict]:
@@ -203,8 +214,11 @@ def main():
         before = dataclasses.replace(
             scenario, estimator=dataclasses.replace(scenario.estimator, forward_kinematics=fk_every_sample)
         )
+        idle = loop_python_systems(scenario)
+        floor = f"station + {idle} idle Python"
         cases = {
             "station alone": lambda: _station_alone(scenario),
+            floor: lambda: _station_alone(scenario, idle),
             "closed loop, idle": lambda: _closed_loop(scenario, 0.0),
             "closed loop, moving": lambda: _closed_loop(scenario, 110.0),
             "moving, monitor off": lambda: _closed_loop(unmonitored, 110.0),
@@ -223,6 +237,10 @@ def main():
         print(f"{name:<28}{1e3 / us:>7.2f}x{us:>10.0f}{ratio[name]:>12.2f}")
     print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
     print("monitor on >= 0.5 (issue 13) and >= 0.7 of the station alone, with the demo's loggers >= 0.6 (issue 19)")
+    print(
+        f"{floor!r}: the station beside as many Python systems as the loop has, doing nothing: the loop's floor"
+        " from their presence alone (Drake asks each for its witness functions after every step)"
+    )
     python = sum(us for us, _ in table.values())
     print()
     print(f"Python systems of the moving closed loop, their callbacks timed ({wall:.0f} us per 1 ms step timed;")
