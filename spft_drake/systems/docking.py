@@ -9,7 +9,8 @@ and the handle are data (``models/mating_fixture.yaml``, the scenario's
 """
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from spft_drake.core.docking import (
     STATUS_SIZE,
@@ -68,7 +69,8 @@ class DockingSystem(LeafSystem):
     Every ``period`` a discrete update steps the law. ``twist_request`` is
     computed from this sample's inputs and the state before the update (the
     same step), so a controller updating at the same instant reads this
-    sample's request, not the last one's.
+    sample's request, not the last one's. The step is computed once per
+    sample, into a cache entry that the output and the update both read.
     """
 
     def __init__(self, config: DockingConfig, geometry: DockingGeometry, period: float, platform=None, window: int = 0):
@@ -98,6 +100,11 @@ class DockingSystem(LeafSystem):
         self._initial = initial_state()
         self._state_index = self.DeclareDiscreteState(BasicVector(self._initial))
         self._status_index = self.DeclareDiscreteState(STATUS_SIZE)
+        # The law stepped on this Context's inputs and state, once: the output and the update both read it.
+        self._stepped = self.DeclareCacheEntry(
+            "the docking law stepped on this sample: (state, twist, status)",
+            ValueProducer(allocate=lambda: AbstractValue.Make(((), (), ())), calc=self._CalcStep),
+        )
         self.DeclareVectorOutputPort("twist_request", TWIST_REQUEST_SIZE, self._CalcTwistRequest)
         self.DeclareStateOutputPort("docking_status", self._status_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Update)
@@ -134,6 +141,9 @@ class DockingSystem(LeafSystem):
             self._period,
         )
 
+    def _CalcStep(self, context, value):
+        value.set_value(self._step(context))
+
     def _Update(self, context, discrete_state):
         if not self._active(context):
             if not np.array_equal(context.get_discrete_state(self._state_index).get_value(), self._initial):
@@ -141,7 +151,7 @@ class DockingSystem(LeafSystem):
             return
         if not self._valid(context):
             return
-        state, _, status = self._step(context)
+        state, _, status = self._stepped.Eval(context)
         discrete_state.set_value(self._state_index, state)
         discrete_state.set_value(self._status_index, status)
 
@@ -152,5 +162,5 @@ class DockingSystem(LeafSystem):
         if not self._valid(context):
             output.set_value(np.concatenate([[1.0], np.zeros(6), self._geometry.centre]))
             return
-        _, twist, _ = self._step(context)
+        _, twist, _ = self._stepped.Eval(context)
         output.set_value(np.concatenate([[1.0], twist, self._geometry.centre]))
