@@ -116,6 +116,42 @@ def test_the_diagram_wires_the_docking_law_to_the_controller():
     assert not plain.HasSubsystemNamed("docking")
 
 
+@pytest.mark.parametrize("case", ["fault monitor off", "hardware"])
+def test_the_law_reads_its_periods_samples_without_the_monitors_window(case):
+    """The law reads the mean of its period's five samples. Without a fault monitor, or on hardware (where
+    the monitor checks each sample as it comes, a window of one), it gets a window of its own."""
+    from pydrake.lcm import DrakeLcm
+    from pydrake.systems.analysis import Simulator
+
+    from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE
+    from spft_drake.core.fault_monitor import SAMPLE_SIZE
+
+    if case == "hardware":
+        scenario = load_alignment_scenario(DOCKING, driver_file=DEFAULT_DRIVER_FILE)
+        diagram = build_alignment_diagram(scenario, with_loggers=False, lcm=DrakeLcm("memq://"))
+    else:
+        scenario = load_alignment_scenario(DOCKING, overrides="{fault_monitor: {enabled: false}}")
+        diagram = build_alignment_diagram(scenario, with_loggers=False)
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert "docking_window" in names and "fault_monitor_window" not in names
+    docking = diagram.GetSubsystemByName("docking")
+    samples = docking.GetInputPort("limb_samples")
+    assert samples.size() == SAMPLE_SIZE * round(scenario.controller.period * scenario.station.sensors.sample_rate)
+    if case == "hardware":
+        assert samples.HasValue(docking.GetMyContextFromRoot(diagram.CreateDefaultContext()))
+        return
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.1)
+    context = docking.GetMyContextFromRoot(simulator.get_context())
+    window = samples.Eval(context).reshape(-1, SAMPLE_SIZE)  # newest first
+    station = diagram.GetSubsystemByName("stewart_station")
+    newest = station.GetOutputPort("limb_forces_measured").Eval(station.GetMyContextFromRoot(simulator.get_context()))
+    np.testing.assert_array_equal(window[0, 6:12], newest)
+    # Five different samples (the load cells' noise), not one repeated.
+    assert len({tuple(row) for row in window[:, 6:12]}) == window.shape[0]
+
+
 def test_a_short_docking_seats_with_the_contact_force_under_the_limit(seated):
     scenario, result = seated
     d = result.summary["docking"]

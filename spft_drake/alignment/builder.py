@@ -379,9 +379,10 @@ def build_alignment_diagram(
         command_source = handover.get_output_port()
     builder.Connect(command_source, command)
 
+    sample_period = 1.0 / station_part.sensors.sample_rate
+    window, samples = None, 0
     if scenario.fault_monitor.enabled:
         check_period = scenario.controller.command_period if hardware else scenario.controller.period
-        sample_period = 1.0 / station_part.sensors.sample_rate
         samples = round(check_period / sample_period)
         if samples < 1 or abs(samples * sample_period - check_period) > 1e-9 * check_period:
             raise ValueError(
@@ -398,9 +399,6 @@ def build_alignment_diagram(
         )
         window = add_sample_window(builder, lengths, forces, command_source, sample_period, samples)
         builder.Connect(window, monitor.GetInputPort("limb_samples"))
-        if docking is not None and docking.HasInputPort("limb_samples") and samples == docking_window:
-            builder.Connect(window, docking.GetInputPort("limb_samples"))
-            builder.Connect(fk.GetOutputPort("limb_forces_sampled"), docking.GetInputPort("limb_forces_sampled"))
         builder.Connect(fk.GetOutputPort("fk_status"), monitor.GetInputPort("fk_status"))
         builder.Connect(fk.GetOutputPort("X_BP"), monitor.GetInputPort("X_BP"))
         builder.Connect(external, monitor.GetInputPort("external_wrench"))
@@ -412,6 +410,16 @@ def build_alignment_diagram(
         else:
             builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
         builder.Connect(monitor.GetOutputPort("fault_status"), controller.GetInputPort("fault_status"))
+    if docking is not None and docking.HasInputPort("limb_samples"):
+        # The docking law reads the mean of its period's samples. The monitor's window serves when it
+        # spans that period (the simulated station); on hardware it holds one sample (the monitor
+        # checks each as it comes) and without a monitor there is none: the law gets its own.
+        if samples != docking_window:
+            window = add_sample_window(
+                builder, lengths, forces, command_source, sample_period, docking_window, name="docking"
+            )
+        builder.Connect(window, docking.GetInputPort("limb_samples"))
+        builder.Connect(fk.GetOutputPort("limb_forces_sampled"), docking.GetInputPort("limb_forces_sampled"))
 
     if with_operator:
         if operator is None:

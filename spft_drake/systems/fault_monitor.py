@@ -272,35 +272,38 @@ def add_sample_window(
     command: OutputPort,
     sample_period: float,
     samples: int,
+    name: str = "fault_monitor",
 ) -> OutputPort:
     """The last ``samples`` sensor samples as one vector, newest first, from one C++ zero-order hold.
 
     Each sample is [lengths (6), forces (6), command (6)] as they stood at a
     sample tick. One hold of the ``samples - 1`` samples before the newest
     shifts itself: at each tick it takes the newest sample and the first
-    ``samples - 2`` it held (one periodic event for the whole window).
+    ``samples - 2`` it held (one periodic event for the whole window). The
+    systems are named ``<name>_sample``, ``<name>_history``, ``<name>_shift``,
+    ``<name>_kept`` and ``<name>_window``.
 
     Returns:
         The window's output port (``SAMPLE_SIZE * samples``).
     """
-    now = builder.AddNamedSystem("fault_monitor_sample", Multiplexer([6, 6, 6]))
+    now = builder.AddNamedSystem(f"{name}_sample", Multiplexer([6, 6, 6]))
     builder.Connect(lengths, now.get_input_port(0))
     builder.Connect(forces, now.get_input_port(1))
     builder.Connect(command, now.get_input_port(2))
     if samples == 1:
         return now.get_output_port()
     older = SAMPLE_SIZE * (samples - 1)
-    hold = builder.AddNamedSystem("fault_monitor_history", ZeroOrderHold(sample_period, older))
+    hold = builder.AddNamedSystem(f"{name}_history", ZeroOrderHold(sample_period, older))
     if samples == 2:
         builder.Connect(now.get_output_port(), hold.get_input_port())
     else:
-        shift = builder.AddNamedSystem("fault_monitor_shift", Multiplexer([SAMPLE_SIZE, older - SAMPLE_SIZE]))
-        kept = builder.AddNamedSystem("fault_monitor_kept", Demultiplexer([older - SAMPLE_SIZE, SAMPLE_SIZE]))
+        shift = builder.AddNamedSystem(f"{name}_shift", Multiplexer([SAMPLE_SIZE, older - SAMPLE_SIZE]))
+        kept = builder.AddNamedSystem(f"{name}_kept", Demultiplexer([older - SAMPLE_SIZE, SAMPLE_SIZE]))
         builder.Connect(now.get_output_port(), shift.get_input_port(0))
         builder.Connect(hold.get_output_port(), kept.get_input_port())
         builder.Connect(kept.get_output_port(0), shift.get_input_port(1))
         builder.Connect(shift.get_output_port(), hold.get_input_port())
-    window = builder.AddNamedSystem("fault_monitor_window", Multiplexer([SAMPLE_SIZE, older]))
+    window = builder.AddNamedSystem(f"{name}_window", Multiplexer([SAMPLE_SIZE, older]))
     builder.Connect(now.get_output_port(), window.get_input_port(0))
     builder.Connect(hold.get_output_port(), window.get_input_port(1))
     return window.get_output_port()
