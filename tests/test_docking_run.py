@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from scipy.spatial.transform import Rotation
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
 from spft_drake.alignment.builder import build_alignment_diagram, machine_of, start_pose, target_pose
@@ -76,10 +77,18 @@ def test_docking_without_a_mating_fixture_is_refused():
 
 
 def test_the_bore_play_is_that_of_the_polygon_bore():
+    """Against a brute-force search: the farthest a disc of the pin's radius can stand off the axis of
+    the 12 faces and still clear every one of them, over 36,000 directions."""
     fixture = machine_of(load_alignment_scenario(DOCKING)).mating
-    # 12 flat faces tangent to 8.075 mm: the corners at 8.075 / cos(15 deg) = 8.360 mm, the pin 8 mm.
-    assert bore_play(fixture) == pytest.approx(8.075e-3 / math.cos(math.pi / 12) - 8e-3, rel=1e-12)
-    assert 0.3e-3 < bore_play(fixture) < 0.4e-3
+    R, r, n = fixture.bore_radius, fixture.pin_radius, fixture.segments
+    normals = 2.0 * math.pi * np.arange(n) / n
+    directions = np.linspace(0.0, 2.0 * math.pi, 36000, endpoint=False)
+    # Along direction t, face k stops the disc's centre at (R - r) / cos(t - normal_k) where it faces it.
+    cos = np.cos(directions[:, None] - normals[None, :])
+    reach = np.where(cos > 1e-12, (R - r) / np.where(cos > 1e-12, cos, 1.0), np.inf).min(axis=1)
+    assert bore_play(fixture) == pytest.approx(reach.max(), rel=1e-7)
+    # The 75 um radial clearance, a little more towards the corners; not the 0.36 mm to the corners themselves.
+    assert R - r < bore_play(fixture) < 1.05 * (R - r)
 
 
 def test_the_start_is_the_entry_backed_off_and_misaligned_as_asked():
@@ -179,6 +188,32 @@ def test_the_law_saw_the_contact_the_plant_made(seated):
     err = np.abs(status[:n, 1][touching] - true[:n][touching])
     assert touching.sum() > 50
     assert np.median(err) < 15.0
+
+
+def test_a_pin_turned_about_its_full_radius_end_stays_on_its_axis():
+    """The offset is taken where the pin ends at full radius: turning the component about that point
+    of the first pin leaves its offset zero, while the tip itself swings off by the pin's radius times
+    the tilt (what the bore's faces do not hold)."""
+    scenario = load_alignment_scenario(DOCKING)
+    machine = machine_of(scenario)
+    fixture, home = machine.mating, machine.home_pose
+    seat = fixture.seated_pose(home)
+    R_seat = rotation_matrix(seat[3:])
+    pivot = seat[:3] + R_seat @ (np.asarray(fixture.pins[0]) + (fixture.pin_length - fixture.pin_radius) * fixture.axis)
+    tilt = 0.008  # rad, about an axis across the insertion axis
+    across = np.cross(R_seat @ fixture.axis, [0.0, 0.0, 1.0])
+    turn = Rotation.from_rotvec(tilt * across / np.linalg.norm(across)).as_matrix()
+    R = turn @ R_seat
+    origin = pivot + turn @ (seat[:3] - pivot)
+    pose = np.r_[origin, Rotation.from_matrix(R).as_euler("ZYX")]
+    np.testing.assert_allclose(rotation_matrix(pose[3:]), R, atol=1e-12)
+    offsets = pin_offsets(fixture, home, pose)
+    assert offsets[0] < 1e-9
+    tip = origin + R @ (np.asarray(fixture.pins[0]) + fixture.pin_length * fixture.axis)
+    entry = seat[:3] + R_seat @ fixture.entry_points()[0]
+    a = R_seat @ fixture.axis
+    d = tip - entry
+    assert np.linalg.norm(d - (d @ a) * a) == pytest.approx(fixture.pin_radius * math.sin(tilt), rel=1e-6)
 
 
 def test_the_seated_pins_stand_in_their_bores(seated):

@@ -19,15 +19,20 @@ from spft_drake.core.docking import (
 )
 from spft_drake.core.kinematics import rotation_matrix
 
-#: A pin counts as in its bore when its tip is off the bore's axis by at most the play of the bore as
-#: built (``bore_play``) plus this, m: the contact's own give (2 MN/m: 25 um at 50 N).
+#: A pin counts as in its bore when it is off the bore's axis (``pin_offsets``) by at most the play of
+#: the bore as built (``bore_play``) plus this, m: the contact's own give (2 MN/m: 25 um at 50 N).
 IN_BORE_GIVE = 5.0e-5
 
 
 def bore_play(fixture) -> float:
-    """How far a pin's axis can stand off the bore's (m): the bore is a polygon of ``segments`` flat
-    faces tangent to the bore radius, so its corners lie at ``bore_radius / cos(pi / segments)``."""
-    return fixture.bore_radius / math.cos(math.pi / fixture.segments) - fixture.pin_radius
+    """How far a pin's axis can stand off the bore's (m).
+
+    The bore is a polygon of ``segments`` flat faces at ``bore_radius`` from its axis. The pin's axis
+    keeps ``pin_radius`` from every face, so it stays inside the polygon of the same faces moved in
+    by the pin's radius; its farthest points are that polygon's corners, at
+    ``(bore_radius - pin_radius) / cos(pi / segments)``.
+    """
+    return (fixture.bore_radius - fixture.pin_radius) / math.cos(math.pi / fixture.segments)
 
 
 def insertion_depths(fixture, home, poses) -> np.ndarray:
@@ -36,14 +41,19 @@ def insertion_depths(fixture, home, poses) -> np.ndarray:
 
 
 def pin_offsets(fixture, home, pose) -> np.ndarray:
-    """Each pin tip's distance from its bore's axis at ``pose`` (m)."""
+    """Each pin's distance from its bore's axis (m), where the pin ends at full radius (its tip's
+    hemisphere's centre, ``pin_radius`` behind the tip) at ``pose``.
+
+    That section is the deepest the bore's faces hold to the bore's play; the tip itself, on the
+    narrowing hemisphere, swings further off the axis by the pin's tilt times its radius.
+    """
     q, seat = np.asarray(pose, dtype=float), fixture.seated_pose(home)
     R, R_seat = rotation_matrix(q[3:]), rotation_matrix(seat[3:])
     a = R_seat @ fixture.axis
     out = []
     for root, entry in zip(np.asarray(fixture.pins, dtype=float), fixture.entry_points(), strict=True):
-        tip = q[:3] + R @ (root + fixture.pin_length * fixture.axis)
-        d = tip - (seat[:3] + R_seat @ entry)
+        end = q[:3] + R @ (root + (fixture.pin_length - fixture.pin_radius) * fixture.axis)
+        d = end - (seat[:3] + R_seat @ entry)
         out.append(float(np.linalg.norm(d - (d @ a) * a)))
     return np.array(out)
 
@@ -57,8 +67,8 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
 
     Seated: the pins reached ``seat_depth`` (less the operator's ``seat_tolerance``, where the
     operator lets go), stayed within twice that of it to the end (the legs give back a little of the
-    push once it is gone), and each tip stands in its bore (off its axis by no more than the bore's
-    play, ``bore_play``, and the contact's give) at the end.
+    push once it is gone), and each pin stands in its bore at the end: off its axis (``pin_offsets``)
+    by no more than the bore's play (``bore_play``) and the contact's give.
     """
     machine = machine_of(scenario)
     fixture, home = machine.mating, machine.home_pose
