@@ -50,7 +50,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-from batched_sensors_prototype import IdlePythonSystem
+from bench_plant import IdlePythonSystem
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput

@@ -33,7 +33,8 @@ import dataclasses
 import time
 
 import numpy as np
-from batched_sensors_prototype import IdlePythonSystem, bare_plant, batched_sensor_station
+from batched_sensors_prototype import batched_sensor_station
+from bench_plant import IdlePythonSystem, bare_plant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput

@@ -276,7 +276,7 @@ def test_docking_runs_unchanged_on_the_hardware_path_options():
 
 def test_the_law_is_stepped_once_per_period_for_the_output_and_the_update(monkeypatch, tmp_path, short_fixture):
     """The controller reads twist_request and the update steps the state at the same tick: one step
-    of the law (a cache entry) serves both, and the state kept is that of the step the controller read."""
+    of the law (a cache entry) serves both, and the status kept is that of the step the controller read."""
     from pydrake.systems.analysis import Simulator
 
     from spft_drake.systems import docking as docking_system
@@ -286,7 +286,7 @@ def test_the_law_is_stepped_once_per_period_for_the_output_and_the_update(monkey
 
     def counted(state, *args):
         result = step(state, *args)
-        calls.append(result[0].copy())
+        calls.append(np.array(result[2]))  # the status it reports
         return result
 
     monkeypatch.setattr(docking_system, "docking_step", counted)
@@ -299,7 +299,5 @@ def test_the_law_is_stepped_once_per_period_for_the_output_and_the_update(monkey
     simulator.AdvanceTo(seconds)
     ticks = round(seconds / scenario.controller.period) + 1  # t = 0 and every period up to the end
     assert 0.5 * ticks < len(calls) <= ticks
-    kept = (
-        docking.GetMyContextFromRoot(simulator.get_context()).get_discrete_state(0).get_value()
-    )  # the law's state, its first group
-    np.testing.assert_array_equal(kept, calls[-1])
+    status = docking.GetOutputPort("docking_status").Eval(docking.GetMyContextFromRoot(simulator.get_context()))
+    np.testing.assert_array_equal(status, calls[-1])

@@ -1,0 +1,48 @@
+"""What the benchmarks build the same way: the bare plant, and a Python system that does nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.multibody.plant import add_stewart_platform, set_default_configuration
+from spft_drake.stations.machine import resolve_machine
+from spft_drake.stations.stewart_station import initial_pose
+
+
+def bare_plant(scenario, add=None):
+    """The plant (and SceneGraph) holding the scenario's initial pose, the PD's desired state fixed.
+
+    Args:
+        add: ``add(builder, plant, model, machine)``, called before the diagram is built (more systems).
+
+    Returns:
+        (diagram, context).
+    """
+    machine = resolve_machine(scenario)
+    geometry = machine.as_built
+    platform_sdf, attachments = machine.sdf_texts()
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(scenario.plant_config, builder)
+    model = add_stewart_platform(plant, geometry, platform_sdf=platform_sdf, attachments=attachments)
+    plant.Finalize()
+    q = initial_pose(scenario)
+    set_default_configuration(plant, model, q)
+    if add is not None:
+        add(builder, plant, model, machine)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant.get_desired_state_input_port(model.instance).FixValue(
+        plant.GetMyMutableContextFromRoot(context), np.concatenate([inverse_kinematics(geometry, q), np.zeros(6)])
+    )
+    return diagram, context
+
+
+class IdlePythonSystem(LeafSystem):
+    """A Python system that does nothing: what its presence alone costs a step."""
+
+    def __init__(self, name: str = "idle_python_system"):
+        super().__init__()
+        self.set_name(name)
