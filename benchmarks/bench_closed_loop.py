@@ -24,6 +24,10 @@ Cases, all at the scenario's 1 ms step with Meshcat off:
   part of the loop a machine would run.
 - "moving, FK at 1 kHz (before)" and "... + demo loggers": the loop as it was
   before issue 19, FK solving every sample, run side by side with the rest.
+- "..., sampled plant (before)": the station alone, the moving loop and the
+  loop with the demo's loggers on a plant with sampled output ports, as the
+  station had it before issue 19 (it steps in an unrestricted update, after
+  which Drake asks every Python system for its witness functions).
 
 The calibration run is replaced by a calibration file, so the cases
 simulate the same kind of seconds. They run interleaved: each case's
@@ -50,7 +54,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-from bench_plant import IdlePythonSystem
+from bench_plant import IdlePythonSystem, with_sampled_plant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
@@ -61,6 +65,10 @@ from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.fault_monitor import FAULT_STATUS_COUNT
 from spft_drake.stations import MakeStewartStation
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
+
+SAMPLED_STATION = "station alone, sampled plant (before)"
+SAMPLED_MOVING = "moving, sampled plant (before)"
+SAMPLED_LOGGERS = "moving + loggers, sampled (before)"
 
 
 def _station_alone(scenario, idle_python: int = 0):
@@ -214,6 +222,7 @@ def main():
         before = dataclasses.replace(
             scenario, estimator=dataclasses.replace(scenario.estimator, forward_kinematics=fk_every_sample)
         )
+        sampled = dataclasses.replace(scenario, station=with_sampled_plant(scenario.station))
         idle = loop_python_systems(scenario)
         floor = f"station + {idle} idle Python"
         cases = {
@@ -225,6 +234,9 @@ def main():
             "moving + demo loggers": lambda: _closed_loop(scenario, 110.0, loggers=True),
             "moving, FK 1 kHz (before)": lambda: _closed_loop(before, 110.0),
             "  + demo loggers (before)": lambda: _closed_loop(before, 110.0, loggers=True),
+            SAMPLED_STATION: lambda: _station_alone(sampled),
+            SAMPLED_MOVING: lambda: _closed_loop(sampled, 110.0),
+            SAMPLED_LOGGERS: lambda: _closed_loop(sampled, 110.0, loggers=True),
         }
         per_step, ratio = interleaved(cases, args.rounds, args.chunk)
         table, wall = python_profile(lambda: _closed_loop(scenario, 110.0), args.seconds)
@@ -232,14 +244,23 @@ def main():
         f"real-time factor at 1 ms steps: {args.rounds} interleaved rounds of {args.chunk:g} s simulated per case,"
         " medians (higher is faster)"
     )
-    print(f"{'case':<28}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
+    print(f"{'case':<38}{'RTF':>8}{'us/step':>10}{'vs station':>12}")
     for name, us in per_step.items():
-        print(f"{name:<28}{1e3 / us:>7.2f}x{us:>10.0f}{ratio[name]:>12.2f}")
+        print(f"{name:<38}{1e3 / us:>7.2f}x{us:>10.0f}{ratio[name]:>12.2f}")
     print("targets: closed loop >= 3x real time and >= 0.4 of the station alone (issue 4); moving with the fault")
     print("monitor on >= 0.5 (issue 13) and >= 0.7 of the station alone, with the demo's loggers >= 0.6 (issue 19)")
     print(
         f"{floor!r}: the station beside as many Python systems as the loop has, doing nothing: the loop's floor"
-        " from their presence alone (Drake asks each for its witness functions after every step)"
+        " from their presence alone"
+    )
+    station, moving, loggers = (per_step[k] for k in ("station alone", "closed loop, moving", "moving + demo loggers"))
+    b_station, b_moving, b_loggers = (per_step[k] for k in (SAMPLED_STATION, SAMPLED_MOVING, SAMPLED_LOGGERS))
+    print(
+        f"before and after (the station's plant sampled, then unsampled; issue 19): station alone {b_station:.0f} and"
+        f" {station:.0f} us/step, moving {b_moving:.0f} and {moving:.0f} ({b_moving / moving:.2f}x faster),"
+        f" with the demo's loggers {b_loggers:.0f} and {loggers:.0f} ({b_loggers / loggers:.2f}x); of their own"
+        f" station, moving {b_station / b_moving:.2f} and {station / moving:.2f}, with the loggers"
+        f" {b_station / b_loggers:.2f} and {station / loggers:.2f}"
     )
     python = sum(us for us, _ in table.values())
     print()

@@ -1,6 +1,9 @@
-"""What the benchmarks build the same way: the bare plant, and a Python system that does nothing."""
+"""What the benchmarks build the same way: the bare plant, a Python system that does nothing, the sampled plant."""
 
 from __future__ import annotations
+
+import copy
+import dataclasses
 
 import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant
@@ -46,3 +49,10 @@ class IdlePythonSystem(LeafSystem):
     def __init__(self, name: str = "idle_python_system"):
         super().__init__()
         self.set_name(name)
+
+
+def with_sampled_plant(station_scenario):
+    """The station scenario with the plant's output ports sampled: the station before issue 19 made them unsampled."""
+    config = copy.deepcopy(station_scenario.plant_config)
+    config.use_sampled_output_ports = True
+    return dataclasses.replace(station_scenario, plant_config=config)

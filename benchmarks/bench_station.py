@@ -12,9 +12,11 @@ simulated time at the scenario's 1 ms step:
 - "station, outputs logged": the same with the two measured ports logged at
   1 kHz (what an estimator reading them every step adds in the framework).
 - "bare plant + one idle Python system": a LeafSystem with no port and no
-  event beside the plant. Drake asks every Python system for its witness
-  functions after each of the plant's steps, so this is the floor of any
-  station with Python in it.
+  event beside the plant: what a Python system's presence costs.
+- "... sampled plant (before)": the same cases with the plant's output ports
+  sampled, as the station had them before issue 19: such a plant steps in
+  an unrestricted update, after which Drake asks every Python system for
+  its witness functions (the floor an idle Python system shows there).
 - "prototype: 200 Hz Python sensors": issue 19's proposed design for the
   sensors, measured before it is built (``batched_sensors_prototype.py``):
   read as the alignment diagram would (the window every 5 ms, the newest
@@ -34,7 +36,7 @@ import time
 
 import numpy as np
 from batched_sensors_prototype import batched_sensor_station
-from bench_plant import IdlePythonSystem, bare_plant
+from bench_plant import IdlePythonSystem, bare_plant, with_sampled_plant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
@@ -83,6 +85,9 @@ def _mated(scenario, *, pressed: bool = False):
 
 BARE = "bare plant (MultibodyPlant+SG)"
 IDLE = "bare plant + one idle Python system"
+SAMPLED_BARE = "bare plant, sampled plant (before)"
+SAMPLED_IDLE = "  + one idle Python, sampled (before)"
+SAMPLED_STATION = "station, sampled plant (before)"
 PROTOTYPE = "prototype: 200 Hz Python sensors"
 PROTOTYPE_ONE_READ = "  the same, one read per 5 ms"
 PROTOTYPE_UNREAD = "  the same, nothing read"
@@ -90,6 +95,9 @@ PROTOTYPE_UNREAD = "  the same, nothing read"
 CASES = {
     BARE: _bare_plant,
     IDLE: lambda scenario: _bare_plant(scenario, idle_python=True),
+    SAMPLED_BARE: lambda scenario: _bare_plant(with_sampled_plant(scenario)),
+    SAMPLED_IDLE: lambda scenario: _bare_plant(with_sampled_plant(scenario), idle_python=True),
+    SAMPLED_STATION: lambda scenario: _station(with_sampled_plant(scenario)),
     PROTOTYPE: batched_sensor_station,
     PROTOTYPE_ONE_READ: lambda scenario: batched_sensor_station(scenario, reads="window"),
     PROTOTYPE_UNREAD: lambda scenario: batched_sensor_station(scenario, reads="none"),
@@ -143,10 +151,19 @@ def main(argv=None) -> int:
     sample = station - best["station, sensors at 1 Hz"]
     print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
     print("of the bare plant's speed (issue 19's target: 0.9; README \"Speed\")")
-    idle = best[IDLE]
+    idle, sampled_bare, sampled_idle = best[IDLE], best[SAMPLED_BARE], best[SAMPLED_IDLE]
     print(
-        f"the floor of any station with a Python system in it: {bare / idle:.2f} of the bare plant"
-        f" (+{(idle - bare) / steps * 1e6:.1f} us/step for one that does nothing)"
+        f"an idle Python system beside the plant: {bare / idle:.2f} of the bare plant"
+        f" ({(idle - bare) / steps * 1e6:+.1f} us/step); beside the sampled plant (before),"
+        f" {sampled_bare / sampled_idle:.2f} of it ({(sampled_idle - sampled_bare) / steps * 1e6:+.1f}"
+        " us/step: Drake asks it for witness functions after every unrestricted update)"
+    )
+    before = best[SAMPLED_STATION]
+    print(
+        f"before and after (the sampled plant, then the unsampled one): the station {before / steps * 1e6:.1f} and"
+        f" {station / steps * 1e6:.1f} us/step ({before / station:.2f}x faster), the bare plant"
+        f" {best[SAMPLED_BARE] / steps * 1e6:.1f} and {bare / steps * 1e6:.1f}; the station at"
+        f" {best[SAMPLED_BARE] / before:.2f} and {bare / station:.2f} of its bare plant"
     )
     prototype = best[PROTOTYPE]
     print(

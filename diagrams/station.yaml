@@ -8,9 +8,14 @@ initial_pose_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 # Discrete SAP plant at 1 ms: the ball constraints closing the legs need it
 # (continuous plants ignore them, TAMSI refuses them; ../shared/DESIGN.md 4).
+# Unsampled output ports: the plant steps in a discrete update, so Drake does
+# not ask every Python system for witness functions after each step (an
+# unrestricted update would); the sensors read the same either way (README
+# "Speed", tests/test_plant_output_sampling.py).
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: sap
+  use_sampled_output_ports: false
 
 sensors:
   sample_rate: 1000.0

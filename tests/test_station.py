@@ -268,13 +268,17 @@ def test_same_seed_same_readings():
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_stop():
-    # The sensors compute the rod-tip force in their own sample event (from the
-    # net actuation away from the stroke limits, from the reactions near them);
-    # the truth port always reads the reactions. Noise-free and unquantised,
-    # a sample taken at t_k from the plant state x_k must equal the truth at x_k.
+@pytest.mark.parametrize("sampled", [False, True])
+def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_stop(sampled):
+    # The sensors compute the rod-tip force in their own sample event, the truth
+    # port when it is read: both from the net actuation away from the stroke
+    # limits, from the reactions near them. Noise-free and unquantised, the
+    # sample of the step to x_k must equal the truth at x_k. (With the station's
+    # unsampled plant, whose reactions are the step it will take, a leg near its
+    # limit reads in its truth the step the next sample will read.)
     scenario = load_scenario(
-        overrides="sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}"
+        overrides="sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}\n"
+        f"plant_config: {{use_sampled_output_ports: {str(sampled).lower()}}}"
     )
     geometry = nominal_geometry(scenario)
     builder = DiagramBuilder()
@@ -299,7 +303,19 @@ def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_sto
     # the plant has not stepped and its sampled outputs are zero: the forces
     # read then are the resting statics, so the comparison starts at 1 ms.)
     np.testing.assert_array_equal(data["limb_lengths_measured"], lengths)
-    np.testing.assert_allclose(data["limb_forces_measured"][1:], data["limb_forces_true"][1:], rtol=0, atol=1e-6)
+    measured, truth = data["limb_forces_measured"], data["limb_forces_true"]
+    np.testing.assert_array_equal(measured[1:, 1:], truth[1:, 1:])  # legs 2-6, clear of their limits
+    if sampled:
+        np.testing.assert_array_equal(measured[1:, 0], truth[1:, 0])
+        return
+    same = measured[1:-1, 0] == truth[1:-1, 0]
+    next_sample = measured[2:, 0] == truth[1:-1, 0]
+    assert np.all(same | next_sample)
+    assert np.sum(~same) > 250  # leg 1 sat at its limit (or came at it fast) for a quarter of a second
+    # The step ahead only where the readout's clearance (1 mm plus ten steps at the leg's speed) is short.
+    speed = np.abs(np.gradient(lengths[:, 0], 1e-3))[1:-1]
+    far = lengths[1:-1, 0] < geometry.stroke.max_length - (2e-3 + 20e-3 * speed)
+    assert far.sum() >= 10 and np.all(same[far])
 
 
 @pytest.mark.parametrize("resolution", [5e-5, 0.0])
@@ -324,7 +340,7 @@ def test_the_per_sample_fast_path_gives_the_same_doubles_as_the_general_one(reso
         simulator.AdvanceTo(t)
         s = io.GetInputPort("plant_signals").Eval(io.GetMyContextFromRoot(context)).tolist()
         fast = sampler(s, 1000 + k)
-        assert fast == sensors.measure(1000 + k, *io.legs.lengths_and_tip_forces(s))
+        assert fast == sensors.measure(1000 + k, *io.legs.lengths_and_tip_forces(io.legs.post_step(s)))
 
 
 def test_standalone_external_wrench_applier():

@@ -20,7 +20,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.primitives import Multiplexer
+from pydrake.systems.primitives import Multiplexer, ZeroOrderHold
 
 from spft_drake.multibody.external_wrench import EXTERNAL_WRENCH_SIZE, applied_spatial_forces, wrench_in_platform
 from spft_drake.multibody.plant import StewartModel
@@ -46,6 +46,46 @@ def add_plant_signals(builder: DiagramBuilder, plant: MultibodyPlant) -> OutputP
     builder.Connect(plant.get_state_output_port(), mux.get_input_port(0))
     builder.Connect(plant.get_generalized_acceleration_output_port(), mux.get_input_port(1))
     builder.Connect(plant.get_net_actuation_output_port(), mux.get_input_port(2))
+    return mux.get_output_port()
+
+
+#: The name of the Multiplexer ``add_truth_signals`` adds.
+TRUTH_SIGNALS = "truth_signals"
+
+
+def add_truth_signals(builder: DiagramBuilder, plant: MultibodyPlant) -> OutputPort:
+    """Add (once) the plant's ``[x; v'; u]`` as a sampled plant gives them: its step held, its state as it is.
+
+    A sampled plant (``use_sampled_output_ports``) holds its step's
+    accelerations and actuation in abstract state, so its plant signals are
+    these already (``add_plant_signals``). An unsampled one computes them
+    from the step it will take: here two C++ zero-order holds at its time
+    step keep the step it took, beside its state (an abstract hold, e.g. of
+    the reaction forces, would be an unrestricted update, which makes Drake
+    ask every Python system for witness functions after each step). The
+    truth ports read these, so reading the truth never runs the plant's step.
+
+    Returns:
+        Its output port (``StewartPlantIO``'s ``truth_signals`` input).
+    """
+    if plant.has_sampled_output_ports() or not plant.time_step() > 0:
+        return add_plant_signals(builder, plant)
+    if builder.HasSubsystemNamed(TRUTH_SIGNALS):
+        return builder.GetSubsystemByName(TRUTH_SIGNALS).get_output_port()
+    sizes = [plant.num_multibody_states(), plant.num_velocities(), plant.num_actuated_dofs()]
+    mux = builder.AddNamedSystem(TRUTH_SIGNALS, Multiplexer(sizes))
+    builder.Connect(plant.get_state_output_port(), mux.get_input_port(0))
+    h = plant.time_step()
+    for i, (name, port) in enumerate(
+        (
+            ("step_accelerations", plant.get_generalized_acceleration_output_port()),
+            ("step_net_actuation", plant.get_net_actuation_output_port()),
+        ),
+        start=1,
+    ):
+        hold = builder.AddNamedSystem(name, ZeroOrderHold(h, port.size()))
+        builder.Connect(port, hold.get_input_port())
+        builder.Connect(hold.get_output_port(), mux.get_input_port(i))
     return mux.get_output_port()
 
 
@@ -124,8 +164,60 @@ class LegReadout:
                 )
             )
         self._length_index = [leg[4] for leg in self._legs]
+        #: Per leg, the index of its actuation in the signals.
+        self.actuation_index = [leg[7] for leg in self._legs]
         self._actuation_is_axial_force = all(float(p.default_damping()) == 0.0 for p in model.prismatic_joints)
         self._platform_q = model.platform.floating_positions_start()
+        self._platform_v = nq + model.platform.floating_velocities_start_in_v()
+        self._platform_vdot = nx + model.platform.floating_velocities_start_in_v()
+        # Per leg, the indices of t0'' and t1'' (the universal joint's accelerations), for post_step.
+        self._joint_accelerations = [
+            (nx + u.velocity_start(), nx + u.velocity_start() + 1) for u in model.universal_joints
+        ]
+        #: Whether the plant's outputs describe the step it will take (True: unsampled output ports) rather
+        #: than the step it took; then ``post_step`` turns its signals into the sampled ones.
+        self.predicts = plant.time_step() > 0 and not plant.has_sampled_output_ports()
+        self._h = plant.time_step() if self.predicts else 0.0
+
+    def post_step(self, s: list[float]) -> list[float]:
+        """The signals ``[x; v'; u]`` as a sampled plant would give them: with the state after its step.
+
+        An unsampled discrete plant's outputs at a state x_n describe the
+        step it takes from there (SAP's v_{n+1}, with v' = (v_{n+1} - v_n)/dt,
+        and that step's actuation), while its state is still x_n; a sampled
+        plant's outputs, read after the step, pair the same step with
+        x_{n+1}. This rebuilds x_{n+1} as the plant's discrete update does
+        (``v_{n+1} = v_n + dt v'``, ``q_{n+1} = q_n + dt N(q_n) v_{n+1}``) for
+        the coordinates ``LegReadout`` reads: the legs' joints (q' = v) and
+        the platform's floating joint (quaternion and position), equal to the
+        plant's own to round-off. A sampled plant's signals come back as they
+        are.
+        """
+        h = self._h
+        if not h:
+            return s
+        s = list(s)
+        for (a, b, ad, bd, li, ldi, lddi, *_), (add, bdd) in zip(self._legs, self._joint_accelerations, strict=True):
+            for q, v, vdot in ((a, ad, add), (b, bd, bdd), (li, ldi, lddi)):
+                s[v] = s[v] + h * s[vdot]
+                s[q] = s[q] + h * s[v]
+        k, kv, ka = self._platform_q, self._platform_v, self._platform_vdot
+        for i in range(6):
+            s[kv + i] = s[kv + i] + h * s[ka + i]
+        wx, wy, wz = s[kv], s[kv + 1], s[kv + 2]
+        # q_FM' = 0.5 Q(q_FM) w_FM_F, as Drake's QuaternionFloatingMobilizer (0.5 applied to q first).
+        qw, qx, qy, qz = (0.5 * s[k + i] for i in range(4))
+        rates = (
+            -qx * wx - qy * wy - qz * wz,
+            qw * wx + qz * wy - qy * wz,
+            -qz * wx + qw * wy + qx * wz,
+            qy * wx - qx * wy + qw * wz,
+        )
+        for i in range(4):
+            s[k + i] = s[k + i] + h * rates[i]
+        for i in range(3):
+            s[k + 4 + i] = s[k + 4 + i] + h * s[kv + 3 + i]
+        return s
 
     def lengths(self, s) -> list[float]:
         """Limb lengths (m) from the plant signals."""
@@ -135,51 +227,80 @@ class LegReadout:
         """F_i: the prismatic joints' axial reaction on the rods (N), from the reaction-forces output."""
         return [reactions[leg[8]].translational()[2] for leg in self._legs]
 
-    def lengths_and_tip_forces(self, s: list[float], reactions=None) -> tuple[list[float], list[float]] | None:
-        """Limb lengths (m) and rod-tip forces (N, tension positive), six floats each.
+    def near_limits(self, s: list[float]) -> list[bool]:
+        """Per leg, whether it is too close to a stroke limit for the net actuation to be its F_i.
+
+        Always True for damped prismatic joints (their F_i is never the actuation alone).
+        """
+        if not self._actuation_is_axial_force:
+            return [True] * 6
+        margin = self._margin
+        near = []
+        for _, _, _, _, li, ldi, _, _, _, lower, upper, *_ in self._legs:
+            clear = 1e-3 + margin * abs(s[ldi])
+            near.append(not lower + clear < s[li] < upper - clear)
+        return near
+
+    def axial_forces(self, s: list[float], near_limit: Callable[[], list[float]] | None = None) -> list[float] | None:
+        """F_i of the step held in ``s``, leg by leg: the net actuation where a leg is clear of its stroke limits.
 
         Args:
-            s: The plant signals ``[x; v'; u]`` as a list.
-            reactions: The reaction-forces output. If None, F_i comes from the
-                net actuation, and the result is None when a leg is too close
-                to a stroke limit for that (call again with the reactions).
+            s: The plant signals ``[x; v'; u]`` as a list (a sampled view: ``post_step``).
+            near_limit: ``() -> the six axial reactions`` (``axial_reactions``), called only when a leg
+                is too close to a stroke limit for the net actuation (``near_limits``), for those legs.
+                None: the result is None instead.
         """
-        if reactions is None and not self._actuation_is_axial_force:
+        near = self.near_limits(s)
+        if not any(near):
+            return [s[leg[7]] for leg in self._legs]
+        if near_limit is None:
             return None
-        m, s_rod, g, margin = self._m_rod, self._s_rod, self._g, self._margin
+        reactions = near_limit()
+        return [r if n else s[leg[7]] for leg, n, r in zip(self._legs, near, reactions, strict=True)]
+
+    def tip_forces(self, s: list[float], axial: list[float]) -> list[float]:
+        """Rod-tip forces (N, tension positive) from the signals and the joints' axial forces F_i."""
+        m, s_rod, g = self._m_rod, self._s_rod, self._g
         cos, sin = math.cos, math.sin
-        lengths, forces = [], []
-        for a, b, ad, bd, li, ldi, lddi, ui, j, lower, upper, rz0, rz1, rz2 in self._legs:
-            l = s[li]
-            if reactions is None:
-                clear = 1e-3 + margin * abs(s[ldi])
-                if not lower + clear < l < upper - clear:
-                    return None
-                F = s[ui]
-            else:
-                F = reactions[j].translational()[2]
+        forces = []
+        for (a, b, ad, bd, li, _, lddi, _, _, _, _, rz0, rz1, rz2), F in zip(self._legs, axial, strict=True):
             t0, t1, t0d, t1d = s[a], s[b], s[ad], s[bd]
             c1 = cos(t1)
             w0 = t0d * c1
             u_z = rz0 * sin(t1) - rz1 * sin(t0) * c1 + rz2 * cos(t0) * c1
-            axial_acc = s[lddi] - (l - s_rod) * (w0 * w0 + t1d * t1d)
-            lengths.append(l)
+            axial_acc = s[lddi] - (s[li] - s_rod) * (w0 * w0 + t1d * t1d)
             forces.append(m * (axial_acc + g * u_z) - F)
-        return lengths, forces
+        return forces
+
+    def lengths_and_tip_forces(self, s: list[float], reactions=None) -> tuple[list[float], list[float]] | None:
+        """Limb lengths (m) and rod-tip forces (N, tension positive), six floats each.
+
+        Args:
+            s: The plant signals ``[x; v'; u]`` as a list (a sampled view: ``post_step``).
+            reactions: The reaction-forces output. If None, F_i comes from the
+                net actuation, and the result is None when a leg is too close
+                to a stroke limit for that (call again with the reactions).
+        """
+        axial = self.axial_forces(s) if reactions is None else self.axial_reactions(reactions)
+        if axial is None:
+            return None
+        return self.lengths(s), self.tip_forces(s, axial)
 
     def make_sampler(self, sensors: LimbSensorModel) -> Callable[[list[float], int], list[float] | None]:
         """A function ``(s, k) -> sample k's twelve readings`` for these sensors: the per-sample hot path.
 
-        It computes ``sensors.measure(k, *self.lengths_and_tip_forces(s))`` in
-        one loop over precomputed per-leg tables: the same operations in the
-        same order, so the same doubles (a test checks), at less cost per
-        sample. It returns None where ``lengths_and_tip_forces(s)`` does.
+        It computes ``sensors.measure(k, *self.lengths_and_tip_forces(self.post_step(s)))``
+        in one loop over precomputed per-leg tables: the same operations in
+        the same order, so the same doubles (a test checks), at less cost per
+        sample. It returns None where ``lengths_and_tip_forces`` does.
         """
         table = [
-            (*leg, gain, offset, i)
-            for i, (leg, gain, offset) in enumerate(zip(self._legs, sensors.gain, sensors.offset, strict=True))
+            (*leg, gain, offset, i, *accelerations)
+            for i, (leg, gain, offset, accelerations) in enumerate(
+                zip(self._legs, sensors.gain, sensors.offset, self._joint_accelerations, strict=True)
+            )
         ]
-        m, s_rod, g, margin = self._m_rod, self._s_rod, self._g, self._margin
+        m, s_rod, g, margin, h = self._m_rod, self._s_rod, self._g, self._margin, self._h
         res = sensors.resolution
         noise = sensors.noise
         cos, sin = math.cos, math.sin
@@ -189,12 +310,16 @@ class LegReadout:
         def measured(s: list[float], k: int) -> list[float] | None:
             encoder, load_cell, common = noise(k)
             readings = [0.0] * 12
-            for a, b, ad, bd, li, ldi, lddi, ui, _, lower, upper, rz0, rz1, rz2, gain, offset, i in table:
-                l = s[li]
-                clear = 1e-3 + margin * abs(s[ldi])
+            for a, b, ad, bd, li, ldi, lddi, ui, _, lower, upper, rz0, rz1, rz2, gain, offset, i, add, bdd in table:
+                ld = s[ldi] + h * s[lddi]  # the state after the step (post_step; h = 0: it is already)
+                l = s[li] + h * ld
+                clear = 1e-3 + margin * abs(ld)
                 if not lower + clear < l < upper - clear:
                     return None
-                t0, t1, t0d, t1d = s[a], s[b], s[ad], s[bd]
+                t0d = s[ad] + h * s[add]
+                t1d = s[bd] + h * s[bdd]
+                t0 = s[a] + h * t0d
+                t1 = s[b] + h * t1d
                 c1 = cos(t1)
                 w0 = t0d * c1
                 u_z = rz0 * sin(t1) - rz1 * sin(t0) * c1 + rz2 * cos(t0) * c1
@@ -244,9 +369,10 @@ class LegReadout:
 class StewartPlantIO(LeafSystem):
     """The simulated machine's limb sensors, its simulation-only truth, and the external load on it.
 
-    One Python system, because each one in the station costs a few
-    microseconds a step even when idle (Drake asks every Python system for
-    witness functions and notifies its ports at every step).
+    One Python system: with a sampled plant each one in the station costs a
+    few microseconds a step even when idle (Drake asks every Python system
+    for witness functions after each of the plant's unrestricted updates);
+    with the station's unsampled plant, nothing, but each Python event does.
 
     - Limb sensors: every 1/sample_rate seconds (and at initialisation) the
       plant's limb lengths and rod-tip forces (``LegReadout``) go through
@@ -255,10 +381,11 @@ class StewartPlantIO(LeafSystem):
       [six lengths (m), six forces (N), samples taken]; the output port is
       that state (reading it runs no Python). The station splits it into
       ``limb_lengths_measured`` and ``limb_forces_measured``.
-    - Truth (simulation only), computed only when evaluated:
-      ``limb_lengths_true``, ``limb_forces_true`` (from the reactions),
-      ``actuator_forces_true``, ``platform_pose_true`` and
-      ``external_wrench_true`` (the load as [F; M] at o1 in P).
+    - Truth (simulation only), computed only when evaluated, from
+      ``truth_signals``: ``limb_lengths_true``, ``limb_forces_true`` and
+      ``actuator_forces_true`` (F_i as the sensors take it: the net
+      actuation, the reactions near a stroke limit), ``platform_pose_true``
+      and ``external_wrench_true`` (the load as [F; M] at o1 in P).
     - External wrench: ``external_wrench`` = ``[F_B, M_B, p_PoQ_P]`` becomes
       ``applied_spatial_forces`` on the platform body, recomputed only when
       that input changes; unconnected means no load.
@@ -268,6 +395,7 @@ class StewartPlantIO(LeafSystem):
         name: stewart_plant_io
         input_ports:
         - plant_signals
+        - truth_signals
         - reaction_forces
         - external_wrench
         output_ports:
@@ -279,13 +407,23 @@ class StewartPlantIO(LeafSystem):
         - external_wrench_true
         - applied_spatial_forces
 
-    Connect ``plant_signals`` to ``add_plant_signals(builder, plant)`` and
-    ``reaction_forces`` to the plant's reaction-forces output. The plant steps
-    in an unrestricted update, which Drake applies before the discrete
-    updates of the same instant: a sample reads the state the plant's step
-    has just produced, with that step's reactions and accelerations (sampled
-    plant outputs, the default), so at each sample time the reading and the
-    truth describe the same state.
+    Connect ``plant_signals`` to ``add_plant_signals(builder, plant)``,
+    ``truth_signals`` to ``add_truth_signals(builder, plant)`` and
+    ``reaction_forces`` to the plant's reaction-forces output.
+
+    When a sample is taken: a sample at t_k reads the state the plant's step
+    at t_k produces, with that step's accelerations, actuation and reactions,
+    so at each sample time the reading and the truth describe the same state.
+    A sampled plant steps in an unrestricted update, which Drake applies
+    before the discrete updates of the same instant: the sample reads its
+    outputs as they are. An unsampled plant (the station's) steps in a
+    discrete update, with the sample: the sample reads the state before the
+    step and the outputs of the step it takes (computed once, for both), and
+    ``LegReadout.post_step`` rebuilds the state after it. The readings are
+    the same either way to round-off (``tests/test_plant_output_sampling.py``).
+    The truth of a leg near its stroke limit reads the reactions, which an
+    unsampled plant gives for the step it will take from the state the truth
+    is read at: that leg's truth is then the next sample's step.
     """
 
     def __init__(
@@ -304,11 +442,12 @@ class StewartPlantIO(LeafSystem):
             model: The Stewart model in it.
             sensors: Encoder and load-cell figures.
             initial_truth: (lengths, tip forces) of the platform resting at
-                its initial pose, from statics. The plant's sampled outputs
+                its initial pose, from statics. A sampled plant's outputs
                 (net actuation, accelerations, reactions) are zero until its
                 first step, so a sample at initialization would read the legs
                 as unloaded; with this it reads these tip forces instead (and
-                the lengths from the state, as always). None: sample as usual.
+                the lengths of the initial state), with either plant. None:
+                sample as usual.
             faults: Faults to rehearse (``stations.faults``): they change the
                 readings, and a shove the load, while they act. None: none.
             encoder_offset: Each encoder's zero offset, m (what it reads at
@@ -321,6 +460,7 @@ class StewartPlantIO(LeafSystem):
         self._sampler = self._legs.make_sampler(self._sensors)
         self._body_index = model.platform.index()
         self._signals_in = self.DeclareVectorInputPort(PLANT_SIGNALS, self._legs.num_signals)
+        self._truth_in = self.DeclareVectorInputPort(TRUTH_SIGNALS, self._legs.num_signals)
         self._reactions_in = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()] * self._legs.num_joints)
         )
@@ -333,15 +473,15 @@ class StewartPlantIO(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._InitialSample)
         self.DeclareStateOutputPort("limb_readings_measured", self._readings)
 
-        signals, reactions = {self._signals_in.ticket()}, {self._reactions_in.ticket()}
+        signals, reactions = {self._truth_in.ticket()}, {self._reactions_in.ticket()}
         wrench = {self._wrench_in.ticket()}
         if self._faults is not None and self._faults.has_shove:
             wrench.add(self.time_ticket())  # a shove comes and goes with time
         self.DeclareVectorOutputPort("limb_lengths_true", 6, self._CalcLengths, prerequisites_of_calc=signals)
-        self.DeclareVectorOutputPort("limb_forces_true", 6, self._CalcForces, prerequisites_of_calc=signals | reactions)
-        self.DeclareVectorOutputPort(
-            "actuator_forces_true", 6, self._CalcActuatorForces, prerequisites_of_calc=reactions
-        )
+        # Near a stroke limit the forces read the live signals too (_truth_step).
+        step = signals | reactions | {self._signals_in.ticket()}
+        self.DeclareVectorOutputPort("limb_forces_true", 6, self._CalcForces, prerequisites_of_calc=step)
+        self.DeclareVectorOutputPort("actuator_forces_true", 6, self._CalcActuatorForces, prerequisites_of_calc=step)
         self.DeclareVectorOutputPort("platform_pose_true", 6, self._CalcPose, prerequisites_of_calc=signals)
         self.DeclareVectorOutputPort(
             "external_wrench_true", 6, self._CalcTrueWrench, prerequisites_of_calc=signals | wrench
@@ -371,13 +511,15 @@ class StewartPlantIO(LeafSystem):
         except (ValueError, OverflowError):  # a non-finite length: the general path carries the nan through
             measured = None
         if measured is None:  # near a stroke limit, where the reactions carry the end stop's force too
-            truth = self._legs.lengths_and_tip_forces(s) or self._legs.lengths_and_tip_forces(
-                s, self._reactions_in.Eval(context)
-            )
-            measured = self._sensors.measure(k, *truth)
+            legs = self._legs
+            after = legs.post_step(s)
+            axial = legs.axial_forces(after, lambda: legs.axial_reactions(self._reactions_in.Eval(context)))
+            measured = self._sensors.measure(k, legs.lengths(after), legs.tip_forces(after, axial))
         if self._faults is not None:
             measured = list(measured)
-            self._faults.apply(context.get_time(), measured, readings[:12].tolist(), lambda: self._legs.pose(s))
+            self._faults.apply(
+                context.get_time(), measured, readings[:12].tolist(), lambda: self._legs.pose(self._legs.post_step(s))
+            )
         readings[:] = measured + [k + 1.0]
 
     def _InitialSample(self, context, discrete_state):
@@ -397,23 +539,50 @@ class StewartPlantIO(LeafSystem):
         return self._wrench_in.Eval(context)
 
     def _CalcLengths(self, context, output: BasicVector):
-        output.SetFromVector(self._legs.lengths(self._signals_in.Eval(context)))
+        output.SetFromVector(self._legs.lengths(self._truth_in.Eval(context)))
+
+    def _truth_step(self, context) -> tuple[list[float], list[float], list[float]]:
+        """Lengths, rod-tip forces and actuator forces (tension positive) of the step that led to this state.
+
+        Leg by leg: away from its stroke limits from the truth signals alone;
+        near one (or with damped prismatic joints) from the reactions, which
+        an unsampled plant gives for the step it will take from here: such a
+        leg's truth is then that step, as the next sample will read it.
+        """
+        s = self._truth_in.Eval(context).tolist()
+        legs = self._legs
+        axial = legs.axial_forces(s)
+        if axial is not None:
+            return legs.lengths(s), legs.tip_forces(s, axial), [-f for f in axial]
+        reactions = legs.axial_reactions(self._reactions_in.Eval(context))
+        if not legs.predicts:  # a sampled plant's reactions are the step it took, as its signals are
+            axial = legs.axial_forces(s, lambda: reactions)
+            return legs.lengths(s), legs.tip_forces(s, axial), [-f for f in axial]
+        # An unsampled plant's reactions are the step it will take: a leg near its limit reads that step
+        # whole, as the next sample will (the others, the step held).
+        near = legs.near_limits(s)
+        held = legs.tip_forces(s, [s[i] for i in legs.actuation_index])
+        after = legs.post_step(self._signals_in.Eval(context).tolist())
+        axial = legs.axial_forces(after, lambda: reactions)
+        ahead = legs.tip_forces(after, axial)
+        tip = [a if n else h for n, a, h in zip(near, ahead, held, strict=True)]
+        actuator = [-(a if n else s[i]) for n, a, i in zip(near, axial, legs.actuation_index, strict=True)]
+        return legs.lengths(s), tip, actuator
 
     def _CalcForces(self, context, output: BasicVector):
-        s = self._signals_in.Eval(context).tolist()
-        output.SetFromVector(self._legs.lengths_and_tip_forces(s, self._reactions_in.Eval(context))[1])
+        output.SetFromVector(self._truth_step(context)[1])
 
     def _CalcActuatorForces(self, context, output: BasicVector):
-        output.SetFromVector([-f for f in self._legs.axial_reactions(self._reactions_in.Eval(context))])
+        output.SetFromVector(self._truth_step(context)[2])
 
     def _CalcPose(self, context, output: BasicVector):
-        output.SetFromVector(self._legs.pose_list(self._signals_in.Eval(context)))
+        output.SetFromVector(self._legs.pose_list(self._truth_in.Eval(context)))
 
     def _shoves(self, context) -> list:
         return self._faults.shoves(context.get_time()) if self._faults is not None else []
 
     def _CalcTrueWrench(self, context, output: BasicVector):
-        R = self._legs.rotation(self._signals_in.Eval(context))
+        R = self._legs.rotation(self._truth_in.Eval(context))
         total = wrench_in_platform(self._wrench(context).tolist(), R)
         for shove in self._shoves(context):
             total = [a + b for a, b in zip(total, wrench_in_platform(list(shove), R), strict=True)]

@@ -17,7 +17,7 @@ DEFAULT_SCENARIO = DIAGRAMS_DIR / "station.yaml"
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap")
+    return MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap", use_sampled_output_ports=False)
 
 
 @dataclasses.dataclass

@@ -36,6 +36,14 @@ Python call per sensor sample (``readout.StewartPlantIO``); the measured
 ports are discrete state, so reading them runs no Python. Each ``*_true``
 port runs Python only when evaluated (log them at a coarse period), and the
 external wrench is converted only when its input changes.
+
+The plant's output ports are unsampled by default (``plant_config:
+use_sampled_output_ports: false`` in ``diagrams/station.yaml``): it steps in
+a discrete update, after which Drake asks no Python system for witness
+functions (README "Speed"); the sensors read the same either way. With it,
+``contact_wrench_true`` (the plant's contact results, which no C++ hold
+keeps) is the contact of the step the plant takes from the state it is read
+at, one step after a sampled plant's.
 """
 
 from __future__ import annotations
@@ -58,7 +66,7 @@ from spft_drake.multibody.plant import (
     set_configuration,
     set_default_configuration,
 )
-from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals
+from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals, add_truth_signals
 from spft_drake.stations.machine import Machine, resolve_machine
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.limb_sensors import LimbSensorConfig
@@ -240,6 +248,7 @@ def MakeStewartStation(
         )
     )
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
+    builder.Connect(add_truth_signals(builder, plant), io.GetInputPort("truth_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
     builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
     builder.ExportInput(io.GetInputPort("external_wrench"), "external_wrench")
