@@ -9,12 +9,18 @@ plants to each other sample by sample, for a fixed seed, in motion, under a
 load and against an end stop.
 """
 
+import copy
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from spft_drake.alignment.builder import build_alignment_diagram
+from spft_drake.alignment.fault_campaign import design_calibrated
+from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.multibody.readout import LegReadout
 from spft_drake.stations import MakeStewartStation, load_scenario
@@ -142,3 +148,27 @@ def test_post_step_is_the_identity_on_a_sampled_plant_and_rebuilds_an_unsampled_
         x_next = plant.get_state_output_port().Eval(plant.GetMyContextFromRoot(context))
         np.testing.assert_allclose(after[:nx], x_next, rtol=0, atol=1e-14)
         assert np.abs(np.asarray(after[:nx]) - np.asarray(s[:nx])).max() > 1e-6  # it moved in the step
+
+
+def _closed_loop_logs(scenario, sampled: bool, seconds: float) -> dict:
+    config = copy.deepcopy(scenario.station.plant_config)
+    config.use_sampled_output_ports = sampled
+    scenario = dataclasses.replace(scenario, station=dataclasses.replace(scenario.station, plant_config=config))
+    diagram = build_alignment_diagram(scenario, with_operator=False)
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("external_wrench").FixValue(context, [110.0, 0, 0, 0, 0, 0, 0, 0, 0])
+    Simulator(diagram, context).AdvanceTo(seconds)
+    return {
+        name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context).data()
+        for name in ("pose_true", "limb_forces_measured", "pose_estimated", "wrench_estimated", "pose_setpoint")
+    }
+
+
+def test_the_closed_loop_runs_the_same_on_either_plant(tmp_path):
+    # The estimator and the controller read only the sensors: with a push that does not look at the
+    # plant (no simulated operator), the loop moves the platform the same way on both plants.
+    scenario = design_calibrated(load_alignment_scenario(), tmp_path)
+    sampled, unsampled = (_closed_loop_logs(scenario, s, 1.0) for s in (True, False))
+    assert np.ptp(sampled["pose_true"][0]) > 1e-3  # it moved, over a millimetre
+    for name in sampled:  # bit for bit
+        np.testing.assert_array_equal(unsampled[name], sampled[name], err_msg=name)
