@@ -108,6 +108,11 @@ operator:
       torque_gain: 1500.0           # N·m/s per rad/s
       speed_time_constant: 0.05
       anticipation: 0.17            # let go when about to reach the mark this far ahead
+      # A correction (within 5 tolerances: 0.2 mm, 0.02 deg) starts at 0.9 x the first push
+      # and eases up past the threshold: at the threshold's own speed it would overshoot
+      # within the reaction delay.
+      correction_fraction: 0.9
+      correction_band: 5.0
       position_tolerance: 4.0e-5    # 0.04 mm
       orientation_tolerance: 6.98e-5   # 0.004 deg
       reaction_delay: 0.15

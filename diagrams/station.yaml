@@ -55,4 +55,4 @@ as_built:
 
 visualization:
   publish_period: 0.03125
-  newtons_per_meter: 500.0
+  newtons_per_meter: 200.0

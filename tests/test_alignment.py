@@ -6,12 +6,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram, nominal_gravity_model
+from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.scenario import load_alignment_scenario
-from spft_drake.core.calibration_poses import calibration_poses
-from spft_drake.core.gravity import identify_gravity, save_calibration
 from spft_drake.errors import SpftInputError
-from spft_drake.multibody.leg_statics import leg_weight_wrench
 from spft_drake.stations.stewart_station import nominal_geometry
 
 
@@ -35,6 +32,8 @@ def test_default_scenario_loads():
         ("operator: {behaviour: {operator: {max_force: -1.0}}}", "operator.behaviour.operator.max_force"),
         ("controller: {admittance: {max_speed: 0.0}}", "controller.admittance.max_speed"),
         ("operator: {behaviour: {operator: {first_force: 500.0}}}", "operator.behaviour.operator"),
+        ("operator_point: [0.1, 0.2]", "operator_point"),
+        ("pivot: [0, 0, 9.0]", "pivot"),
     ],
 )
 def test_bad_scenario_values_name_the_field(overrides, field):
@@ -51,18 +50,6 @@ def test_malformed_scenario_file_names_the_file(tmp_path):
     assert str(bad) in str(e.value)
     with pytest.raises(SpftInputError, match="cannot read"):
         load_alignment_scenario(tmp_path / "missing.yaml")
-
-
-@pytest.fixture(scope="module")
-def paper_calibration(tmp_path_factory):
-    """The paper-model calibration a noiseless run would identify: rigid gravity plus the legs' weight."""
-    scenario = load_alignment_scenario()
-    geometry = nominal_geometry(scenario.station)
-    poses = calibration_poses(geometry, 18)
-    wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
-    path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
-    save_calibration(path, identify_gravity(poses, wrenches))
-    return path
 
 
 def test_closed_loop_follows_the_push_and_stays_still_below_the_thresholds(paper_calibration):
@@ -82,9 +69,9 @@ def test_closed_loop_follows_the_push_and_stays_still_below_the_thresholds(paper
     def true_pose():
         return station.GetOutputPort("platform_pose_true").Eval(station.GetMyContextFromRoot(context)).copy()
 
-    # Push through o1 (no moment about it): [F_B, couple, point in P].
+    # Push at the handle, the operator point (no moment about it): [F_B, couple, point in P].
     def push_x(newtons):
-        push.FixValue(context, np.array([newtons, 0, 0, 0, 0, 0, 0, 0, 0.0]))
+        push.FixValue(context, np.array([newtons, 0, 0, 0, 0, 0, *scenario.operator.handle_point]))
 
     push_x(40.0)  # below the 60 N threshold
     simulator.AdvanceTo(1.0)

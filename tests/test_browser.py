@@ -12,6 +12,7 @@ them where it can; the README says how otherwise).
 """
 
 import json
+import math
 import os
 import queue
 import signal
@@ -207,6 +208,60 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
     assert sx[-1] < sx[back[0]] - 3e-3
     assert summary["faults"] == []
     print(f"browser session: {took:.1f} s wall, real-time factor {summary['real_time_factor']:.2f}")
+
+
+def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pivot(browser, tmp_path):
+    """Every push key moves the handle (the operator point) along its axis of P, no turn; every twist
+    key turns the component about its axis, the handle (the pivot) staying put."""
+    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.core.kinematics import rotation_matrix
+    from spft_drake.core.operator_model import pose_error
+    from spft_drake.systems.interactive_operator import PUSH_KEYS, STOP_BUTTON
+
+    handle = np.array(load_alignment_scenario().operator.handle_point)
+    session = _Session(tmp_path / "session")
+    try:
+        browser.get(session.address())
+        _wait_for_control(browser, STOP_BUTTON[0])
+        browser.execute_script("document.querySelector('.close-button').click()")  # "Open Controls"
+        time.sleep(1.0)
+        for _, code, _, _ in PUSH_KEYS:
+            _press_for(browser, code.removeprefix("Key").lower(), 1.0)
+            time.sleep(1.3)  # let go: the platform comes to rest before the next key
+    finally:
+        code = session.end()
+    output = "".join(session.text)
+    assert code == 0, output
+    log = np.genfromtxt(tmp_path / "session" / "session_log.csv", delimiter=",", names=True)
+    push = np.column_stack([log[f"push_{c}"] for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")])
+    pose = np.column_stack([log[c] for c in ("x", "y", "z", "alpha", "beta", "gamma")])
+    pressed = np.abs(push).max(axis=1) > 0
+    starts = np.flatnonzero(pressed & ~np.r_[False, pressed[:-1]])
+    ends = np.flatnonzero(pressed & ~np.r_[pressed[1:], False])
+    # A held key's repeats may reach the page with a gap: the pieces of one key's push are one push.
+    same = [k for k in range(1, len(starts)) if np.array_equal(push[starts[k]], push[starts[k - 1]])]
+    starts, ends = np.delete(starts, same), np.delete(ends, [k - 1 for k in same])
+    assert len(starts) == len(PUSH_KEYS), f"{len(starts)} pushes seen for {len(PUSH_KEYS)} keys\n{output}"
+    for (label, _, axis, sign), a, b in zip(PUSH_KEYS, starts, ends, strict=True):
+        key_axis = np.flatnonzero(push[a])
+        assert key_axis.tolist() == [axis] and np.sign(push[a, axis]) == sign, label
+        rest = min(b + 200, len(pose) - 1)  # 1 s after the key: at rest
+        q0, q1 = pose[a], pose[rest]
+        R0 = rotation_matrix(q0[3:])
+        moved = q1[:3] + rotation_matrix(q1[3:]) @ handle - (q0[:3] + R0 @ handle)
+        turned = np.linalg.norm(pose_error(q0, q1)[1])
+        unit = np.zeros(3)
+        unit[axis % 3] = sign
+        if axis < 3:  # a push: the handle along the key's axis of P, the component not turned
+            assert np.linalg.norm(moved) > 2e-3, (label, moved)
+            along = R0 @ unit
+            assert np.linalg.norm(moved - moved.dot(along) * along) < 0.05 * moved.dot(along), (label, moved)
+            assert math.degrees(turned) < 0.02, (label, math.degrees(turned))
+        else:  # a twist: turned about the key's axis, the handle (the pivot) where it was
+            assert math.degrees(turned) > 0.5, (label, math.degrees(turned))
+            rotation = pose_error(q0, q1)[1]
+            assert rotation.dot(R0 @ unit) > 0.95 * turned, (label, rotation)
+            assert np.linalg.norm(moved) / math.degrees(turned) < 0.1e-3, (label, moved, math.degrees(turned))
 
 
 def _screenshot(driver, url: str, wait: float = 4.0) -> np.ndarray:

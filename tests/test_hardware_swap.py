@@ -13,29 +13,19 @@ import json
 import numpy as np
 import pytest
 
-from spft_drake.alignment.builder import nominal_gravity_model, target_pose
+from spft_drake.alignment.builder import target_pose
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
-from spft_drake.core.calibration_poses import calibration_poses
-from spft_drake.core.gravity import identify_gravity, save_calibration
 from spft_drake.core.operator_model import pose_error
-from spft_drake.multibody.leg_statics import leg_weight_wrench
-from spft_drake.stations.stewart_station import nominal_geometry
 
 
 @pytest.fixture(scope="module")
-def overrides(tmp_path_factory):
+def overrides(paper_calibration):
     """A short alignment (2 mm and 0.2 deg, from a calibration file) as --set text."""
-    base = load_alignment_scenario()
-    geometry = nominal_geometry(base.station)
-    poses = calibration_poses(geometry, 18)
-    wrenches = nominal_gravity_model(base).wrench(poses) + leg_weight_wrench(geometry, poses)
-    path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
-    save_calibration(path, identify_gravity(poses, wrenches))
     return f"""
-calibration: {{run: false, file: {path}}}
+calibration: {{run: false, file: {paper_calibration}}}
 target_pose_offset: [0.002, 0.0, 0.0, 0.0, 0.0, 0.0035]
 operator: {{start_delay: 0.2}}
 max_alignment_time: 15.0
@@ -69,8 +59,13 @@ def test_alignment_over_memq_reaches_the_pure_simulation_final_pose(overrides, t
     # The estimate the hardware diagram ends on agrees with the truth it cannot see (encoders: 0.05 mm).
     dp_est, _ = pose_error(np.array(summary["final_pose_estimated"]), q_hw)
     assert np.linalg.norm(dp_est) < 1e-4
-    # Similar runs, not only similar ends: the time to align within a few seconds of each other.
-    assert abs(summary["time_to_align_s"] - reference.summary["time_to_align_s"]) < 3.0
+    # Similar runs, not only similar ends: the operator lets go within a few seconds of each other. The
+    # hardware run ends hold_after_aligned after they first let go (its time_to_align_s), so it is held to
+    # the pure simulation's first let-go, not to its last (a correction may follow there, at the band's edge).
+    t_aligned, aligned = reference.logs["operator_aligned"]
+    t_start = reference.summary["operator_start_s"]
+    first = t_aligned[np.flatnonzero((t_aligned >= t_start) & (aligned[:, 0] > 0.5))[0]] - t_start
+    assert abs(summary["time_to_align_s"] - first) < 3.0, (summary["time_to_align_s"], first)
     assert (tmp_path / "diagram.dot").stat().st_size > 1000
     # The statuses as received, twice: a limb log and the bus in lcm-logger's format. Both go
     # through the offline CLI to the same numbers, one row per status.

@@ -15,14 +15,12 @@ import pytest
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram, nominal_gravity_model, start_pose
+from spft_drake.alignment.builder import build_alignment_diagram, start_pose
 from spft_drake.alignment.scenario import load_alignment_scenario
-from spft_drake.core.calibration_poses import calibration_poses
-from spft_drake.core.gravity import identify_gravity, save_calibration
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.messages import LIMB_FAULT, status_message, stewart_command
 from spft_drake.hardware.station_status import STATION_STATUS_TRIPS
-from spft_drake.multibody.leg_statics import gravity_wrench, leg_weight_wrench, static_tip_forces
+from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
 from spft_drake.stations.stewart_station import nominal_geometry, rigid_system_mass
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
 
@@ -42,13 +40,8 @@ LINK = 2 * DT
 
 
 @pytest.fixture(scope="module")
-def scenario(tmp_path_factory):
-    base = load_alignment_scenario()
-    geometry = nominal_geometry(base.station)
-    poses = calibration_poses(geometry, 18)
-    wrenches = nominal_gravity_model(base).wrench(poses) + leg_weight_wrench(geometry, poses)
-    path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
-    save_calibration(path, identify_gravity(poses, wrenches))
+def scenario(paper_calibration):
+    path = paper_calibration
     # The scripted machine below reads the same lengths whatever it is commanded: the link and the
     # controller's freeze are under test here, so the fault monitor (which would rightly see encoders
     # that do not follow their commands, tests/test_fault_monitor.py) is off.

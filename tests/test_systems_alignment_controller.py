@@ -85,7 +85,7 @@ def test_ports_and_initial_outputs(geometry):
     inputs = {system.get_input_port(i).get_name(): system.get_input_port(i).size() for i in range(3)}
     assert inputs == {"intention": 6, "fk_status": FK_STATUS_SIZE, "hold": 1}
     names = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
-    assert names == ["limb_length_command", "pose_setpoint", "controller_status", "limb_length_step"]
+    assert names == ["limb_length_command", "pose_setpoint", "controller_status", "limb_length_step", "pivot"]
     assert system.GetOutputPort("controller_status").size() == CONTROLLER_STATUS_SIZE
     # A controller reads only the port contract's derived signals.
     assert not any(is_simulation_only(name) for name in inputs)

@@ -19,12 +19,13 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput
 
 from spft_drake import DIAGRAMS_DIR
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of, named_pivots, operator_point, pivot_point
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.hardware_station import require_station_port
+from spft_drake.multibody.plant import platform_transform
 from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import (
     MakeStewartStation,
@@ -88,6 +89,13 @@ def target_pose(scenario: AlignmentScenario) -> np.ndarray:
     return machine.home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
 
 
+def component_centre(scenario: AlignmentScenario) -> np.ndarray:
+    """Where the component is at the start, in B (m): its barycenter (the moving system's without payloads)."""
+    pivots = named_pivots(scenario)
+    centre = pivots["component"] if "component" in pivots else np.asarray(machine_of(scenario).barycenter, dtype=float)
+    return platform_transform(start_pose(scenario)).multiply(centre)
+
+
 def station_scenario(scenario: AlignmentScenario):
     """The station as built: with no calibration run it starts at the start pose."""
     if scenario.calibration.run:
@@ -148,16 +156,24 @@ def make_simulated_operator(scenario: AlignmentScenario):
         scenario.operator.handle_point,
         seed=scenario.operator.seed,
         start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+        operator_point_P=operator_point(scenario),
+        pivot_P=pivot_point(scenario),
     )
 
 
 def fault_monitor_limits(
     scenario: AlignmentScenario, check_period: float, *, calibration_on_demand: bool = False
 ) -> MonitorLimits:
-    """The fault monitor's numbers for a scenario: its config, the machine's ratings, the loop's speed caps."""
+    """The fault monitor's numbers for a scenario: its config, the machine's ratings, the loop's speed caps.
+
+    The torque limit is evaluated at the operator point; the controller's
+    speed caps hold at a pivot, as far from o1 as the farthest one a person
+    may pick (``named_pivots``).
+    """
     machine = machine_of(scenario)
     sensors = scenario.station.sensors
-    speeds = [(scenario.controller.admittance.max_speed, scenario.controller.admittance.max_angular_speed)]
+    reach = max(float(np.linalg.norm(p)) for p in named_pivots(scenario).values())
+    speeds = [(scenario.controller.admittance.max_speed, scenario.controller.admittance.max_angular_speed, reach)]
     if scenario.calibration.run or calibration_on_demand:
         speeds.append((scenario.calibration.timing.max_speed, scenario.calibration.timing.max_angular_speed))
     intention = scenario.estimator.intention
@@ -175,6 +191,7 @@ def fault_monitor_limits(
         leg_damping=machine.multibody.leg.kd,
         hardware=scenario.hardware,
         load_cell_noise=sensors.load_cell_noise_std,
+        torque_point=operator_point(scenario),
     )
 
 
@@ -284,7 +301,9 @@ def build_alignment_diagram(
     gravity = builder.AddSystem(
         GravityCompensationSystem(model, scenario.estimator.gravity_compensation, geometry=geometry)
     )
-    intention = builder.AddSystem(IntentionRecognitionSystem(scenario.estimator.intention))
+    intention = builder.AddSystem(
+        IntentionRecognitionSystem(scenario.estimator.intention, operator_point=operator_point(scenario))
+    )
     # On hardware the protective stop is checked every command period (the motion law still runs every
     # controller period); the simulated station's status is constant, so checking it at the motion law's
     # rate costs no extra Python event per step.
@@ -299,6 +318,7 @@ def build_alignment_diagram(
                 if scenario.docking.enabled
                 else None
             ),
+            pivot=pivot_point(scenario),
         )
     )
     ramp_start = controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext())
@@ -348,6 +368,8 @@ def build_alignment_diagram(
         builder.Connect(operator.GetOutputPort("stop_request"), controller.GetInputPort("stop_request"))
     else:
         builder.ExportInput(controller.GetInputPort("stop_request"), "stop_request")
+    if operator is not None and operator.HasOutputPort("pivot_request"):
+        builder.Connect(operator.GetOutputPort("pivot_request"), controller.GetInputPort("pivot_request"))
 
     command = station.GetInputPort("limb_length_command")
     command_source = ramp.get_output_port()
@@ -475,7 +497,17 @@ def build_alignment_diagram(
             LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 
     if meshcat is not None:
+        from spft_drake.systems.meshcat_points import add_operator_frame_markers
         from spft_drake.systems.meshcat_wrench import add_wrench_arrow
+
+        add_operator_frame_markers(
+            builder,
+            meshcat,
+            fk.GetOutputPort("X_BP"),
+            controller.GetOutputPort("pivot"),
+            operator_point(scenario),
+            publish_period=scenario.station.visualization.publish_period,
+        )
 
         add_wrench_arrow(
             builder,

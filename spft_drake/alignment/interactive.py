@@ -30,11 +30,11 @@ from pydrake.geometry import Box, Cylinder, Meshcat, Rgba
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram, target_pose
+from spft_drake.alignment.builder import build_alignment_diagram, component_centre, target_pose
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log, write_session_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of, named_pivots
 from spft_drake.alignment.simulate import logged_signals
 from spft_drake.fileio import atomic_write_json
 from spft_drake.multibody.plant import platform_transform
@@ -44,6 +44,7 @@ from spft_drake.systems.alignment_controller import (
 )
 from spft_drake.systems.intention_recognition import INTENTION_DIRECTION, INTENTION_MAGNITUDE, INTENTION_MOTION
 from spft_drake.systems.interactive_operator import InteractiveOperator, controls_help
+from spft_drake.systems.meshcat_points import frame_camera_on
 
 #: The browser's readout of the pace reached (a slider the session sets every report).
 PACE_SLIDER = "pace (x real time, readout)"
@@ -81,10 +82,13 @@ def draw_target_ghost(meshcat: Meshcat, scenario: AlignmentScenario, path: str =
 
 
 def build_interactive_diagram(scenario: AlignmentScenario, meshcat: Meshcat):
-    """The alignment diagram with a person at the handle (``InteractiveOperator``) and the target ghost."""
-    operator = InteractiveOperator(meshcat, scenario.interactive, handle_point=scenario.operator.handle_point)
+    """The alignment diagram with a person at the handle (``InteractiveOperator``), the target ghost and the camera."""
+    operator = InteractiveOperator(
+        meshcat, scenario.interactive, handle_point=scenario.operator.handle_point, pivots=named_pivots(scenario)
+    )
     diagram = build_alignment_diagram(scenario, meshcat=meshcat, operator=operator, calibration_on_demand=True)
     draw_target_ghost(meshcat, scenario)
+    frame_camera_on(meshcat, component_centre(scenario))
     return diagram
 
 
@@ -290,6 +294,9 @@ def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: flo
     push = parts.operator.GetOutputPort("handle_wrench").Eval(parts.operator_context)
     error = _pose_error_dict(parts.true_pose(), target_pose(scenario))
     status = parts.controller_status()
+    pivot = parts.operator.pivot_name(parts.controller.GetOutputPort("pivot").Eval(parts.controller_context))
+    asked = parts.operator.pivot_name(parts.operator.GetOutputPort("pivot_request").Eval(parts.operator_context))
+    pivot = pivot if asked == pivot else f"{pivot} (then {asked}, once at rest)"
     state = "CALIBRATING (hands off)" if calibrating else ""
     asked = scenario.interactive.realtime_rate
     behind = f" (behind the {asked:g}x asked: the machine cannot keep up)" if pace < 0.95 * asked else ""
@@ -298,6 +305,7 @@ def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: flo
     return (
         f"t = {t:7.2f} s  pace {pace:4.2f}x{behind}"
         f"  push {np.linalg.norm(push[:3]):5.1f} N {np.linalg.norm(push[3:]):5.1f} N m"
-        f"  intention: {motion}  error to target {error['position_mm']:8.3f} mm {error['orientation_deg']:7.4f} deg"
+        f"  intention: {motion}  pivot: {pivot}"
+        f"  error to target {error['position_mm']:8.3f} mm {error['orientation_deg']:7.4f} deg"
         f"{'  ' + state if state else ''}"
     )

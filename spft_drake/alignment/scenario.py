@@ -75,7 +75,8 @@ class OperatorScenario:
 
     Attributes:
         behaviour: How they push, their reaction delay and tremor.
-        handle_point: Where on the component they push, m, in P.
+        handle_point: Where on the component they push (its handle), m, in
+            P; also, on hardware too, the default operator point.
         seed: Seed of the tremor.
         start_delay: Seconds between the end of calibration and the first push.
     """
@@ -124,6 +125,13 @@ class AlignmentScenario:
             ``start_pose_offset`` are not used).
         docking_operator: How the simulated operator docks, and the
             misalignment they bring the component to the entry with.
+        operator_point: Where the intention judges the push, m, in P: the
+            moment there is ``M - p x F``, so a push through it reads as a
+            translation. Empty: the handle (``operator.handle_point``);
+            ``[0, 0, 0]``: o1, as the paper does.
+        pivot: The point the component turns about, m, in P; a translation
+            moves it along the push, and the speed limits hold there. Empty:
+            the operator point; ``[0, 0, 0]``: o1, as the paper does.
         base: Another scenario file (relative to this one) that this file is
             laid over: its keys first, then this file's (e.g.
             ``diagrams/docking.yaml`` names only what docking changes in
@@ -148,6 +156,8 @@ class AlignmentScenario:
     interactive: InteractiveConfig = dataclasses.field(default_factory=InteractiveConfig)
     docking: DockingConfig = dataclasses.field(default_factory=DockingConfig)
     docking_operator: DockingOperatorConfig = dataclasses.field(default_factory=DockingOperatorConfig)
+    operator_point: list[float] = vector([], length=(0, 3), ge=-5.0, le=5.0, unit="m")
+    pivot: list[float] = vector([], length=(0, 3), ge=-5.0, le=5.0, unit="m")
     base: str = ""
 
 
@@ -301,6 +311,38 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
             check()
         except ValueError as e:
             raise SpftInputError(str(e), path=path, field=field)
+
+
+def operator_point(scenario: AlignmentScenario) -> np.ndarray:
+    """Where the push is judged, in P (m): ``scenario.operator_point``, or the handle when empty."""
+    return np.array(scenario.operator_point or scenario.operator.handle_point, dtype=float)
+
+
+def pivot_point(scenario: AlignmentScenario) -> np.ndarray:
+    """Where the component turns, in P (m): ``scenario.pivot``, or the operator point when empty."""
+    return np.array(scenario.pivot, dtype=float) if scenario.pivot else operator_point(scenario)
+
+
+def named_pivots(scenario: AlignmentScenario) -> dict[str, np.ndarray]:
+    """The pivots a person may pick at rest, by name, in P (m), the scenario's first.
+
+    "handle" (``operator.handle_point``), "component" (the payloads' common
+    barycenter, when the scenario carries any), "o1" (the platform frame's
+    origin), and the scenario's own pivot under "scenario" when it is none of
+    these.
+    """
+    machine = machine_of(scenario)
+    points = {"handle": np.array(scenario.operator.handle_point, dtype=float)}
+    payloads = [p for p in machine.parts if p.name in machine.multibody.payloads]
+    if payloads:
+        mass = sum(p.mass for p in payloads)
+        points["component"] = sum(p.mass * np.asarray(p.barycenter, dtype=float) for p in payloads) / mass
+    points["o1"] = np.zeros(3)
+    pivot = pivot_point(scenario)
+    first = next((name for name, point in points.items() if np.array_equal(point, pivot)), None)
+    if first is None:
+        return {"scenario": pivot, **points}
+    return {first: points.pop(first), **points}
 
 
 def machine_of(scenario: AlignmentScenario):

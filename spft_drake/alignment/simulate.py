@@ -20,6 +20,7 @@ from pydrake.systems.analysis import Simulator
 from spft_drake.alignment.builder import (
     LOGGED_SIGNALS,
     build_alignment_diagram,
+    component_centre,
     nominal_gravity_model,
     planned_calibration_time,
     start_pose,
@@ -117,6 +118,10 @@ def simulate(
                 scratch = Path(tempfile.mkdtemp(prefix="spft-docking-"))
             scenario, identified_before = identified_first(scenario, out or scratch, say)
         diagram = build_alignment_diagram(scenario, meshcat=meshcat)  # reads the calibration file
+        if meshcat is not None:
+            from spft_drake.systems.meshcat_points import frame_camera_on
+
+            frame_camera_on(meshcat, component_centre(scenario))
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)

@@ -7,7 +7,11 @@ velocity and is kept inside the workspace box and the limb strokes; when the
 intention ends the set-point decelerates to rest and holds.
 
 The set-point velocity is kept in B: ``v`` (m/s) for the origin of P and
-``omega`` (rad/s) for its rotation.
+``omega`` (rad/s) for its rotation. A *pivot* c (a point of the component,
+in P) may take o1's place: the intention then asks for the pivot's velocity
+(a translation moves it along the push, a rotation leaves it where it is),
+the speed and acceleration limits hold at the pivot, and o1 follows,
+``v = v_c + omega x (o1 - c)``. The walls hold for the whole platform.
 """
 
 import math
@@ -163,12 +167,21 @@ class AdmittanceStepper:
         self._smax = float(geometry.stroke.max_length - config.stroke_margin)
         # A limb this close to its (margin) stroke limit may need braking: the distance the fastest
         # limb the caps allow takes to stop, plus one step of it.
-        lever = float(np.max(np.linalg.norm(geometry.A, axis=1)))
-        limb_speed = self._vmax + self._wmax * lever
+        self._lever = float(np.max(np.linalg.norm(geometry.A, axis=1)))
         self._limb_brake = float(config.stop_deceleration)
-        self._stroke_zone = limb_speed * limb_speed / (2.0 * self._limb_brake) + 2.0 * limb_speed * self._dt
+        self._stroke_zone = self._zone(0.0)
         self._geometry = geometry
         self._A, self._B = geometry.A, geometry.B
+
+    def _zone(self, reach: float) -> float:
+        """How close to a stroke limit a limb may need braking, turning about a point ``reach`` from o1, m.
+
+        The distance the fastest limb the caps allow takes to stop, plus one
+        step of it: a limb at A_i moves at most ``max_speed + max_angular_speed
+        |A_i - c|``, and ``|A_i - c| <= |A_i| + |c|``.
+        """
+        limb_speed = self._vmax + self._wmax * (self._lever + reach)
+        return limb_speed * limb_speed / (2.0 * self._limb_brake) + 2.0 * limb_speed * self._dt
 
     def _lengths(self, q_list, q: np.ndarray) -> np.ndarray:
         """``inverse_kinematics(geometry, q)``, the same numpy operations without its checks (bit for bit)."""
@@ -188,7 +201,7 @@ class AdmittanceStepper:
         values = lengths.tolist()
         return max(0.0, self._smin - min(values), max(values) - self._smax)
 
-    def step(self, q: np.ndarray, velocity, motion: int, direction, excess: float):
+    def step(self, q: np.ndarray, velocity, motion: int, direction, excess: float, pivot=None):
         """One period of the law.
 
         Args:
@@ -197,6 +210,8 @@ class AdmittanceStepper:
             motion: ``int(Motion)``.
             direction: Unit vector in P (3 floats); ignored when idle.
             excess: Push beyond its threshold; ignored when idle.
+            pivot: The point the component turns about and whose speed the
+                law sets, in P (3 floats, m); None: o1 (the paper's law).
 
         Returns:
             (new pose (6,) array, new velocity (6,) array, (speed, workspace,
@@ -223,7 +238,9 @@ class AdmittanceStepper:
                 s = min(ask, self._wmax)
                 speed_limited = ask > self._wmax
                 u0, u1, u2 = r0 * s, r1 * s, r2 * s
-        return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
+        if pivot is None:
+            return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
+        return self._about_centre(q, velocity, (t0, t1, t2, u0, u1, u2), pivot, speed_limited)
 
     def step_twist(self, q: np.ndarray, velocity, twist, centre=None):
         """One period of the law towards a set-point velocity asked for directly (e.g. by the docking law).
@@ -256,6 +273,11 @@ class AdmittanceStepper:
             u0, u1, u2, speed_limited = u0 * k, u1 * k, u2 * k, True
         if centre is None:
             return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
+        return self._about_centre(q, velocity, (t0, t1, t2, u0, u1, u2), centre, speed_limited)
+
+    def _about_centre(self, q: np.ndarray, velocity, target, centre, speed_limited: bool):
+        """``_advance`` towards ``target`` = [v of ``centre`` (P); omega] (B), the acceleration limits at the centre."""
+        t0, t1, t2, u0, u1, u2 = target
         # r = R c: the centre from o1, in B.
         _, _, _, a, b, c = q.tolist()
         R = _rotation(a, b, c)
@@ -268,10 +290,15 @@ class AdmittanceStepper:
         # o1's velocity from the centre's and omega: v = v_c - omega x r.
         v0, v1, v2 = c0 - (w1 * r2 - w2 * r1), c1 - (w2 * r0 - w0 * r2), c2 - (w0 * r1 - w1 * r0)
         velocity = (v0, v1, v2, w0, w1, w2)
-        return self._advance(q, velocity, velocity, speed_limited)
+        reach = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        return self._advance(q, velocity, velocity, speed_limited, zone=self._zone(reach))
 
-    def _advance(self, q: np.ndarray, velocity, target, speed_limited: bool):
-        """The rest of a step: reach ``target`` [v; omega] (B) at the acceleration limits, keep inside the walls."""
+    def _advance(self, q: np.ndarray, velocity, target, speed_limited: bool, zone: float | None = None):
+        """The rest of a step: reach ``target`` [v; omega] (B) at the acceleration limits, keep inside the walls.
+
+        ``zone``: how near a stroke limit the limbs are checked for braking
+        (``_zone``); None: for turns about o1.
+        """
         x, y, z, a, b, c = q.tolist()
         v0, v1, v2, w0, w1, w2 = velocity
         t0, t1, t2, u0, u1, u2 = target
@@ -302,7 +329,8 @@ class AdmittanceStepper:
         lengths = self._lengths(clipped, q_new)
         stroke_braked = False
         values = lengths.tolist()
-        if min(values) - self._smin < self._stroke_zone or self._smax - max(values) < self._stroke_zone:
+        zone = self._stroke_zone if zone is None else zone
+        if min(values) - self._smin < zone or self._smax - max(values) < zone:
             # Near a stroke limit: scale the step so that no limb approaches it faster than it can stop.
             old_lengths = self._lengths(q_list, q).tolist()
             scale = 1.0

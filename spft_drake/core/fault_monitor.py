@@ -49,7 +49,12 @@ Per batch:
   above an encoder quantum).
 - ``wrench_overforce`` / ``torque_overforce``: the compensated wrench beyond
   ``force_limit_factor`` / ``torque_limit_factor`` times the intention's
-  thresholds (a shove far beyond anything alignment needs).
+  thresholds (a shove far beyond anything alignment needs). The torque is
+  the moment about the operator point (``MonitorLimits.torque_point``),
+  where the intention's torque threshold is applied: the twist a person
+  gives, not a push's lever about o1 (a push at the handle carries ~0.5 m
+  times its force there). The force is the same at any point. The machine's
+  own loads, whatever their lever, are the limbs' (``limb_overforce``).
 - ``load_cell_drift``: while the set-point is at rest and no push is
   intended, the low-passed compensated wrench is one that a single cell's
   error would explain (it lies along that cell's column of G, residual below
@@ -191,10 +196,12 @@ class MonitorLimits:
         load_cell_step_limit: Largest per-sample change of a force, N.
         limb_force_limit: Largest |f|, N.
         force_limit: Largest compensated |F|, N.
-        torque_limit: Largest compensated |M|, N·m.
+        torque_limit: Largest compensated |M| about ``torque_point``, N·m.
         drift_limit, drift_residual, drift_lever: The at-rest single-cell check.
         drift_alpha: Weight of a new batch in its low-pass (check period / time constant).
         flat_samples: Repeats of a load-cell reading that are a fault (0: not checked).
+        torque_point: Where the torque limit is evaluated, in P, m (the
+            operator point; (0, 0, 0): o1).
     """
 
     sample_period: float
@@ -214,6 +221,7 @@ class MonitorLimits:
     drift_lever: float
     drift_alpha: float
     flat_samples: int = 0
+    torque_point: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def rate_limit(self) -> float:
@@ -226,10 +234,15 @@ class MonitorLimits:
         return out
 
 
-def max_limb_speed(geometry: PlatformGeometry, speed: float, angular_speed: float) -> float:
-    """Bound on a limb's rate when the platform moves at most ``speed`` (m/s) and ``angular_speed`` (rad/s)."""
+def max_limb_speed(geometry: PlatformGeometry, speed: float, angular_speed: float, reach: float = 0.0) -> float:
+    """Bound on a limb's rate when the platform moves at most ``speed`` (m/s) and ``angular_speed`` (rad/s).
+
+    ``speed`` is that of a point ``reach`` (m) from o1 that the platform
+    turns about (o1 itself by default): a limb's joint is then at most
+    ``|A_i| + reach`` from it.
+    """
     lever = max(math.sqrt(sum(c * c for c in a)) for a in platform_joints(geometry))
-    return speed + angular_speed * lever
+    return speed + angular_speed * (lever + reach)
 
 
 def monitor_limits(
@@ -247,6 +260,7 @@ def monitor_limits(
     leg_damping: float = 0.0,
     hardware: bool = False,
     load_cell_noise: float = 0.0,
+    torque_point=(0.0, 0.0, 0.0),
 ) -> MonitorLimits:
     """The monitor's numbers from its config, the machine and the loop.
 
@@ -258,12 +272,15 @@ def monitor_limits(
         resolution: Encoder quantum, m.
         encoder_noise: Encoder noise std, m.
         speeds: (speed m/s, angular speed rad/s) caps of everything that
-            commands the legs (the controller, the calibration run).
+            commands the legs (the controller, the calibration run), each
+            optionally with a third number: how far from o1 the point whose
+            speed is capped may lie (the controller's pivot), m.
         force_threshold, torque_threshold: The intention's thresholds.
         leg_stiffness: kp of a leg (N/m) when the config does not give one; None: no sag term.
         leg_damping: kd of a leg's servo (N s/m), for the derived lag.
         hardware: The hardware path (the bus adds ``link_lag`` to the derived lag).
         load_cell_noise: The cells' noise std, N (the flat-reading check needs some).
+        torque_point: Where the torque limit is evaluated, in P, m (the operator point).
     """
     kp = config.leg_stiffness if config.leg_stiffness is not None else leg_stiffness
     ratings = geometry.ratings
@@ -274,7 +291,7 @@ def monitor_limits(
         sample_period=float(sample_period),
         resolution=float(resolution),
         encoder_noise=float(encoder_noise),
-        max_limb_speed=config.speed_margin * max(max_limb_speed(geometry, v, w) for v, w in speeds),
+        max_limb_speed=config.speed_margin * max(max_limb_speed(geometry, *caps) for caps in speeds),
         leg_compliance=1.0 / kp if kp else 0.0,
         command_lag=int(lag),
         tracking_margin=float(config.tracking_margin),
@@ -288,6 +305,7 @@ def monitor_limits(
         drift_lever=float(config.drift_lever),
         drift_alpha=min(1.0, check_period / config.drift_time_constant),
         flat_samples=int(config.flat_samples) if load_cell_noise > 0 else 0,
+        torque_point=tuple(float(c) for c in torque_point),
     )
 
 
@@ -356,7 +374,7 @@ class FaultChecker:
             memory: What the last call returned (``initial_memory()`` at first).
             fk_valid: FK solved the newest sample.
             fk_residual: That solve's residual, m (NaN: not known).
-            wrench: The compensated external wrench [F; M] in P (None: not checked).
+            wrench: The compensated external wrench [F; M] at o1, in P (None: not checked).
             pose: The FK pose (for the single-cell check; None: skip it).
             at_rest_idle: The set-point is at rest and no push is intended
                 (the single-cell check runs only then).
@@ -438,7 +456,12 @@ class FaultChecker:
             w = [float(v) for v in wrench]
             if all(map(isfinite, w)):
                 force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-                torque = math.sqrt(w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
+                # The moment about the torque point: M - p x F.
+                px, py, pz = lim.torque_point
+                mx = w[3] - (py * w[2] - pz * w[1])
+                my = w[4] - (pz * w[0] - px * w[2])
+                mz = w[5] - (px * w[1] - py * w[0])
+                torque = math.sqrt(mx * mx + my * my + mz * mz)
                 if force > lim.force_limit:
                     found(11, 0, force, -1)
                 if torque > lim.torque_limit:

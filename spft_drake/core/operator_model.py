@@ -2,9 +2,11 @@
 
 The operator wants the platform (and the component fixed to it) at a target
 pose. Seeing the remaining error, they first push the component towards the
-target position (a force through o1, with both hands, so it carries no moment
-about o1), then twist it about the remaining rotation axis (a pure torque),
-then let go. Two push laws:
+target position of a point of it (the *pivot*: where the platform turns; a
+force through the operator point, so it carries no moment there), then twist
+it about the remaining rotation axis (a pure couple), then let go. With the
+pivot and the operator point at o1 this is the paper's operator, who pushes
+with both hands so that the push carries no moment about o1. Two push laws:
 
 ``velocity_tracking`` (the default, ``push_step``): a person does not push a
 fixed force; they push harder while the machine does not move and ease off
@@ -107,6 +109,15 @@ class OperatorConfig:
             moving on at the velocity they see, would reach the target within
             this time (about the reaction delay: the machine carries on while
             they react), s.
+        correction_fraction: Velocity tracking: for a correction (an error
+            within ``correction_band`` tolerances) they take hold at this
+            fraction of ``first_force`` / ``first_torque`` and ease up to the
+            threshold: a correction of a few hundredths of a millimetre or a
+            degree takes less time than the reaction delay at the speed of a
+            push just past the threshold (whose reading the estimator's error
+            moves by a newton or so), so a person creeps up on it.
+        correction_band: Velocity tracking: an error within this many
+            tolerances is a correction.
     """
 
     push_law: str = choice(VELOCITY_TRACKING, PUSH_LAWS)
@@ -133,6 +144,8 @@ class OperatorConfig:
     torque_gain: float = number(1500.0, gt=0.0, le=1e7, unit="N m/s per rad/s")
     speed_time_constant: float = number(0.05, ge=0.0, le=10.0, unit="s")
     anticipation: float = number(0.17, ge=0.0, le=10.0, unit="s")
+    correction_fraction: float = number(1.0, gt=0.0, le=1.0)
+    correction_band: float = number(5.0, ge=1.0, le=1e4)
 
     def validate(self) -> None:
         """Raise ValueError naming the field when a value is out of range (call after YAML loading)."""
@@ -204,12 +217,19 @@ class PushState:
     torque: float = 0.0
 
 
-def pose_error(q, q_target) -> tuple[np.ndarray, np.ndarray]:
-    """Remaining error from q to the target: (position error in B, m; rotation vector in B, rad)."""
+def pose_error(q, q_target, point=None) -> tuple[np.ndarray, np.ndarray]:
+    """Remaining error from q to the target: (position error in B, m; rotation vector in B, rad).
+
+    The position error is that of o1, or of ``point`` (in P, m) when given:
+    ``(M_t + R_t c) - (M + R c)``.
+    """
     q, q_target = np.asarray(q, dtype=float), np.asarray(q_target, dtype=float)
     R, R_target = rotation_matrix(q[3:]), rotation_matrix(q_target[3:])
+    dp = q_target[:3] - q[:3]
+    if point is not None:
+        dp = dp + (R_target - R) @ np.asarray(point, dtype=float)
     # R_target = R_err R, with R_err expressed in B.
-    return q_target[:3] - q[:3], _rotation_vector(R_target @ R.T)
+    return dp, _rotation_vector(R_target @ R.T)
 
 
 def _rotation_vector(R: np.ndarray) -> np.ndarray:
@@ -235,19 +255,21 @@ def _norm(v: np.ndarray) -> float:
     return math.sqrt(float(v.dot(v)))
 
 
-def operator_wrench(q, q_target, config: OperatorConfig) -> tuple[np.ndarray, bool]:
-    """The proportional law: the wrench [F; M] at o1, in B, that the operator applies now.
+def operator_wrench(q, q_target, config: OperatorConfig, point=None) -> tuple[np.ndarray, bool]:
+    """The proportional law: the push [F; couple], in B, that the operator applies now.
 
     Args:
         q: Pose the operator sees (m, rad).
         q_target: Where they want it.
         config: How they push.
+        point: The point whose position they bring to its target (the
+            pivot), in P; None: o1.
 
     Returns:
         (wrench, aligned): aligned is True once both errors are within the
         tolerances, and the wrench is then zero (they let go).
     """
-    dp, dr = pose_error(q, q_target)
+    dp, dr = pose_error(q, q_target, point)
     ep, er = _norm(dp), _norm(dr)
     wrench = np.zeros(6)
     if ep > config.position_tolerance:
@@ -303,6 +325,7 @@ def push_step(
     config: OperatorConfig,
     period: float,
     regrip_factor: float,
+    point=None,
 ) -> tuple[PushState, np.ndarray]:
     """One sample of the velocity-tracking operator (see the module docstring).
 
@@ -310,18 +333,21 @@ def push_step(
         state: The operator's memory from the last sample.
         q_seen: Pose the operator sees (m, rad).
         velocity_seen: Their impression of the platform's velocity [v; omega]
-            in B (m/s, rad/s).
+            in B (m/s, rad/s), ``v`` that of ``point`` (o1 if None).
         q_target: Where they want it.
         config: How they push.
         period: Time since the last sample, s.
         regrip_factor: Once let go (or while twisting, for the position) they
             take hold again only beyond this many tolerances of error.
+        point: The point whose position they bring to its target (the
+            pivot), in P; None: o1.
 
     Returns:
-        (new state, wrench [F; M] at o1 in B, zero when hands off). The
-        operator considers the job done while ``state.phase`` is ALIGNED.
+        (new state, [F; couple] in B: a push or a twist, zero when hands
+        off). The operator considers the job done while ``state.phase`` is
+        ALIGNED.
     """
-    dp, dr = pose_error(q_seen, q_target)
+    dp, dr = pose_error(q_seen, q_target, point)
     velocity_seen = np.asarray(velocity_seen, dtype=float)
     v, w = velocity_seen[:3], velocity_seen[3:]
     a = config.anticipation
@@ -338,21 +364,25 @@ def push_step(
 
     if phase is Phase.ALIGNED and (off_p or off_r):
         phase = Phase.GRIP
+    # Corrections are eased into.
+    band, ease = config.correction_band, config.correction_fraction
+    first_force = config.first_force * (ease if ep <= band * tol_p else 1.0)
+    first_torque = config.first_torque * (ease if er <= band * tol_r else 1.0)
     if phase is Phase.GRIP:
         if ep > tol_p:
-            phase, force = Phase.TRANSLATE, config.first_force
+            phase, force = Phase.TRANSLATE, first_force
         elif er > tol_r:
-            phase, torque = Phase.ROTATE, config.first_torque
+            phase, torque = Phase.ROTATE, first_torque
         else:
             phase = Phase.ALIGNED
     if phase is Phase.TRANSLATE and done_p:
         if er > tol_r:
-            phase, torque = Phase.ROTATE, config.first_torque
+            phase, torque = Phase.ROTATE, first_torque
         else:
             phase = Phase.ALIGNED
     elif phase is Phase.ROTATE:
         if off_p:
-            phase, force = Phase.TRANSLATE, config.first_force
+            phase, force = Phase.TRANSLATE, first_force
         elif done_r:
             phase = Phase.ALIGNED
 

@@ -108,3 +108,16 @@ def wrench_of_force_at_point(force_P, point_P) -> np.ndarray:
     """[F; p x F]: a force (in P) applied at a point (in P), moved to o1."""
     force_P = np.asarray(force_P, dtype=float)
     return np.concatenate([force_P, np.cross(np.asarray(point_P, dtype=float), force_P)], axis=-1)
+
+
+def wrench_about_point(wrench, point_P) -> np.ndarray:
+    """[F; M - p x F]: a wrench [F; M] at o1 (in P) as the same load judged at the point p (in P).
+
+    The force is the same anywhere; the moment about p leaves out what the
+    force's lever about o1 adds (``wrench_of_force_at_point`` is its inverse
+    for a pure force: a force through p has no moment about p). Shapes
+    (6,) or (n, 6).
+    """
+    w = np.asarray(wrench, dtype=float)
+    F = w[..., :3]
+    return np.concatenate([F, w[..., 3:] - np.cross(np.asarray(point_P, dtype=float), F)], axis=-1)

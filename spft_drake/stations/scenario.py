@@ -61,11 +61,13 @@ class VisualizationConfig:
 
     Attributes:
         publish_period: Seconds between drawn frames.
-        newtons_per_meter: Length scale of wrench arrows.
+        newtons_per_meter: Length scale of wrench arrows: 200 N/m draws the
+            intention's 60 N threshold 0.3 m long, plain beside a component
+            of about a metre.
     """
 
     publish_period: float = number(1.0 / 32.0, gt=0.0, le=10.0, unit="s")
-    newtons_per_meter: float = number(500.0, gt=0.0, le=1e7, unit="N/m")
+    newtons_per_meter: float = number(200.0, gt=0.0, le=1e7, unit="N/m")
 
 
 @dataclasses.dataclass

@@ -3,7 +3,8 @@
 A thin wrapper over ``spft_drake.core.admittance`` (the motion law: speed
 grows with how far the push exceeds its threshold, bounded in speed and
 acceleration, kept inside the workspace box and the limb strokes), sampled by
-a periodic discrete update. It reads only signals derived from the station
+a periodic discrete update. Rotations turn the component about the *pivot*
+(a point in P; o1 unless given), whose speed the law sets. It reads only signals derived from the station
 port contract (``intention`` and ``fk_status`` of the estimator chain, the
 station's ``station_status``), never a simulation-only port, so it runs
 unchanged against the hardware.
@@ -113,11 +114,13 @@ class AlignmentController(LeafSystem):
         - reenable (optional)
         - stop_request (optional)
         - twist_request (optional)
+        - pivot_request (optional)
         output_ports:
         - limb_length_command
         - pose_setpoint
         - controller_status
         - limb_length_step
+        - pivot
 
     ``intention`` (6) is the intention recognition's output [motion,
     direction (3, in P), magnitude, excess]; ``fk_status`` (5) the forward
@@ -143,6 +146,12 @@ class AlignmentController(LeafSystem):
     at the speed limits and ``twist_acceleration``, inside the workspace and
     strokes, instead of the intention; a hold, an invalid FK or a protective
     stop overrides it as it does the intention; unconnected means never.
+    ``pivot_request`` (3, m, in P), optional, moves the pivot: taken only
+    while the set-point is at rest (as a PI hexapod takes ``SPI``), a
+    non-finite request ignored; unconnected means the constructor's pivot
+    for good. ``pivot`` (3, m, in P) is the pivot in force: rotations turn
+    the component about it and translations move it along the push (the
+    speed and acceleration limits hold there; ``core.admittance``).
     ``limb_length_command`` (6, m)
     is ``inverse_kinematics(pose_setpoint)`` plus the platform file's
     encoder offsets (what the encoders read there); ``pose_setpoint`` (6) is
@@ -179,6 +188,7 @@ class AlignmentController(LeafSystem):
         *,
         status_period: float | None = None,
         twist_acceleration: tuple[float, float] | None = None,
+        pivot=None,
     ):
         """Builds the system.
 
@@ -193,9 +203,12 @@ class AlignmentController(LeafSystem):
             twist_acceleration: (m/s^2, rad/s^2): the acceleration limits while
                 following ``twist_request`` (the docking law's); the
                 admittance's if None.
+            pivot: The point the component turns about, in P (3,), m; None:
+                o1 (the paper's law, bit for bit).
 
         Raises:
-            ValueError: on a bad period or an initial pose outside the workspace.
+            ValueError: on a bad period, an initial pose outside the workspace
+                or a pivot that is not 3 finite numbers.
         """
         super().__init__()
         config = AlignmentControllerConfig() if config is None else config
@@ -224,6 +237,9 @@ class AlignmentController(LeafSystem):
         q0 = geometry.home_pose if initial_pose is None else np.asarray(initial_pose, dtype=float)
         if q0.shape != (6,) or not np.all(np.isfinite(q0)) or not geometry.in_workspace(q0):
             raise ValueError(f"initial_pose must be a finite pose (6,) inside the workspace box, got {initial_pose!r}")
+        pivot = np.zeros(3) if pivot is None else np.asarray(pivot, dtype=float)
+        if pivot.shape != (3,) or not np.all(np.isfinite(pivot)):
+            raise ValueError(f"pivot must be 3 finite numbers (m, in P), got {pivot!r}")
         # In the box exactly, so that at rest an idle step leaves the pose alone.
         q0 = np.clip(q0, *geometry.pose_bounds())
         self._geometry = geometry
@@ -252,6 +268,7 @@ class AlignmentController(LeafSystem):
         self._reenable_port = self.DeclareVectorInputPort("reenable", 1)
         self._stop_request_port = self.DeclareVectorInputPort("stop_request", 1)
         self._twist_port = self.DeclareVectorInputPort("twist_request", TWIST_REQUEST_SIZE)
+        self._pivot_request_port = self.DeclareVectorInputPort("pivot_request", 3)
         self._pose_index = self.DeclareDiscreteState(BasicVector(q0))
         self._velocity_index = self.DeclareDiscreteState(6)
         # Commands are encoder readings (the servo closes on the encoder): lengths plus the encoder offsets.
@@ -268,6 +285,8 @@ class AlignmentController(LeafSystem):
         self._setpoint_port = self.DeclareStateOutputPort("pose_setpoint", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("controller_status", self._status_index)
         self.DeclareStateOutputPort("limb_length_step", self._step_index)
+        self._pivot_index = self.DeclareDiscreteState(BasicVector(pivot))
+        self.DeclareStateOutputPort("pivot", self._pivot_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._check_period, 0.0, self._UpdateSetpoint)
         self.set_name("alignment_controller")
 
@@ -309,6 +328,13 @@ class AlignmentController(LeafSystem):
                 if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
                     motion = int(round(v[INTENTION_MOTION]))
         velocity = context.get_discrete_state(self._velocity_index).get_value().tolist()
+        pivot = context.get_discrete_state(self._pivot_index).get_value().tolist()
+        if not any(velocity) and self._pivot_request_port.HasValue(context):
+            # At rest: a new pivot may take over (moving, the turn keeps the one it started about).
+            request = self._pivot_request_port.Eval(context).tolist()
+            if request != pivot and all(map(math.isfinite, request)):
+                pivot = request
+                discrete_state.set_value(self._pivot_index, np.array(pivot))
         if not motion and not any(velocity) and not (twist and any(twist)):
             # At rest and asked for nothing: admittance_step would return the
             # same pose (always inside the box and strokes), so skip it.
@@ -330,6 +356,7 @@ class AlignmentController(LeafSystem):
                     motion,
                     v[INTENTION_DIRECTION] if motion else None,
                     v[INTENTION_EXCESS] if motion else 0.0,
+                    pivot if any(pivot) else None,
                 )
             discrete_state.set_value(self._pose_index, q_new)
             discrete_state.set_value(self._velocity_index, v_new)

@@ -3,6 +3,12 @@
 The decision per sample is ``spft_drake.core.intention.recognise_intention``
 (thresholds and hysteresis); this system adds the clock: a time debounce, so a
 push that hovers at a threshold does not make the motion chatter.
+
+The wrench is judged at the *operator point* p (in P; the handle by default
+in a scenario): ``M_p = M_o1 - p x F``. A hand pushing through the handle
+then reads as the translation it is, whatever its lever about o1, and a
+couple as a rotation. The paper judges it at o1 (p = 0, this system's
+default).
 """
 
 import math
@@ -93,9 +99,11 @@ class IntentionRecognitionSystem(LeafSystem):
         output_ports:
         - intention
 
-    ``external_wrench`` (6) is [F; M] (N, N·m) in P, gravity compensated.
+    ``external_wrench`` (6) is [F; M] (N, N·m) at o1 in P, gravity
+    compensated; it is judged as [F; M - p x F] at ``operator_point`` p.
     ``intention`` (6) is [motion, direction (3), magnitude, excess]; see the
-    ``INTENTION_*`` constants and ``intention_from_vector``.
+    ``INTENTION_*`` constants and ``intention_from_vector``: a rotation's
+    direction is that of the moment about p.
 
     Every ``config.sample_period`` a periodic discrete update asks
     ``recognise_intention`` for a decision, with the motion held as its
@@ -110,14 +118,24 @@ class IntentionRecognitionSystem(LeafSystem):
     (kept in state; reset to zero by a non-finite sample).
     """
 
-    def __init__(self, config: IntentionRecognitionConfig | None = None):
+    def __init__(self, config: IntentionRecognitionConfig | None = None, *, operator_point=None):
         """Builds the system.
 
         Args:
             config: Sample period, debounce time and thresholds; defaults if None.
+            operator_point: Where the wrench is judged, in P (3,), m; None or
+                zeros: o1 (the wrench as it comes, bit for bit).
+
+        Raises:
+            ValueError: on a bad period, debounce, filter or operator point.
         """
         super().__init__()
         config = IntentionRecognitionConfig() if config is None else config
+        point = np.zeros(3) if operator_point is None else np.asarray(operator_point, dtype=float)
+        if point.shape != (3,) or not np.all(np.isfinite(point)):
+            raise ValueError(f"operator_point must be 3 finite numbers (m, in P), got {operator_point!r}")
+        self._operator_point = point
+        self._point = tuple(point.tolist()) if point.any() else None
         if not (math.isfinite(config.sample_period) and config.sample_period > 0):
             raise ValueError(f"sample_period must be positive and finite, got {config.sample_period!r}")
         if not (math.isfinite(config.debounce_time) and config.debounce_time >= 0):
@@ -149,12 +167,19 @@ class IntentionRecognitionSystem(LeafSystem):
         return self._thresholds
 
     @property
+    def operator_point(self) -> np.ndarray:
+        """Where the wrench is judged, in P, m."""
+        return self._operator_point.copy()
+
+    @property
     def debounce_samples(self) -> int:
         """Consecutive samples a new motion must be asked for before it takes over."""
         return self._debounce_samples
 
     def _UpdateIntention(self, context, discrete_state):
         raw = self._wrench_port.Eval(context)
+        if self._point is not None:
+            raw = _about_point(raw.tolist(), self._point)
         if self._filter_gain == 1.0:
             wrench = raw
         elif np.all(np.isfinite(raw)):
@@ -196,3 +221,10 @@ class IntentionRecognitionSystem(LeafSystem):
         magnitude = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         direction = v / magnitude if magnitude > 0 else np.zeros(3)
         return Intention(motion, direction, magnitude, max(0.0, magnitude - threshold))
+
+
+def _about_point(w: list, p: tuple) -> np.ndarray:
+    """[F; M - p x F] on floats (``core.wrench.wrench_about_point`` for one sample)."""
+    f0, f1, f2, m0, m1, m2 = w
+    p0, p1, p2 = p
+    return np.array((f0, f1, f2, m0 - (p1 * f2 - p2 * f1), m1 - (p2 * f0 - p0 * f2), m2 - (p0 * f1 - p1 * f0)))

@@ -19,7 +19,9 @@ What the person has (``controls_help`` prints it):
   stick pushes along x and y of P, the right stick along z and twists about
   z, up to ``gamepad_force`` / ``gamepad_torque``; button 1 (B) is the
   protective stop, button 9 (start) re-enables;
-- buttons: protective stop, re-enable, calibrate now, release the sliders.
+- buttons: protective stop, re-enable, calibrate now, release the sliders,
+  and "next pivot", which picks the next of the named pivots (the handle,
+  the component, o1): the controller takes it once the platform is at rest.
 """
 
 import dataclasses
@@ -69,7 +71,8 @@ STOP_BUTTON = ("protective stop [Space]", "Space")
 REENABLE_BUTTON = ("re-enable [R]", "KeyR")
 CALIBRATE_BUTTON = ("calibrate now [C]", "KeyC")
 RELEASE_BUTTON = ("release sliders [X]", "KeyX")
-COMMAND_BUTTONS = (STOP_BUTTON, REENABLE_BUTTON, CALIBRATE_BUTTON, RELEASE_BUTTON)
+PIVOT_BUTTON = ("next pivot [P]", "KeyP")
+COMMAND_BUTTONS = (STOP_BUTTON, REENABLE_BUTTON, CALIBRATE_BUTTON, RELEASE_BUTTON, PIVOT_BUTTON)
 
 #: Gamepad (the W3C standard layout): axes and buttons read.
 GAMEPAD_LEFT_X, GAMEPAD_LEFT_Y, GAMEPAD_RIGHT_X, GAMEPAD_RIGHT_Y = 0, 1, 2, 3
@@ -83,7 +86,8 @@ _COMMAND_CLICKS = slice(2 * len(PUSH_KEYS), 2 * len(PUSH_KEYS) + len(COMMAND_BUT
 _REENABLE_UNTIL = _COMMAND_CLICKS.stop  # the re-enable output is 1 until this time, s
 _PAD_STOP = _REENABLE_UNTIL + 1  # the gamepad's stop button was down at the last look
 _PAD_REENABLE = _PAD_STOP + 1
-_MEMORY_SIZE = _PAD_REENABLE + 1
+_PIVOT = _PAD_REENABLE + 1  # index of the pivot picked among the named ones
+_MEMORY_SIZE = _PIVOT + 1
 
 
 @dataclasses.dataclass
@@ -137,7 +141,8 @@ def controls_help(config: InteractiveConfig) -> str:
         f"sliders: push force (+-{config.slider_force_max:g} N) and couple (+-{config.slider_torque_max:g} N m)"
         f" at the handle, in the platform frame P; keys (click the 3D view first): {keys}"
         f" ({config.key_force:g} N / {config.key_torque:g} N m for {config.key_hold:g} s a press; hold to keep"
-        " pushing); Space protective stop, R re-enable, C calibrate now, X release the sliders; a gamepad's"
+        " pushing); Space protective stop, R re-enable, C calibrate now, X release the sliders, P next pivot"
+        " (taken at rest); a gamepad's"
         f" sticks push (left: x, y; right: z, twist about z) up to {config.gamepad_force:g} N /"
         f" {config.gamepad_torque:g} N m, B stops, start re-enables"
     )
@@ -157,6 +162,7 @@ class InteractiveOperator(LeafSystem):
         - stop_request
         - reenable
         - calibrate_requests
+        - pivot_request
 
     ``platform_pose_true`` (6) is the station's true pose of P in B.
     ``external_wrench`` (9) is [F_B, couple_B, p_PoQ_P] for the station's
@@ -166,7 +172,9 @@ class InteractiveOperator(LeafSystem):
     stop to the next press of re-enable (for the controller's
     ``stop_request``); ``reenable`` (1) is 1 for ``reenable_pulse`` after a
     re-enable press (for the diagram's ``reenable``); ``calibrate_requests``
-    (1) counts the presses of "calibrate now".
+    (1) counts the presses of "calibrate now". ``pivot_request`` (3, m,
+    in P) is the pivot picked with "next pivot" among ``pivots`` (for the
+    controller's ``pivot_request``, which takes it at rest).
 
     Every ``config.period`` (a periodic discrete update) the system reads
     the sliders, the click counts of the buttons (keys click them) and the
@@ -176,22 +184,36 @@ class InteractiveOperator(LeafSystem):
     made before it as made at its first update.
     """
 
-    def __init__(self, meshcat: Meshcat, config: InteractiveConfig | None = None, handle_point=(0.0, 0.0, 0.0)):
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        config: InteractiveConfig | None = None,
+        handle_point=(0.0, 0.0, 0.0),
+        pivots: dict | None = None,
+    ):
         """Builds the system and adds its sliders and buttons to ``meshcat`` (anew, at zero, if there).
 
         Args:
             meshcat: Where the person is (its controls are added here).
             config: Ranges, key pushes, gamepad scale; defaults if None.
             handle_point: Where the hand pushes, m, in P.
+            pivots: The pivots "next pivot" goes through, name -> point in P
+                (m), the one in force first; None: the handle alone.
 
         Raises:
-            ValueError: if the handle point is not 3 finite numbers.
+            ValueError: if the handle point or a pivot is not 3 finite numbers.
         """
         super().__init__()
         config = InteractiveConfig() if config is None else config
         handle = np.array(handle_point, dtype=float)
         if handle.shape != (3,) or not np.all(np.isfinite(handle)):
             raise ValueError(f"handle_point must be 3 finite numbers (m, in P), got {handle_point!r}")
+        pivots = {"handle": handle} if not pivots else pivots
+        self._pivot_names = list(pivots)
+        self._pivots = [np.array(p, dtype=float) for p in pivots.values()]
+        for name, point in zip(self._pivot_names, self._pivots, strict=True):
+            if point.shape != (3,) or not np.all(np.isfinite(point)):
+                raise ValueError(f"pivot {name!r} must be 3 finite numbers (m, in P), got {point!r}")
         self._meshcat = meshcat
         self._config = config
         self._handle = handle
@@ -216,6 +238,7 @@ class InteractiveOperator(LeafSystem):
         self._stop_index = self.DeclareDiscreteState(1)
         self._reenable_index = self.DeclareDiscreteState(1)
         self._calibrate_index = self.DeclareDiscreteState(1)
+        self._pivot_index = self.DeclareDiscreteState(BasicVector(self._pivots[0]))
         memory = np.zeros(_MEMORY_SIZE)
         memory[_EXPIRY] = -math.inf
         memory[_REENABLE_UNTIL] = -math.inf
@@ -225,6 +248,7 @@ class InteractiveOperator(LeafSystem):
         self.DeclareStateOutputPort("stop_request", self._stop_index)
         self.DeclareStateOutputPort("reenable", self._reenable_index)
         self.DeclareStateOutputPort("calibrate_requests", self._calibrate_index)
+        self.DeclareStateOutputPort("pivot_request", self._pivot_index)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._ReadBrowser)
         self.set_name("interactive_operator")
 
@@ -235,6 +259,18 @@ class InteractiveOperator(LeafSystem):
     @property
     def handle_point_P(self) -> np.ndarray:
         return self._handle.copy()
+
+    @property
+    def pivot_names(self) -> list[str]:
+        """The named pivots "next pivot" goes through, in order."""
+        return list(self._pivot_names)
+
+    def pivot_name(self, point) -> str:
+        """The name of a pivot point (``pivot_request``'s or the controller's), or its coordinates."""
+        for name, p in zip(self._pivot_names, self._pivots, strict=True):
+            if np.array_equal(p, point):
+                return name
+        return str(np.round(np.asarray(point, dtype=float), 3).tolist())
 
     def release_sliders(self) -> None:
         """Set every push slider back to zero (the browser follows)."""
@@ -258,7 +294,10 @@ class InteractiveOperator(LeafSystem):
             clicks = meshcat.GetButtonClicks(label)
             pressed.append(clicks > memory[_COMMAND_CLICKS.start + k])
             memory[_COMMAND_CLICKS.start + k] = clicks
-        stop, reenable, calibrate, release = pressed
+        stop, reenable, calibrate, release, next_pivot = pressed
+        if next_pivot:
+            memory[_PIVOT] = (memory[_PIVOT] + 1) % len(self._pivots)
+            discrete_state.set_value(self._pivot_index, self._pivots[int(memory[_PIVOT])])
         pad = meshcat.GetGamepad()
         if pad.index is not None:
             push += self._gamepad_push(pad.axes)

@@ -13,6 +13,13 @@ magnitude adjusted from the speed they see, then twist, then let go) or, with
 a clock and a memory: a reaction delay, the operator's impression of the
 platform's velocity, a start time, tremor, letting go once aligned, and the
 hand's place on the component (the handle point Q).
+
+Where they push and what they aim: a hand at Q pushes a force whose line
+runs through the *operator point* p (with p = Q, the scenario's default, a
+plain push on the handle, no couple), and twists with a pure couple; they
+bring the *pivot* c (where the platform turns) to its target position, then
+turn the component about it. With p = c = o1 this is the paper's operator,
+whose two hands cancel the push's moment about o1.
 """
 
 import math
@@ -170,10 +177,10 @@ class SimulatedOperator(LeafSystem):
       a PCG64 generator seeded with ``seed`` whose 128-bit state lives in the
       Context (four exact 32-bit words): a run is a function of the seed and
       the inputs only, and a cloned Context carries on identically.
-    - applies the wrench at the handle point: the couple is corrected for the
-      lever arm at the pose read now (``wrench_at_point``), so the wrench at
-      o1 is the intended one while the platform moves no more than it does in
-      a sample.
+    - applies the push at the handle point Q: a force whose line runs
+      through the operator point (with the couple ``(R (p - Q)) x F`` that
+      takes it there: none with p = Q), or a pure couple, at the pose read
+      now (``wrench_at_point``).
 
     All outputs are the state, so they lag the pose by one sample.
     """
@@ -185,6 +192,9 @@ class SimulatedOperator(LeafSystem):
         handle_point_P,
         seed: int = 0,
         start_time: float = 0.0,
+        *,
+        operator_point_P=None,
+        pivot_P=None,
     ):
         """Builds the system.
 
@@ -194,6 +204,10 @@ class SimulatedOperator(LeafSystem):
             handle_point_P: The handle point Q on the component, in P (3,), m.
             seed: Seed of the tremor.
             start_time: No push before this time, s.
+            operator_point_P: The push's line of action runs through this
+                point, in P (3,), m; None: o1.
+            pivot_P: The point they bring to its target position first (the
+                controller's pivot), in P (3,), m; None: o1.
 
         Raises:
             ValueError: on a bad period, a delay that is not a whole number of
@@ -221,6 +235,13 @@ class SimulatedOperator(LeafSystem):
             raise ValueError(f"target_pose must be a finite pose (6,), got {target_pose!r}")
         if handle.shape != (3,) or not np.all(np.isfinite(handle)):
             raise ValueError(f"handle_point_P must be a finite point (3,), got {handle_point_P!r}")
+        points = []
+        for name, point in (("operator_point_P", operator_point_P), ("pivot_P", pivot_P)):
+            point = np.zeros(3) if point is None else np.asarray(point, dtype=float)
+            if point.shape != (3,) or not np.all(np.isfinite(point)):
+                raise ValueError(f"{name} must be a finite point (3,), got {point!r}")
+            points.append(point if point.any() else None)
+        self._operator_point, self._pivot = points
         if not math.isfinite(start_time):
             raise ValueError(f"start_time must be finite, got {start_time!r}")
         self._config = config
@@ -303,6 +324,7 @@ class SimulatedOperator(LeafSystem):
                 velocity = memory[_VELOCITY_SEEN]
                 velocity += self._velocity_gain * (seen_velocity(q_seen, previous, self._config.period) - velocity)
             memory[_PREVIOUS_SEEN] = q_seen
+        pivot = self._pivot
 
         was_aligned = context.get_discrete_state(self._aligned_index).get_value()[0] > 0.5
         aligned = was_aligned
@@ -312,14 +334,20 @@ class SimulatedOperator(LeafSystem):
                 aligned, wrench = self._Proportional(q_seen, aligned)
             else:
                 state = PushState(Phase(int(memory[_PHASE])), float(memory[_FORCE]), float(memory[_TORQUE]))
+                velocity = memory[_VELOCITY_SEEN]
+                if pivot is not None:
+                    # The pivot's velocity: v + omega x (R c).
+                    velocity = velocity.copy()
+                    velocity[:3] += np.cross(velocity[3:], rotation_matrix(q_seen[3:]) @ pivot)
                 state, push = push_step(
                     state,
                     q_seen,
-                    memory[_VELOCITY_SEEN],
+                    velocity,
                     self._target,
                     self._operator,
                     self._config.period,
                     self._config.regrip_factor,
+                    pivot,
                 )
                 memory[_PHASE], memory[_FORCE], memory[_TORQUE] = float(state.phase), state.force, state.torque
                 aligned = state.phase is Phase.ALIGNED
@@ -330,10 +358,12 @@ class SimulatedOperator(LeafSystem):
         if aligned != was_aligned:
             discrete_state.set_value(self._aligned_index, [1.0 if aligned else 0.0])
         if wrench is not None:
+            R = rotation_matrix(q_now[3:])
+            if self._operator_point is not None:
+                # The push's line through the operator point: its moment about o1 is (R p) x F.
+                wrench[3:] += np.cross(R @ self._operator_point, wrench[:3])
             discrete_state.set_value(self._intended_index, wrench)
-            discrete_state.set_value(
-                self._wrench_index, wrench_at_point(wrench, rotation_matrix(q_now[3:]), self._handle)
-            )
+            discrete_state.set_value(self._wrench_index, wrench_at_point(wrench, R, self._handle))
         elif discrete_state.get_value(self._intended_index).any():
             # Letting go.
             discrete_state.set_value(self._intended_index, np.zeros(INTENDED_WRENCH_SIZE))
@@ -342,13 +372,13 @@ class SimulatedOperator(LeafSystem):
     def _Proportional(self, q_seen, aligned: bool) -> tuple[bool, np.ndarray | None]:
         """The proportional law with the let-go latch: (aligned, push or None for hands off)."""
         if aligned:
-            dp, dr = pose_error(q_seen, self._target)
+            dp, dr = pose_error(q_seen, self._target, self._pivot)
             aligned = not (
                 math.sqrt(dp.dot(dp)) > self._regrip_position or math.sqrt(dr.dot(dr)) > self._regrip_orientation
             )
         if aligned:
             return True, None
-        push, aligned = operator_wrench(q_seen, self._target, self._operator)
+        push, aligned = operator_wrench(q_seen, self._target, self._operator, self._pivot)
         return aligned, None if aligned else push
 
     def _StepTremor(self, memory: np.ndarray) -> np.ndarray:
