@@ -18,6 +18,7 @@ from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.stations import is_simulation_only
 from spft_drake.systems.interactive_operator import (
     CALIBRATE_BUTTON,
+    PIVOT_BUTTON,
     PUSH_KEYS,
     PUSH_SLIDERS,
     REENABLE_BUTTON,
@@ -38,10 +39,10 @@ def meshcat():
 
 
 class Rig:
-    def __init__(self, meshcat, config=None, pose=POSE):
+    def __init__(self, meshcat, config=None, pose=POSE, pivots=None):
         self.meshcat = meshcat
         builder = DiagramBuilder()
-        self.system = builder.AddSystem(InteractiveOperator(meshcat, config, handle_point=HANDLE))
+        self.system = builder.AddSystem(InteractiveOperator(meshcat, config, handle_point=HANDLE, pivots=pivots))
         source = builder.AddSystem(ConstantVectorSource(np.asarray(pose, dtype=float)))
         builder.Connect(source.get_output_port(), self.system.GetInputPort("platform_pose_true"))
         self.simulator = Simulator(builder.Build())
@@ -157,6 +158,25 @@ def test_stop_latches_until_reenable_which_pulses(meshcat):
     rig.press(CALIBRATE_BUTTON[0])
     rig.until(0.62)
     assert rig.out("calibrate_requests")[0] == 2.0
+
+
+def test_next_pivot_goes_round_the_named_pivots(meshcat):
+    pivots = {"handle": HANDLE, "component": np.array([0.12, 0.08, 0.45]), "o1": np.zeros(3)}
+    rig = Rig(meshcat, pivots=pivots)
+    rig.until(0.02)
+    np.testing.assert_array_equal(rig.out("pivot_request"), HANDLE)  # the one in force first
+    seen = []
+    for k in range(4):
+        rig.press(PIVOT_BUTTON[0])
+        rig.until(0.05 * (k + 1))
+        seen.append(rig.system.pivot_name(rig.out("pivot_request")))
+    assert seen == ["component", "o1", "handle", "component"]
+    assert rig.system.pivot_name([1.0, 2.0, 3.0]) == "[1.0, 2.0, 3.0]"
+    # Without named pivots there is one: the handle.
+    alone = Rig(meshcat)
+    alone.press(PIVOT_BUTTON[0])
+    alone.until(0.05)
+    np.testing.assert_array_equal(alone.out("pivot_request"), HANDLE)
 
 
 def test_a_gamepad_pushes_beyond_its_deadband_and_its_buttons_stop_and_reenable(meshcat):

@@ -9,7 +9,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from spft_drake.alignment.builder import target_pose  # noqa: E402
+from spft_drake.alignment.scenario import operator_point  # noqa: E402
 from spft_drake.core.operator_model import pose_error  # noqa: E402
+from spft_drake.core.wrench import wrench_about_point  # noqa: E402
 from spft_drake.systems.intention_recognition import INTENTION_MAGNITUDE, INTENTION_MOTION  # noqa: E402
 
 
@@ -54,6 +56,9 @@ def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) ->
     te, w_est = logs["wrench_estimated"]
     keep_w, keep_e = tw >= t_alignment, te >= t_alignment
     tw, w_true, te, w_est = tw[keep_w], w_true[keep_w], te[keep_e], w_est[keep_e]
+    # Where the intention judges it: the moment about the operator point.
+    p = operator_point(scenario)
+    w_true, w_est = wrench_about_point(w_true, p), wrench_about_point(w_est, p)
     names = ["Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)", "Mz (N·m)"]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for k in range(6):
@@ -65,7 +70,7 @@ def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) ->
     ax[0, 0].legend(loc="upper right", fontsize=8)
     for a in ax[-1]:
         a.set_xlabel("time (s)")
-    fig.suptitle("external wrench on the platform at o1, in P")
+    fig.suptitle(f"external wrench at the operator point {np.round(p, 3).tolist()} m, in P (as the intention sees it)")
     files["plot_wrench"] = _save(fig, out / "wrench.png")
 
     ti, intention = logs["intention"]
