@@ -156,3 +156,46 @@ def test_paper_model_parameters_have_zeros_for_the_extension(geometry):
     q = geometry.home_pose
     S = leg_directions(geometry, q)
     assert np.all(np.abs(S[:, 2]) < 0.99) and np.all(inverse_kinematics(geometry, q) > 0)
+
+
+def test_the_one_pose_formula_is_the_batch_formula_and_the_design_matrix(geometry, rng):
+    # The loop's per-sample formula, the offline batch formula and the design matrix's columns
+    # (leg_basis and G, the route identification takes) are three codings of one model.
+    from spft_drake.core.gravity_extended import extended_wrench
+
+    poses = geometry.sample_workspace(40, rng)
+    for _ in range(5):
+        legs = rng.normal(size=2) * [30.0, 40.0]
+        offsets = rng.normal(size=6) * 20.0
+        batch = extended_wrench(geometry, poses, legs, offsets)
+        one = np.array([extended_wrench(geometry, q, legs, offsets) for q in poses])
+        np.testing.assert_allclose(one, batch, rtol=0, atol=1e-9)
+        designed = leg_basis(geometry, poses) @ legs + screw_matrix(geometry, poses) @ offsets
+        np.testing.assert_allclose(batch, designed, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("legs", [(0.0, 0.0), (12.0, -7.0)])
+def test_load_cell_offsets_are_compensated_with_or_without_leg_terms(geometry, rng, legs):
+    # An offset o_i reads as a force o_i along leg i at A_i: G o, in the loop's and the batch's prediction.
+    offsets = np.array([4.3, -2.0, 0.0, 1.5, -3.1, 2.2])
+    model = GravityModel(
+        weight=700.0,
+        barycenter=np.array([0.01, -0.02, 0.2]),
+        model="extended",
+        leg_parameters=np.array(legs),
+        load_cell_offsets=offsets,
+        geometry=geometry,
+    )
+    no_offsets = GravityModel(
+        weight=700.0,
+        barycenter=np.array([0.01, -0.02, 0.2]),
+        model="extended",
+        leg_parameters=np.array(legs),
+        load_cell_offsets=np.zeros(6),
+        geometry=geometry,
+    )
+    poses = geometry.sample_workspace(10, rng)
+    expected = screw_matrix(geometry, poses) @ offsets
+    np.testing.assert_allclose(model.wrench(poses) - no_offsets.wrench(poses), expected, atol=1e-9)
+    for q, e in zip(poses, expected, strict=True):
+        np.testing.assert_allclose(model.wrench(q) - no_offsets.wrench(q), e, atol=1e-9)

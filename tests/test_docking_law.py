@@ -248,6 +248,26 @@ def test_a_stall_in_contact_jams_backs_off_and_a_pull_clears_it(geometry):
     assert status[STATUS_JAMMED] == 0.0
 
 
+@pytest.mark.parametrize("over", [10.0, 30.0])
+def test_a_stall_above_the_relief_level_jams_though_the_law_backs_off(geometry, over):
+    # Past the relief level the law backs off; a backing off is no insertion: still a jam in jam_time.
+    g, config = geometry, DockingConfig(jam_time=0.5)
+    s = touched(g, config)
+    s, _, _ = settle(g, config, hand(80.0, g), steps=100, state=s)
+    relief = 0.5 * (config.contact_force_target + config.contact_force_limit)
+    # Mostly across the axis (a pin against a bore's side), so that the hand still out-pushes it axially.
+    across = np.cross(g.axis, [1.0, 0.0, 0.0] if abs(g.axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    across /= np.linalg.norm(across)
+    force = min(relief + over, config.contact_force_limit - 1.0)
+    axial = 30.0
+    stuck = hand(80.0, g) + at(g.centre, -axial * g.axis + math.sqrt(force**2 - axial**2) * across)
+    steps = math.ceil(config.jam_time / DT)
+    s, _, status = settle(g, config, stuck, steps=steps - 10, state=s)
+    assert status[STATUS_JAMMED] == 0.0 and status[STATUS_INSERTION_SPEED] < 0.0  # backing off
+    s, _, status = settle(g, config, stuck, steps=20, state=s)
+    assert status[STATUS_JAMMED] == 1.0
+
+
 def test_a_non_finite_wrench_asks_for_rest_and_keeps_the_state(geometry):
     g, config = geometry, DockingConfig()
     s = touched(g, config)

@@ -92,6 +92,10 @@ def test_a_healthy_machine_raises_nothing_in_batches_of_any_size(geometry, seed,
     assert found == [], found[:3]
 
 
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
 def inject(stream, column, start, values):
     out = stream.copy()
     out[start:, column] = values
@@ -175,6 +179,40 @@ def test_nan_spike_saturation_and_overforce(geometry):
     assert ramp[causes[FAULT_CODES["load_cell_saturated"]] - 1, 6] < 0.98 * geometry.ratings.load_cell_range
 
 
+def test_overforce_and_saturation_in_compression(geometry):
+    # The same ramp, pressing: a leg pushed beyond its limit is as faulty as one pulled.
+    lim = limits_for(geometry)
+    ramp = healthy_stream()
+    ramp[:, 6 + 3] = np.linspace(0.0, -25000.0, len(ramp))
+    found = run(FaultChecker(lim, geometry), ramp, batch=1)
+    first = {}
+    for k, f in found:
+        first.setdefault(f.cause, (k, f))
+    k, f = first[FAULT_CODES["limb_overforce"]]
+    assert f.limb == 4 and ramp[k, 9] < -lim.limb_force_limit <= ramp[k - 1, 9]
+    k, f = first[FAULT_CODES["load_cell_saturated"]]
+    assert f.limb == 4 and ramp[k, 9] <= -0.98 * geometry.ratings.load_cell_range < ramp[k - 1, 9]
+    assert min(first) == FAULT_CODES["load_cell_saturated"] or first[FAULT_CODES["limb_overforce"]][0] < k
+
+
+@pytest.mark.parametrize("limb", [0, 1, 3])  # moving at +70 mm/s, -50 mm/s, at rest
+def test_a_lasting_encoder_fault_keeps_its_cause(geometry, limb):
+    # Found at every check while it lasts, under the cause it was first found with.
+    stream = healthy_stream(n=800)
+    if limb != 3:
+        stuck = inject(stream, limb, 200, stream[199, limb])
+        found = run(FaultChecker(limits_for(geometry), geometry), stuck)
+        assert len(found) >= (800 - 210) // 5
+        assert {(f.cause, f.limb) for _, f in found} == {(FAULT_CODES["encoder_stuck"], limb + 1)}
+    # A lasting offset along the motion (0.3 mm): a jump at its first sample, then off its command.
+    along = -1.0 if limb == 1 else 1.0
+    offset = inject(stream, limb, 200, stream[200:, limb] + along * 3e-4)
+    (k, first), *rest = run(FaultChecker(limits_for(geometry), geometry), offset, batch=1)
+    assert (k, first.cause, first.limb) == (200, FAULT_CODES["encoder_rate"], limb + 1)
+    assert len(rest) == 800 - 201
+    assert {(f.cause, f.limb) for _, f in rest} == {(FAULT_CODES["encoder_tracking"], limb + 1)}
+
+
 def test_a_cell_clipped_below_its_range_is_found_when_its_reading_goes_flat(geometry):
     lim = limits_for(geometry)
     stream = healthy_stream()
@@ -248,6 +286,15 @@ def test_a_push_at_the_handle_or_a_moving_platform_is_not_a_drift(geometry):
         push = wrench_of_force_at_point(50.0 * direction, handle)
         k, finding = drift_run(checker, lambda k, push=push: push, pose=q)
         assert finding is None, (direction, finding)
+    # Nor in any other direction below the threshold (a hand resting on the handle), nor a couple.
+    rng = np.random.default_rng(31)
+    for _ in range(60):
+        push = wrench_of_force_at_point(rng.uniform(30.0, 58.0) * _unit(rng.normal(size=3)), handle)
+        k, finding = drift_run(checker, lambda k, push=push: push, steps=60, pose=q)
+        assert finding is None, (push, finding)
+        couple = np.r_[0.0, 0.0, 0.0, rng.uniform(12.0, 20.0) * _unit(rng.normal(size=3))]
+        k, finding = drift_run(checker, lambda k, couple=couple: couple, steps=60, pose=q)
+        assert finding is None, (couple, finding)
     column = screw_matrix(geometry, q)[:, 2] * 40.0
     # While the loop moves or a push is intended, the check does not run.
     k, finding = drift_run(checker, lambda k: column, pose=q, at_rest_idle=False)

@@ -142,6 +142,46 @@ def test_the_standard_errors_are_honest(design_300):
     assert abs(z.mean()) < 0.15
 
 
+def test_the_standard_errors_are_honest_for_a_tracker_whose_rotation_noise_dominates(design_300):
+    # 2 um in position against 0.1 mrad in rotation (50 um at the joints' 0.5 m): the two figures are
+    # weighed each on its own axes, so the z-scores stay standard normal. Swapped, the errors read 6x small.
+    noise = kc.MeasurementNoise(reading=NOISE.reading, position=2.0e-6, rotation=1.0e-4)
+    poses = design_300.poses[::2]
+    z = []
+    for seed in range(500, 508):
+        truth = _machine(seed)
+        q, r = kc.synthetic_log(truth, poses, noise, RESOLUTION, np.random.default_rng([seed, 3]))
+        fit = kc.identify_kinematics(NOMINAL, q, r, noise)
+        z.append((fit.parameters - kc.parameters_of(truth)) / fit.standard_errors)
+        assert 0.7 < fit.reduced_chi_square < 1.4
+    z = np.concatenate(z)
+    assert 0.85 < z.std() < 1.15
+    assert abs(z.mean()) < 0.15
+
+
+def test_the_whitener_whitens_a_pose_noise_drawn_on_its_own_axes():
+    # Readings at poses disturbed by the tracker's noise (exact lengths, not the Jacobian), whitened per
+    # pose: unit covariance, whichever of the position and rotation noise is the larger.
+    rng = np.random.default_rng(77)
+    theta = kc.parameters_of(NOMINAL)
+    q = NOMINAL.sample_workspace(1, rng)[0]
+    exact = inverse_kinematics(NOMINAL, q)
+    for noise in (
+        kc.MeasurementNoise(reading=1e-6, position=2e-6, rotation=1e-4),
+        kc.MeasurementNoise(reading=1e-6, position=5e-5, rotation=2e-6),
+    ):
+        W = kc.residual_whiteners(theta, q, noise)[0]
+        n = 4000
+        dp = noise.position * rng.standard_normal((n, 3))
+        dr = noise.rotation * rng.standard_normal((n, 3))
+        R = Rotation.from_rotvec(dr) * Rotation.from_matrix(rotation_matrix(q[3:]))
+        gamma, beta, alpha = R.as_euler("xyz").T  # R = Rz(alpha) Ry(beta) Rx(gamma)
+        disturbed = np.column_stack([q[:3] + dp, alpha, beta, gamma])
+        residual = inverse_kinematics(NOMINAL, disturbed) - exact + noise.reading * rng.standard_normal((n, 6))
+        cov = np.cov((residual @ W.T).T)
+        np.testing.assert_allclose(cov, np.eye(6), atol=0.12)
+
+
 def test_understated_noise_shows_in_the_chi_square(design_300):
     truth = _machine(55)
     q, r = kc.synthetic_log(truth, design_300.poses[:100], NOISE, RESOLUTION, np.random.default_rng(8))

@@ -158,18 +158,24 @@ def run_into(stepper, q, direction, steps=4000, motion=Motion.TRANSLATE):
     return np.array(poses)
 
 
+@pytest.mark.parametrize("off_grid", [0.0, 0.23, 0.61])
 @pytest.mark.parametrize("axis", [0, 1, 2, 3, 4, 5])
-def test_a_workspace_wall_is_approached_at_the_stop_deceleration(geometry, axis):
+def test_a_workspace_wall_is_approached_at_the_stop_deceleration(geometry, axis, off_grid):
+    # From home, and from starts a fraction of a full-speed step off it: from home the wall lies a whole
+    # number of steps and a half away, where a full-speed clip happens to change the rate by the allowed
+    # amount; off that grid only braking does.
     config = AdmittanceConfig()
     stepper = AdmittanceStepper(geometry, PERIOD, config)
     direction = np.zeros(3)
     direction[axis % 3] = 1.0
     motion = Motion.TRANSLATE if axis < 3 else Motion.ROTATE
-    poses = run_into(stepper, geometry.home_pose, direction, steps=2500 if axis < 3 else 1500, motion=motion)
-    lo, hi = geometry.pose_bounds()
-    assert np.all(poses <= hi + 1e-12) and np.all(poses >= lo - 1e-12)
     # Which coordinate moves: x, y, z; or for a rotation about z, y, x of P at home: alpha, beta, gamma.
     k = axis if axis < 3 else {3: 5, 4: 4, 5: 3}[axis]
+    start = geometry.home_pose.copy()
+    start[k] += off_grid * (config.max_speed if axis < 3 else config.max_angular_speed) * PERIOD
+    poses = run_into(stepper, start, direction, steps=2500 if axis < 3 else 1500, motion=motion)
+    lo, hi = geometry.pose_bounds()
+    assert np.all(poses <= hi + 1e-12) and np.all(poses >= lo - 1e-12)
     assert poses[-1, k] == pytest.approx(hi[k], abs=1e-9)  # at the wall
     rates = np.diff(poses[:, k]) / PERIOD
     decel = config.stop_deceleration if axis < 3 else config.stop_angular_deceleration

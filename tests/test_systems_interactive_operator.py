@@ -112,11 +112,33 @@ def test_sliders_push_in_the_platform_frame_at_the_handle(meshcat):
     np.testing.assert_array_equal(rig.out("handle_wrench"), np.zeros(6))
 
 
-@pytest.mark.parametrize("k", range(len(PUSH_KEYS)))
-def test_each_key_pushes_its_axis_for_the_hold_time(meshcat, k):
+#: The documented keys (README, ``controls_help``), written out here, not read from the key table:
+#: key -> (component of [Fx, Fy, Fz, Mx, My, Mz] at the handle, in P; sign).
+DOCUMENTED_KEYS = {
+    "D": (0, 1.0),
+    "A": (0, -1.0),
+    "W": (1, 1.0),
+    "S": (1, -1.0),
+    "E": (2, 1.0),
+    "Q": (2, -1.0),
+    "L": (3, 1.0),
+    "J": (3, -1.0),
+    "I": (4, 1.0),
+    "K": (4, -1.0),
+    "O": (5, 1.0),
+    "U": (5, -1.0),
+}
+
+
+@pytest.mark.parametrize("key", sorted(DOCUMENTED_KEYS))
+def test_each_key_pushes_its_axis_for_the_hold_time(meshcat, key):
     config = InteractiveConfig(key_force=90.0, key_torque=35.0, key_hold=0.3)
     rig = Rig(meshcat, config)
-    label, _, axis, sign = PUSH_KEYS[k]
+    axis, sign = DOCUMENTED_KEYS[key]
+    (label,) = [label for label, code, _, _ in PUSH_KEYS if code == f"Key{key}"]
+    # The button says what the key does: "push +x [D]", "twist -z [U]".
+    words = ("push " if axis < 3 else "twist ") + ("+" if sign > 0 else "-") + "xyz"[axis % 3] + f" [{key}]"
+    assert label == words
     rig.until(0.1)
     rig.press(label)
     expected = np.zeros(6)
