@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench experiments clean venv lcmtypes browser
+.PHONY: demo test lint bench experiments clean venv lcmtypes browser mutation
 
 venv: $(STAMP)
 
@@ -41,8 +41,17 @@ test: $(STAMP) browser
 		$(BIN)/python -m pytest -q tests
 
 lint: $(STAMP)
-	$(BIN)/ruff check spft_drake tests benchmarks
-	$(BIN)/ruff format --check spft_drake tests benchmarks
+	$(BIN)/ruff check spft_drake tests benchmarks .ci
+	$(BIN)/ruff format --check spft_drake tests benchmarks .ci
+
+# Mutation testing (not part of make test): mutmut changes the safety-critical modules ([tool.mutmut] in
+# pyproject.toml) one mutant at a time and runs the tests that reach each; then the score per module
+# against the equivalents accepted in tests/mutation_equivalents.yaml, the survivors in mutants/report.md.
+mutation: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,mutation]'
+	rm -rf mutants
+	MPLBACKEND=Agg $(BIN)/mutmut run --max-children 2
+	$(BIN)/python .ci/mutation_report.py
 
 # The paper's experiments, the gravity-model comparison and the kinematic
 # calibration, then one report page:
@@ -69,4 +78,4 @@ lcmtypes: $(STAMP)
 	$(BIN)/lcm-gen --python --ppath spft_drake/hardware/lcmtypes lcmtypes/*.lcm
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache mutants

@@ -88,6 +88,14 @@ def test_ports_controls_and_help(meshcat):
     assert rig.out("stop_request")[0] == rig.out("reenable")[0] == rig.out("calibrate_requests")[0] == 0.0
     text = controls_help(InteractiveConfig())
     assert "protective stop" in text and "100 N" in text and "gamepad" in text
+    # Every key with what it does, as its button says.
+    for label, code, _, _ in PUSH_KEYS:
+        assert f"{code.removeprefix('Key')} {label.split(' [')[0]}" in text, label
+    assert "D push +x, A push -x, W push +y" in text
+    assert (
+        "; Space protective stop, R re-enable, C calibrate now, X release the sliders, P next pivot (taken at rest);"
+        in text
+    )
 
 
 def test_sliders_push_in_the_platform_frame_at_the_handle(meshcat):
@@ -193,7 +201,9 @@ def test_next_pivot_goes_round_the_named_pivots(meshcat):
         rig.until(0.05 * (k + 1))
         seen.append(rig.system.pivot_name(rig.out("pivot_request")))
     assert seen == ["component", "o1", "handle", "component"]
-    assert rig.system.pivot_name([1.0, 2.0, 3.0]) == "[1.0, 2.0, 3.0]"
+    # Any other point by its coordinates, in metres to the millimetre, whatever numbers it comes as.
+    assert rig.system.pivot_name([1, 2, 3]) == "[1.0, 2.0, 3.0]"
+    assert rig.system.pivot_name([0.12345, -0.5, 0.0004]) == "[0.123, -0.5, 0.0]"
     # Without named pivots there is one: the handle.
     alone = Rig(meshcat)
     alone.press(PIVOT_BUTTON[0])
@@ -213,6 +223,9 @@ def test_a_gamepad_pushes_beyond_its_deadband_and_its_buttons_stop_and_reenable(
     pad([1.0, -0.6, -0.2 - 0.8 * 0.25, 0.6])  # full right; half up; a quarter left; half down
     push = rig.until(0.04).out("handle_wrench")
     np.testing.assert_allclose(push, [150.0, 75.0, -75.0, 0.0, 0.0, 15.0], atol=1e-12)
+    # A pad with more axes (triggers) reads the first four; a value past full travel is full travel.
+    pad([1.5, 0.0, 0.0, -1.5, 0.7, -0.3])
+    np.testing.assert_allclose(rig.until(0.05).out("handle_wrench"), [150.0, 0.0, 150.0, 0.0, 0.0, 0.0], atol=1e-12)
     pressed = [0.0] * 10
     pressed[1] = 1.0
     pad([0.0] * 4, pressed)
