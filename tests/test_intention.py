@@ -138,3 +138,15 @@ def test_bad_wrench_shape_raises():
 def test_bad_thresholds_raise(kwargs):
     with pytest.raises(ValueError, match="IntentionThresholds"):
         IntentionThresholds(**kwargs)
+
+
+def test_the_idle_direction_is_three_zeros_nobody_can_write_into():
+    # Every idle result shares one array: it must be the zero direction and refuse writes.
+    from spft_drake.core.intention import IDLE, _frozen_zeros
+
+    for z in (IDLE.direction, _frozen_zeros()):
+        assert z.shape == (3,) and z.dtype == float and not z.any()
+        with pytest.raises(ValueError):
+            z[0] = 1.0
+    idle = recognise_intention([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert idle.direction is IDLE.direction

@@ -202,3 +202,11 @@ def test_low_pass_filter_smooths_the_wrench_before_deciding():
     port.FixValue(context, np.array([100.0, 0, 0, 0, 0, 0]))
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
     assert system.GetOutputPort("intention").Eval(context)[0] == 0.0
+
+
+def test_the_port_layout_reads_back_as_floats_whatever_it_is_given():
+    got = intention_from_vector([1, 0, 1, 0, 70, 10])
+    assert got.motion is Motion.TRANSLATE and got.direction.dtype == float
+    np.testing.assert_array_equal(got.direction, [0.0, 1.0, 0.0])
+    assert (got.magnitude, got.excess) == (70.0, 10.0)
+    assert isinstance(got.magnitude, float) and isinstance(got.excess, float)
