@@ -47,10 +47,12 @@ lint: $(STAMP)
 # Mutation testing (not part of make test): mutmut changes the safety-critical modules ([tool.mutmut] in
 # pyproject.toml) one mutant at a time and runs the tests that reach each; then the score per module
 # against the equivalents accepted in tests/mutation_equivalents.yaml, the survivors in mutants/report.md.
+# MUTANTS='spft_drake.core.intention.*' runs those alone (mutmut's names, wildcards allowed).
+MUTANTS ?=
 mutation: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,mutation]'
 	rm -rf mutants
-	MPLBACKEND=Agg $(BIN)/mutmut run --max-children 2
+	MPLBACKEND=Agg $(BIN)/mutmut run --max-children 2 $(MUTANTS)
 	$(BIN)/python .ci/mutation_report.py
 
 # The paper's experiments, the gravity-model comparison and the kinematic
