@@ -125,6 +125,8 @@ def run_interactive(
     meshcat.AddSlider(PACE_SLIDER, 0.0, max(2.0, 2.0 * config.realtime_rate), 0.01, config.realtime_rate)
     say(f"spft simulate --interactive: {controls_help(config)}")
     say(f"  the session holds {config.realtime_rate:g}x real time; Ctrl-C ends it and writes the run")
+    # Drake's page starts with its controls folded, and Meshcat has no call that unfolds them.
+    say("  in the browser: 'Open Controls' (top right) shows the sliders and buttons; the keys work without")
 
     simulator.Initialize()
     wall0 = time.perf_counter()
