@@ -43,7 +43,7 @@ def main(argv=None) -> int:
 
     equivalents = load_equivalents(EQUIVALENTS)
     used = set()
-    rows, survivors = [], []
+    rows, survivors, modules_run = [], [], set()
     for pattern in config().only_mutate:
         path = Path(pattern)
         data = SourceFileMutationData(path=path)
@@ -70,6 +70,8 @@ def main(argv=None) -> int:
         live = counts["total"] - counts["equivalent"] - counts["not checked"]
         score = counts["killed"] / live if live else 1.0
         rows.append((str(path), counts, score))
+        if counts["not checked"] < counts["total"]:
+            modules_run.add(str(path))
 
     print(f"{'module':46} {'mutants':>7} {'killed':>7} {'equiv.':>7} {'survived':>8} {'not run':>7} {'score':>6}")
     for path, c, score in rows:
@@ -78,7 +80,8 @@ def main(argv=None) -> int:
             f"{path:46} {c['total']:7d} {c['killed']:7d} {c['equivalent']:7d} {c['survived']:8d}"
             f" {c['not checked']:7d} {score:6.1%}{flag}"
         )
-    stale = sorted(set(equivalents) - used)
+    # Listed equivalents of the modules run that no survivor matched: the code changed under them.
+    stale = sorted(key for key in set(equivalents) - used if key[0] in modules_run)
     lines = ["# Surviving mutants", ""]
     for _, name, status, diff in survivors:
         lines += [f"## {name} ({status})", "", "```diff", diff, "```", ""]

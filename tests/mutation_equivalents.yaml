@@ -23,3 +23,216 @@
     - a = np.zeros(4)
     + a = np.zeros(5)
   reason: only the first four axes are filled (n = min(len(axes), 4)) and read; a fifth zero is never used
+
+- module: spft_drake/core/wrench.py
+  change: '- n = L / np.sqrt(np.einsum("...ij,...ij->...i", L, L))[..., None]
+
+    + n = L / np.sqrt(np.einsum("...IJ,...IJ->...I", L, L))[..., None]
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/wrench.py
+  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+
+    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=None):
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+
+    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), ):
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+
+    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=False):
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- key = id(geometry)
+
+    + key = None
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- key = id(geometry)
+
+    + key = id(None)
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- hit = _JOINTS_CACHE.get(key)
+
+    + hit = None
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- hit = _JOINTS_CACHE.get(key)
+
+    + hit = _JOINTS_CACHE.get(None)
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- if hit is None or hit[0] is not geometry:
+
+    + if hit is None or hit[1] is not geometry:
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- if hit is None or hit[0] is not geometry:
+
+    + if hit is None or hit[0] is geometry:
+
+    '
+  reason: 'a cache: computing the joints'' lists again, or keeping every geometry under one key, gives the same lists, and the identity check keeps a stale entry from being used'
+- module: spft_drake/core/wrench.py
+  change: '- A, B = (np.asarray(v, dtype=float).tolist() for v in (geometry.A, geometry.B))
+
+    + A, B = (np.asarray(v, dtype=None).tolist() for v in (geometry.A, geometry.B))
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- A, B = (np.asarray(v, dtype=float).tolist() for v in (geometry.A, geometry.B))
+
+    + A, B = (np.asarray(v, ).tolist() for v in (geometry.A, geometry.B))
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- forces = np.asarray(forces, dtype=float)
+
+    + forces = np.asarray(forces, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- forces = np.asarray(forces, dtype=float)
+
+    + forces = np.asarray(forces, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=None
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+
+    - ):
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), ):
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=False
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- return np.einsum("...ij,...j->...i", G, forces)
+
+    + return np.einsum("...IJ,...J->...I", G, forces)
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/wrench.py
+  change: '- W = np.asarray(wrench, dtype=float)
+
+    + W = np.asarray(wrench, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- W = np.asarray(wrench, dtype=float)
+
+    + W = np.asarray(wrench, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- force_P = np.asarray(force_P, dtype=float)
+
+    + force_P = np.asarray(force_P, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- force_P = np.asarray(force_P, dtype=float)
+
+    + force_P = np.asarray(force_P, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- return np.concatenate([force_P, np.cross(np.asarray(point_P, dtype=float), force_P)], axis=-1)
+
+    + return np.concatenate([force_P, np.cross(np.asarray(point_P, dtype=None), force_P)], axis=-1)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- return np.concatenate([force_P, np.cross(np.asarray(point_P, dtype=float), force_P)], axis=-1)
+
+    + return np.concatenate([force_P, np.cross(np.asarray(point_P, ), force_P)], axis=-1)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- w = np.asarray(wrench, dtype=float)
+
+    + w = np.asarray(wrench, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- w = np.asarray(wrench, dtype=float)
+
+    + w = np.asarray(wrench, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- return np.concatenate([F, w[..., 3:] - np.cross(np.asarray(point_P, dtype=float), F)], axis=-1)
+
+    + return np.concatenate([F, w[..., 3:] - np.cross(np.asarray(point_P, dtype=None), F)], axis=-1)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/wrench.py
+  change: '- return np.concatenate([F, w[..., 3:] - np.cross(np.asarray(point_P, dtype=float), F)], axis=-1)
+
+    + return np.concatenate([F, w[..., 3:] - np.cross(np.asarray(point_P, ), F)], axis=-1)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way

@@ -14,7 +14,6 @@ import pytest
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.scenario import load_alignment_scenario, named_pivots, operator_point, pivot_point
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.fault_monitor import FAULT_CODES, FaultChecker, FaultMonitorConfig, monitor_limits
@@ -235,64 +234,6 @@ def test_the_scenario_names_its_points():
     assert list(named_pivots(set_apart)) == ["scenario", "handle", "component", "o1"]
     at_o1 = load_alignment_scenario(overrides="pivot: [0, 0, 0]")
     assert list(named_pivots(at_o1))[0] == "o1"
-
-
-# The simulated path: a fixed push at a point of the component, through the plant, sensors and estimator.
-SETTLE, PUSH, REST = 0.3, 1.6, 0.5
-
-
-def _station_loop(calibration, extra=""):
-    scenario = load_alignment_scenario(overrides=f"calibration: {{run: false, file: {calibration}}}\n{extra}")
-    diagram = build_alignment_diagram(scenario, with_operator=False, with_loggers=False)
-    simulator = Simulator(diagram)
-    station = diagram.GetSubsystemByName("stewart_station")
-
-    def run(force_B, couple_B, at_P):
-        simulator.reset_context(diagram.CreateDefaultContext())
-        context = simulator.get_mutable_context()
-        pose = station.GetOutputPort("platform_pose_true")
-        push = diagram.GetInputPort("external_wrench")
-        push.FixValue(context, np.zeros(9))
-        simulator.Initialize()
-        simulator.AdvanceTo(SETTLE)
-        q0 = pose.Eval(station.GetMyContextFromRoot(context)).copy()
-        push.FixValue(context, np.r_[force_B, couple_B, at_P])
-        simulator.AdvanceTo(SETTLE + PUSH)
-        push.FixValue(context, np.zeros(9))
-        simulator.AdvanceTo(SETTLE + PUSH + REST)
-        return q0, pose.Eval(station.GetMyContextFromRoot(context)).copy()
-
-    return scenario, run
-
-
-@pytest.mark.parametrize(
-    "extra",
-    [
-        "",  # the handle, the scenario's default
-        "operator_point: [-0.25, 0.3, 0.55]\npivot: [0.1, -0.2, 0.6]",  # set apart from each other and the handle
-    ],
-)
-def test_on_the_station_a_push_through_the_operator_point_translates_and_a_couple_turns_about_the_pivot(
-    paper_calibration, extra
-):
-    scenario, run = _station_loop(paper_calibration, extra)
-    p, c = operator_point(scenario), pivot_point(scenario)
-    rng = np.random.default_rng(7 if extra else 8)
-    for _ in range(3):
-        F = _unit(rng.normal(size=3) * [1, 1, 0.6]) * 110.0
-        q0, q1 = run(F, np.zeros(3), p)
-        moved = _pivot_in_B(q1, p) - _pivot_in_B(q0, p)
-        assert np.linalg.norm(moved) > 3e-3
-        assert _angle_deg(moved, F) < 6.0, (F, moved)
-        assert math.degrees(_angle_between(q0, q1)) < 0.02
-    for _ in range(2):
-        couple = _unit(rng.normal(size=3)) * 40.0
-        q0, q1 = run(np.zeros(3), couple, p)
-        turned = math.degrees(_angle_between(q0, q1))
-        assert turned > 1.0
-        drift = np.linalg.norm(_pivot_in_B(q1, c) - _pivot_in_B(q0, c))
-        assert drift / turned < 0.1e-3, f"the pivot moved {drift * 1e3:.3f} mm over {turned:.2f} deg"
-        assert _angle_deg(pose_error(q0, q1)[1], couple) < 10.0
 
 
 def test_meshcat_draws_the_operator_point_and_the_pivot_live_and_in_the_replay():

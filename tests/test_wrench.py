@@ -103,3 +103,48 @@ def test_batch_matches_single(geometry, rng):
     W = leg_wrench(geometry, q, f)
     for k in range(10):
         np.testing.assert_allclose(W[k], screw_matrix(geometry, q[k]) @ f[k], atol=1e-12)
+
+
+def _off_plane(geometry, rng):
+    """The platform with every joint centre moved by a few centimetres in all three axes (none in a plane)."""
+    import dataclasses
+
+    return dataclasses.replace(
+        geometry,
+        A=np.asarray(geometry.A) + rng.uniform(-0.03, 0.03, (6, 3)),
+        B=np.asarray(geometry.B) + rng.uniform(-0.03, 0.03, (6, 3)),
+    )
+
+
+def test_the_per_sample_formulas_hold_for_joints_off_the_platform_plane(geometry, rng):
+    # The reference platform's joint centres lie in two planes (z = 0 in P and in B), where a wrong sign on
+    # a z term cannot show: the loop's per-sample G f and leg directions on a machine whose joints do not.
+    from spft_drake.core.wrench import leg_directions_one
+
+    skewed = _off_plane(geometry, rng)
+    for q in skewed.sample_workspace(8, rng):
+        f = rng.normal(0, 300, 6)
+        np.testing.assert_allclose(leg_wrench(skewed, q, f), screw_matrix(skewed, q) @ f, atol=1e-9)
+        one = np.array(leg_directions_one(skewed, q))
+        np.testing.assert_allclose(one[:, :3], leg_directions(skewed, q), atol=1e-12)
+        np.testing.assert_allclose(one[:, 3], inverse_kinematics(skewed, q), atol=1e-12)
+
+
+def test_one_pose_with_many_force_samples_and_many_poses_with_one_force(geometry, rng):
+    q = geometry.sample_workspace(5, rng)
+    f = rng.normal(0, 200, (5, 6))
+    many_forces = leg_wrench(geometry, q[0], f)
+    many_poses = leg_wrench(geometry, q, f[0])
+    for k in range(5):
+        np.testing.assert_allclose(many_forces[k], screw_matrix(geometry, q[0]) @ f[k], atol=1e-9)
+        np.testing.assert_allclose(many_poses[k], screw_matrix(geometry, q[k]) @ f[0], atol=1e-9)
+
+
+def test_forces_at_points_in_batches(rng):
+    from spft_drake.core.wrench import wrench_about_point
+
+    F, p = rng.normal(size=(7, 3)), rng.normal(size=3)
+    W = wrench_of_force_at_point(F, p)
+    assert W.shape == (7, 6)
+    np.testing.assert_allclose(W[:, 3:], np.cross(p, F), atol=1e-12)
+    np.testing.assert_allclose(wrench_about_point(W, p)[:, 3:], 0.0, atol=1e-12)
