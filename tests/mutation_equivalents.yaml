@@ -236,3 +236,146 @@
 
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+
+- module: spft_drake/core/gravity_extended.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- perp = S_G[..., None, :] - np.einsum("...ij,...j->...i", S, S_G)[..., None] * S
+
+    + perp = S_G[..., None, :] - np.einsum("...IJ,...J->...I", S, S_G)[..., None] * S
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/gravity_extended.py
+  change: '- return np.stack([np.einsum("...i,...ik->...k", 1.0 / lengths, per_leg), per_leg.sum(axis=-2)], axis=-1)
+
+    + return np.stack([np.einsum("...I,...IK->...K", 1.0 / lengths, per_leg), per_leg.sum(axis=-2)], axis=-1)
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/gravity_extended.py
+  change: '- poses = np.asarray(poses, dtype=float)
+
+    + poses = np.asarray(poses, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- poses = np.asarray(poses, dtype=float)
+
+    + poses = np.asarray(poses, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- return _extended_wrench_batch(geometry, q.reshape(-1, 6), leg_parameters, offsets).reshape(q.shape)
+
+    + return _extended_wrench_batch(geometry, q.reshape(-2, 6), leg_parameters, offsets).reshape(q.shape)
+
+    '
+  reason: 'numpy takes any negative size as the one to infer: reshape(-2, 6) is reshape(-1, 6)'
+- module: spft_drake/core/gravity_extended.py
+  change: '- x, y, z, a, b, c = np.asarray(q, dtype=float).T
+
+    + x, y, z, a, b, c = np.asarray(q, dtype=None).T
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- x, y, z, a, b, c = np.asarray(q, dtype=float).T
+
+    + x, y, z, a, b, c = np.asarray(q, ).T
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- np.asarray(geometry.A, float).T[:, :, None],
+
+    + np.asarray(geometry.A, None).T[:, :, None],
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- np.asarray(geometry.A, float).T[:, :, None],
+
+    + np.asarray(geometry.A, ).T[:, :, None],
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- np.asarray(geometry.B, float).T[:, :, None],
+
+    + np.asarray(geometry.B, None).T[:, :, None],
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- np.asarray(geometry.B, float).T[:, :, None],
+
+    + np.asarray(geometry.B, ).T[:, :, None],
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- o = np.asarray(offsets, dtype=float)[:, None]
+
+    + o = np.asarray(offsets, dtype=None)[:, None]
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- o = np.asarray(offsets, dtype=float)[:, None]
+
+    + o = np.asarray(offsets, )[:, None]
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity_extended.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=True
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=None
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/gravity_extended.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=True
+
+    - ):
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), offsets, ):
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/gravity_extended.py
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=True
+
+    + platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=False
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length

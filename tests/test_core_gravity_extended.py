@@ -158,12 +158,27 @@ def test_paper_model_parameters_have_zeros_for_the_extension(geometry):
     assert np.all(np.abs(S[:, 2]) < 0.99) and np.all(inverse_kinematics(geometry, q) > 0)
 
 
-def test_the_one_pose_formula_is_the_batch_formula_and_the_design_matrix(geometry, rng):
+@pytest.mark.parametrize("off_plane", [False, True])
+def test_the_one_pose_formula_is_the_batch_formula_and_the_design_matrix(geometry, rng, off_plane):
     # The loop's per-sample formula, the offline batch formula and the design matrix's columns
-    # (leg_basis and G, the route identification takes) are three codings of one model.
+    # (leg_basis and G, the route identification takes) are three codings of one model; checked also on
+    # joints moved off the reference platform's planes, where a wrong z-term would show.
+    import dataclasses
+
     from spft_drake.core.gravity_extended import extended_wrench
 
+    if off_plane:
+        geometry = dataclasses.replace(
+            geometry,
+            A=np.asarray(geometry.A) + rng.uniform(-0.03, 0.03, (6, 3)),
+            B=np.asarray(geometry.B) + rng.uniform(-0.03, 0.03, (6, 3)),
+        )
     poses = geometry.sample_workspace(40, rng)
+    # Batches keep their shape, whatever it is.
+    legs, offsets = rng.normal(size=2) * [30.0, 40.0], rng.normal(size=6) * 20.0
+    grid = extended_wrench(geometry, poses.reshape(4, 10, 6), legs, offsets)
+    assert grid.shape == (4, 10, 6)
+    np.testing.assert_allclose(grid.reshape(40, 6), extended_wrench(geometry, poses, legs, offsets), atol=1e-12)
     for _ in range(5):
         legs = rng.normal(size=2) * [30.0, 40.0]
         offsets = rng.normal(size=6) * 20.0
@@ -199,3 +214,9 @@ def test_load_cell_offsets_are_compensated_with_or_without_leg_terms(geometry, r
     np.testing.assert_allclose(model.wrench(poses) - no_offsets.wrench(poses), expected, atol=1e-9)
     for q, e in zip(poses, expected, strict=True):
         np.testing.assert_allclose(model.wrench(q) - no_offsets.wrench(q), e, atol=1e-9)
+
+
+def test_the_legs_parameters_scale_with_the_gravity_asked_for(geometry):
+    at_default = true_leg_parameters(geometry)
+    np.testing.assert_allclose(true_leg_parameters(geometry, gravity=2 * geometry.gravity), 2 * at_default)
+    np.testing.assert_allclose(true_leg_parameters(geometry, gravity=geometry.gravity), at_default)
