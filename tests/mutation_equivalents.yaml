@@ -379,3 +379,29 @@
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+
+- module: spft_drake/core/intention.py
+  change: |
+    - z.flags.writeable = False  # shared by every idle result: nobody may write into it
+    + z.flags.writeable = None  # shared by every idle result: nobody may write into it
+  reason: numpy takes the flag as a truth value, and None is false, as False is
+- module: spft_drake/core/intention.py
+  change: |
+    - w = np.asarray(wrench, dtype=float)
+    + w = np.asarray(wrench, dtype=None)
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/intention.py
+  change: |
+    - w = np.asarray(wrench, dtype=float)
+    + w = np.asarray(wrench, )
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/intention.py
+  change: |
+    - motion = Motion.ROTATE if (rm > 1.0 and rm * keep > rf) else Motion.TRANSLATE
+    + motion = Motion.ROTATE if (rm >= 1.0 and rm * keep > rf) else Motion.TRANSLATE
+  reason: in this branch rf >= keep, so rm * keep > rf already makes rm > 1; rm = 1 cannot pass either test
+- module: spft_drake/core/intention.py
+  change: |
+    - motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
+    + motion = Motion.TRANSLATE if (rf >= 1.0 and rf * keep > rm) else Motion.ROTATE
+  reason: in this branch rm >= keep, so rf * keep > rm already makes rf > 1; rf = 1 cannot pass either test

@@ -150,3 +150,23 @@ def test_the_idle_direction_is_three_zeros_nobody_can_write_into():
             z[0] = 1.0
     idle = recognise_intention([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert idle.direction is IDLE.direction
+
+
+def test_the_boundaries_fall_where_the_docstring_puts_them():
+    th = IntentionThresholds()  # 60 N, 25 N·m, release at 0.8
+    # A motion starts strictly above its threshold, and a held one lasts down to the release level itself.
+    assert recognise_intention([60.0, 0, 0, 0, 0, 0]).motion is Motion.IDLE
+    assert recognise_intention([0, 0, 0, 25.0, 0, 0]).motion is Motion.IDLE
+    assert recognise_intention([0, 0, 0, 0, 0, 20.0], Motion.ROTATE, th).motion is Motion.ROTATE
+    assert recognise_intention([48.0, 0, 0, 0, 0, 0], Motion.TRANSLATE, th).motion is Motion.TRANSLATE
+    # Switching needs the other to lead by the hysteresis factor strictly: a tie keeps the motion held.
+    assert 96.0 / 60.0 == 0.8 * (50.0 / 25.0) and 0.8 * (150.0 / 60.0) == 50.0 / 25.0  # exact ties in floats
+    tie = [96.0, 0, 0, 0, 50.0, 0]  # |F| / 60 = 0.8 x |M| / 25
+    assert recognise_intention(tie, Motion.TRANSLATE, th).motion is Motion.TRANSLATE
+    tie = [0, 0, 150.0, 0, 0, 50.0]  # |M| / 25 = 0.8 x |F| / 60
+    assert recognise_intention(tie, Motion.ROTATE, th).motion is Motion.ROTATE
+    # In the hysteresis band the motion is held with no excess: the platform slows to a stop.
+    band = recognise_intention([0, 0, 0, 0, 22.0, 0], Motion.ROTATE, th)
+    assert band.motion is Motion.ROTATE and band.excess == 0.0 and band.magnitude == 22.0
+    # Any positive threshold is a threshold, below one newton too.
+    assert IntentionThresholds(force=0.5, torque=0.2).force == 0.5
