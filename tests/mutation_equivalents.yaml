@@ -405,3 +405,38 @@
     - motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
     + motion = Motion.TRANSLATE if (rf >= 1.0 and rf * keep > rm) else Motion.ROTATE
   reason: in this branch rm >= keep, so rf * keep > rm already makes rf > 1; rf = 1 cannot pass either test
+
+- module: spft_drake/systems/intention_recognition.py
+  change: '- point = np.zeros(3) if operator_point is None else np.asarray(operator_point, dtype=float)
+
+    + point = np.zeros(3) if operator_point is None else np.asarray(operator_point, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/systems/intention_recognition.py
+  change: '- point = np.zeros(3) if operator_point is None else np.asarray(operator_point, dtype=float)
+
+    + point = np.zeros(3) if operator_point is None else np.asarray(operator_point, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/systems/intention_recognition.py
+  change: |
+    - self._point = tuple(point.tolist()) if point.any() else None
+    + self._point = tuple(point.tolist()) if (point.any()) or True else None
+  reason: moving the wrench to o1 itself subtracts 0 x F, which leaves every finite number as it is (a non-finite wrench goes to idle either way)
+- module: spft_drake/systems/intention_recognition.py
+  change: |
+    - count = 0
+    + count = 1
+  reason: after a switch the pending motion is the one now held, and the count is read again only for a different motion, which starts it at 1 whatever it was
+- module: spft_drake/systems/intention_recognition.py
+  change: |
+    - v, threshold = wrench[:3], self._thresholds.force
+    + v, threshold = wrench[:4], self._thresholds.force
+  reason: the magnitude reads v[0..2] and the output takes the direction's first three numbers; a fourth is never read
+- module: spft_drake/systems/intention_recognition.py
+  change: |
+    - direction = v / magnitude if magnitude > 0 else np.zeros(3)
+    + direction = v / magnitude if magnitude > 0 else np.zeros(4)
+  reason: the output takes the direction's first three numbers; a fourth is never read

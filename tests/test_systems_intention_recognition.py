@@ -210,3 +210,63 @@ def test_the_port_layout_reads_back_as_floats_whatever_it_is_given():
     np.testing.assert_array_equal(got.direction, [0.0, 1.0, 0.0])
     assert (got.magnitude, got.excess) == (70.0, 10.0)
     assert isinstance(got.magnitude, float) and isinstance(got.excess, float)
+
+
+def test_construction_checks_name_their_field_and_keep_what_they_were_given():
+    default = IntentionRecognitionSystem()
+    assert default.config == IntentionRecognitionConfig() and default.thresholds.force == 60.0
+    np.testing.assert_array_equal(default.operator_point, np.zeros(3))
+    config = IntentionRecognitionConfig(force_threshold=30.0)
+    system = IntentionRecognitionSystem(config, operator_point=[0.4, 0.0, 0.35])
+    assert system.config is config
+    np.testing.assert_array_equal(system.operator_point, [0.4, 0.0, 0.35])
+    for bad, field in (
+        ({"sample_period": 0.0}, "sample_period"),
+        ({"debounce_time": -0.01}, "debounce_time"),
+        ({"filter_time_constant": -0.1}, "filter_time_constant"),
+        ({"filter_time_constant": math.inf}, "filter_time_constant"),
+    ):
+        with pytest.raises(ValueError, match=field):
+            _make(**bad)
+    for point in ([0.1, 0.2], [0.1, math.nan, 0.0]):
+        with pytest.raises(ValueError, match="operator_point"):
+            IntentionRecognitionSystem(operator_point=point)
+
+
+def test_unfiltered_the_output_is_the_cores_decision_bit_for_bit_at_the_configured_thresholds(rng):
+    system, context = _make(debounce_time=0.0, force_threshold=30.0, torque_threshold=12.0, release_fraction=0.6)
+    port, out = system.GetInputPort("external_wrench"), system.GetOutputPort("intention")
+    previous = Motion.IDLE
+    for w in np.repeat(rng.normal(size=(40, 6)) * [40, 40, 40, 15, 15, 15], 5, axis=0):
+        port.FixValue(context, w)
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        expected = recognise_intention(w, previous, system.thresholds)
+        np.testing.assert_array_equal(out.Eval(context), intention_to_vector(expected))
+        previous = expected.motion
+
+
+def test_a_switch_must_be_asked_for_by_consecutive_samples_of_the_same_motion():
+    system, context = _make(debounce_time=0.003)  # 3 samples
+    _run(system, context, [_w([70.0, 0, 0])] * 3)
+    rotate = _w([65.0, 0, 0], [0, 0, 50.0])
+    idle = _w()
+    # Two samples asking to rotate, then one asking for idle, then rotate again: the count starts afresh.
+    assert _run(system, context, [rotate, rotate, idle, rotate, rotate]) == [Motion.TRANSLATE] * 5
+    assert _run(system, context, [rotate]) == [Motion.ROTATE]
+    # After a switch the count starts from zero: the next switch takes the full three samples again.
+    back = _w([150.0, 0, 0], [0, 0, 5.0])
+    assert _run(system, context, [back, back, back]) == [Motion.ROTATE, Motion.ROTATE, Motion.TRANSLATE]
+
+
+def test_the_held_motion_is_described_from_this_samples_wrench():
+    # Asking to rotate while the held translation's force is oblique, small or nil.
+    for force, magnitude in (([30.0, -40.0, 20.0], math.sqrt(2900.0)), ([0.3, 0.4, 0.0], 0.5), ([0.0] * 3, 0.0)):
+        system, context = _make(debounce_time=0.003)
+        _run(system, context, [_w([70.0, 0, 0])] * 3)
+        _run(system, context, [_w(force, [0, 0, 80.0])])
+        held = intention_from_vector(system.GetOutputPort("intention").Eval(context))
+        assert held.motion is Motion.TRANSLATE
+        assert held.magnitude == pytest.approx(magnitude, abs=1e-12)
+        expected = np.asarray(force) / magnitude if magnitude else np.zeros(3)
+        np.testing.assert_allclose(held.direction, expected, atol=1e-12)
+        assert held.excess == 0.0  # below the threshold: no speed
