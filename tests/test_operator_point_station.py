@@ -88,3 +88,45 @@ def test_on_the_station_a_push_through_the_operator_point_translates_and_a_coupl
         drift = np.linalg.norm(_pivot_in_B(q1, c) - _pivot_in_B(q0, c))
         assert drift / turned < 0.1e-3, f"the pivot moved {drift * 1e3:.3f} mm over {turned:.2f} deg"
         assert _angle_deg(pose_error(q0, q1)[1], couple) < 10.0
+
+
+def test_at_o1_the_closed_loop_is_the_papers_bit_for_bit(paper_calibration, monkeypatch):
+    # The loop with the operator point and the pivot at o1 against the loop built from the systems as they
+    # were before the two points existed (the intention, controller and operator given no point at all).
+    import spft_drake.alignment.builder as builder_module
+    from spft_drake.alignment.simulate import simulate
+
+    overrides = (
+        f"calibration: {{run: false, file: {paper_calibration}}}\n"
+        "target_pose_offset: [0.003, -0.002, 0.0, 0.0, 0.0, 0.003]\n"
+        "operator: {start_delay: 0.2, behaviour: {operator: {correction_fraction: 1.0}}}\n"
+        "max_alignment_time: 4.0\nhold_after_aligned: 0.0\n"
+        "operator_point: [0, 0, 0]\npivot: [0, 0, 0]\n"
+    )
+    scenario = load_alignment_scenario(overrides=overrides)
+    at_o1 = simulate(scenario, output_dir=None, record=False, progress=None).logs
+
+    def without(cls, *names):
+        def make(*args, **kwargs):
+            for name in names:
+                kwargs.pop(name, None)
+            return cls(*args, **kwargs)
+
+        return make
+
+    monkeypatch.setattr(
+        builder_module,
+        "IntentionRecognitionSystem",
+        without(builder_module.IntentionRecognitionSystem, "operator_point"),
+    )
+    monkeypatch.setattr(builder_module, "AlignmentController", without(builder_module.AlignmentController, "pivot"))
+    monkeypatch.setattr(
+        builder_module,
+        "SimulatedOperator",
+        without(builder_module.SimulatedOperator, "operator_point_P", "pivot_P"),
+    )
+    before = simulate(scenario, output_dir=None, record=False, progress=None).logs
+    for name in ("pose_true", "pose_setpoint", "intention", "wrench_estimated", "limb_forces_measured"):
+        np.testing.assert_array_equal(at_o1[name][1], before[name][1], err_msg=name)
+    moved = np.ptp(at_o1["pose_setpoint"][1], axis=0)
+    assert moved[0] > 1e-3  # it pushed
