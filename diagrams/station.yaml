@@ -7,7 +7,7 @@ payloads: []
 initial_pose_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 # Discrete SAP plant at 1 ms: the ball constraints closing the legs need it
-# (continuous plants ignore them, TAMSI refuses them; ../shared/DESIGN.md 4).
+# (continuous plants ignore them, TAMSI refuses them).
 # Unsampled output ports: the plant steps in a discrete update, so Drake does
 # not ask every Python system for witness functions after each step (an
 # unrestricted update would); the sensors read the same either way (README

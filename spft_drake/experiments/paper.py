@@ -1,6 +1,7 @@
 """The paper's measured numbers, for side-by-side comparison (SI units).
 
-Wen et al. 2016 (``../shared/reference/paper.md``; DESIGN.md section 2).
+Wen et al. 2016, "Algorithm and experiments of six-dimensional force/torque dynamic
+measurements based on a Stewart platform", Chinese Journal of Aeronautics.
 These are what the real machine gave, quoted, never used to drive the
 simulation; reports convert them to the paper's units (N·mm, mm, deg).
 """
