@@ -127,16 +127,22 @@ def test_the_calibrated_fk_meets_the_target_over_the_workspace(design_300):
         assert 0.6 < fit.reduced_chi_square < 1.4
 
 
+def _z_scores(poses, noise, seeds, stream):
+    """(identified - true) / standard error over machines drawn with these seeds, and each fit's chi-square."""
+    z, chi2 = [], []
+    for seed in seeds:
+        truth = _machine(seed)
+        q, r = kc.synthetic_log(truth, poses, noise, RESOLUTION, np.random.default_rng([seed, stream]))
+        fit = kc.identify_kinematics(NOMINAL, q, r, noise)
+        z.append((fit.parameters - kc.parameters_of(truth)) / fit.standard_errors)
+        chi2.append(fit.reduced_chi_square)
+    return np.concatenate(z), np.array(chi2)
+
+
 def test_the_standard_errors_are_honest(design_300):
     # Over machines, (identified - true) / standard error is standard normal.
     poses = design_300.poses[::2]  # 150 poses: larger errors, the same law
-    z = []
-    for seed in range(300, 312):
-        truth = _machine(seed)
-        q, r = kc.synthetic_log(truth, poses, NOISE, RESOLUTION, np.random.default_rng([seed, 2]))
-        fit = kc.identify_kinematics(NOMINAL, q, r, NOISE)
-        z.append((fit.parameters - kc.parameters_of(truth)) / fit.standard_errors)
-    z = np.concatenate(z)
+    z, _ = _z_scores(poses, NOISE, range(300, 312), 2)
     assert 0.85 < z.std() < 1.15
     assert 0.92 < np.mean(np.abs(z) <= 2) < 0.98
     assert abs(z.mean()) < 0.15
@@ -146,15 +152,8 @@ def test_the_standard_errors_are_honest_for_a_tracker_whose_rotation_noise_domin
     # 2 um in position against 0.1 mrad in rotation (50 um at the joints' 0.5 m): the two figures are
     # weighed each on its own axes, so the z-scores stay standard normal. Swapped, the errors read 6x small.
     noise = kc.MeasurementNoise(reading=NOISE.reading, position=2.0e-6, rotation=1.0e-4)
-    poses = design_300.poses[::2]
-    z = []
-    for seed in range(500, 508):
-        truth = _machine(seed)
-        q, r = kc.synthetic_log(truth, poses, noise, RESOLUTION, np.random.default_rng([seed, 3]))
-        fit = kc.identify_kinematics(NOMINAL, q, r, noise)
-        z.append((fit.parameters - kc.parameters_of(truth)) / fit.standard_errors)
-        assert 0.7 < fit.reduced_chi_square < 1.4
-    z = np.concatenate(z)
+    z, chi2 = _z_scores(design_300.poses[::2], noise, range(500, 508), 3)
+    assert np.all((0.7 < chi2) & (chi2 < 1.4))
     assert 0.85 < z.std() < 1.15
     assert abs(z.mean()) < 0.15
 
