@@ -11,65 +11,21 @@ import math
 
 import numpy as np
 import pytest
+from fault_streams import DT, RES, healthy_stream, limits_for, run
 
 from spft_drake.core.fault_monitor import (
     FAULT_CODES,
     FaultChecker,
     FaultMonitorConfig,
     describe_fault,
-    monitor_limits,
 )
 from spft_drake.core.geometry import load_platform
 from spft_drake.core.wrench import screw_matrix, wrench_of_force_at_point
-
-KP, KD, DT, RES = 2.0e7, 4.0e4, 1e-3, 5e-5
 
 
 @pytest.fixture(scope="module")
 def geometry():
     return load_platform()
-
-
-def limits_for(geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=False, **config):
-    return monitor_limits(
-        FaultMonitorConfig(**config),
-        geometry,
-        sample_period=DT,
-        check_period=check_period,
-        resolution=RES,
-        encoder_noise=0.0,
-        speeds=[(0.02, math.radians(2.0)), (0.04, 0.1)],
-        force_threshold=60.0,
-        torque_threshold=25.0,
-        leg_stiffness=KP,
-        leg_damping=KD,
-        hardware=hardware,
-        load_cell_noise=load_cell_noise,
-    )
-
-
-def healthy_stream(n=600, seed=0, lag=3, speeds=None):
-    """(n, 18) samples: lengths, forces, commands of a healthy machine moving at up to 70 mm/s per leg."""
-    rng = np.random.default_rng(seed)
-    speeds = np.array([0.07, -0.05, 0.02, 0.0, -0.003, 0.011]) if speeds is None else np.asarray(speeds)
-    j = np.arange(n + lag)[:, None]
-    commands = 0.8 + speeds * DT * j
-    forces = -400.0 + 30.0 * rng.standard_normal((n + lag, 6))
-    true = commands[:n] + forces[lag:] / KP
-    lengths = RES * np.round(true / RES)
-    return np.hstack([lengths, forces[lag:], commands[lag:]])
-
-
-def run(checker, stream, batch=5, **kwargs):
-    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time."""
-    memory = checker.initial_memory()
-    found = []
-    for start in range(0, len(stream), batch):
-        block = stream[start : start + batch]
-        finding, memory = checker.check(block.ravel().tolist(), memory, **kwargs)
-        if finding is not None:
-            found.append((start + max(finding.sample, 0), finding))
-    return found
 
 
 def test_the_derived_lag_is_the_servos(geometry):
