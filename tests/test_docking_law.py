@@ -8,13 +8,19 @@ import pytest
 
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.docking import (
+    STATE_HAND_AXIAL,
     STATE_PUSH,
+    STATE_SLOW,
+    STATE_TRAVEL,
+    STATE_WRENCH,
     STATUS_CONTACT_COUPLE,
     STATUS_CONTACT_FORCE,
     STATUS_IN_CONTACT,
     STATUS_INSERTION_SPEED,
     STATUS_JAMMED,
     STATUS_LIMIT,
+    STATUS_PUSH,
+    STATUS_TRAVEL,
     DockingConfig,
     DockingGeometry,
     contact_free,
@@ -278,11 +284,143 @@ def test_a_non_finite_wrench_asks_for_rest_and_keeps_the_state(geometry):
     np.testing.assert_array_equal(s2, s)
 
 
+def test_the_status_reports_the_push_the_travel_and_the_jam_and_keeps_them_through_a_bad_sample(geometry):
+    g, config = geometry, DockingConfig(jam_time=0.5)
+    s, travel = initial_state(), 0.0
+    for k in range(300):
+        s, _, status = docking_step(s, hand(min(80.0, k), g), np.zeros(6), g, config, DT)
+        travel += status[STATUS_INSERTION_SPEED] * DT
+        assert status[STATUS_PUSH] == s[STATE_PUSH] and status[STATUS_JAMMED] == 0.0 and status[STATUS_LIMIT] == 0.0
+        assert status[STATUS_TRAVEL] == pytest.approx(travel, abs=1e-15)
+    assert status[STATUS_PUSH] == pytest.approx(80.0, abs=1e-3) and travel > 0.5 * 1.5 * config.insertion_speed
+    stuck = hand(80.0, g) + at(g.centre, -config.contact_force_target * g.axis)
+    for _ in range(200):
+        s, _, status = docking_step(s, stuck, np.zeros(6), g, config, DT)
+        travel += status[STATUS_INSERTION_SPEED] * DT
+    assert status[STATUS_JAMMED] == 1.0 and status[STATUS_TRAVEL] == pytest.approx(travel, abs=1e-15)
+    bad = hand(80.0, g)
+    bad[4] = math.inf
+    _, _, kept = docking_step(s, bad, np.zeros(6), g, config, DT)
+    assert kept[STATUS_JAMMED] == 1.0 and kept[STATUS_TRAVEL] == s[STATE_TRAVEL] != 0.0
+    side = np.cross(g.axis, [0.0, 0.0, 1.0] if abs(g.axis[2]) < 0.9 else [1.0, 0.0, 0.0])
+    over = hand(80.0, g) + at(g.centre, (config.contact_force_limit + 20.0) * side / np.linalg.norm(side))
+    _, _, status = settle(g, config, over, steps=60, state=s)
+    assert status[STATUS_LIMIT] == 1.0
+
+
+@pytest.mark.parametrize("tau", [0.0, 0.005, 1.0])
+def test_the_two_filters_start_at_the_first_sample_and_follow_their_time_constants(geometry, tau):
+    g = geometry
+    config = DockingConfig(filter_time_constant=tau, detect_time_constant=2 * tau)
+    w1, w2 = hand(40.0, g), hand(40.0, g) + at(g.centre, [3.0, -2.0, 1.0])
+    s, _, _ = docking_step(initial_state(), w1, np.zeros(6), g, config, DT)
+    np.testing.assert_array_equal(s[STATE_WRENCH], w1)
+    np.testing.assert_array_equal(s[STATE_SLOW], w1)
+    s, _, _ = docking_step(s, w2, np.zeros(6), g, config, DT)
+    for index, t in ((STATE_WRENCH, tau), (STATE_SLOW, 2 * tau)):
+        gain = 1.0 if t == 0.0 else 1.0 - math.exp(-DT / t)
+        np.testing.assert_allclose(s[index], w1 + gain * (w2 - w1), rtol=1e-12, atol=1e-12)
+
+
+def test_a_hand_easing_off_in_free_space_is_followed_once_contact_free_for_hand_free_time(geometry):
+    # Below the push threshold a brief contact does not count as a touch: the push is then tracked.
+    g, config = geometry, DockingConfig()
+    s, _, _ = settle(g, config, hand(25.0, g))
+    s, _, status = settle(g, config, hand(25.0, g) + at(g.centre, [0.0, 60.0, 0.0]), steps=10, state=s)
+    assert status[STATUS_IN_CONTACT] == 1.0
+    # The hand eases off by less than the contact threshold: contact-free, and the push held ...
+    steps = round(config.hand_free_time / DT)
+    s, _, status = settle(g, config, hand(20.0, g), steps=steps - 20, state=s)
+    assert status[STATUS_PUSH] == pytest.approx(25.0, abs=0.05)
+    # ... until it has been so for hand_free_time; then it follows the hand's slow estimate down.
+    s, _, status = settle(g, config, hand(20.0, g), steps=steps, state=s)
+    assert status[STATUS_PUSH] == s[STATE_HAND_AXIAL] and 20.0 < status[STATUS_PUSH] < 21.5
+    # And a steady push is held steady (the slow estimate never pulls it below the axial force).
+    s, _, _ = settle(g, config, hand(60.0, g), steps=steps, state=s)
+    pushes = [docking_step(s, hand(60.0, g), np.zeros(6), g, config, DT)[2][STATUS_PUSH] for _ in range(1)]
+    for _ in range(50):
+        s, _, status = docking_step(s, hand(60.0, g), np.zeros(6), g, config, DT)
+        pushes.append(status[STATUS_PUSH])
+    assert max(pushes) - min(pushes) < 1e-9 and pushes[-1] == pytest.approx(60.0)
+
+
+def test_after_a_touch_the_push_is_held_while_free_and_after_a_pull_back_a_new_one_is_followed_at_once(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    # Free again, the hand easing off a little for longer than hand_free_time: the push is held.
+    s, _, status = settle(g, config, hand(70.0, g), steps=round(2.5 * config.hand_free_time / DT), state=s)
+    assert status[STATUS_PUSH] == pytest.approx(80.0, abs=0.05)
+    # Touched, a harder push is raised only by the slow evidence; pulled back, it is followed at once.
+    after_touch, _, status = settle(g, config, hand(100.0, g), steps=40, state=s)
+    assert status[STATUS_PUSH] < 90.0
+    s, _, _ = settle(g, config, hand(-40.0, g), steps=20, state=s)
+    s, _, status = settle(g, config, hand(100.0, g), steps=40, state=s)
+    assert status[STATUS_PUSH] == pytest.approx(100.0, abs=0.5)
+
+
+def test_a_couple_at_the_pins_alone_is_contact(geometry):
+    g, config = geometry, DockingConfig()
+    s, _, _ = settle(g, config, hand(80.0, g))
+    couple = (
+        2.0
+        * config.contact_moment_threshold
+        * np.cross(g.axis, [0.0, 0.0, 1.0] if abs(g.axis[2]) < 0.9 else [1.0, 0.0, 0.0])
+    )
+    _, twist, status = settle(g, config, hand(80.0, g) + at(g.centre, np.zeros(3), couple), steps=60, state=s)
+    assert status[STATUS_IN_CONTACT] == 1.0 and status[STATUS_CONTACT_FORCE] < config.contact_threshold
+    assert np.linalg.norm(twist[3:]) > 0.0
+
+
+def test_the_lateral_yield_is_across_the_axis_whatever_the_axial_part_of_the_contact(geometry):
+    g, config = geometry, DockingConfig()
+    s = touched(g, config)
+    side = np.cross(g.axis, [0.0, 0.0, 1.0] if abs(g.axis[2]) < 0.9 else [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    _, twist, status = settle(g, config, hand(80.0, g) + at(g.centre, 20.0 * side - 30.0 * g.axis), steps=60, state=s)
+    lateral = twist[:3] - status[STATUS_INSERTION_SPEED] * g.axis  # pose at home: B and P coincide
+    np.testing.assert_allclose(lateral, config.lateral_gain * 20.0 * side, rtol=1e-3, atol=1e-12)
+
+
+def test_a_second_jam_takes_jam_time_again_and_progress_in_contact_is_no_jam(geometry):
+    g, config = geometry, DockingConfig(jam_time=0.5)
+    s = touched(g, config)
+    s, _, _ = settle(g, config, hand(80.0, g), steps=100, state=s)
+    stuck = hand(80.0, g) + at(g.centre, -config.contact_force_target * g.axis)
+
+    def steps_to_jam(s):
+        for k in range(1, 400):
+            s, _, status = docking_step(s, stuck, np.zeros(6), g, config, DT)
+            if status[STATUS_JAMMED]:
+                return k, s
+        return None, s
+
+    first, s = steps_to_jam(s)
+    s, _, status = settle(g, config, hand(-2.0 * config.push_threshold, g), steps=30, state=s)
+    assert status[STATUS_JAMMED] == 0.0
+    s, _, _ = settle(g, config, hand(80.0, g), steps=100, state=s)
+    second, s = steps_to_jam(s)
+    assert first is not None and second is not None and abs(second - first) <= 2
+    # A contact light enough to insert against (across the axis, below the target) makes progress.
+    s, _, status = settle(g, config, hand(-2.0 * config.push_threshold, g), steps=30, state=s)
+    s, _, _ = settle(g, config, hand(80.0, g), steps=100, state=s)
+    side = np.cross(g.axis, [0.0, 0.0, 1.0] if abs(g.axis[2]) < 0.9 else [1.0, 0.0, 0.0])
+    rubbing = hand(80.0, g) + at(g.centre, 20.0 * side / np.linalg.norm(side))
+    start = s[STATE_TRAVEL]
+    s, _, status = settle(g, config, rubbing, steps=round(4 * config.jam_time / DT), state=s)
+    assert status[STATUS_IN_CONTACT] == 1.0 and status[STATUS_JAMMED] == 0.0
+    assert status[STATUS_TRAVEL] - start > 4 * config.jam_progress
+
+
 def test_config_refuses_a_target_above_the_limit():
     with pytest.raises(ValueError, match="contact_force_target"):
         DockingConfig(contact_force_target=200.0).validate()
     with pytest.raises(ValueError, match="contact_threshold"):
         DockingConfig(contact_threshold=80.0).validate()
+    # Equal is not below.
+    with pytest.raises(ValueError, match="contact_force_target"):
+        DockingConfig(contact_force_target=150.0).validate()
+    with pytest.raises(ValueError, match="contact_threshold"):
+        DockingConfig(contact_threshold=60.0).validate()
 
 
 def test_a_turn_asked_about_a_centre_keeps_the_centre_still_while_omega_gathers_speed():

@@ -271,7 +271,7 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     s[STATE_WRENCH], s[STATE_SLOW] = fast, slow
     a = geometry.axis
     axial = float(slow[:3] @ a)
-    free = contact_free(slow, geometry, config)
+    free = hand_only = contact_free(slow, geometry, config)
     # Nothing at all (no force past the threshold, no moment about the handle) for ``hand_free_time``:
     # the hand has let go and nothing touches; the push is what is left, and a new push is tracked
     # afresh. (Not at once: a contact may balance the push for a sample or two.)
@@ -298,7 +298,9 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
                 # (c - h) x a per newton of it, and the compliance tilted the component in free space.
                 s[STATE_PUSH] = axial
             elif free and s[STATE_FREE_TIME] >= config.hand_free_time:
-                s[STATE_PUSH] = s[STATE_HAND_AXIAL]
+                # A hand easing off is followed down at its own time constant, never below the axial
+                # force itself (the slow estimate still lags a push that has just built up).
+                s[STATE_PUSH] = max(s[STATE_HAND_AXIAL], axial)
         else:
             # Once the pins have touched, a contact may resist along the axis unseen (sliding friction
             # has no moment about the handle but through the lever between the lines): the push is held,
@@ -331,6 +333,11 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     pulling = axial < -config.push_threshold
     if pulling:
         s[STATE_TOUCHED] = 0.0  # pulled back: the push is tracked afresh
+        if hand_only:
+            # A pull through the handle's line (no contact's moment about the handle, nothing across):
+            # the hand's, and the push is tracked from it, so that a push after it is not read as a
+            # contact short of the old one. (A contact out-pushing the hand at the pins keeps it.)
+            s[STATE_PUSH] = axial
 
     # Along the axis: the push asks, the contact force regulates. Back (at most at the contact speed)
     # only past the relief level halfway to the limit: between the target and it the insertion holds,
