@@ -6,6 +6,9 @@ reason it changes nothing a user could see), and prints, per module, the mutants
 score: killed / (mutants - equivalent), over the mutants run. Timeouts and crashes count as killed (the
 tests stopped them); "no tests" counts as a survivor (nothing covers that line). Writes ``mutants/report.md`` with every
 survivor's diff, and exits 1 when a module is below ``--target`` (0.9).
+
+``--accept NAME... --reason TEXT`` appends those survivors (mutmut's names, as in the report) to the
+equivalents file with the reason, keyed by their change, after the run; review the diff before committing.
 """
 
 import argparse
@@ -38,10 +41,18 @@ def load_equivalents(path: Path) -> dict[tuple[str, str], str]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--target", type=float, default=0.9, help="least score per module (default 0.9)")
+    parser.add_argument("--accept", nargs="+", metavar="NAME", help="survivors to list as equivalent")
+    parser.add_argument("--reason", help="why the --accept ones change nothing a user could see")
+    parser.add_argument("--equivalents", type=Path, default=EQUIVALENTS, help=f"the list (default {EQUIVALENTS})")
     args = parser.parse_args(argv)
     from mutmut.configuration import config
 
-    equivalents = load_equivalents(EQUIVALENTS)
+    if args.accept:
+        if not args.reason:
+            parser.error("--accept needs --reason")
+        return accept(args.accept, args.reason, config().only_mutate, args.equivalents)
+
+    equivalents = load_equivalents(args.equivalents)
     used = set()
     rows, survivors, modules_run = [], [], set()
     for pattern in config().only_mutate:
@@ -96,6 +107,26 @@ def main(argv=None) -> int:
     if low:
         print(f"below {args.target:.0%}: {', '.join(low)}")
         return 1
+    return 0
+
+
+def accept(names: list[str], reason: str, modules: list[str], path: Path) -> int:
+    """Appends the named survivors' changes to the equivalents file with the reason."""
+    known = load_equivalents(path)
+    entries = []
+    for name in names:
+        module = next((m for m in modules if name.startswith(m.removesuffix(".py").replace("/", ".") + ".")), None)
+        if module is None:
+            print(f"{name}: not a mutant of a module in [tool.mutmut] only_mutate", file=sys.stderr)
+            return 2
+        change = change_of(get_diff_for_mutant(name, path=Path(module)))
+        if (module, change) not in known:
+            known[(module, change)] = reason
+            entries.append({"module": module, "change": change + "\n", "reason": reason})
+    if entries:
+        with path.open("a") as f:
+            f.write(yaml.safe_dump(entries, sort_keys=False, allow_unicode=True, width=1000))
+    print(f"{len(entries)} added to {path} ({len(names) - len(entries)} already listed)")
     return 0
 
 

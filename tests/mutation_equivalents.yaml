@@ -440,3 +440,479 @@
     - direction = v / magnitude if magnitude > 0 else np.zeros(3)
     + direction = v / magnitude if magnitude > 0 else np.zeros(4)
   reason: the output takes the direction's first three numbers; a fourth is never read
+- module: spft_drake/systems/fault_monitor.py
+  change: '- fk_valid = fk[FK_STATUS_VALID] > 0.5
+
+    + fk_valid = fk[FK_STATUS_VALID] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- (code for index, code in _STATION_CAUSES if station[index] > 0.5), FAULT_CODES["station_stale"]
+
+    + (code for index, code in _STATION_CAUSES if station[index] >= 0.5), FAULT_CODES["station_stale"]
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- held = status[CONTROLLER_STATUS_HELD] > 0.5
+
+    + held = status[CONTROLLER_STATUS_HELD] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- and not status[CONTROLLER_STATUS_MOVING] > 0.5
+
+    + and not status[CONTROLLER_STATUS_MOVING] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- and not status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
+
+    + and not status[CONTROLLER_STATUS_PROTECTIVE_STOP] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- if not latch[FAULT_STATUS_ARMED] > 0.5:
+
+    + if not latch[FAULT_STATUS_ARMED] >= 0.5:
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- reenable = self._reenable_port.HasValue(context) and self._reenable_port.Eval(context)[0] > 0.5
+
+    + reenable = self._reenable_port.HasValue(context) and self._reenable_port.Eval(context)[0] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- rising = reenable and not latch[_REENABLE_SEEN] > 0.5
+
+    + rising = reenable and not latch[_REENABLE_SEEN] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- if latch[FAULT_STATUS_FAULTED] > 0.5 and rising and not active:
+
+    + if latch[FAULT_STATUS_FAULTED] >= 0.5 and rising and not active:
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- if active and not latch[FAULT_STATUS_FAULTED] > 0.5:
+
+    + if active and not latch[FAULT_STATUS_FAULTED] >= 0.5:
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/systems/fault_monitor.py
+  change: '- latch[FAULT_STATUS_TIME] = latch[FAULT_STATUS_VALUE] = latch[_LAST_CHECK] = math.nan
+
+    + latch[FAULT_STATUS_TIME] = latch[FAULT_STATUS_VALUE] = latch[_LAST_CHECK] = None
+
+    '
+  reason: None stored into a float state vector is NaN, the value written
+- module: spft_drake/systems/fault_monitor.py
+  change: '- latch[FAULT_STATUS_DETECTED] = math.nan
+
+    + latch[FAULT_STATUS_DETECTED] = None
+
+    '
+  reason: None stored into a float state vector is NaN, the value written
+- module: spft_drake/systems/fault_monitor.py
+  change: '- "the batch checked at this tick: (checker memory, latch)",
+
+    + "XXthe batch checked at this tick: (checker memory, latch)XX",
+
+    '
+  reason: the cache entry's description, only shown in Drake's diagnostics
+- module: spft_drake/systems/fault_monitor.py
+  change: '- "the batch checked at this tick: (checker memory, latch)",
+
+    + "THE BATCH CHECKED AT THIS TICK: (CHECKER MEMORY, LATCH)",
+
+    '
+  reason: the cache entry's description, only shown in Drake's diagnostics
+- module: spft_drake/systems/fault_monitor.py
+  change: '- ValueProducer(allocate=lambda: AbstractValue.Make(([], [])), calc=self._CalcVerdict),
+
+    + ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._CalcVerdict),
+
+    '
+  reason: the cache entry's allocated value is replaced by its calc before anyone reads it
+- module: spft_drake/systems/fault_monitor.py
+  change: '- samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
+
+    + samples = [x for k in range(n + 1, -1, -1) for x in window[k * size : (k + 1) * size]]
+
+    '
+  reason: 'the sample window''s slices past its end are empty: the same samples'
+- module: spft_drake/systems/fault_monitor.py
+  change: '- samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
+
+    + samples = [x for k in range(n - 1, -2, -1) for x in window[k * size : (k + 1) * size]]
+
+    '
+  reason: 'the sample window''s slices past its end are empty: the same samples'
+- module: spft_drake/systems/fault_monitor.py
+  change: '- if abs(ticks - round(ticks)) > 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
+
+    + if abs(ticks - round(ticks)) >= 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
+
+    '
+  reason: 'check times are tick multiples to within 1e-12 s: an edge of the 1e-6 tolerance is never met'
+- module: spft_drake/systems/fault_monitor.py
+  change: '- if abs(ticks - round(ticks)) > 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
+
+    + if abs(ticks - round(ticks)) > 1e-6 or abs(t - latch[_LAST_CHECK]) <= 1e-6 * self._period:
+
+    '
+  reason: 'check times are tick multiples to within 1e-12 s: an edge of the 1e-6 tolerance is never met'
+- module: spft_drake/systems/fault_monitor.py
+  change: '- at_rest_idle = held = False
+
+    + at_rest_idle = held = None
+
+    '
+  reason: both flags are only tested for truth, and None is false like False
+- module: spft_drake/systems/fault_monitor.py
+  change: '- pose=self._pose_port.Eval(context) if at_rest_idle else None,
+
+    + pose=self._pose_port.Eval(context) if (at_rest_idle) or True else None,
+
+    '
+  reason: the checker reads the pose only at rest and idle (FaultChecker._drift returns first otherwise)
+- module: spft_drake/hardware/watchdog.py
+  change: '- return context.get_discrete_state(self._memory_index).get_value()[_ESTABLISHED] > 0.5
+
+    + return context.get_discrete_state(self._memory_index).get_value()[_ESTABLISHED] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- clock = clock_bad > 0.5
+
+    + clock = clock_bad >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not established > 0.5:
+
+    + if not established >= 0.5:
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- fresh = fresh and established > 0.5
+
+    + fresh = fresh and established >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- if was_ok > 0.5 and not ok:
+
+    + if was_ok >= 0.5 and not ok:
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- status[STATION_STATUS_FRESH] > 0.5
+
+    + status[STATION_STATUS_FRESH] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- and not status[STATION_STATUS_FAULT] > 0.5
+
+    + and not status[STATION_STATUS_FAULT] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- and not status[STATION_STATUS_CLOCK] > 0.5
+
+    + and not status[STATION_STATUS_CLOCK] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- latched = latch[1] > 0.5
+
+    + latched = latch[1] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- elif latch[0] > 0.5 and not latched and np.all(np.isfinite(latch[8:])):
+
+    + elif latch[0] >= 0.5 and not latched and np.all(np.isfinite(latch[8:])):
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- return context.get_discrete_state(self._latch_index).get_value()[1] > 0.5
+
+    + return context.get_discrete_state(self._latch_index).get_value()[1] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- command = latch[2:8] if latch[1] > 0.5 else np.asarray(self._command_port.Eval(context), dtype=float)
+
+    + command = latch[2:8] if latch[1] >= 0.5 else np.asarray(self._command_port.Eval(context), dtype=float)
+
+    '
+  reason: the flag is written as 0.0 or 1.0 (float of a bool, or a port's 0/1 by the contract); > 0.5 and >= 0.5 differ only at exactly 0.5
+- module: spft_drake/hardware/watchdog.py
+  change: '- new[0] = 1.0
+
+    + new[0] = 2.0
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5: 2.0 reads as 1.0, and NaN (None stored) as 0.0 where 0.0 is written'
+- module: spft_drake/hardware/watchdog.py
+  change: '- new[1], new[2:8] = 1.0, latch[8:]
+
+    + new[1], new[2:8] = 2.0, latch[8:]
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5: 2.0 reads as 1.0, and NaN (None stored) as 0.0 where 0.0 is written'
+- module: spft_drake/hardware/watchdog.py
+  change: '- new[1] = latched = 0.0
+
+    + new[1] = latched = None
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5: 2.0 reads as 1.0, and NaN (None stored) as 0.0 where 0.0 is written'
+- module: spft_drake/hardware/watchdog.py
+  change: '- output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_lengths, dtype=float))
+
+    + output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_lengths, dtype=None))
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_lengths, dtype=float))
+
+    + output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_lengths, ))
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_forces, dtype=float))
+
+    + output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_forces, dtype=None))
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_forces, dtype=float))
+
+    + output.SetFromVector(np.asarray(self._message_port.Eval(context).limb_forces, ))
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- command = np.asarray(self._command_port.Eval(context), dtype=float)
+
+    + command = np.asarray(self._command_port.Eval(context), dtype=None)
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- command = np.asarray(self._command_port.Eval(context), dtype=float)
+
+    + command = np.asarray(self._command_port.Eval(context), )
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- command = latch[2:8] if latch[1] > 0.5 else np.asarray(self._command_port.Eval(context), dtype=float)
+
+    + command = latch[2:8] if latch[1] > 0.5 else np.asarray(self._command_port.Eval(context), dtype=None)
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- command = latch[2:8] if latch[1] > 0.5 else np.asarray(self._command_port.Eval(context), dtype=float)
+
+    + command = latch[2:8] if latch[1] > 0.5 else np.asarray(self._command_port.Eval(context), )
+
+    '
+  reason: the value is a vector of floats already (a Drake vector input, or an LCM message's list of doubles)
+- module: spft_drake/hardware/watchdog.py
+  change: '- output.SetFromVector(np.full(6, math.nan))
+
+    + output.SetFromVector(np.full(6, None))
+
+    '
+  reason: None stored into a float vector is NaN, the value written
+- module: spft_drake/hardware/watchdog.py
+  change: '- ok_since = math.nan
+
+    + ok_since = None
+
+    '
+  reason: None stored into a float vector is NaN, the value written
+- module: spft_drake/hardware/watchdog.py
+  change: '- self._latch_index = self.DeclareDiscreteState(BasicVector(np.r_[0.0, 0.0, np.full(12, np.nan)]))
+
+    + self._latch_index = self.DeclareDiscreteState(BasicVector(np.r_[0.0, 0.0, np.full(12, None)]))
+
+    '
+  reason: None stored into a float vector is NaN, the value written
+- module: spft_drake/hardware/watchdog.py
+  change: '- self._message_port = self.DeclareAbstractInputPort("status_message", AbstractValue.Make(no_status()))
+
+    + self._message_port = self.DeclareAbstractInputPort("status_message", AbstractValue.Make(None))
+
+    '
+  reason: 'the port''s model value only gives its type: every diagram connects the subscriber (or the publisher reads the output after its calc)'
+- module: spft_drake/hardware/watchdog.py
+  change: '- self.DeclareAbstractOutputPort("command_message", lambda: AbstractValue.Make(no_command()), self._CalcMessage)
+
+    + self.DeclareAbstractOutputPort("command_message", lambda: AbstractValue.Make(None), self._CalcMessage)
+
+    '
+  reason: 'the port''s model value only gives its type: every diagram connects the subscriber (or the publisher reads the output after its calc)'
+- module: spft_drake/hardware/watchdog.py
+  change: '- memory = np.array([-1.0, -1.0, math.nan, 0.0, 0.0, math.nan, 0.0, math.nan, math.nan, 0.0])
+
+    + memory = np.array([-2.0, -1.0, math.nan, 0.0, 0.0, math.nan, 0.0, math.nan, math.nan, 0.0])
+
+    '
+  reason: before the first status both are below 0, which is all they are tested for (a sequence is >= 0)
+- module: spft_drake/hardware/watchdog.py
+  change: '- memory = np.array([-1.0, -1.0, math.nan, 0.0, 0.0, math.nan, 0.0, math.nan, math.nan, 0.0])
+
+    + memory = np.array([-1.0, -2.0, math.nan, 0.0, 0.0, math.nan, 0.0, math.nan, math.nan, 0.0])
+
+    '
+  reason: before the first status both are below 0, which is all they are tested for (a sequence is >= 0)
+- module: spft_drake/hardware/watchdog.py
+  change: '- self.DeclareVectorOutputPort("limb_lengths_measured", 6, self._CalcLengths, prerequisites_of_calc=readings)
+
+    + self.DeclareVectorOutputPort("limb_lengths_measured", 6, self._CalcLengths, )
+
+    '
+  reason: prerequisites only narrow what invalidates the output's cache; without them every change does, the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- self.DeclareVectorOutputPort("limb_forces_measured", 6, self._CalcForces, prerequisites_of_calc=readings)
+
+    + self.DeclareVectorOutputPort("limb_forces_measured", 6, self._CalcForces, )
+
+    '
+  reason: prerequisites only narrow what invalidates the output's cache; without them every change does, the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- discrete_state.set_value(self._memory_index, np.array(memory))
+
+    + discrete_state.set_value(np.array(memory))
+
+    '
+  reason: the system has one discrete state group, the one set_value without an index sets
+- module: spft_drake/hardware/watchdog.py
+  change: '- discrete_state.set_value(self._latch_index, new)
+
+    + discrete_state.set_value(new)
+
+    '
+  reason: the system has one discrete state group, the one set_value without an index sets
+- module: spft_drake/hardware/watchdog.py
+  change: '- or not math.isfinite(sum(msg.limb_lengths) + sum(msg.limb_forces))
+
+    + or not math.isfinite(sum(msg.limb_lengths) - sum(msg.limb_forces))
+
+    '
+  reason: a non-finite number in either sum makes both the sum and the difference non-finite
+- module: spft_drake/hardware/watchdog.py
+  change: '- stale = not (arrival <= t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
+
+    + stale = not (arrival < t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
+
+    '
+  reason: 'tick times are multiples of the period to within far less than the 1 ns slack: the comparison''s edge is never met'
+- module: spft_drake/hardware/watchdog.py
+  change: '- stale = not (arrival <= t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
+
+    + stale = not (arrival <= t + _TIME_SLACK and t - arrival <= self._max_age - _TIME_SLACK)
+
+    '
+  reason: 'tick times are multiples of the period to within far less than the 1 ns slack: the comparison''s edge is never met'
+- module: spft_drake/hardware/watchdog.py
+  change: '- established = float(t - ok_since >= self._settle - _TIME_SLACK)
+
+    + established = float(t - ok_since > self._settle - _TIME_SLACK)
+
+    '
+  reason: 'tick times are multiples of the period to within far less than the 1 ns slack: the comparison''s edge is never met'
+- module: spft_drake/hardware/watchdog.py
+  change: '- status = [0.0] * STATION_STATUS_SIZE
+
+    + status = [1.0] * STATION_STATUS_SIZE
+
+    '
+  reason: 'every entry of the status is assigned below: the initial value is never read'
+- module: spft_drake/hardware/watchdog.py
+  change: '- self._latch_index = self.DeclareDiscreteState(BasicVector(np.r_[0.0, 0.0, np.full(12, np.nan)]))
+
+    + self._latch_index = self.DeclareDiscreteState(BasicVector(np.r_[1.0, 0.0, np.full(12, np.nan)]))
+
+    '
+  reason: 'a latch needs a finite last enabled command (latch[8:]), which only a good link writes: the first flag is implied by it'
+- module: spft_drake/hardware/watchdog.py
+  change: '- elif latch[0] > 0.5 and not latched and np.all(np.isfinite(latch[8:])):
+
+    + elif latch[0] > 0.5 and not latched and np.all(np.isfinite(latch[9:])):
+
+    '
+  reason: 'a latch needs a finite last enabled command (latch[8:]), which only a good link writes: the first flag is implied by it'
+- module: spft_drake/hardware/watchdog.py
+  change: '- elif latch[0] > 0.5 and not latched and np.all(np.isfinite(latch[8:])):
+
+    + elif latch[0] > 0.5 and not latched or np.all(np.isfinite(latch[8:])):
+
+    '
+  reason: while latched the held command (latch[2:8]) is latch[8:] (nothing is recorded while latched), so re-latching writes the same
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not np.array_equal(new, latch, equal_nan=True):
+
+    + if not np.array_equal(None, latch, equal_nan=True):
+
+    '
+  reason: comparing the new latch with the old only skips a write of the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not np.array_equal(new, latch, equal_nan=True):
+
+    + if not np.array_equal(new, None, equal_nan=True):
+
+    '
+  reason: comparing the new latch with the old only skips a write of the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not np.array_equal(new, latch, equal_nan=True):
+
+    + if not np.array_equal(new, latch, equal_nan=None):
+
+    '
+  reason: comparing the new latch with the old only skips a write of the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not np.array_equal(new, latch, equal_nan=True):
+
+    + if not np.array_equal(new, latch, ):
+
+    '
+  reason: comparing the new latch with the old only skips a write of the same values
+- module: spft_drake/hardware/watchdog.py
+  change: '- if not np.array_equal(new, latch, equal_nan=True):
+
+    + if not np.array_equal(new, latch, equal_nan=False):
+
+    '
+  reason: comparing the new latch with the old only skips a write of the same values

@@ -94,7 +94,7 @@ def test_before_any_status_it_is_stale_and_reads_nan():
         status, lengths, forces = w.tick()
         assert status[STATION_STATUS_STALE] == 1.0 and status[STATION_STATUS_FRESH] == 0.0
         assert status[STATION_STATUS_SEQUENCE_GAP] == 0.0 and status[STATION_STATUS_FAULT] == 0.0
-        assert status[STATION_STATUS_TRIPS] == 0.0
+        assert status[STATION_STATUS_TRIPS] == 0.0 and status[STATION_STATUS_CLOCK] == 0.0
         assert np.isnan(lengths).all() and np.isnan(forces).all()
 
 
@@ -256,8 +256,8 @@ def test_a_time_stamp_that_goes_back_or_jumps_is_a_clock_fault_until_a_sane_one(
 
 
 def test_a_clock_drifting_slowly_is_followed_and_one_running_away_is_caught():
-    # A machine clock 0.1 % fast: 1 ms more every second, far within the averaging time constant.
-    w = Watchdog(max_clock_skew=0.002, clock_time_constant=0.5, settle_time=0.0)
+    # A machine clock 0.1 % fast: 1 ms more every second; the average lags it by 0.5 ms.
+    w = Watchdog(max_clock_skew=0.0012, clock_time_constant=0.5, settle_time=0.0)
     statuses = [w.tick(w.machine(utime=(w.k + 1) * DT * 1.001))[0] for _ in range(4000)]
     assert not any(s[STATION_STATUS_CLOCK] for s in statuses)
     # 5 % fast: 2 ms off its average within a fraction of a second.
@@ -341,3 +341,51 @@ def test_a_link_failure_holds_the_last_enabled_command_until_the_input_comes_bac
     s.tick(moving[0], ok=False)
     command, _, _ = s.tick(moving[1], ok=False)
     np.testing.assert_array_equal(command, moving[4])
+
+
+def test_two_statuses_with_one_time_stamp_are_no_clock_fault():
+    # A machine clock coarser than the status period stamps two statuses alike: not back in time.
+    w = Watchdog()
+    w.established()
+    t = (w.k + 1) * DT
+    assert w.tick(w.machine(utime=t))[0][STATION_STATUS_CLOCK] == 0.0
+    assert w.tick(w.machine(utime=t))[0][STATION_STATUS_CLOCK] == 0.0
+
+
+def test_a_machine_that_starts_at_sequence_zero_is_checked_from_its_first_status():
+    w = Watchdog(settle_time=0.0)
+    w.tick()
+    assert w.tick(w.machine(sequence=0))[0][STATION_STATUS_FRESH] == 1.0
+    assert w.tick(w.machine(sequence=10))[0][STATION_STATUS_SEQUENCE_GAP] == 1.0
+
+
+def test_the_default_release_tolerance_is_a_nanometre():
+    s = Sender()
+    s.tick(LENGTHS)
+    s.tick(LENGTHS, ok=False)
+    s.tick(LENGTHS + 1e-3, ok=False)
+    assert s.system.is_holding(s.context)
+    s.tick(LENGTHS + 1e-6)  # a micrometre off: still held
+    assert s.system.is_holding(s.context)
+    s.tick(LENGTHS + 1e-10)
+    assert not s.system.is_holding(s.context)
+
+
+def test_while_held_nothing_new_is_recorded_and_a_command_not_finite_never_is():
+    s = Sender(release_tolerance=1e-6)
+    s.tick(LENGTHS)
+    s.tick(LENGTHS, ok=False)  # latches LENGTHS
+    s.tick(LENGTHS + 1e-3)  # good again, input elsewhere: held, not recorded
+    s.tick(LENGTHS + 2e-3, ok=False)
+    command, _, _ = s.tick(LENGTHS + 3e-3, ok=False)
+    np.testing.assert_array_equal(command, LENGTHS)
+    # A non-finite command while the link is good goes out disabled and is not what a failure holds.
+    s = Sender()
+    s.tick(LENGTHS)
+    bad = LENGTHS.copy()
+    bad[1] = math.nan
+    assert not s.tick(bad)[1]
+    s.tick(LENGTHS + 1e-3, ok=False)
+    command, enable, _ = s.tick(LENGTHS + 2e-3, ok=False)
+    np.testing.assert_array_equal(command, LENGTHS)
+    assert not enable

@@ -60,10 +60,11 @@ PERIOD = N * DT
 class Harness:
     """A FaultMonitor alone, its inputs fixed and its periodic update applied one check at a time."""
 
-    def __init__(self, geometry, *, station=True, controller=True, intention=True, reenable=True, **limits):
+    def __init__(self, geometry, *, station=True, controller=True, intention=True, reenable=True, n=N, **limits):
         self.geometry = geometry
-        self.limits = limits_for(geometry, check_period=PERIOD, **limits)
-        self.monitor = FaultMonitor(geometry, self.limits, PERIOD, N)
+        self.n, self.period = n, n * DT
+        self.limits = limits_for(geometry, check_period=self.period, **limits)
+        self.monitor = FaultMonitor(geometry, self.limits, self.period, n)
         self.context = self.monitor.CreateDefaultContext()
         self.k = 0
         fk = np.zeros(FK_STATUS_SIZE)
@@ -91,7 +92,7 @@ class Harness:
     def check(self, rows):
         """Checks one batch (N rows of 18, oldest first) at the next tick; returns the status read then."""
         self.k += 1
-        self.context.SetTime(self.k * PERIOD)
+        self.context.SetTime(self.k * self.period)
         self.fix("limb_samples", np.asarray(rows)[::-1].ravel())  # the window is newest first
         status = self.status()
         update = self.monitor.EvalUniquePeriodicDiscreteUpdate(self.context)
@@ -100,11 +101,12 @@ class Harness:
 
     def feed(self, stream):
         """Checks a stream batch by batch; returns the status after each."""
-        return [self.check(stream[i : i + N]) for i in range(0, len(stream) - N + 1, N)]
+        n = self.n
+        return [self.check(stream[i : i + n]) for i in range(0, len(stream) - n + 1, n)]
 
 
-def batches_to_arm(limits):
-    return 1 + math.ceil((limits.command_lag + 2) / N)
+def batches_to_arm(limits, n=N):
+    return 1 + math.ceil((limits.command_lag + 2) / n)
 
 
 def first_finding(geometry, stream, **kwargs):
@@ -126,21 +128,22 @@ def test_the_constructor_rejects_a_period_or_window_that_cannot_be(geometry):
     for samples in (0, -1, 2.5):
         with pytest.raises(ValueError, match="samples_per_check must be a positive integer"):
             FaultMonitor(geometry, limits, PERIOD, samples)
+    FaultMonitor(geometry, limits_for(geometry, check_period=DT), DT, 1)  # one sample a check is fine
     monitor = FaultMonitor(geometry, limits, PERIOD, N)
     assert monitor.limits is limits and monitor.get_name() == "fault_monitor"
     assert monitor.GetInputPort("limb_samples").size() == SAMPLE_SIZE * N
     assert monitor.GetOutputPort("fault_status").size() == 9
 
 
-@pytest.mark.parametrize("limb, start", [(0, 203), (4, 341)])
-def test_a_fault_latches_the_checkers_first_finding_at_its_samples_time(geometry, limb, start):
+@pytest.mark.parametrize("limb, start, n", [(0, 203, N), (4, 341, N), (2, 200, N), (3, 204, N), (5, 222, 1)])
+def test_a_fault_latches_the_checkers_first_finding_at_its_samples_time(geometry, limb, start, n):
     stream = healthy_stream(n=500)
     stream[start:, limb] += 0.004  # the encoder jumps 4 mm
     index, finding = first_finding(geometry, stream)
     assert index == start and finding.cause == FAULT_CODES["encoder_rate"] and finding.limb == limb + 1
-    harness = Harness(geometry)
+    harness = Harness(geometry, n=n)
     statuses = harness.feed(stream)
-    check = start // N  # the batch holding the jump, checked at tick check + 1
+    check = start // n  # the batch holding the jump, checked at tick check + 1
     before, at = statuses[check - 1], statuses[check]
     assert before[FAULT_STATUS_FAULTED] == 0.0 and before[FAULT_STATUS_ARMED] == 1.0
     assert at[FAULT_STATUS_FAULTED] == 1.0 and at[FAULT_STATUS_CAUSE] == finding.cause
@@ -148,7 +151,7 @@ def test_a_fault_latches_the_checkers_first_finding_at_its_samples_time(geometry
     assert at[FAULT_STATUS_ACTIVE] == finding.cause and at[FAULT_STATUS_COUNT] == 1.0
     # The window's newest sample was taken one sample period before its check: sample m at m dt.
     assert at[FAULT_STATUS_TIME] == pytest.approx(start * DT, abs=1e-12)
-    assert at[FAULT_STATUS_DETECTED] == pytest.approx((check + 1) * PERIOD, abs=1e-12)
+    assert at[FAULT_STATUS_DETECTED] == pytest.approx((check + 1) * harness.period, abs=1e-12)
     # Latched: the same fault, its time and count stay while the cause lasts and after.
     later = statuses[-1]
     for i in (FAULT_STATUS_FAULTED, FAULT_STATUS_CAUSE, FAULT_STATUS_LIMB, FAULT_STATUS_TIME, FAULT_STATUS_COUNT):
@@ -166,18 +169,20 @@ def test_a_healthy_stream_arms_the_monitor_and_latches_nothing(geometry):
     assert all(math.isnan(s[FAULT_STATUS_TIME]) and math.isnan(s[FAULT_STATUS_DETECTED]) for s in statuses)
 
 
+@pytest.mark.parametrize("n", [N, 1])
 @pytest.mark.parametrize("what", ["nan", "station", "fk"])
-def test_the_monitor_arms_only_after_enough_healthy_batches_in_a_row(geometry, what):
-    harness = Harness(geometry)
-    arm = batches_to_arm(harness.limits)
+def test_the_monitor_arms_only_after_enough_healthy_batches_in_a_row(geometry, what, n):
+    harness = Harness(geometry, n=n)
+    arm = batches_to_arm(harness.limits, n)
+    assert arm == (2 if n == N else 6)  # command_lag 3: its history and the last sample all real
     stream = healthy_stream(n=300)
     bad = 3  # batches of a link still coming up, after arm - 1 healthy ones
     statuses = []
-    for b in range(len(stream) // N):
-        rows = stream[b * N : (b + 1) * N].copy()
+    for b in range(len(stream) // n):
+        rows = stream[b * n : (b + 1) * n].copy()
         up = not (arm - 1 <= b < arm - 1 + bad)
         if what == "nan" and not up:
-            rows[2, 3] = math.nan
+            rows[-1, 3] = math.nan
         if what == "station":
             harness.station[STATION_STATUS_FRESH] = float(up)
             harness.fix("station_status", harness.station)
@@ -298,17 +303,21 @@ def test_a_station_trip_latches_its_cause(geometry, flags, cause):
     assert harness.check(stream[110:115])[FAULT_STATUS_ACTIVE] == 0.0
 
 
-def test_the_fk_status_is_checked_once_armed(geometry):
+@pytest.mark.parametrize("valid", [True, False])
+def test_the_fk_status_is_checked_once_armed_and_a_batchs_finding_is_stamped_at_its_newest_sample(geometry, valid):
     harness = Harness(geometry)
     stream = healthy_stream(n=200)
     harness.feed(stream[:100])
     fk = np.zeros(FK_STATUS_SIZE)
-    fk[FK_STATUS_VALID] = 1.0
+    fk[FK_STATUS_VALID] = float(valid)
     fk[FK_STATUS_RESIDUAL] = 3 * harness.limits.resolution
     harness.fix("fk_status", fk)
     status = harness.check(stream[100:105])
     assert status[FAULT_STATUS_CAUSE] == FAULT_CODES["fk_failure"]
-    assert status[FAULT_STATUS_VALUE] == pytest.approx(3 * harness.limits.resolution)
+    if valid:
+        assert status[FAULT_STATUS_VALUE] == pytest.approx(3 * harness.limits.resolution)
+    # FK solves the newest sample, taken one sample period before the check.
+    assert status[FAULT_STATUS_TIME] == pytest.approx(harness.k * PERIOD - DT, abs=1e-12)
 
 
 def drifting(harness, stream, *, controller=None, motion=0.0, batches=400):
@@ -357,6 +366,11 @@ def test_the_compensated_wrench_is_not_checked_while_a_calibration_run_holds_the
         harness.fix("controller_status", controller)
         harness.fix("external_wrench", over)
         assert harness.check(stream[100:105])[FAULT_STATUS_CAUSE] == expected
+    # Without a controller nothing holds it: the wrench is checked.
+    harness = Harness(geometry, controller=False)
+    harness.feed(stream[:100])
+    harness.fix("external_wrench", over)
+    assert harness.check(stream[100:105])[FAULT_STATUS_CAUSE] == FAULT_CODES["wrench_overforce"]
 
 
 def sensor_source(stream):
