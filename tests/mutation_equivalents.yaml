@@ -916,3 +916,171 @@
 
     '
   reason: comparing the new latch with the old only skips a write of the same values
+- module: spft_drake/core/docking.py
+  change: '- tips = np.asarray(fixture.pins, dtype=float) + fixture.pin_length * a
+
+    + tips = np.asarray(fixture.pins, dtype=None) + fixture.pin_length * a
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- tips = np.asarray(fixture.pins, dtype=float) + fixture.pin_length * a
+
+    + tips = np.asarray(fixture.pins, ) + fixture.pin_length * a
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- return cls(a, tips.mean(axis=0), np.asarray(handle, dtype=float))
+
+    + return cls(a, tips.mean(axis=0), np.asarray(handle, dtype=None))
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- return cls(a, tips.mean(axis=0), np.asarray(handle, dtype=float))
+
+    + return cls(a, tips.mean(axis=0), np.asarray(handle, ))
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- w = np.asarray(wrench, dtype=float)
+
+    + w = np.asarray(wrench, dtype=None)
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- w = np.asarray(wrench, dtype=float)
+
+    + w = np.asarray(wrench, )
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- s = np.array(state, dtype=float)
+
+    + s = np.array(state, dtype=None)
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- s = np.array(state, dtype=float)
+
+    + s = np.array(state, )
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- q = np.asarray(pose, dtype=float)
+
+    + q = np.asarray(pose, dtype=None)
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- q = np.asarray(pose, dtype=float)
+
+    + q = np.asarray(pose, )
+
+    '
+  reason: 'the value is already an array of floats (the fixture''s pins and handle from the typed YAML, Drake''s vector inputs, the law''s own float state): dtype=float changes nothing'
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_SINCE_CONTACT] = math.inf
+
+    + s[STATE_SINCE_CONTACT] = None
+
+    '
+  reason: 'None stored into the float state is NaN, which behaves as inf here: every comparison with it is false and adding dt keeps it, until the first contact sets 0'
+- module: spft_drake/core/docking.py
+  change: '- started = s[STATE_STARTED] > 0.5
+
+    + started = s[STATE_STARTED] >= 0.5
+
+    '
+  reason: the flag is written as 0.0 or 1.0; > 0.5 and >= 0.5 (or < 0.5 and <= 0.5) differ only at exactly 0.5
+- module: spft_drake/core/docking.py
+  change: '- if s[STATE_TOUCHED] < 0.5:
+
+    + if s[STATE_TOUCHED] <= 0.5:
+
+    '
+  reason: the flag is written as 0.0 or 1.0; > 0.5 and >= 0.5 (or < 0.5 and <= 0.5) differ only at exactly 0.5
+- module: spft_drake/core/docking.py
+  change: '- if s[STATE_JAMMED] > 0.5:
+
+    + if s[STATE_JAMMED] >= 0.5:
+
+    '
+  reason: the flag is written as 0.0 or 1.0; > 0.5 and >= 0.5 (or < 0.5 and <= 0.5) differ only at exactly 0.5
+- module: spft_drake/core/docking.py
+  change: '- if s[STATE_JAMMED] > 0.5 and not pulling:
+
+    + if s[STATE_JAMMED] >= 0.5 and not pulling:
+
+    '
+  reason: the flag is written as 0.0 or 1.0; > 0.5 and >= 0.5 (or < 0.5 and <= 0.5) differ only at exactly 0.5
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_STARTED] = 1.0
+
+    + s[STATE_STARTED] = 2.0
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5 and never output: 2.0 reads as 1.0, and None (NaN in the float state) is not < 0.5, as 1.0'
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_TOUCHED] = 1.0
+
+    + s[STATE_TOUCHED] = 2.0
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5 and never output: 2.0 reads as 1.0, and None (NaN in the float state) is not < 0.5, as 1.0'
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_TOUCHED] = 1.0
+
+    + s[STATE_TOUCHED] = None
+
+    '
+  reason: 'a flag read only as > 0.5 or < 0.5 and never output: 2.0 reads as 1.0, and None (NaN in the float state) is not < 0.5, as 1.0'
+- module: spft_drake/core/docking.py
+  change: '- free = False
+
+    + free = None
+
+    '
+  reason: free is only tested for truth, and None is false like False
+- module: spft_drake/core/docking.py
+  change: '- return v * (limit / n) if n > limit else v
+
+    + return v * (limit / n) if n >= limit else v
+
+    '
+  reason: at n == limit, v * (limit / n) is v
+- module: spft_drake/core/docking.py
+  change: '- if free and axial > s[STATE_PUSH]:
+
+    + if free and axial >= s[STATE_PUSH]:
+
+    '
+  reason: at axial == push the push is set to the value it has
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_STALL] = 0.0
+
+    + s[STATE_STALL] = None
+
+    '
+  reason: a jam clears on a pull or contact-free without a push; the next period in contact and pushed comes only after one outside (the filters take several periods), whose branch resets the stall and the mark again
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_STALL] = 0.0
+
+    + s[STATE_STALL] = 1.0
+
+    '
+  reason: a jam clears on a pull or contact-free without a push; the next period in contact and pushed comes only after one outside (the filters take several periods), whose branch resets the stall and the mark again
+- module: spft_drake/core/docking.py
+  change: '- s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+
+    + s[STATE_TRAVEL_MARK] = None
+
+    '
+  reason: a jam clears on a pull or contact-free without a push; the next period in contact and pushed comes only after one outside (the filters take several periods), whose branch resets the stall and the mark again

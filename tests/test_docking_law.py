@@ -248,8 +248,9 @@ def test_a_stall_in_contact_jams_backs_off_and_a_pull_clears_it(geometry):
     assert status[STATUS_JAMMED] == 1.0
     # Jammed: backs off while loaded, never forwards.
     assert status[STATUS_INSERTION_SPEED] == -config.contact_speed
+    # Unloaded (the push alone), it holds: no further back, no forwards.
     s, _, status = settle(g, config, hand(80.0, g), steps=50, state=s)
-    assert status[STATUS_JAMMED] == 1.0 and status[STATUS_INSERTION_SPEED] <= 0.0
+    assert status[STATUS_JAMMED] == 1.0 and status[STATUS_INSERTION_SPEED] == 0.0
     s, _, status = settle(g, config, hand(-2.0 * config.push_threshold, g), steps=30, state=s)
     assert status[STATUS_JAMMED] == 0.0
 
@@ -409,6 +410,9 @@ def test_a_second_jam_takes_jam_time_again_and_progress_in_contact_is_no_jam(geo
     s, _, status = settle(g, config, rubbing, steps=round(4 * config.jam_time / DT), state=s)
     assert status[STATUS_IN_CONTACT] == 1.0 and status[STATUS_JAMMED] == 0.0
     assert status[STATUS_TRAVEL] - start > 4 * config.jam_progress
+    # Progress stopping there (the pins stuck at the bore's end) is a jam in jam_time.
+    k, _ = steps_to_jam(s)
+    assert k is not None and abs(k - first) <= round(0.25 * config.jam_time / DT)
 
 
 def test_config_refuses_a_target_above_the_limit():
