@@ -14,7 +14,9 @@ from spft_drake.core.fault_monitor import FaultMonitorConfig, monitor_limits
 KP, KD, DT, RES = 2.0e7, 4.0e4, 1e-3, 5e-5
 
 
-def limits_for(geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=False, **config):
+def limits_for(
+    geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=False, torque_point=(0, 0, 0), **config
+):
     return monitor_limits(
         FaultMonitorConfig(**config),
         geometry,
@@ -29,6 +31,7 @@ def limits_for(geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=
         leg_damping=KD,
         hardware=hardware,
         load_cell_noise=load_cell_noise,
+        torque_point=torque_point,
     )
 
 

@@ -1084,3 +1084,136 @@
 
     '
   reason: a jam clears on a pull or contact-free without a push; the next period in contact and pushed comes only after one outside (the filters take several periods), whose branch resets the stall and the mark again
+- module: spft_drake/core/fault_monitor.py
+  change: '- ema = [e + a * (x - e) for e, x in zip(ema, w, strict=True)]
+
+    + ema = [e + a * (x - e) for e, x in zip(ema, w, strict=None)]
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- ema = [e + a * (x - e) for e, x in zip(ema, w, strict=True)]
+
+    + ema = [e + a * (x - e) for e, x in zip(ema, w, )]
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- ema = [e + a * (x - e) for e, x in zip(ema, w, strict=True)]
+
+    + ema = [e + a * (x - e) for e, x in zip(ema, w, strict=False)]
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- e = sum(x * y for x, y in zip(g, weighted, strict=True)) / gg
+
+    + e = sum(x * y for x, y in zip(g, weighted, strict=None)) / gg
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- e = sum(x * y for x, y in zip(g, weighted, strict=True)) / gg
+
+    + e = sum(x * y for x, y in zip(g, weighted, )) / gg
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- e = sum(x * y for x, y in zip(g, weighted, strict=True)) / gg
+
+    + e = sum(x * y for x, y in zip(g, weighted, strict=False)) / gg
+
+    '
+  reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(station_cause, 0, math.nan, -1)
+
+    + found(station_cause, 0, math.nan, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(5, 0, math.nan, -1)
+
+    + found(5, 0, math.nan, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(5, 0, fk_residual, -1)
+
+    + found(5, 0, fk_residual, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(11, 0, force, -1)
+
+    + found(11, 0, force, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(12, 0, torque, -1)
+
+    + found(12, 0, torque, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- found(9, i + 1, e, -1)
+
+    + found(9, i + 1, e, -2)
+
+    '
+  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
+- module: spft_drake/core/fault_monitor.py
+  change: '- return _CMDS + 12 * _pairs_kept(limits) + 6
+
+    + return _CMDS + 13 * _pairs_kept(limits) + 6
+
+    '
+  reason: 'the memory is longer than the checker reads: the extra entries are never read'
+- module: spft_drake/core/fault_monitor.py
+  change: '- return _CMDS + 12 * _pairs_kept(limits) + 6
+
+    + return _CMDS + 12 * _pairs_kept(limits) + 7
+
+    '
+  reason: 'the memory is longer than the checker reads: the extra entries are never read'
+- module: spft_drake/core/fault_monitor.py
+  change: '- memory[_FLAT : _FLAT + 6] = [0.0] * 6
+
+    + memory[_FLAT : _FLAT + 6] = [0.0] * 7
+
+    '
+  reason: 'the memory is longer than the checker reads: the extra entries are never read'
+- module: spft_drake/core/fault_monitor.py
+  change: '- s = samples[j * SAMPLE_SIZE : (j + 1) * SAMPLE_SIZE]
+
+    + s = samples[j * SAMPLE_SIZE : (j + 2) * SAMPLE_SIZE]
+
+    '
+  reason: 'a sample is 18 numbers: the slice past its end is the same 18 (and s[12:19] the same 6)'
+- module: spft_drake/core/fault_monitor.py
+  change: '- history = history + s[12:18] + s[6:12]
+
+    + history = history + s[12:19] + s[6:12]
+
+    '
+  reason: 'a sample is 18 numbers: the slice past its end is the same 18 (and s[12:19] the same 6)'
+- module: spft_drake/core/fault_monitor.py
+  change: '- continue
+
+    + break
+
+    '
+  reason: the sample already holds its first finding (the one reported) and the other limbs are checked again from the next sample; only that sample's later findings, never reported, are skipped
+- module: spft_drake/core/fault_monitor.py
+  change: '- if norm2 < floor * floor:
+
+    + if norm2 < floor / floor:
+
+    '
+  reason: 'an early return below the norm no single cell''s error past the limit can have: 1 N^2 is below it too, so the check is only slower'

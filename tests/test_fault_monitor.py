@@ -11,13 +11,16 @@ import math
 
 import numpy as np
 import pytest
-from fault_streams import DT, RES, healthy_stream, limits_for, run
+from fault_streams import DT, KD, KP, RES, healthy_stream, limits_for, run
 
 from spft_drake.core.fault_monitor import (
+    FAULT_CAUSES,
     FAULT_CODES,
     FaultChecker,
     FaultMonitorConfig,
     describe_fault,
+    max_limb_speed,
+    monitor_limits,
 )
 from spft_drake.core.geometry import load_platform
 from spft_drake.core.wrench import screw_matrix, wrench_of_force_at_point
@@ -258,3 +261,195 @@ def test_a_push_at_the_handle_or_a_moving_platform_is_not_a_drift(geometry):
     # The same at rest and idle is a drift.
     k, finding = drift_run(checker, lambda k: column, pose=q)
     assert finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == 3
+
+
+def test_describe_fault_names_the_cause_the_limb_and_the_value():
+    step = FAULT_CODES["load_cell_step"]
+    assert describe_fault(step, 3, 4012.5) == f"load_cell_step on limb 3 (4012.5): {FAULT_CAUSES[step][1]}"
+    assert describe_fault(FAULT_CODES["fk_failure"]) == "fk_failure: forward kinematics failed on the measured lengths"
+    assert describe_fault(FAULT_CODES["fk_failure"], 0, 1e-4) == (
+        "fk_failure (0.0001): forward kinematics failed on the measured lengths"
+    )
+    assert describe_fault(99, 2) == "cause 99 on limb 2: unknown"
+
+
+def test_the_limits_as_a_dict_carry_the_derived_rate_limit(geometry):
+    lim = limits_for(geometry)
+    out = lim.to_dict()
+    assert out["rate_limit"] == lim.rate_limit and out["command_lag"] == lim.command_lag
+    assert set(out) == {*vars(lim), "rate_limit"}
+
+
+def test_the_limits_without_servo_figures_and_with_a_config_stiffness(geometry):
+    base = dict(
+        sample_period=DT,
+        check_period=5 * DT,
+        resolution=RES,
+        encoder_noise=0.0,
+        speeds=[(0.02, 0.03)],
+        force_threshold=60.0,
+        torque_threshold=25.0,
+    )
+    # No stiffness known: no sag term, the lag is the pairing sample alone, no flat check without noise.
+    bare = monitor_limits(FaultMonitorConfig(), geometry, leg_stiffness=None, **base)
+    assert bare.leg_compliance == 0.0 and bare.command_lag == 1 and bare.flat_samples == 0
+    assert monitor_limits(FaultMonitorConfig(), geometry, leg_stiffness=0.0, **base).command_lag == 1
+    # The defaults: no damping, not hardware (no link lag).
+    assert monitor_limits(FaultMonitorConfig(), geometry, leg_stiffness=KP, **base).command_lag == 1
+    # A stiffness in the config wins over the machine's.
+    stiff = monitor_limits(FaultMonitorConfig(leg_stiffness=4.0e7), geometry, leg_stiffness=KP, leg_damping=KD, **base)
+    assert stiff.leg_compliance == 1.0 / 4.0e7 and stiff.command_lag == 1 + round(KD / 4.0e7 / DT)
+
+
+@pytest.mark.parametrize("reach", [0.0, 0.6])
+def test_the_limb_speed_bound_holds_for_any_twist_about_the_pivot(geometry, reach):
+    from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
+
+    speed, angular = 0.02, 0.05
+    bound = max_limb_speed(geometry, speed, angular, reach)
+    rng = np.random.default_rng(5)
+    q = geometry.home_pose
+    h, worst = 1e-6, 0.0
+    for _ in range(200):
+        v = speed * _unit(rng.normal(size=3))
+        w = angular * _unit(rng.normal(size=3))
+        pivot = reach * _unit(rng.normal(size=3))  # in P, about which the platform turns
+        R = rotation_matrix(q[3:])
+        # o1 moves with the pivot's velocity plus the turn's about the pivot.
+        v_o1 = v + np.cross(w, -(R @ pivot))
+        dq = np.r_[v_o1, w] * h  # small enough for the angles' rates to be w at the home pose's angles
+        rates = (inverse_kinematics(geometry, q + dq) - inverse_kinematics(geometry, q)) / h
+        worst = max(worst, float(np.max(np.abs(rates))))
+    assert worst <= bound * (1 + 1e-3)
+    assert worst > 0.6 * bound  # and not loose by much
+
+
+def test_batch_findings_name_no_sample_and_no_limb_but_the_drifting_cell(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    block = healthy_stream(n=5).ravel().tolist()
+    memory = checker.initial_memory()
+    cases = [
+        dict(station_cause=FAULT_CODES["station_stale"]),
+        dict(fk_valid=False),
+        dict(fk_residual=2 * RES),
+        dict(wrench=[300.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        dict(wrench=[0.0, 0.0, 0.0, 0.0, 150.0, 0.0]),
+    ]
+    for kwargs in cases:
+        finding, _ = checker.check(block, memory, **kwargs)
+        assert finding is not None and finding.sample == -1 and finding.limb == 0, kwargs
+
+
+def test_without_at_rest_idle_no_drift_is_checked_whatever_the_pose(geometry):
+    checker = FaultChecker(limits_for(geometry), geometry)
+    q = geometry.home_pose
+    column = screw_matrix(geometry, q)[:, 1] * 40.0
+    stream = healthy_stream(n=5, speeds=np.zeros(6))
+    memory = checker.initial_memory()
+    for _ in range(300):
+        finding, memory = checker.check(stream.ravel().tolist(), memory, wrench=column, pose=q)
+        assert finding is None
+    finding, _ = checker.check(stream.ravel().tolist(), memory, wrench=column, pose=q, at_rest_idle=True)
+    assert finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == 2 and finding.sample == -1
+
+
+def test_the_torque_limit_is_the_moment_about_the_torque_point(geometry):
+    point = (0.4, -0.1, 0.35)
+    lim = limits_for(geometry, torque_point=point)
+    checker = FaultChecker(lim, geometry)
+    block = healthy_stream(n=5).ravel().tolist()
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        F = 200.0 * _unit(rng.normal(size=3))  # under the 240 N force limit
+        M = np.cross(point, F) + 1.3 * lim.torque_limit * _unit(rng.normal(size=3))
+        finding, _ = checker.check(block, checker.initial_memory(), wrench=np.r_[F, M])
+        assert finding.cause == FAULT_CODES["torque_overforce"]
+        assert finding.value == pytest.approx(np.linalg.norm(M - np.cross(point, F)), rel=1e-12)
+        # The same force through the point with a couple under the limit: nothing.
+        small = np.cross(point, F) + 0.9 * lim.torque_limit * _unit(rng.normal(size=3))
+        assert checker.check(block, checker.initial_memory(), wrench=np.r_[F, small])[0] is None
+
+
+def test_no_encoder_quantum_known_checks_no_fk_residual(geometry):
+    checker = FaultChecker(_limits_res(geometry, 0.0), geometry)
+    lag = checker.limits.command_lag
+    commands = np.full((5 + lag, 6), 0.8)
+    forces = -400.0 + np.arange(5 + lag)[:, None] * 1e-3 * np.ones(6)
+    block = np.hstack([commands[:5] + forces[lag:] / KP, forces[lag:], commands[lag:]]).ravel().tolist()
+    assert checker.check(block, checker.initial_memory())[0] is None
+    assert checker.check(block, checker.initial_memory(), fk_residual=1e-3)[0] is None
+
+
+def _limits_res(geometry, resolution):
+    return monitor_limits(
+        FaultMonitorConfig(),
+        geometry,
+        sample_period=DT,
+        check_period=5 * DT,
+        resolution=resolution,
+        encoder_noise=0.0,
+        speeds=[(0.02, 0.03)],
+        force_threshold=60.0,
+        torque_threshold=25.0,
+        leg_stiffness=KP,
+        leg_damping=KD,
+    )
+
+
+def test_a_cell_frozen_from_the_first_sample_is_found_after_flat_samples(geometry):
+    lim = limits_for(geometry)
+    checker = FaultChecker(lim, geometry)
+    stream = healthy_stream(n=200)
+    stream[:, 6 + 4] = stream[0, 6 + 4]
+    found = run(checker, stream, batch=1)
+    first, finding = found[0]
+    assert finding.cause == FAULT_CODES["load_cell_flat"] and finding.limb == 5
+    assert first == lim.flat_samples
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_the_tracking_tolerance_counts_the_encoders_noise(geometry, inside):
+    noise = 1e-5
+    lim = monitor_limits(
+        FaultMonitorConfig(),
+        geometry,
+        sample_period=DT,
+        check_period=5 * DT,
+        resolution=RES,
+        encoder_noise=noise,
+        speeds=[(0.02, 0.03)],
+        force_threshold=60.0,
+        torque_threshold=25.0,
+        leg_stiffness=KP,
+        leg_damping=KD,
+    )
+    checker = FaultChecker(lim, geometry)
+    lag = lim.command_lag
+    n = 60
+    commands = np.full((n + lag, 6), 0.8)
+    forces = np.full((n + lag, 6), -400.0) + np.arange(n + lag)[:, None] * 1e-3  # not flat
+    lengths = commands[:n] + forces[lag:] / KP
+    tol = 0.5 * RES + lim.tracking_margin + 8.0 * noise
+    lengths[30:, 2] += tol * (0.98 if inside else 1.02)
+    stream = np.hstack([lengths, forces[lag:], commands[lag:]])
+    found = run(checker, stream, batch=5)
+    if inside:
+        assert found == []
+    else:
+        assert found and found[0][1].cause in (FAULT_CODES["encoder_tracking"], FAULT_CODES["encoder_stuck"])
+
+
+@pytest.mark.parametrize("limb", [0, 3])
+def test_a_drifting_cell_is_found_on_a_platform_whose_joints_are_off_its_plane(geometry, limb):
+    import dataclasses
+
+    A = np.array(geometry.A, dtype=float)
+    A[:, 2] = [0.03, -0.02, 0.01, 0.025, -0.015, 0.02]  # joints on brackets of different heights
+    bent = dataclasses.replace(geometry, A=A)
+    lim = limits_for(bent)
+    checker = FaultChecker(lim, bent)
+    q = bent.home_pose + np.array([0.004, 0.002, 0.0, 0.0, 0.01, 0.0])
+    column = screw_matrix(bent, q)[:, limb]
+    k, finding = drift_run(checker, lambda k: column * 0.05 * k, steps=2000, pose=q)
+    assert finding is not None and finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == limb + 1
+    assert lim.drift_limit < 0.05 * k < lim.drift_limit + 3.0
