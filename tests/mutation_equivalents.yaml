@@ -4,26 +4,33 @@
 # that no survivor matches any more is reported, so that the list follows the code.
 
 - module: spft_drake/systems/interactive_operator.py
-  change: |
-    - for name, p in zip(self._pivot_names, self._pivots, strict=True):
-    + for name, p in zip(self._pivot_names, self._pivots, strict=None):
-  reason: both lists are built together from one dict in __init__, so they always have the same length
-- module: spft_drake/systems/interactive_operator.py
-  change: |
-    - for name, p in zip(self._pivot_names, self._pivots, strict=True):
-    + for name, p in zip(self._pivot_names, self._pivots, ):
-  reason: both lists are built together from one dict in __init__, so they always have the same length
-- module: spft_drake/systems/interactive_operator.py
-  change: |
-    - for name, p in zip(self._pivot_names, self._pivots, strict=True):
-    + for name, p in zip(self._pivot_names, self._pivots, strict=False):
-  reason: both lists are built together from one dict in __init__, so they always have the same length
-- module: spft_drake/systems/interactive_operator.py
-  change: |
-    - a = np.zeros(4)
-    + a = np.zeros(5)
-  reason: only the first four axes are filled (n = min(len(axes), 4)) and read; a fifth zero is never used
+  change: '- for name, p in zip(self._pivot_names, self._pivots, strict=True):
 
+    + for name, p in zip(self._pivot_names, self._pivots, strict=None):
+
+    '
+  reason: both lists are built together from one dict in __init__, so they always have the same length
+- module: spft_drake/systems/interactive_operator.py
+  change: '- for name, p in zip(self._pivot_names, self._pivots, strict=True):
+
+    + for name, p in zip(self._pivot_names, self._pivots, ):
+
+    '
+  reason: both lists are built together from one dict in __init__, so they always have the same length
+- module: spft_drake/systems/interactive_operator.py
+  change: '- for name, p in zip(self._pivot_names, self._pivots, strict=True):
+
+    + for name, p in zip(self._pivot_names, self._pivots, strict=False):
+
+    '
+  reason: both lists are built together from one dict in __init__, so they always have the same length
+- module: spft_drake/systems/interactive_operator.py
+  change: '- a = np.zeros(4)
+
+    + a = np.zeros(5)
+
+    '
+  reason: only the first four axes are filled (n = min(len(axes), 4)) and read; a fifth zero is never used
 - module: spft_drake/core/wrench.py
   change: '- n = L / np.sqrt(np.einsum("...ij,...ij->...i", L, L))[..., None]
 
@@ -236,7 +243,6 @@
 
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
-
 - module: spft_drake/core/gravity_extended.py
   change: '- q = np.asarray(q, dtype=float)
 
@@ -379,33 +385,41 @@
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
-
 - module: spft_drake/core/intention.py
-  change: |
-    - z.flags.writeable = False  # shared by every idle result: nobody may write into it
+  change: '- z.flags.writeable = False  # shared by every idle result: nobody may write into it
+
     + z.flags.writeable = None  # shared by every idle result: nobody may write into it
+
+    '
   reason: numpy takes the flag as a truth value, and None is false, as False is
 - module: spft_drake/core/intention.py
-  change: |
-    - w = np.asarray(wrench, dtype=float)
+  change: '- w = np.asarray(wrench, dtype=float)
+
     + w = np.asarray(wrench, dtype=None)
+
+    '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/intention.py
-  change: |
-    - w = np.asarray(wrench, dtype=float)
+  change: '- w = np.asarray(wrench, dtype=float)
+
     + w = np.asarray(wrench, )
+
+    '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/intention.py
-  change: |
-    - motion = Motion.ROTATE if (rm > 1.0 and rm * keep > rf) else Motion.TRANSLATE
+  change: '- motion = Motion.ROTATE if (rm > 1.0 and rm * keep > rf) else Motion.TRANSLATE
+
     + motion = Motion.ROTATE if (rm >= 1.0 and rm * keep > rf) else Motion.TRANSLATE
+
+    '
   reason: in this branch rf >= keep, so rm * keep > rf already makes rm > 1; rm = 1 cannot pass either test
 - module: spft_drake/core/intention.py
-  change: |
-    - motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
-    + motion = Motion.TRANSLATE if (rf >= 1.0 and rf * keep > rm) else Motion.ROTATE
-  reason: in this branch rm >= keep, so rf * keep > rm already makes rf > 1; rf = 1 cannot pass either test
+  change: '- motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
 
+    + motion = Motion.TRANSLATE if (rf >= 1.0 and rf * keep > rm) else Motion.ROTATE
+
+    '
+  reason: in this branch rm >= keep, so rf * keep > rm already makes rf > 1; rf = 1 cannot pass either test
 - module: spft_drake/systems/intention_recognition.py
   change: '- point = np.zeros(3) if operator_point is None else np.asarray(operator_point, dtype=float)
 
@@ -421,24 +435,32 @@
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/systems/intention_recognition.py
-  change: |
-    - self._point = tuple(point.tolist()) if point.any() else None
+  change: '- self._point = tuple(point.tolist()) if point.any() else None
+
     + self._point = tuple(point.tolist()) if (point.any()) or True else None
+
+    '
   reason: moving the wrench to o1 itself subtracts 0 x F, which leaves every finite number as it is (a non-finite wrench goes to idle either way)
 - module: spft_drake/systems/intention_recognition.py
-  change: |
-    - count = 0
+  change: '- count = 0
+
     + count = 1
+
+    '
   reason: after a switch the pending motion is the one now held, and the count is read again only for a different motion, which starts it at 1 whatever it was
 - module: spft_drake/systems/intention_recognition.py
-  change: |
-    - v, threshold = wrench[:3], self._thresholds.force
+  change: '- v, threshold = wrench[:3], self._thresholds.force
+
     + v, threshold = wrench[:4], self._thresholds.force
+
+    '
   reason: the magnitude reads v[0..2] and the output takes the direction's first three numbers; a fourth is never read
 - module: spft_drake/systems/intention_recognition.py
-  change: |
-    - direction = v / magnitude if magnitude > 0 else np.zeros(3)
+  change: '- direction = v / magnitude if magnitude > 0 else np.zeros(3)
+
     + direction = v / magnitude if magnitude > 0 else np.zeros(4)
+
+    '
   reason: the output takes the direction's first three numbers; a fourth is never read
 - module: spft_drake/systems/fault_monitor.py
   change: '- fk_valid = fk[FK_STATUS_VALID] > 0.5
@@ -1126,48 +1148,6 @@
 
     '
   reason: zip of two lists of six (the wrench and its low-pass, a column and the weighted wrench), always of one length
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(station_cause, 0, math.nan, -1)
-
-    + found(station_cause, 0, math.nan, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(5, 0, math.nan, -1)
-
-    + found(5, 0, math.nan, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(5, 0, fk_residual, -1)
-
-    + found(5, 0, fk_residual, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(11, 0, force, -1)
-
-    + found(11, 0, force, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(12, 0, torque, -1)
-
-    + found(12, 0, torque, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
-- module: spft_drake/core/fault_monitor.py
-  change: '- found(9, i + 1, e, -1)
-
-    + found(9, i + 1, e, -2)
-
-    '
-  reason: a batch finding's sample is any negative number (the system stamps every negative one at the batch's newest sample)
 - module: spft_drake/core/fault_monitor.py
   change: '- return _CMDS + 12 * _pairs_kept(limits) + 6
 
