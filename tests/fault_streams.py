@@ -15,15 +15,24 @@ KP, KD, DT, RES = 2.0e7, 4.0e4, 1e-3, 5e-5
 
 
 def limits_for(
-    geometry, *, check_period=5 * DT, load_cell_noise=30.0, hardware=False, torque_point=(0, 0, 0), **config
+    geometry,
+    *,
+    check_period=5 * DT,
+    resolution=RES,
+    encoder_noise=0.0,
+    load_cell_noise=30.0,
+    hardware=False,
+    torque_point=(0, 0, 0),
+    **config,
 ):
+    """The monitor's limits for the streams here (``config``: FaultMonitorConfig fields)."""
     return monitor_limits(
         FaultMonitorConfig(**config),
         geometry,
         sample_period=DT,
         check_period=check_period,
-        resolution=RES,
-        encoder_noise=0.0,
+        resolution=resolution,
+        encoder_noise=encoder_noise,
         speeds=[(0.02, math.radians(2.0)), (0.04, 0.1)],
         force_threshold=60.0,
         torque_threshold=25.0,

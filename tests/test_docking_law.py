@@ -338,7 +338,7 @@ def test_a_hand_easing_off_in_free_space_is_followed_once_contact_free_for_hand_
     assert status[STATUS_PUSH] == s[STATE_HAND_AXIAL] and 20.0 < status[STATUS_PUSH] < 21.5
     # And a steady push is held steady (the slow estimate never pulls it below the axial force).
     s, _, _ = settle(g, config, hand(60.0, g), steps=steps, state=s)
-    pushes = [docking_step(s, hand(60.0, g), np.zeros(6), g, config, DT)[2][STATUS_PUSH] for _ in range(1)]
+    pushes = []
     for _ in range(50):
         s, _, status = docking_step(s, hand(60.0, g), np.zeros(6), g, config, DT)
         pushes.append(status[STATUS_PUSH])
@@ -352,7 +352,7 @@ def test_after_a_touch_the_push_is_held_while_free_and_after_a_pull_back_a_new_o
     s, _, status = settle(g, config, hand(70.0, g), steps=round(2.5 * config.hand_free_time / DT), state=s)
     assert status[STATUS_PUSH] == pytest.approx(80.0, abs=0.05)
     # Touched, a harder push is raised only by the slow evidence; pulled back, it is followed at once.
-    after_touch, _, status = settle(g, config, hand(100.0, g), steps=40, state=s)
+    _, _, status = settle(g, config, hand(100.0, g), steps=40, state=s)
     assert status[STATUS_PUSH] < 90.0
     s, _, _ = settle(g, config, hand(-40.0, g), steps=20, state=s)
     s, _, status = settle(g, config, hand(100.0, g), steps=40, state=s)

@@ -23,6 +23,7 @@ from spft_drake.core.fault_monitor import (
     monitor_limits,
 )
 from spft_drake.core.geometry import load_platform
+from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 from spft_drake.core.wrench import screw_matrix, wrench_of_force_at_point
 
 
@@ -303,8 +304,6 @@ def test_the_limits_without_servo_figures_and_with_a_config_stiffness(geometry):
 
 @pytest.mark.parametrize("reach", [0.0, 0.6])
 def test_the_limb_speed_bound_holds_for_any_twist_about_the_pivot(geometry, reach):
-    from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
-
     speed, angular = 0.02, 0.05
     bound = max_limb_speed(geometry, speed, angular, reach)
     rng = np.random.default_rng(5)
@@ -371,29 +370,13 @@ def test_the_torque_limit_is_the_moment_about_the_torque_point(geometry):
 
 
 def test_no_encoder_quantum_known_checks_no_fk_residual(geometry):
-    checker = FaultChecker(_limits_res(geometry, 0.0), geometry)
+    checker = FaultChecker(limits_for(geometry, resolution=0.0), geometry)
     lag = checker.limits.command_lag
     commands = np.full((5 + lag, 6), 0.8)
     forces = -400.0 + np.arange(5 + lag)[:, None] * 1e-3 * np.ones(6)
     block = np.hstack([commands[:5] + forces[lag:] / KP, forces[lag:], commands[lag:]]).ravel().tolist()
     assert checker.check(block, checker.initial_memory())[0] is None
     assert checker.check(block, checker.initial_memory(), fk_residual=1e-3)[0] is None
-
-
-def _limits_res(geometry, resolution):
-    return monitor_limits(
-        FaultMonitorConfig(),
-        geometry,
-        sample_period=DT,
-        check_period=5 * DT,
-        resolution=resolution,
-        encoder_noise=0.0,
-        speeds=[(0.02, 0.03)],
-        force_threshold=60.0,
-        torque_threshold=25.0,
-        leg_stiffness=KP,
-        leg_damping=KD,
-    )
 
 
 def test_a_cell_frozen_from_the_first_sample_is_found_after_flat_samples(geometry):
@@ -410,19 +393,7 @@ def test_a_cell_frozen_from_the_first_sample_is_found_after_flat_samples(geometr
 @pytest.mark.parametrize("inside", [True, False])
 def test_the_tracking_tolerance_counts_the_encoders_noise(geometry, inside):
     noise = 1e-5
-    lim = monitor_limits(
-        FaultMonitorConfig(),
-        geometry,
-        sample_period=DT,
-        check_period=5 * DT,
-        resolution=RES,
-        encoder_noise=noise,
-        speeds=[(0.02, 0.03)],
-        force_threshold=60.0,
-        torque_threshold=25.0,
-        leg_stiffness=KP,
-        leg_damping=KD,
-    )
+    lim = limits_for(geometry, encoder_noise=noise)
     checker = FaultChecker(lim, geometry)
     lag = lim.command_lag
     n = 60

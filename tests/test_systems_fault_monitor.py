@@ -57,6 +57,12 @@ N = 5  # samples per check
 PERIOD = N * DT
 
 
+def fk_status(valid=True, residual=0.0):
+    fk = np.zeros(FK_STATUS_SIZE)
+    fk[FK_STATUS_VALID], fk[FK_STATUS_RESIDUAL] = float(valid), residual
+    return fk
+
+
 class Harness:
     """A FaultMonitor alone, its inputs fixed and its periodic update applied one check at a time."""
 
@@ -67,9 +73,7 @@ class Harness:
         self.monitor = FaultMonitor(geometry, self.limits, self.period, n)
         self.context = self.monitor.CreateDefaultContext()
         self.k = 0
-        fk = np.zeros(FK_STATUS_SIZE)
-        fk[FK_STATUS_VALID] = 1.0
-        self.fix("fk_status", fk)
+        self.fix("fk_status", fk_status())
         self.fix("X_BP", geometry.home_pose)
         self.fix("external_wrench", np.zeros(6))
         self.station = np.zeros(STATION_STATUS_SIZE)
@@ -187,9 +191,7 @@ def test_the_monitor_arms_only_after_enough_healthy_batches_in_a_row(geometry, w
             harness.station[STATION_STATUS_FRESH] = float(up)
             harness.fix("station_status", harness.station)
         if what == "fk":
-            fk = np.zeros(FK_STATUS_SIZE)
-            fk[FK_STATUS_VALID] = float(up)
-            harness.fix("fk_status", fk)
+            harness.fix("fk_status", fk_status(valid=up))
         statuses.append(harness.check(rows))
     armed = [s[FAULT_STATUS_ARMED] for s in statuses]
     # Nothing latches before arming (a NaN, a station not fresh, FK not solving); the count starts again.
@@ -308,10 +310,7 @@ def test_the_fk_status_is_checked_once_armed_and_a_batchs_finding_is_stamped_at_
     harness = Harness(geometry)
     stream = healthy_stream(n=200)
     harness.feed(stream[:100])
-    fk = np.zeros(FK_STATUS_SIZE)
-    fk[FK_STATUS_VALID] = float(valid)
-    fk[FK_STATUS_RESIDUAL] = 3 * harness.limits.resolution
-    harness.fix("fk_status", fk)
+    harness.fix("fk_status", fk_status(valid, 3 * harness.limits.resolution))
     status = harness.check(stream[100:105])
     assert status[FAULT_STATUS_CAUSE] == FAULT_CODES["fk_failure"]
     if valid:
@@ -373,29 +372,28 @@ def test_the_compensated_wrench_is_not_checked_while_a_calibration_run_holds_the
     assert harness.check(stream[100:105])[FAULT_STATUS_CAUSE] == FAULT_CODES["wrench_overforce"]
 
 
-def sensor_source(stream):
-    """Stream row m as the sensors show it: taken at m dt, output from (m + 1) dt (a held sample)."""
+def sensor_window(builder, stream, samples):
+    """The window of ``samples`` over a stream as the sensors show it (row m taken at m dt, held from (m + 1) dt)."""
     times = (np.arange(len(stream)) + 1) * DT
-    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.asarray(stream).T))
+    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.asarray(stream).T)))
+    split = builder.AddSystem(Demultiplexer([6, 6, 6]))
+    builder.Connect(source.get_output_port(), split.get_input_port())
+    lengths, forces, command = (split.get_output_port(i) for i in range(3))
+    return add_sample_window(builder, lengths, forces, command, DT, samples)
 
 
 @pytest.mark.parametrize("samples", [1, 2, 3, 5])
 def test_the_sample_window_holds_the_last_samples_newest_first(samples):
     stream = np.arange(40 * SAMPLE_SIZE, dtype=float).reshape(40, SAMPLE_SIZE)
     builder = DiagramBuilder()
-    source = builder.AddSystem(sensor_source(stream))
-    split = builder.AddSystem(Demultiplexer([6, 6, 6]))
-    builder.Connect(source.get_output_port(), split.get_input_port())
-    window = add_sample_window(
-        builder, split.get_output_port(0), split.get_output_port(1), split.get_output_port(2), DT, samples
-    )
+    window = sensor_window(builder, stream, samples)
     builder.ExportOutput(window, "window")
     diagram = builder.Build()
     simulator = Simulator(diagram)
     for m in (10, 17, 30):
         simulator.AdvanceTo(m * DT)  # before the holds update at this tick, as the monitor reads it
         got = diagram.GetOutputPort("window").Eval(simulator.get_context())
-        # At (m + 1) dt the sensors show row m; the window holds rows m, m - 1, ... newest first.
+        # At m dt the sensors show row m - 1; the window holds rows m - 1, m - 2, ... newest first.
         expected = np.concatenate([stream[m - 1 - k] for k in range(samples)])
         np.testing.assert_array_equal(got, expected)
     if samples > 1:
@@ -408,18 +406,11 @@ def test_in_a_diagram_the_monitor_latches_a_jump_at_its_samples_time(geometry):
     start = 257
     stream[start:, 1] -= 0.003
     builder = DiagramBuilder()
-    source = builder.AddSystem(sensor_source(stream))
-    split = builder.AddSystem(Demultiplexer([6, 6, 6]))
-    builder.Connect(source.get_output_port(), split.get_input_port())
-    window = add_sample_window(
-        builder, split.get_output_port(0), split.get_output_port(1), split.get_output_port(2), DT, N
-    )
+    window = sensor_window(builder, stream, N)
     limits = limits_for(geometry, check_period=PERIOD)
     monitor = builder.AddSystem(FaultMonitor(geometry, limits, PERIOD, N))
     builder.Connect(window, monitor.GetInputPort("limb_samples"))
-    fk = np.zeros(FK_STATUS_SIZE)
-    fk[FK_STATUS_VALID] = 1.0
-    for name, value in (("fk_status", fk), ("X_BP", geometry.home_pose)):
+    for name, value in (("fk_status", fk_status()), ("X_BP", geometry.home_pose)):
         builder.Connect(builder.AddSystem(ConstantVectorSource(value)).get_output_port(), monitor.GetInputPort(name))
     builder.ExportOutput(monitor.GetOutputPort("fault_status"), "fault_status")
     diagram = builder.Build()
