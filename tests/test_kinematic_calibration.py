@@ -268,3 +268,247 @@ def test_a_target_takes_as_many_poses_as_it_needs():
     # One pose fewer would not have met it (greedy: the first picks are the smaller design).
     fewer = kc.predicted_fk_error(NOMINAL, tight.poses[:-1], NOISE)
     assert fewer[0] > 0.02e-3 or fewer[1] > math.radians(0.002)
+
+
+# --------------------------------------------------------------------------- the parts, one by one
+
+
+def test_parameters_round_trip_in_the_documented_order():
+    truth = _machine(60)
+    theta = kc.parameters_of(truth)
+    assert theta.shape == (kc.N_PARAMETERS,) == (42,)
+    assert kc.PARAMETER_NAMES[:3] == ("A1.x", "A1.y", "A1.z") and kc.PARAMETER_NAMES[18] == "B1.x"
+    assert kc.PARAMETER_NAMES[35] == "B6.z" and kc.PARAMETER_NAMES[36:] == tuple(f"d{i}" for i in range(1, 7))
+    assert theta[kc.PARAMETER_NAMES.index("A4.y")] == truth.A[3, 1]
+    assert theta[kc.PARAMETER_NAMES.index("B2.z")] == truth.B[1, 2]
+    assert theta[kc.PARAMETER_NAMES.index("d5")] == truth.encoder_offsets[4]
+    again = kc.with_parameters(NOMINAL, theta)
+    np.testing.assert_array_equal(kc.parameters_of(again), theta)
+    assert again.workspace == NOMINAL.workspace and again.stroke == NOMINAL.stroke
+    theta[:] = 0.0  # the geometry holds copies
+    np.testing.assert_array_equal(kc.parameters_of(again), kc.parameters_of(truth))
+    with pytest.raises(ValueError, match="expected 42 parameters"):
+        kc.with_parameters(NOMINAL, np.zeros(41))
+
+
+def test_a_machine_without_errors_is_the_nominal_one():
+    assert kc.draw_as_built(NOMINAL, 0.0, 0.0, 3) is NOMINAL
+    offsets_only = kc.draw_as_built(NOMINAL, 0.0, 2e-4, 3)
+    np.testing.assert_array_equal(offsets_only.A, NOMINAL.A)
+    np.testing.assert_array_equal(offsets_only.B, NOMINAL.B)
+    assert np.all(offsets_only.encoder_offsets != 0.0)
+    joints_only = kc.draw_as_built(NOMINAL, 2e-4, 0.0, 3)
+    np.testing.assert_array_equal(joints_only.encoder_offsets, NOMINAL.encoder_offsets)
+    assert np.all(joints_only.A != NOMINAL.A) and np.all(joints_only.B != NOMINAL.B)
+    # The two draws use their own streams: the joints do not move with the offsets' figure.
+    np.testing.assert_array_equal(kc.draw_as_built(NOMINAL, 2e-4, 5e-4, 3).A, joints_only.A)
+    spread = np.concatenate([joints_only.A - NOMINAL.A, joints_only.B - NOMINAL.B]).ravel()
+    assert 0.5e-4 < spread.std() < 4e-4
+
+
+@pytest.mark.parametrize("field", ["reading", "position", "rotation"])
+@pytest.mark.parametrize("value", [-1e-6, math.nan, math.inf])
+def test_a_noise_figure_must_be_finite_and_not_negative(field, value):
+    with pytest.raises(ValueError, match=f"{field} noise must be a finite number >= 0"):
+        kc.MeasurementNoise(**{field: value})
+
+
+def test_one_noise_figure_may_be_zero():
+    for field in ("reading", "position", "rotation"):
+        assert getattr(kc.MeasurementNoise(**{field: 0.0}), field) == 0.0
+    defaults = kc.MeasurementNoise()
+    assert defaults.reading == pytest.approx(5e-5 / math.sqrt(12))
+    assert defaults.position == 1e-5 and defaults.rotation == pytest.approx(math.radians(0.001))
+
+
+def test_the_fit_record_states_what_the_fit_found():
+    truth = _machine(61)
+    poses = kc.design_poses(NOMINAL, 30, seed=3, candidates=600, random_trials=1).poses
+    q, r = kc.synthetic_log(truth, poses, NOISE, RESOLUTION, np.random.default_rng(61))
+    fit = kc.identify_kinematics(NOMINAL, q, r, NOISE)
+    record = fit.record()
+    assert record["poses"] == 30 and record["units"] == "m" and record["rank"] == fit.rank == 42
+    assert record["noise"] == {
+        "reading_std": NOISE.reading,
+        "tracker_position_std": NOISE.position,
+        "tracker_rotation_std": NOISE.rotation,
+    }
+    assert record["reduced_chi_square"] == fit.reduced_chi_square
+    assert record["rms_residual"] == pytest.approx(np.sqrt(np.mean(fit.residuals**2)), rel=1e-12)
+    assert record["max_abs_residual"] == pytest.approx(np.abs(fit.residuals).max(), rel=1e-12)
+    assert record["condition_number"] == fit.condition_number and record["iterations"] == fit.iterations
+    assert record["fixed"] == list(kc.FRAME_DEFINITIONS) and record["unobservable"] == []
+    assert list(record["parameters"]) == list(kc.PARAMETER_NAMES)
+    for j, name in enumerate(kc.PARAMETER_NAMES):
+        entry = record["parameters"][name]
+        assert entry["value"] == fit.parameters[j] and entry["standard_error"] == fit.standard_errors[j]
+        assert entry["change"] == pytest.approx(fit.parameters[j] - fit.nominal[j], abs=1e-18)
+    assert "Gauss-Newton" in record["method"]
+    # The fit's other figures, checked against their definitions.
+    np.testing.assert_allclose(fit.residuals, r - kc.predicted_readings(fit.geometry, q), atol=1e-15)
+    np.testing.assert_allclose(fit.standard_errors, np.sqrt(np.diag(fit.covariance)), rtol=1e-12)
+    s = fit.singular_values
+    assert np.all(np.diff(s) <= 0) and fit.condition_number == pytest.approx(s[0] / s[-1], rel=1e-12)
+    assert 1 < fit.iterations < kc.MAX_ITERATIONS and fit.n_poses == 30 and fit.noise is NOISE
+    np.testing.assert_array_equal(fit.nominal, kc.parameters_of(NOMINAL))
+
+
+def test_mismatched_logs_are_refused():
+    poses = NOMINAL.sample_workspace(10, np.random.default_rng(0))
+    readings = kc.predicted_readings(NOMINAL, poses)
+    for p, r in ((poses[:, :5], readings[:, :5]), (poses, readings[:9]), (poses[:9], readings)):
+        with pytest.raises(ValueError, match=r"both be \(n, 6\)"):
+            kc.identify_kinematics(NOMINAL, p, r)
+    bad = poses.copy()
+    bad[0, 4] = math.inf
+    with pytest.raises(ValueError, match="finite"):
+        kc.identify_kinematics(NOMINAL, bad, readings)
+    # Seven poses are enough to be heard.
+    assert kc.identify_kinematics(NOMINAL, poses[:7], readings[:7]).n_poses == 7
+
+
+def test_an_unobservable_direction_is_described_by_its_largest_parameters():
+    direction = np.zeros(kc.N_PARAMETERS)
+    direction[kc.PARAMETER_NAMES.index("d1")] = 0.70
+    direction[kc.PARAMETER_NAMES.index("B1.x")] = -0.69
+    direction[kc.PARAMETER_NAMES.index("A2.z")] = 0.04  # below 0.05: left out
+    assert kc._describe(direction) == "+0.70 d1 -0.69 B1.x"
+    direction[:6] = [0.3, -0.2, 0.1, 0.09, 0.08, 0.07]
+    assert kc._describe(direction) == "+0.70 d1 -0.69 B1.x +0.30 A1.x -0.20 A1.y"
+
+
+def test_directions_under_rcond_are_left_out_of_the_covariance():
+    # With rcond near 1 only the strongest direction is kept: the covariance is that direction's alone,
+    # the other 41 are named, and the fit does not move along them.
+    poses = kc.design_poses(NOMINAL, 12, seed=5, candidates=400, random_trials=1).poses
+    truth = _machine(64)
+    readings = kc.predicted_readings(truth, poses)
+    fit = kc.identify_kinematics(NOMINAL, poses, readings, NOISE, rcond=0.999999)
+    assert fit.rank == 1 and len(fit.unobservable) == kc.N_PARAMETERS - 1
+    assert fit.condition_number == 1.0
+    Jw = kc.whitened_jacobian(NOMINAL, poses, NOISE)
+    _, s, Vt = np.linalg.svd(Jw, full_matrices=False)
+    np.testing.assert_allclose(fit.covariance, np.outer(Vt[0], Vt[0]) / fit.singular_values[0] ** 2, atol=1e-15)
+    change = fit.parameters - fit.nominal
+    np.testing.assert_allclose(change, np.dot(change, Vt[0]) * Vt[0], atol=1e-9)
+    assert np.abs(change).max() > 1e-6
+    full = kc.identify_kinematics(NOMINAL, poses, readings, NOISE)
+    assert full.rank == kc.N_PARAMETERS and full.unobservable == ()
+
+
+def test_condition_number_is_that_of_the_whitened_jacobian():
+    poses = NOMINAL.sample_workspace(20, np.random.default_rng(9))
+    Jw = kc.whitened_jacobian(NOMINAL, poses, NOISE)
+    assert Jw.shape == (120, 42)
+    s = np.linalg.svd(Jw, compute_uv=False)
+    assert kc.condition_number(NOMINAL, poses) == pytest.approx(s[0] / s[-1], rel=1e-9)
+    # Whitening: the Jacobian rows of a pose times the whitener of that pose.
+    theta = kc.parameters_of(NOMINAL)
+    W = kc.residual_whiteners(theta, poses[3], NOISE)[0]
+    np.testing.assert_allclose(Jw[18:24], W @ kc.parameter_jacobian(theta, poses[3])[0], rtol=1e-12)
+    # Identical poses repeat one another: the information is rank 6, the condition number infinite or huge.
+    same = np.repeat(poses[:1], 10, axis=0)
+    assert kc.condition_number(NOMINAL, same) > 1e12
+
+
+def test_the_readings_model_adds_the_offsets_to_the_joint_distances():
+    truth = _machine(62)
+    poses = NOMINAL.sample_workspace(4, np.random.default_rng(10))
+    readings = kc.predicted_readings(truth, poses)
+    np.testing.assert_allclose(readings, inverse_kinematics(truth, poses) + truth.encoder_offsets, atol=1e-15)
+    n, RA, R, model = kc._legs(kc.parameters_of(truth), poses)
+    np.testing.assert_allclose(model, readings, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(n, axis=2), 1.0, atol=1e-15)
+    np.testing.assert_allclose(R, rotation_matrix(poses[:, 3:]), atol=0)
+    np.testing.assert_allclose(RA[2, 4], R[2] @ truth.A[4], atol=1e-15)
+    assert kc.predicted_readings(truth, poses[0]).shape == (1, 6)
+
+
+def test_quantise_rounds_to_the_grid():
+    readings = np.array([0.80002, 0.800026, -0.000024, 0.8])
+    np.testing.assert_allclose(kc.quantise(readings, 5e-5), [0.8, 0.80005, 0.0, 0.8], atol=1e-15)
+    np.testing.assert_array_equal(kc.quantise(readings, 0.0), readings)
+
+
+def test_the_instrument_noise_is_drawn_on_its_own_axes():
+    rng = np.random.default_rng(11)
+    poses = np.repeat(NOMINAL.sample_workspace(1, rng), 4000, axis=0)
+    noise = kc.MeasurementNoise(position=2e-5, rotation=3e-4)
+    seen = kc.perturb_poses(poses, noise, rng)
+    np.testing.assert_allclose((seen[:, :3] - poses[:, :3]).std(axis=0), 2e-5, rtol=0.06)
+    assert np.abs((seen[:, :3] - poses[:, :3]).mean(axis=0)).max() < 2e-6
+    turn = Rotation.from_euler("ZYX", seen[:, 3:]) * Rotation.from_euler("ZYX", poses[:, 3:]).inv()
+    rotvec = turn.as_rotvec()  # about B's axes, each axis with the stated spread
+    np.testing.assert_allclose(rotvec.std(axis=0), 3e-4, rtol=0.06)
+    # Zero noise reports the poses themselves.
+    still = kc.perturb_poses(poses[:3], kc.MeasurementNoise(position=0.0, rotation=0.0), rng)
+    np.testing.assert_allclose(still, poses[:3], atol=1e-15)
+
+
+def test_pose_error_norms():
+    true = NOMINAL.sample_workspace(3, np.random.default_rng(12))
+    est = true.copy()
+    est[0, :3] += [3e-4, 0, -4e-4]
+    turned = Rotation.from_rotvec([0.0, 0.002, 0.0]) * Rotation.from_euler("ZYX", true[1, 3:])
+    est[1, 3:] = turned.as_euler("ZYX")
+    est[2, 0] = math.nan
+    t, r = kc.pose_error_norms(est, true)
+    np.testing.assert_allclose(t[:2], [5e-4, 0.0], atol=1e-15)
+    np.testing.assert_allclose(r[:2], [0.0, 0.002], atol=1e-12)
+    assert math.isnan(t[2]) and math.isnan(r[2])
+
+
+def test_fk_with_the_true_model_has_no_model_error():
+    truth = _machine(63)
+    poses = NOMINAL.sample_workspace(5, np.random.default_rng(13))
+    t, r = kc.fk_model_error(truth, truth, poses)
+    assert t.max() < 1e-12 and r.max() < 1e-12
+    t, r = kc.fk_model_error(truth, NOMINAL, poses)
+    assert t.min() > 1e-5  # 0.3 mm joint errors move FK by more than 10 um everywhere
+
+
+def test_evaluation_poses_hold_the_feasible_corners_and_uniform_poses():
+    poses = kc.evaluation_poses(NOMINAL, 50, 3)
+    lo, hi = NOMINAL.pose_bounds()
+    corners = np.all(np.isclose(poses, lo) | np.isclose(poses, hi), axis=1)
+    feasible_corners = kc._feasible(
+        NOMINAL, NOMINAL.home_pose + np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T * (hi - lo) / 2
+    )
+    assert np.count_nonzero(corners) == np.count_nonzero(feasible_corners) > 32
+    assert poses.shape[0] == np.count_nonzero(corners) + np.count_nonzero(kc._feasible(NOMINAL, poses[~corners]))
+    assert 40 <= np.count_nonzero(~corners) <= 50 and np.all(NOMINAL.in_workspace(poses))
+    np.testing.assert_array_equal(kc.evaluation_poses(NOMINAL, 50, 3), poses)  # seeded
+    assert not np.array_equal(kc.evaluation_poses(NOMINAL, 50, 4)[-1], poses[-1])
+
+
+def test_a_pose_with_a_leg_at_its_stroke_limit_is_not_feasible():
+    import dataclasses
+
+    from spft_drake.core.geometry import StrokeLimits
+
+    home = NOMINAL.home_pose
+    lengths = inverse_kinematics(NOMINAL, home)
+    assert kc._feasible(NOMINAL, home[None])[0]
+    for stroke in (StrokeLimits(lengths.min(), 2.0), StrokeLimits(0.1, lengths.max())):
+        assert not kc._feasible(dataclasses.replace(NOMINAL, stroke=stroke), home[None])[0]
+    outside = home.copy()
+    outside[0] = NOMINAL.pose_bounds()[1][0] + 1e-3
+    assert not kc._feasible(NOMINAL, outside[None])[0]
+
+
+def test_the_candidates_are_the_box_grid_and_uniform_poses():
+    cand = kc._candidates(NOMINAL, 0.5, 10, np.random.default_rng(14))
+    half = 0.5 * NOMINAL.workspace.half_widths
+    grid = np.round((cand[:-10] - NOMINAL.home_pose) / half, 12) if cand.shape[0] > 10 else None
+    assert grid is not None and np.all(np.isin(grid, [-1.0, 0.0, 1.0]))
+    assert np.all(np.sum(grid == 0.0, axis=1) <= 1)
+    # All 2^6 corners and 6 x 2^5 face points at half the box are feasible on the reference platform.
+    assert cand.shape[0] == 64 + 6 * 32 + 10
+    assert np.all(np.abs(cand[-10:] - NOMINAL.home_pose) <= half + 1e-15)
+
+
+def test_design_poses_refuses_too_few_poses_or_candidates():
+    with pytest.raises(ValueError, match="at least 7 poses"):
+        kc.design_poses(NOMINAL, 6)
+    with pytest.raises(ValueError, match="feasible candidate poses for 5000"):
+        kc.design_poses(NOMINAL, 5000, candidates=100, random_trials=1)

@@ -191,7 +191,10 @@ def with_parameters(geometry: PlatformGeometry, theta) -> PlatformGeometry:
     if theta.shape != (N_PARAMETERS,):
         raise ValueError(f"expected {N_PARAMETERS} parameters, got shape {theta.shape}")
     return dataclasses.replace(
-        geometry, A=theta[:18].reshape(6, 3).copy(), B=theta[18:36].reshape(6, 3).copy(), encoder_offsets=theta[36:]
+        geometry,
+        A=theta[:18].reshape(6, 3).copy(),
+        B=theta[18:36].reshape(6, 3).copy(),
+        encoder_offsets=theta[36:].copy(),
     )
 
 
