@@ -373,6 +373,9 @@ def test_an_unobservable_direction_is_described_by_its_largest_parameters():
     direction[kc.PARAMETER_NAMES.index("B1.x")] = -0.69
     direction[kc.PARAMETER_NAMES.index("A2.z")] = 0.04  # below 0.05: left out
     assert kc._describe(direction) == "+0.70 d1 -0.69 B1.x"
+    direction[kc.PARAMETER_NAMES.index("A2.z")] = 0.05  # 0.05 itself is named
+    assert kc._describe(direction) == "+0.70 d1 -0.69 B1.x +0.05 A2.z"
+    direction[kc.PARAMETER_NAMES.index("A2.z")] = 0.0
     direction[:6] = [0.3, -0.2, 0.1, 0.09, 0.08, 0.07]
     assert kc._describe(direction) == "+0.70 d1 -0.69 B1.x +0.30 A1.x -0.20 A1.y"
 
@@ -440,6 +443,9 @@ def test_the_instrument_noise_is_drawn_on_its_own_axes():
     turn = Rotation.from_euler("ZYX", seen[:, 3:]) * Rotation.from_euler("ZYX", poses[:, 3:]).inv()
     rotvec = turn.as_rotvec()  # about B's axes, each axis with the stated spread
     np.testing.assert_allclose(rotvec.std(axis=0), 3e-4, rtol=0.06)
+    # Poses written as integers are numbers like any other.
+    home = kc.perturb_poses([[0, 0, 1, 0, 0, 0]], kc.MeasurementNoise(position=0.0, rotation=0.0), rng)
+    np.testing.assert_allclose(home, [[0, 0, 1, 0, 0, 0]], atol=1e-15)
     # Zero noise reports the poses themselves.
     still = kc.perturb_poses(poses[:3], kc.MeasurementNoise(position=0.0, rotation=0.0), rng)
     np.testing.assert_allclose(still, poses[:3], atol=1e-15)

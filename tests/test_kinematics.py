@@ -213,6 +213,11 @@ def test_newton_steps_are_clipped_to_the_step_limits_keeping_direction():
     np.testing.assert_allclose(clipped, long_translation * MAX_STEP_TRANSLATION / 0.4, rtol=1e-15)
     long_rotation = np.array([0.01, 0.0, 0.0, 0.0, 0.0, -0.8])
     np.testing.assert_allclose(_clip_step(long_rotation), long_rotation * MAX_STEP_ROTATION / 0.8, rtol=1e-15)
+    # Each limit applies to its own three coordinates: alpha counts as a rotation.
+    turn = np.array([0.01, 0.0, 0.0, 0.15, 0.0, 0.0])
+    np.testing.assert_array_equal(_clip_step(turn), turn)
+    far_turn = np.array([0.01, 0.0, 0.0, 0.5, 0.0, 0.0])
+    np.testing.assert_allclose(_clip_step(far_turn), far_turn * MAX_STEP_ROTATION / 0.5, rtol=1e-15)
     batch = _clip_step(np.vstack([small, long_translation, long_rotation]))
     np.testing.assert_allclose(batch, [small, clipped, _clip_step(long_rotation)], rtol=1e-15)
 
@@ -245,6 +250,8 @@ def test_batch_result_items_are_the_single_results(geometry, rng):
         item = batch[k]
         assert item.status is batch.status[k] and item.ok == batch.ok[k]
         assert isinstance(item.iterations, int) and item.iterations == batch.iterations[k]
+        assert isinstance(item.residual, float)
+        np.testing.assert_array_equal(item.residual, batch.residual[k])  # NaN where not evaluated
         np.testing.assert_array_equal(item.pose, batch.poses[k])
         item.pose[:] = 0.0  # a copy: the batch keeps its poses
     np.testing.assert_allclose(batch.poses[0], q[0], atol=1e-9)
@@ -266,8 +273,15 @@ def test_least_squares_reference_solves_and_reports_like_newton(geometry, rng):
     bad[3] = np.nan
     r = forward_kinematics_least_squares(geometry, bad)
     assert r.status is FkStatus.NONFINITE and np.all(np.isnan(r.pose)) and r.iterations == 0
+    assert r.pose.shape == (6,) and np.isnan(r.residual)
     bad[3] = geometry.stroke.min_length - 1e-3
-    assert forward_kinematics_least_squares(geometry, bad).status is FkStatus.STROKE
+    r = forward_kinematics_least_squares(geometry, bad)
+    assert r.status is FkStatus.STROKE and r.pose.shape == (6,)
+    # A warm start at the answer takes fewer evaluations than the linearised guess.
+    cold = forward_kinematics_least_squares(geometry, lengths)
+    assert forward_kinematics_least_squares(geometry, lengths, q).iterations < cold.iterations
+    # The tolerance is the largest residual accepted: exactly the residual reached is accepted.
+    assert forward_kinematics_least_squares(geometry, lengths, tolerance=cold.residual).ok
     # A reachable pose outside the workspace box: solved, flagged.
     lo, hi = geometry.pose_bounds()
     outside = geometry.home_pose.copy()
@@ -278,6 +292,7 @@ def test_least_squares_reference_solves_and_reports_like_newton(geometry, rng):
     # A tolerance below rounding is never met: no convergence, a NaN pose and the residual it stopped at.
     r = forward_kinematics_least_squares(geometry, lengths, tolerance=1e-30)
     assert r.status is FkStatus.NO_CONVERGENCE and np.all(np.isnan(r.pose)) and 1e-30 < r.residual < 1e-12
+    assert r.pose.shape == (6,) and isinstance(r.iterations, int) and r.iterations >= 1
     with pytest.raises(ValueError, match=r"shape \(6,\)"):
         forward_kinematics_least_squares(geometry, home_lengths[:5])
 

@@ -328,7 +328,7 @@ def fk_solver(geometry: PlatformGeometry):
 
 
 def __getattr__(name):
-    # FkSolver, FkTrack and the solver cache live in fk_solver; keep them reachable from here.
-    if name in ("FkSolver", "FkTrack", "_solvers", "_SOLVER_CACHE_SIZE"):
+    # FkSolver and FkTrack live in fk_solver; keep them reachable from here.
+    if name in ("FkSolver", "FkTrack"):
         return getattr(_fk, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
