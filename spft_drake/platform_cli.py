@@ -110,9 +110,9 @@ def _cmd_check(args) -> int:
     geometry = load_platform(args.file)
     report = check_platform(geometry, leg_radius=_leg_radius(geometry), n_interior=args.samples, seed=args.seed)
     if args.json:
-        from spft_drake.cli import _print_json
+        from spft_drake.fileio import json_text
 
-        _print_json(report.to_dict())
+        print(json_text(report.to_dict()), end="")
     else:
         print("\n".join(report.lines()))
     if report.passed:

@@ -205,9 +205,9 @@ def test_the_station_draws_the_same_machine():
 def test_bad_logs_are_refused():
     poses = NOMINAL.sample_workspace(10, np.random.default_rng(0))
     readings = kc.predicted_readings(NOMINAL, poses)
-    with pytest.raises(ValueError, match="at least 7"):
+    with pytest.raises(ValueError, match=r"at least 7 poses are needed \(7 parameters per leg\), got 5"):
         kc.identify_kinematics(NOMINAL, poses[:5], readings[:5])
-    with pytest.raises(ValueError, match="finite"):
+    with pytest.raises(ValueError, match="^poses and readings must be finite$"):
         bad = readings.copy()
         bad[3, 2] = math.nan
         kc.identify_kinematics(NOMINAL, poses, bad)
@@ -395,6 +395,8 @@ def test_directions_under_rcond_are_left_out_of_the_covariance():
     change = fit.parameters - fit.nominal
     np.testing.assert_allclose(change, np.dot(change, Vt[0]) * Vt[0], atol=1e-9)
     assert np.abs(change).max() > 1e-6
+    # No parameter lies wholly in the 41 left out, so each keeps a (tiny) standard error.
+    assert np.all(np.isfinite(fit.standard_errors))
     full = kc.identify_kinematics(NOMINAL, poses, readings, NOISE)
     assert full.rank == kc.N_PARAMETERS and full.unobservable == ()
 
@@ -518,3 +520,18 @@ def test_design_poses_refuses_too_few_poses_or_candidates():
         kc.design_poses(NOMINAL, 6)
     with pytest.raises(ValueError, match="feasible candidate poses for 5000"):
         kc.design_poses(NOMINAL, 5000, candidates=100, random_trials=1)
+
+
+def test_the_fit_counts_its_gauss_newton_steps_and_stops_at_the_limit(monkeypatch):
+    poses = kc.design_poses(NOMINAL, 20, seed=8, candidates=500, random_trials=1).poses
+    # The nominal machine's own readings: the first step is already below the tolerance.
+    exact = kc.identify_kinematics(NOMINAL, poses, kc.predicted_readings(NOMINAL, poses), NOISE)
+    assert exact.iterations == 1
+    far = _machine(65, joint=2e-3, offset=2e-3)
+    readings = kc.predicted_readings(far, poses)
+    free = kc.identify_kinematics(NOMINAL, poses, readings, NOISE)
+    assert 2 < free.iterations < kc.MAX_ITERATIONS
+    monkeypatch.setattr(kc, "MAX_ITERATIONS", 2)
+    held = kc.identify_kinematics(NOMINAL, poses, readings, NOISE)
+    assert held.iterations == 2
+    assert np.abs(held.parameters - kc.parameters_of(far)).max() > np.abs(free.parameters - kc.parameters_of(far)).max()
