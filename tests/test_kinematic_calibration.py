@@ -535,3 +535,79 @@ def test_the_fit_counts_its_gauss_newton_steps_and_stops_at_the_limit(monkeypatc
     held = kc.identify_kinematics(NOMINAL, poses, readings, NOISE)
     assert held.iterations == 2
     assert np.abs(held.parameters - kc.parameters_of(far)).max() > np.abs(free.parameters - kc.parameters_of(far)).max()
+
+
+def test_a_parameter_no_reading_sees_has_no_standard_error():
+    # Leg 1 vertical and the platform moved only up and down: leg 1's unit vector is always z, so no
+    # reading depends on A1.x, A1.y, B1.x or B1.y. Those four have no standard error; d1 has one.
+    theta = kc.parameters_of(NOMINAL)
+    theta[18:20] = theta[0:2]  # B1.xy under A1.xy
+    vertical = kc.with_parameters(NOMINAL, theta)
+    poses = np.tile(NOMINAL.home_pose, (9, 1))
+    poses[:, 2] += np.linspace(-0.04, 0.04, 9)
+    fit = kc.identify_kinematics(vertical, poses, kc.predicted_readings(vertical, poses), NOISE)
+    blind = [kc.PARAMETER_NAMES.index(name) for name in ("A1.x", "A1.y", "B1.x", "B1.y")]
+    assert np.all(np.isnan(fit.standard_errors[blind]))
+    seen = np.setdiff1d(np.arange(kc.N_PARAMETERS), blind)
+    assert np.all(np.isfinite(fit.standard_errors[seen]))
+    assert fit.rank < kc.N_PARAMETERS - 4
+
+
+def test_the_reduced_chi_square_is_the_whitened_sum_per_degree_of_freedom():
+    truth = _machine(66)
+    poses = kc.design_poses(NOMINAL, 15, seed=9, candidates=500, random_trials=1).poses
+    q, r = kc.synthetic_log(truth, poses, NOISE, RESOLUTION, np.random.default_rng(66))
+    fit = kc.identify_kinematics(NOMINAL, q, r, NOISE)
+    W = kc.residual_whiteners(fit.parameters, q, NOISE)
+    whitened = np.einsum("kij,kj->ki", W, fit.residuals)
+    assert fit.reduced_chi_square == pytest.approx(np.sum(whitened**2) / (6 * 15 - fit.rank), rel=1e-9)
+
+
+def _rotation_vector_of(R_est, R_true):
+    return Rotation.from_matrix(R_est @ R_true.T).as_rotvec()
+
+
+def test_the_predicted_fk_error_is_the_covariance_through_fk_by_finite_differences():
+    # At one strongly turned pose: FK's pose error per parameter error, by finite differences of the
+    # real FK (the model off by h in one parameter, the readings exact), carries the fit's covariance.
+    from spft_drake.core.kinematics import forward_kinematics
+
+    poses = kc.design_poses(NOMINAL, 30, seed=10, candidates=600, random_trials=1).poses
+    fit = kc.identify_kinematics(NOMINAL, poses, kc.predicted_readings(NOMINAL, poses), NOISE)
+    pose = NOMINAL.home_pose + 0.9 * np.array([1, -1, 1, 1, 1, -1]) * NOMINAL.workspace.half_widths
+    readings = kc.predicted_readings(NOMINAL, pose)[0]
+    theta = kc.parameters_of(NOMINAL)
+    h = 1e-7
+    S = np.zeros((6, kc.N_PARAMETERS))
+    R0 = rotation_matrix(pose[3:])
+    for j in range(kc.N_PARAMETERS):
+        model = kc.with_parameters(NOMINAL, theta + h * np.eye(kc.N_PARAMETERS)[j])
+        fk = forward_kinematics(model, model.lengths_from_readings(readings), pose)
+        assert fk.ok
+        S[:3, j] = (fk.pose[:3] - pose[:3]) / h
+        S[3:, j] = _rotation_vector_of(rotation_matrix(fk.pose[3:]), R0) / h
+    expected_t = kc.PREDICTION_FACTOR * np.sqrt(np.trace(S[:3] @ fit.covariance @ S[:3].T))
+    expected_r = kc.PREDICTION_FACTOR * np.sqrt(np.trace(S[3:] @ fit.covariance @ S[3:].T))
+    got_t, got_r = kc.predicted_fk_error(NOMINAL, poses, NOISE, evaluation=pose)
+    assert got_t == pytest.approx(expected_t, rel=1e-4)
+    assert got_r == pytest.approx(expected_r, rel=1e-4)
+    # Over the default evaluation poses (seeded) the largest is taken, and it is larger than at one pose.
+    default = kc.predicted_fk_error(NOMINAL, poses, NOISE)
+    again = kc.predicted_fk_error(
+        NOMINAL, poses, NOISE, evaluation=kc.evaluation_poses(NOMINAL, kc.PREDICTION_POSES, 17)
+    )
+    assert again == default
+    home = kc.predicted_fk_error(NOMINAL, poses, NOISE, evaluation=NOMINAL.home_pose)
+    assert home[0] < default[0] and home[1] < default[1]
+    # The prediction scales with the stated noise.
+    double = kc.MeasurementNoise(2 * NOISE.reading, 2 * NOISE.position, 2 * NOISE.rotation)
+    np.testing.assert_allclose(kc.predicted_fk_error(NOMINAL, poses, double), 2 * np.array(default), rtol=1e-9)
+
+
+def test_a_prediction_from_poses_that_leave_directions_undetermined_ignores_them():
+    # Pure translations leave 18 directions unseen (see above): the prediction is that of the directions
+    # seen, not the huge variance of the unseen ones.
+    poses = NOMINAL.sample_workspace(40, np.random.default_rng(15))
+    poses[:, 3:] = 0.0
+    t, r = kc.predicted_fk_error(NOMINAL, poses, NOISE)
+    assert np.isfinite(t) and np.isfinite(r) and t < 1e-3 and r < 1e-2
