@@ -256,8 +256,8 @@ def test_the_predicted_fk_error_bounds_what_machines_show(platform):
 
 
 def test_a_target_takes_as_many_poses_as_it_needs():
-    loose = kc.design_poses(NOMINAL, 20, target=(0.04e-3, math.radians(0.004)), seed=7)
-    tight = kc.design_poses(NOMINAL, 20, target=(0.02e-3, math.radians(0.002)), seed=7)
+    loose = kc.design_poses(NOMINAL, 20, target=(0.04e-3, math.radians(0.004)), seed=7, candidates=1000)
+    tight = kc.design_poses(NOMINAL, 20, target=(0.02e-3, math.radians(0.002)), seed=7, candidates=1000)
     assert 20 <= loose.poses.shape[0] < tight.poses.shape[0]
     for design, (t, r) in ((loose, (0.04e-3, math.radians(0.004))), (tight, (0.02e-3, math.radians(0.002)))):
         assert design.predicted_translation <= t and design.predicted_rotation <= r
