@@ -15,8 +15,7 @@ import struct
 
 import numpy as np
 
-from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import (
+from spft_drake.core.fk_result import (
     LENGTH_TOLERANCE,
     MAX_ITERATIONS,
     MAX_STEP_ROTATION,
@@ -26,6 +25,7 @@ from spft_drake.core.kinematics import (
     FkStatus,
     _clip_step,
 )
+from spft_drake.core.geometry import PlatformGeometry
 
 # Below this step norm neither limit can bind (the smaller limit, squared).
 _FREE_STEP_SQUARED = min(MAX_STEP_TRANSLATION, MAX_STEP_ROTATION) ** 2
