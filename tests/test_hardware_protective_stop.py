@@ -6,7 +6,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from spft_drake.core.intention import Intention, Motion
-from spft_drake.hardware.station_status import (
+from spft_drake.stations.contract import (
     SIMULATED_STATION_STATUS,
     STATION_STATUS_FAULT,
     STATION_STATUS_FRESH,

@@ -17,13 +17,8 @@ from spft_drake import REPO_ROOT
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE, load_alignment_scenario
 from spft_drake.errors import SpftInputError
-from spft_drake.hardware.hardware_station import (
-    HARDWARE_INPUT_PORTS,
-    HARDWARE_OUTPUT_PORTS,
-    MakeHardwareStation,
-    is_hardware_station,
-    station_port_names,
-)
+from spft_drake.hardware.hardware_station import MakeHardwareStation, is_hardware_station
+from spft_drake.hardware.lcmtypes.spft_lcm import stewart_status as lcm_status
 from spft_drake.hardware.messages import (
     LIMB_FAULT,
     TolerantSerializer,
@@ -31,13 +26,6 @@ from spft_drake.hardware.messages import (
     status_message,
     stewart_command,
     stewart_status,
-)
-from spft_drake.hardware.station_status import (
-    SIMULATED_STATION_STATUS,
-    STATION_STATUS_FRESH,
-    STATION_STATUS_SIZE,
-    STATION_STATUS_STALE,
-    station_ok,
 )
 from spft_drake.stations import (
     SIMULATION_ONLY_INPUT_PORTS,
@@ -48,6 +36,16 @@ from spft_drake.stations import (
     is_simulation_only,
     load_scenario,
 )
+from spft_drake.stations.contract import (
+    LIMB_END_STOP,
+    LIMB_SATURATED,
+    SIMULATED_STATION_STATUS,
+    STATION_STATUS_FRESH,
+    STATION_STATUS_SIZE,
+    STATION_STATUS_STALE,
+    station_ok,
+    station_port_names,
+)
 
 DT = 1e-3
 
@@ -57,16 +55,24 @@ def station_scenario():
     return load_scenario()
 
 
+def test_the_contracts_limb_flags_are_the_messages():
+    assert (LIMB_SATURATED, LIMB_END_STOP, LIMB_FAULT) == (
+        lcm_status.LIMB_SATURATED,
+        lcm_status.LIMB_END_STOP,
+        lcm_status.LIMB_FAULT,
+    )
+
+
 def test_simulated_and_hardware_stations_expose_identical_ports(station_scenario):
     sim = MakeStewartStation(station_scenario)
-    hw = MakeStewartStation(station_scenario, hardware=True, lcm=DrakeLcm("memq://"))
+    hw = MakeHardwareStation(station_scenario, lcm=DrakeLcm("memq://"))
     assert hw.get_name() == sim.get_name() == "stewart_station"
     assert is_hardware_station(hw) and not is_hardware_station(sim)
     sim_in, sim_out = station_port_names(sim)
     hw_in, hw_out = station_port_names(hw)
     # The hardware station has the contract, exactly: names and sizes.
-    assert hw_in == HARDWARE_INPUT_PORTS == STATION_INPUT_PORTS
-    assert hw_out == HARDWARE_OUTPUT_PORTS == STATION_OUTPUT_PORTS
+    assert hw_in == STATION_INPUT_PORTS
+    assert hw_out == STATION_OUTPUT_PORTS
     # The simulated one has the same ports (same sizes) and only documented simulation-only ones besides.
     assert {k: sim_in[k] for k in hw_in} == hw_in and {k: sim_out[k] for k in hw_out} == hw_out
     assert set(sim_in) - set(hw_in) == set(SIMULATION_ONLY_INPUT_PORTS)

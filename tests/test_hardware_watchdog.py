@@ -19,8 +19,8 @@ from spft_drake.alignment.builder import build_alignment_diagram, start_pose
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.messages import LIMB_FAULT, status_message, stewart_command
-from spft_drake.hardware.station_status import STATION_STATUS_TRIPS
 from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
+from spft_drake.stations.contract import STATION_STATUS_TRIPS
 from spft_drake.stations.stewart_station import nominal_geometry, rigid_system_mass
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
 

@@ -15,7 +15,8 @@ from pydrake.common.value import AbstractValue
 
 from spft_drake.hardware.config import WatchdogConfig
 from spft_drake.hardware.messages import LIMB_END_STOP, LIMB_FAULT, LIMB_SATURATED, no_status, status_message
-from spft_drake.hardware.station_status import (
+from spft_drake.hardware.watchdog import CommandSender, StatusWatchdog
+from spft_drake.stations.contract import (
     STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_FRESH,
@@ -25,7 +26,6 @@ from spft_drake.hardware.station_status import (
     STATION_STATUS_STALE,
     STATION_STATUS_TRIPS,
 )
-from spft_drake.hardware.watchdog import CommandSender, StatusWatchdog
 
 DT = 1e-3
 LENGTHS = np.linspace(0.80, 0.85, 6)

@@ -33,7 +33,7 @@ from spft_drake.core.fault_monitor import (
     FaultChecker,
 )
 from spft_drake.core.wrench import screw_matrix
-from spft_drake.hardware.station_status import (
+from spft_drake.stations.contract import (
     STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_FRESH,

@@ -24,8 +24,9 @@ from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
 from spft_drake.errors import SpftInputError
-from spft_drake.hardware.hardware_station import require_station_port
+from spft_drake.hardware.hardware_station import MakeHardwareStation
 from spft_drake.multibody.plant import platform_transform
+from spft_drake.stations.contract import require_station_port
 from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import (
     MakeStewartStation,
@@ -276,16 +277,12 @@ def build_alignment_diagram(
     if operator is not None:
         builder.AddSystem(operator)
     station_part = station_scenario(scenario)
-    station = builder.AddSystem(
-        MakeStewartStation(
-            station_part,
-            machine=None if hardware else resolve_machine(station_part),
-            meshcat=None if hardware else meshcat,
-            hardware=hardware,
-            driver=scenario.driver,
-            lcm=lcm,
+    if hardware:
+        station = builder.AddSystem(MakeHardwareStation(station_part, scenario.driver, lcm=lcm))
+    else:
+        station = builder.AddSystem(
+            MakeStewartStation(station_part, machine=resolve_machine(station_part), meshcat=meshcat)
         )
-    )
 
     fk_config = scenario.estimator.forward_kinematics
     if hardware:

@@ -1,6 +1,6 @@
 """``MakeHardwareStation``: the station port contract over LCM, for a real machine (or the fake one).
 
-In the manner of manipulation's ``MakeHardwareStation(..., hardware=True)``:
+In the manner of manipulation's hardware station (``MakeHardwareStation(..., hardware=True)`` there):
 the same exported ports as the simulated station's contract, built from
 Drake's LCM systems on a ``DrakeLcm`` whose URL the scenario gives
 (``driver.lcm``, a ``DrakeLcmParams``):
@@ -30,14 +30,11 @@ from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubsc
 
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.hardware.messages import TolerantSerializer, no_command, no_status, stewart_command, stewart_status
-from spft_drake.hardware.station_status import STATION_STATUS_SIZE
 from spft_drake.hardware.watchdog import CommandSender, StatusWatchdog
+from spft_drake.stations.contract import STATION_OUTPUT_PORTS
+
 
 #: Ports of the hardware station: name -> size (the simulated station has these too).
-HARDWARE_INPUT_PORTS = {"limb_length_command": 6}
-HARDWARE_OUTPUT_PORTS = {"limb_lengths_measured": 6, "limb_forces_measured": 6, "station_status": STATION_STATUS_SIZE}
-
-
 def station_period(scenario) -> float:
     """The status and command period of a station scenario, s (its sensors' sample period)."""
     return 1.0 / scenario.sensors.sample_rate
@@ -97,7 +94,7 @@ def MakeHardwareStation(
     builder.Connect(sender.GetOutputPort("command_message"), publisher.get_input_port())
 
     builder.ExportInput(sender.GetInputPort("limb_length_command"), "limb_length_command")
-    for name in HARDWARE_OUTPUT_PORTS:
+    for name in STATION_OUTPUT_PORTS:
         builder.ExportOutput(watchdog.GetOutputPort(name), name)
     diagram = builder.Build()
     diagram.set_name("stewart_station")
@@ -107,44 +104,3 @@ def MakeHardwareStation(
 def is_hardware_station(station) -> bool:
     """Whether a station Diagram is the hardware one (it has no plant)."""
     return not station.HasSubsystemNamed("plant")
-
-
-def station_port_names(station) -> tuple[dict[str, int | None], dict[str, int | None]]:
-    """(inputs, outputs) of a station: name -> size (None for abstract ports)."""
-
-    def size(port):
-        try:
-            return port.size()
-        except Exception:  # abstract port
-            return None
-
-    inputs = {station.get_input_port(i).get_name(): station.get_input_port(i) for i in range(station.num_input_ports())}
-    outputs = {
-        station.get_output_port(i).get_name(): station.get_output_port(i) for i in range(station.num_output_ports())
-    }
-    return {k: size(v) for k, v in inputs.items()}, {k: size(v) for k, v in outputs.items()}
-
-
-def require_station_port(station, name: str, *, needed_by: str, output: bool = True):
-    """The station's port ``name``, or a ValueError that says it is simulation-only.
-
-    Args:
-        station: A station Diagram (simulated or hardware).
-        name: The port's name.
-        needed_by: Who asks (for the message), e.g. "the simulated operator".
-        output: An output port (else an input port).
-    """
-    has = station.HasOutputPort(name) if output else station.HasInputPort(name)
-    if has:
-        return station.GetOutputPort(name) if output else station.GetInputPort(name)
-    from spft_drake.stations.stewart_station import is_simulation_only
-
-    inputs, outputs = station_port_names(station)
-    available = ", ".join(list(inputs) + list(outputs))
-    if is_simulation_only(name):
-        raise ValueError(
-            f"{needed_by} needs the station's {name!r} port, which only the simulated station has:"
-            f" simulation-only ports are absent on hardware (this station has {available}). Build the diagram"
-            " without it (e.g. with_operator=False, no truth loggers) or use the simulated station (hardware: false)."
-        )
-    raise ValueError(f"{needed_by} needs the station's {name!r} port; the station has {available}")

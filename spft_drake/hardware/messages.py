@@ -26,6 +26,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.lcm import SerializerInterface
 
 from spft_drake.hardware.lcmtypes.spft_lcm import stewart_command, stewart_status
+from spft_drake.stations.contract import LIMB_END_STOP, LIMB_FAULT, LIMB_SATURATED
 
 __all__ = [
     "LIMB_END_STOP",
@@ -60,9 +61,8 @@ for _type in (stewart_status, stewart_command):
     _type.__copy__ = _copy_message
     _type.__deepcopy__ = _copy_message
 
-LIMB_SATURATED = stewart_status.LIMB_SATURATED
-LIMB_END_STOP = stewart_status.LIMB_END_STOP
-LIMB_FAULT = stewart_status.LIMB_FAULT
+# The limb flag bits are the station contract's; the .lcm file declares the same values
+# (tests/test_hardware_station.py checks that they agree).
 
 #: Logger of rejected messages (and the hardware package's other notices).
 log = logging.getLogger("spft_drake.hardware")

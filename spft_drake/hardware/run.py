@@ -46,14 +46,14 @@ from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulate import SimulationResult, logged_signals
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text
-from spft_drake.hardware.station_status import (
+from spft_drake.hardware.status_log import BusRecorder
+from spft_drake.stations.contract import (
     STATION_STATUS_FRESH,
     STATION_STATUS_NAMES,
     STATION_STATUS_TRIPS,
     describe_station_status,
     station_ok,
 )
-from spft_drake.hardware.status_log import BusRecorder
 from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
 

@@ -19,7 +19,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from spft_drake.hardware.config import WatchdogConfig
 from spft_drake.hardware.messages import command_message, no_command, no_status
-from spft_drake.hardware.station_status import (
+from spft_drake.stations.contract import (
     STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_FRESH,
@@ -65,7 +65,7 @@ class StatusWatchdog(LeafSystem):
     ``limb_lengths_measured`` (6, m) and ``limb_forces_measured`` (6, N,
     tension positive) are its readings, NaN until the link is established.
     ``station_status`` (``STATION_STATUS_SIZE``) is laid out as in
-    ``spft_drake.hardware.station_status``:
+    ``spft_drake.stations.contract``:
 
     - stale once no new status (a new sequence number) has come for
       ``max_status_age`` or longer: dropped, delayed or garbled messages, or

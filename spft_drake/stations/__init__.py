@@ -2,19 +2,19 @@
 
 ``MakeStewartStation(scenario, *, meshcat=None)`` builds the simulated one from
 a ``StationScenario`` (``load_scenario("diagrams/station.yaml")``);
-``MakeStewartStation(scenario, hardware=True, driver=...)`` the hardware
-station over LCM (``spft_drake.hardware``), with the same contract ports.
+``spft_drake.hardware.MakeHardwareStation(scenario, driver)`` the hardware
+station over LCM. Both offer the port contract of ``stations.contract``.
 """
 
-from spft_drake.stations.scenario import DEFAULT_SCENARIO, AsBuiltConfig, StationScenario, load_scenario
-from spft_drake.stations.stewart_station import (
+from spft_drake.stations.contract import (
     SIMULATION_ONLY_INPUT_PORTS,
     SIMULATION_ONLY_OUTPUT_PORTS,
     STATION_INPUT_PORTS,
     STATION_OUTPUT_PORTS,
-    MakeStewartStation,
     is_simulation_only,
 )
+from spft_drake.stations.scenario import DEFAULT_SCENARIO, AsBuiltConfig, StationScenario, load_scenario
+from spft_drake.stations.stewart_station import MakeStewartStation
 
 __all__ = [
     "DEFAULT_SCENARIO",

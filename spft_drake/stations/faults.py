@@ -43,6 +43,7 @@ import math
 import numpy as np
 
 from spft_drake.schema import choice, integer, number, vector
+from spft_drake.stations.contract import LIMB_FAULT, LIMB_SATURATED
 
 #: Fault kinds of the simulated station (see the module docstring).
 STATION_FAULT_KINDS = (
@@ -141,8 +142,6 @@ class LinkFaults:
         A dropped status is played as one the receiver does not take as new:
         the sequence number and time stamp of the last one before the drop.
         """
-        from spft_drake.hardware.messages import LIMB_FAULT, LIMB_SATURATED
-
         flags = list(flags)
         for f in self.faults:
             kind = f.kind

@@ -1,21 +1,10 @@
 """``MakeStewartStation``: the simulated Stewart platform with its limb sensors.
 
-The station is the plant side of DESIGN.md section 3. Its port contract is
-the one the hardware interface has too:
-
-=========================  ====  ====  ============================================
-port                       dir   size  meaning
-=========================  ====  ====  ============================================
-``limb_length_command``    in    6     commanded limb lengths, m
-``limb_lengths_measured``  out   6     encoder readings, m
-``limb_forces_measured``   out   6     load-cell readings, N, tension positive
-``station_status``         out   7     fresh, stale, gap, fault, stop, trips, clock
-=========================  ====  ====  ============================================
-
-``station_status`` is laid out in ``spft_drake.hardware.station_status``; the
-hardware station's watchdog computes it, here it is a constant (fresh, never
-stopped). ``MakeStewartStation(..., hardware=True)`` builds the hardware
-station (``spft_drake.hardware.hardware_station``) with exactly these ports.
+The station is the plant side of DESIGN.md section 3. Its ports are the
+station contract (``spft_drake.stations.contract``: the limb-length command
+in; encoder readings, load-cell readings and ``station_status`` out), which
+the hardware station (``spft_drake.hardware.hardware_station``) has too; here
+``station_status`` is a constant (fresh, never stopped).
 
 Simulation-only ports (absent on hardware; estimators and controllers must
 not read them, only tests, evaluation and visualisation):
@@ -57,7 +46,6 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexe
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import FkStatus, forward_kinematics, inverse_kinematics
 from spft_drake.errors import SpftInputError
-from spft_drake.hardware.station_status import SIMULATED_STATION_STATUS, STATION_STATUS_SIZE
 from spft_drake.multibody.leg_statics import actuator_force_from_tip, gravity_wrench, static_tip_forces
 from spft_drake.multibody.plant import (
     add_stewart_platform,
@@ -67,43 +55,12 @@ from spft_drake.multibody.plant import (
     set_default_configuration,
 )
 from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals, add_truth_signals
+from spft_drake.stations.contract import (
+    SIMULATED_STATION_STATUS,
+)
 from spft_drake.stations.machine import Machine, resolve_machine
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.limb_sensors import LimbSensorConfig
-
-#: The port contract shared with hardware: name -> size.
-STATION_INPUT_PORTS = {"limb_length_command": 6}
-STATION_OUTPUT_PORTS = {
-    "limb_lengths_measured": 6,
-    "limb_forces_measured": 6,
-    # Layout in spft_drake.hardware.station_status; the simulated station's is constant (fresh, no stop).
-    "station_status": STATION_STATUS_SIZE,
-}
-#: Ports only the simulated station has (size None: abstract, or sized by the model).
-SIMULATION_ONLY_INPUT_PORTS = {"external_wrench": 9}
-SIMULATION_ONLY_OUTPUT_PORTS = {
-    "platform_pose_true": 6,
-    "external_wrench_true": 6,
-    "limb_lengths_true": 6,
-    "limb_forces_true": 6,
-    "actuator_forces_true": 6,
-    "plant_state": None,
-    "query_object": None,
-}
-
-
-#: Simulation-only outputs of a station with a mating fixture (``mating:``): the pins' contact
-#: wrench on the platform, [F; M] at o1 in P, from the plant's contact results.
-MATING_OUTPUT_PORTS = {"contact_wrench_true": 6}
-
-
-def is_simulation_only(port_name: str) -> bool:
-    """Whether a station port exists only in simulation (never read it in a controller)."""
-    return (
-        port_name in SIMULATION_ONLY_INPUT_PORTS
-        or port_name in SIMULATION_ONLY_OUTPUT_PORTS
-        or port_name in MATING_OUTPUT_PORTS
-    )
 
 
 def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
@@ -155,11 +112,8 @@ def MakeStewartStation(
     *,
     machine: Machine | None = None,
     meshcat: Meshcat | None = None,
-    hardware: bool = False,
-    driver=None,
-    lcm=None,
 ) -> Diagram:
-    """Build the simulated station (see the module docstring for its ports), or the hardware one.
+    """Build the simulated station (see the module docstring for its ports).
 
     Args:
         scenario: What to build (``load_scenario``).
@@ -167,23 +121,12 @@ def MakeStewartStation(
             (``resolve_machine(scenario)``).
         meshcat: If given, the platform and the true external wrench are drawn
             there (``add_wrench_arrow`` draws more wrenches, e.g. an estimate).
-            Not used on hardware.
-        hardware: Build ``spft_drake.hardware.MakeHardwareStation`` instead:
-            the same contract ports over LCM, no simulation-only ports.
-        driver: The hardware link (``StewartDriverConfig``); only with
-            ``hardware``.
-        lcm: A ``DrakeLcmInterface`` for the hardware station to use instead
-            of its own ``DrakeLcm(driver.lcm)``; only with ``hardware``.
 
     Returns:
         The Diagram, named ``stewart_station``. Its plant is the subsystem
         named ``plant``; its default Context has the platform assembled at the
         scenario's initial pose, at rest.
     """
-    if hardware:
-        from spft_drake.hardware.hardware_station import MakeHardwareStation
-
-        return MakeHardwareStation(scenario, driver, lcm=lcm)
     config = scenario.plant_config
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
         raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")

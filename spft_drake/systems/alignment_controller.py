@@ -40,8 +40,8 @@ from spft_drake.core.fault_monitor import FAULT_STATUS_FAULTED, FAULT_STATUS_SIZ
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.intention import Motion
 from spft_drake.core.kinematics import inverse_kinematics
-from spft_drake.hardware.station_status import STATION_STATUS_SIZE, STATION_STATUS_TRIPS, station_ok
 from spft_drake.schema import number
+from spft_drake.stations.contract import STATION_STATUS_SIZE, STATION_STATUS_TRIPS, station_ok
 from spft_drake.systems.docking import (
     TWIST_REQUEST_ACTIVE,
     TWIST_REQUEST_CENTRE,
@@ -128,7 +128,7 @@ class AlignmentController(LeafSystem):
     optional, holds the set-point while > 0.5 (a calibration run is driving
     the platform), unconnected means not held. ``station_status``
     (``STATION_STATUS_SIZE``), optional, is the station's (layout in
-    ``spft_drake.hardware.station_status``): anything but OK, or a rise of
+    ``spft_drake.stations.contract``): anything but OK, or a rise of
     its trip count, starts a protective stop (frozen); unconnected means
     always OK. ``fault_status`` (``FAULT_STATUS_SIZE``), optional, is the
     fault monitor's: while it says faulted, a protective stop decelerates

@@ -43,7 +43,7 @@ from spft_drake.core.fault_monitor import (
     MonitorLimits,
 )
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.hardware.station_status import (
+from spft_drake.stations.contract import (
     STATION_STATUS_CLOCK,
     STATION_STATUS_FAULT,
     STATION_STATUS_PROTECTIVE_STOP,
