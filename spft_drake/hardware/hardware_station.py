@@ -1,18 +1,9 @@
 """``MakeHardwareStation``: the station port contract over LCM, for a real machine (or the fake one).
 
 In the manner of manipulation's hardware station (``MakeHardwareStation(..., hardware=True)`` there):
-the same exported ports as the simulated station's contract, built from
-Drake's LCM systems on a ``DrakeLcm`` whose URL the scenario gives
-(``driver.lcm``, a ``DrakeLcmParams``):
-
-=========================  ====  ====  ============================================
-port                       dir   size  meaning
-=========================  ====  ====  ============================================
-``limb_length_command``    in    6     commanded limb lengths, m
-``limb_lengths_measured``  out   6     encoder readings, m
-``limb_forces_measured``   out   6     load-cell readings, N, tension positive
-``station_status``         out   7     fresh, stale, gap, fault, stop, trips, clock
-=========================  ====  ====  ============================================
+exactly the ports of the station contract (``spft_drake.stations.contract``),
+built from Drake's LCM systems on a ``DrakeLcm`` whose URL the scenario gives
+(``driver.lcm``, a ``DrakeLcmParams``).
 
 Inside: an ``LcmInterfaceSystem`` (pumps the bus during the simulation), an
 ``LcmSubscriberSystem`` of ``spft_lcm.stewart_status`` on
