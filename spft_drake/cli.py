@@ -102,7 +102,7 @@ def _log_channel(args) -> str | None:
     """The status channel of an LCM log: the driver config's (``--driver``), for LCM logs only."""
     if log_format(args.log, args.format) != "lcm":
         return None
-    from spft_drake.hardware.config import load_driver_channels
+    from spft_drake.alignment.scenario import load_driver_channels
 
     return load_driver_channels(args.driver)[0]
 

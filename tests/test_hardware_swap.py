@@ -13,9 +13,8 @@ import json
 import numpy as np
 import pytest
 
-from spft_drake.alignment.builder import target_pose
 from spft_drake.alignment.metrics import pose_errors
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.scenario import load_alignment_scenario, target_pose
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
 from spft_drake.core.operator_model import pose_error

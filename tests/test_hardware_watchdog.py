@@ -15,8 +15,8 @@ import pytest
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram, start_pose
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.builder import build_alignment_diagram
+from spft_drake.alignment.scenario import load_alignment_scenario, start_pose
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.messages import LIMB_FAULT, status_message, stewart_command
 from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces

@@ -19,7 +19,15 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput
 
 from spft_drake import DIAGRAMS_DIR
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of, named_pivots, operator_point, pivot_point
+from spft_drake.alignment.scenario import (
+    AlignmentScenario,
+    machine_of,
+    named_pivots,
+    operator_point,
+    pivot_point,
+    start_pose,
+    target_pose,
+)
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
@@ -35,7 +43,7 @@ from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.docking import DockingSystem
-from spft_drake.systems.docking_operator import DockingOperator, docking_start_pose
+from spft_drake.systems.docking_operator import DockingOperator
 from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
@@ -72,22 +80,6 @@ LOGGED_SIGNALS = {
 
 #: The operators a diagram may have (the logged signals of the others are left out).
 OPERATOR_SYSTEMS = ("simulated_operator", "interactive_operator")
-
-
-def start_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where alignment starts (the calibration run ends there); docking: at the entry, misaligned."""
-    machine = machine_of(scenario)
-    if scenario.docking.enabled:
-        return docking_start_pose(machine.mating, machine.home_pose, scenario.docking_operator)
-    return machine.home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
-
-
-def target_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the operator wants the component; docking: the mating fixture's seated pose."""
-    machine = machine_of(scenario)
-    if scenario.docking.enabled:
-        return machine.mating.seated_pose(machine.home_pose)
-    return machine.home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
 
 
 def component_centre(scenario: AlignmentScenario) -> np.ndarray:

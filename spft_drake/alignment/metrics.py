@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from spft_drake.alignment.builder import target_pose
+from spft_drake.alignment.scenario import target_pose
 from spft_drake.core.operator_model import pose_error
 from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.alignment_controller import (

@@ -8,8 +8,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from spft_drake.alignment.builder import target_pose  # noqa: E402
-from spft_drake.alignment.scenario import operator_point  # noqa: E402
+from spft_drake.alignment.scenario import (
+    operator_point,  # noqa: E402
+    target_pose,
+)
 from spft_drake.core.operator_model import pose_error  # noqa: E402
 from spft_drake.core.wrench import wrench_about_point  # noqa: E402
 from spft_drake.systems.intention_recognition import INTENTION_MAGNITUDE, INTENTION_MOTION  # noqa: E402

@@ -22,7 +22,7 @@ from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCE
 from spft_drake.stations.scenario import StationScenario, load_scenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.calibration_run import CalibrationRunConfig
-from spft_drake.systems.docking_operator import DockingOperatorConfig
+from spft_drake.systems.docking_operator import DockingOperatorConfig, docking_start_pose
 from spft_drake.systems.dynamic_compensation import DynamicCompensationConfig
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 from spft_drake.systems.gravity_compensation import GravityCompensationConfig
@@ -261,8 +261,6 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
             scenario.docking.validate()
         except ValueError as e:
             raise SpftInputError(str(e), path=path, field="docking")
-        from spft_drake.alignment.builder import start_pose, target_pose
-
         poses = {"docking_operator": start_pose(scenario), "station.mating": target_pose(scenario)}
     else:
         poses = {
@@ -350,3 +348,25 @@ def machine_of(scenario: AlignmentScenario):
     from spft_drake.stations.machine import resolve_machine
 
     return resolve_machine(scenario.station)
+
+
+def start_pose(scenario: AlignmentScenario) -> np.ndarray:
+    """Where alignment starts (the calibration run ends there); docking: at the entry, misaligned."""
+    machine = machine_of(scenario)
+    if scenario.docking.enabled:
+        return docking_start_pose(machine.mating, machine.home_pose, scenario.docking_operator)
+    return machine.home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
+
+
+def target_pose(scenario: AlignmentScenario) -> np.ndarray:
+    """Where the operator wants the component; docking: the mating fixture's seated pose."""
+    machine = machine_of(scenario)
+    if scenario.docking.enabled:
+        return machine.mating.seated_pose(machine.home_pose)
+    return machine.home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
+
+
+def load_driver_channels(driver_file) -> tuple[str, str]:
+    """(status channel, command channel) of a driver file, loaded and checked as ``spft simulate --hardware`` does."""
+    driver = load_alignment_scenario(DEFAULT_ALIGNMENT_SCENARIO, driver_file=driver_file).driver
+    return driver.status_channel, driver.command_channel

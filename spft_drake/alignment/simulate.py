@@ -23,15 +23,13 @@ from spft_drake.alignment.builder import (
     component_centre,
     nominal_gravity_model,
     planned_calibration_time,
-    start_pose,
-    target_pose,
 )
 from spft_drake.alignment.docking_report import docking_metrics, write_docking_plot
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics, contact_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of, start_pose, target_pose
 from spft_drake.core.docking import STATUS_CONTACT_FORCE, STATUS_JAMMED
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text

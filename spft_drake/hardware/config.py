@@ -136,11 +136,3 @@ class StewartDriverConfig:
             except ValueError as e:
                 problems.append((name, str(e)))
         return problems
-
-
-def load_driver_channels(driver_file) -> tuple[str, str]:
-    """(status channel, command channel) of a driver file, loaded and checked as ``spft simulate --hardware`` does."""
-    from spft_drake.alignment.scenario import DEFAULT_ALIGNMENT_SCENARIO, load_alignment_scenario
-
-    driver = load_alignment_scenario(DEFAULT_ALIGNMENT_SCENARIO, driver_file=driver_file).driver
-    return driver.status_channel, driver.command_channel

@@ -35,14 +35,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from spft_drake.alignment.builder import (
-    build_alignment_diagram,
-    planned_calibration_time,
-    start_pose,
-    target_pose,
-)
+from spft_drake.alignment.builder import build_alignment_diagram, planned_calibration_time
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
+from spft_drake.alignment.scenario import start_pose, target_pose
 from spft_drake.alignment.simulate import SimulationResult, logged_signals
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text
