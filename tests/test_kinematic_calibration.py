@@ -518,8 +518,34 @@ def test_the_candidates_are_the_box_grid_and_uniform_poses():
 def test_design_poses_refuses_too_few_poses_or_candidates():
     with pytest.raises(ValueError, match="at least 7 poses"):
         kc.design_poses(NOMINAL, 6)
-    with pytest.raises(ValueError, match="feasible candidate poses for 5000"):
-        kc.design_poses(NOMINAL, 5000, candidates=100, random_trials=1)
+    count = kc._candidates(NOMINAL, 1.0, 10, np.random.default_rng([3, 7])).shape[0]
+    with pytest.raises(ValueError, match=f"only {count} feasible candidate poses for 5000"):
+        kc.design_poses(NOMINAL, 5000, candidates=10, seed=3, random_trials=1)
+    # Seven poses, and as many poses as there are candidates, are designs.
+    assert kc.design_poses(NOMINAL, 7, candidates=50, random_trials=1).poses.shape == (7, 6)
+    every = kc.design_poses(NOMINAL, count, candidates=10, seed=3, random_trials=1)
+    assert every.poses.shape == (count, 6) and every.candidates == count
+
+
+def test_a_design_is_reproducible_from_its_seed():
+    a = kc.design_poses(NOMINAL, 10, candidates=200, seed=11, random_trials=2)
+    b = kc.design_poses(NOMINAL, 10, candidates=200, seed=11, random_trials=2)
+    np.testing.assert_array_equal(a.poses, b.poses)
+    assert a.random_condition_number == b.random_condition_number
+    c = kc.design_poses(NOMINAL, 10, candidates=200, seed=12, random_trials=2)
+    assert not np.array_equal(a.poses, c.poses)
+
+
+def test_a_target_the_least_poses_already_meet_takes_no_more():
+    design = kc.design_poses(NOMINAL, 20, target=(1.0, 1.0), candidates=300, random_trials=1)
+    assert design.poses.shape == (20, 6)
+
+
+def test_the_random_comparison_poses_keep_to_the_fraction_and_the_strokes():
+    poses = kc._feasible_random(NOMINAL, 40, 0.5, np.random.default_rng(16))
+    assert poses.shape == (40, 6)
+    assert np.all(np.abs(poses - NOMINAL.home_pose) <= 0.5 * NOMINAL.workspace.half_widths + 1e-15)
+    assert np.all(kc._feasible(NOMINAL, poses))
 
 
 def test_the_fit_counts_its_gauss_newton_steps_and_stops_at_the_limit(monkeypatch):
