@@ -40,9 +40,11 @@ test: $(STAMP) browser
 	PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg \
 		$(BIN)/python -m pytest -q tests
 
+# Style, and the package's layers (import-linter: [tool.importlinter] in pyproject.toml).
 lint: $(STAMP)
 	$(BIN)/ruff check spft_drake tests benchmarks .ci
 	$(BIN)/ruff format --check spft_drake tests benchmarks .ci
+	$(BIN)/lint-imports
 
 # Mutation testing (not part of make test): mutmut changes the safety-critical modules ([tool.mutmut] in
 # pyproject.toml) one mutant at a time and runs the tests that reach each; then the score per module

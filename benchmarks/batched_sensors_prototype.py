@@ -22,8 +22,8 @@ from bench_plant import bare_plant
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer, ZeroOrderHold
 
-from spft_drake.multibody.readout import LegReadout, add_plant_signals
-from spft_drake.systems.limb_sensors import LimbSensorModel
+from spft_drake.stations.limb_sensors import LimbSensorModel
+from spft_drake.stations.readout import LegReadout, add_plant_signals
 
 
 class BatchedSensors(LeafSystem):

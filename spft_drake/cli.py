@@ -202,7 +202,7 @@ def _cmd_simulate(args) -> int:
     if scenario.hardware:
         if args.meshcat:
             raise SpftInputError("--meshcat draws the simulated station; not with hardware", field="--meshcat")
-        from spft_drake.hardware.run import run_on_hardware
+        from spft_drake.alignment.hardware_run import run_on_hardware
 
         hw = run_on_hardware(
             scenario, output_dir=args.output, in_process=args.in_process, reenable_from_stdin=sys.stdin.isatty()
@@ -512,7 +512,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     # Commands of other packages, each registering its own parsers.
     from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
-    from spft_drake.hardware.cli import add_parsers as add_hardware_parsers
+    from spft_drake.hardware_cli import add_parsers as add_hardware_parsers
     from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
     from spft_drake.platform_cli import add_parsers as add_platform_parsers
 

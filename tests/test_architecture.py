@@ -19,7 +19,7 @@ LONG = {
     "alignment.builder.build_alignment_diagram": 253,
     "experiments.gravity_models._run_case": 234,
     "cli.build_parser": 221,
-    "hardware.run.run_on_hardware": 188,
+    "alignment.hardware_run.run_on_hardware": 188,
     "platform_cli.add_parsers": 161,
     "alignment.simulate.simulate": 158,
     "experiments.cli.add_parsers": 146,

@@ -8,10 +8,10 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import nominal_gravity_model
+from spft_drake.alignment.fake_hardware import MakeFakeHardware, run_fake_hardware
 from spft_drake.alignment.scenario import load_alignment_scenario, start_pose
 from spft_drake.core.gravity import save_calibration
 from spft_drake.core.kinematics import inverse_kinematics
-from spft_drake.hardware.fake_hardware import MakeFakeHardware, run_fake_hardware
 from spft_drake.hardware.messages import LIMB_FAULT, command_message, stewart_status
 from spft_drake.stations.stewart_station import nominal_geometry
 

@@ -100,7 +100,7 @@ def test_a_fault_during_calibration_holds_the_machine_for_the_rest_of_the_run():
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.analysis import Simulator
 
-    from spft_drake.hardware.run import build_lockstep_diagram
+    from spft_drake.alignment.hardware_run import build_lockstep_diagram
 
     scenario = load_alignment_scenario(
         overrides="calibration: {n_poses: 4, timing: {settle_time: 0.05, average_time: 0.05, max_speed: 0.08,"

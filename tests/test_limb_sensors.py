@@ -8,7 +8,7 @@ from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from spft_drake.systems.limb_sensors import (
+from spft_drake.stations.limb_sensors import (
     DRAWS_PER_SAMPLE,
     LimbSensorConfig,
     LimbSensorModel,

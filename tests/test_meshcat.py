@@ -13,7 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 from spft_drake.stations import MakeStewartStation, load_scenario
 from spft_drake.stations.stewart_station import nominal_geometry
-from spft_drake.systems.meshcat_wrench import add_wrench_arrow, arrow_placement, write_recording_html
+from spft_drake.visualization.meshcat_wrench import add_wrench_arrow, arrow_placement, write_recording_html
 
 
 def _commands(html: str) -> list[bytes]:

@@ -241,7 +241,7 @@ def test_meshcat_draws_the_operator_point_and_the_pivot_live_and_in_the_replay()
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from spft_drake.systems.meshcat_points import MARKERS_PATH, add_operator_frame_markers
+    from spft_drake.visualization.meshcat_points import MARKERS_PATH, add_operator_frame_markers
 
     meshcat = Meshcat()
     builder = DiagramBuilder()

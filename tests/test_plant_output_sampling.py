@@ -22,8 +22,8 @@ from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.kinematics import inverse_kinematics
-from spft_drake.multibody.readout import LegReadout
 from spft_drake.stations import MakeStewartStation, load_scenario
+from spft_drake.stations.readout import LegReadout
 from spft_drake.stations.stewart_station import nominal_geometry, station_plant
 
 # Encoder noise and quantisation, load-cell noise (the station's), offsets and gains, and a pose

@@ -14,9 +14,9 @@ import json
 import pytest
 
 from spft_drake.alignment.fault_campaign import design_calibrated
+from spft_drake.alignment.hardware_run import run_on_hardware
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.cli import EXIT_FAULT, main
-from spft_drake.hardware.run import run_on_hardware
 
 T_FAULT = 1.0
 SKEW_RATE = 0.1  # s per s: a clock running 10 % fast

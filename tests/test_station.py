@@ -21,6 +21,7 @@ from spft_drake.stations import (
     is_simulation_only,
     load_scenario,
 )
+from spft_drake.stations.limb_sensors import LimbSensorModel
 from spft_drake.stations.noise_budget import (
     PAPER_FORCE_MAGNITUDE_STD,
     PAPER_TORQUE_STD,
@@ -36,7 +37,6 @@ from spft_drake.stations.stewart_station import (
     set_station_pose,
     station_plant,
 )
-from spft_drake.systems.limb_sensors import LimbSensorModel
 
 QUIET = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0}\n"
 # Paper 4.1: 15 kg hung at this point of P, g = 10 m/s^2.

@@ -486,8 +486,8 @@ def build_alignment_diagram(
             LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 
     if meshcat is not None:
-        from spft_drake.systems.meshcat_points import add_operator_frame_markers
-        from spft_drake.systems.meshcat_wrench import add_wrench_arrow
+        from spft_drake.visualization.meshcat_points import add_operator_frame_markers
+        from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
 
         add_operator_frame_markers(
             builder,

@@ -262,7 +262,7 @@ def run_case(scenario, case: FaultCase, *, duration: float):
         hold_after_aligned=AFTER_ONSET,
     )
     if case.on_link:
-        from spft_drake.hardware.run import run_on_hardware
+        from spft_drake.alignment.hardware_run import run_on_hardware
 
         return run, run_on_hardware(run, in_process=True, progress=None)
     return run, simulate(run, output_dir=None, record=False, progress=None)

@@ -44,7 +44,7 @@ from spft_drake.systems.alignment_controller import (
 )
 from spft_drake.systems.intention_recognition import INTENTION_DIRECTION, INTENTION_MAGNITUDE, INTENTION_MOTION
 from spft_drake.systems.interactive_operator import InteractiveOperator, controls_help
-from spft_drake.systems.meshcat_points import frame_camera_on
+from spft_drake.visualization.meshcat_points import frame_camera_on
 
 #: The browser's readout of the pace reached (a slider the session sets every report).
 PACE_SLIDER = "pace (x real time, readout)"

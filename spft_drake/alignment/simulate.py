@@ -117,7 +117,7 @@ def simulate(
             scenario, identified_before = identified_first(scenario, out or scratch, say)
         diagram = build_alignment_diagram(scenario, meshcat=meshcat)  # reads the calibration file
         if meshcat is not None:
-            from spft_drake.systems.meshcat_points import frame_camera_on
+            from spft_drake.visualization.meshcat_points import frame_camera_on
 
             frame_camera_on(meshcat, component_centre(scenario))
     finally:
@@ -339,7 +339,7 @@ def _write_outputs(out, scenario, diagram, logs, summary, identification, meshca
         if svg.exists():
             files["diagram_svg"] = svg
     if recording and meshcat is not None:
-        from spft_drake.systems.meshcat_wrench import write_recording_html
+        from spft_drake.visualization.meshcat_wrench import write_recording_html
 
         files["replay"] = write_recording_html(meshcat, out / "replay.html")
     summary["outputs"] = {k: str(v) for k, v in {**outputs_so_far, **files}.items()}

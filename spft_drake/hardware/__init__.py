@@ -1,4 +1,4 @@
-"""The station over LCM: a hardware station with the station port contract, fake hardware, watchdog.
+"""The station over LCM: a hardware station with the station port contract, its watchdog and messages.
 
 - ``messages``: the ``spft_lcm`` messages (generated from ``lcmtypes/*.lcm``)
   and a serializer that rejects bad messages instead of raising.
@@ -8,8 +8,11 @@
   station's two Python systems.
 - ``hardware_station``: ``MakeHardwareStation``, the station contract
   (``spft_drake.stations.contract``) over LCM.
-- ``fake_hardware``: ``MakeFakeHardware`` and ``spft fake-hardware``.
-- ``run``: ``run_on_hardware`` (``spft simulate --hardware``).
+
+A run on the machine (``spft_drake.alignment.hardware_run``), the fake
+machine behind the same link (``spft_drake.alignment.fake_hardware``) and
+the bus recorder (``spft_drake.alignment.status_log``) build on this package
+and on the alignment diagram, a layer above.
 
 Import from the modules themselves; this package imports nothing.
 """

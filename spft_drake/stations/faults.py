@@ -33,7 +33,7 @@ them (``spft fake-hardware``, ``spft simulate --hardware --in-process``); a
 simulated station without it refuses them.
 
 ``SensorFaults`` applies them, sample by sample, inside the station's one
-Python system (``multibody.readout.StewartPlantIO``); with no faults it is
+Python system (``stations.readout.StewartPlantIO``); with no faults it is
 not called at all.
 """
 

@@ -31,8 +31,8 @@ from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
 from spft_drake.schema import file_stamp
+from spft_drake.stations.limb_sensors import LimbSensorConfig
 from spft_drake.stations.scenario import StationScenario
-from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 
 @dataclass(frozen=True)

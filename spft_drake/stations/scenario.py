@@ -10,7 +10,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.errors import SpftInputError
 from spft_drake.schema import integer, load_typed_file, number, raise_first_problem, vector
 from spft_drake.stations.faults import FaultSpec
-from spft_drake.systems.limb_sensors import LimbSensorConfig
+from spft_drake.stations.limb_sensors import LimbSensorConfig
 
 #: The default scenario.
 DEFAULT_SCENARIO = DIAGRAMS_DIR / "station.yaml"

@@ -54,13 +54,13 @@ from spft_drake.multibody.plant import (
     set_configuration,
     set_default_configuration,
 )
-from spft_drake.multibody.readout import StewartPlantIO, add_plant_signals, add_truth_signals
 from spft_drake.stations.contract import (
     SIMULATED_STATION_STATUS,
 )
+from spft_drake.stations.limb_sensors import LimbSensorConfig
 from spft_drake.stations.machine import Machine, resolve_machine
+from spft_drake.stations.readout import StewartPlantIO, add_plant_signals, add_truth_signals
 from spft_drake.stations.scenario import StationScenario
-from spft_drake.systems.limb_sensors import LimbSensorConfig
 
 
 def nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
@@ -220,7 +220,7 @@ def MakeStewartStation(
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
     if meshcat is not None:
-        from spft_drake.systems.meshcat_wrench import add_wrench_arrow
+        from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
 
         params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=scenario.visualization.publish_period)
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)

@@ -10,10 +10,10 @@ The estimator chain, reading only the station port contract
 - ``intention_recognition``: ``external_wrench`` -> ``intention``
   (idle / translate / rotate, direction, magnitude, excess), debounced.
 
-Station side and visualisation:
-
-- ``limb_sensors``: the simulated encoders and load cells.
-- ``meshcat_wrench``: wrench arrows in Meshcat.
+The controller, the safety layer and the operators read the same contract
+(``spft_drake.stations.contract``); the simulated sensors are the station's
+(``spft_drake.stations.limb_sensors``), the Meshcat drawings in
+``spft_drake.visualization``.
 
 Import from the modules themselves; this package imports nothing.
 """

@@ -334,7 +334,7 @@ def run_fake_hardware(
     driver = scenario.driver
     lcm = DrakeLcm(driver.lcm) if lcm is None else lcm
     diagram = MakeFakeHardware(scenario, lcm=lcm, with_operator=with_operator)
-    from spft_drake.hardware.status_log import BusRecorder
+    from spft_drake.alignment.status_log import BusRecorder
 
     recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel) if output_dir is not None else None
     if duration is None:

@@ -40,9 +40,9 @@ from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import start_pose, target_pose
 from spft_drake.alignment.simulate import SimulationResult, logged_signals
+from spft_drake.alignment.status_log import BusRecorder
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text
-from spft_drake.hardware.status_log import BusRecorder
 from spft_drake.stations.contract import (
     STATION_STATUS_FRESH,
     STATION_STATUS_NAMES,
@@ -81,7 +81,7 @@ def build_lockstep_diagram(scenario, lcm, *, with_loggers: bool = True):
         The Diagram, named ``hardware_swap``, with subsystems ``alignment``
         and ``fake_hardware`` and inputs ``reenable`` and ``limb_faults``.
     """
-    from spft_drake.hardware.fake_hardware import MakeFakeHardware
+    from spft_drake.alignment.fake_hardware import MakeFakeHardware
 
     builder = DiagramBuilder()
     alignment = builder.AddSystem(

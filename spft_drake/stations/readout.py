@@ -24,7 +24,7 @@ from pydrake.systems.primitives import Multiplexer, ZeroOrderHold
 
 from spft_drake.multibody.external_wrench import EXTERNAL_WRENCH_SIZE, applied_spatial_forces, wrench_in_platform
 from spft_drake.multibody.plant import StewartModel
-from spft_drake.systems.limb_sensors import LimbSensorConfig, LimbSensorModel
+from spft_drake.stations.limb_sensors import LimbSensorConfig, LimbSensorModel
 
 if TYPE_CHECKING:
     from spft_drake.stations.faults import SensorFaults

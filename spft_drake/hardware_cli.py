@@ -3,7 +3,7 @@
 import math
 from pathlib import Path
 
-_DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
+_DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 #: Written here to keep Drake out of ``spft``'s start-up (``alignment.scenario`` has the same paths).
 _DEFAULT_SCENARIO = _DIAGRAMS / "alignment.yaml"
 _DEFAULT_DRIVER = _DIAGRAMS / "alignment_hardware.yaml"
@@ -11,9 +11,9 @@ _DEFAULT_DRIVER = _DIAGRAMS / "alignment_hardware.yaml"
 
 def _cmd_fake_hardware(args) -> int:
     # Drake is imported only here: the offline commands stay quick to start.
+    from spft_drake.alignment.fake_hardware import run_fake_hardware
     from spft_drake.alignment.scenario import load_alignment_scenario
     from spft_drake.errors import SpftInputError
-    from spft_drake.hardware.fake_hardware import run_fake_hardware
 
     for name, value in (("--duration", args.duration), ("--wait", args.wait)):
         if value is not None and not (value >= 0 and not math.isnan(value)):
