@@ -373,3 +373,8 @@ def numeric_leaves(cls, prefix: str = "") -> list[tuple[str, object, Spec | None
         elif _is_numeric(t) or (spec is not None and spec.choices is not None):
             out.append((path, t, spec))
     return out
+
+
+def one_line(e: Exception) -> str:
+    """An exception's message on one line (for an input error naming what failed to parse)."""
+    return " ".join(str(e).split()) or type(e).__name__

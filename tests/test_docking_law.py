@@ -30,8 +30,7 @@ from spft_drake.core.docking import (
 )
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.multibody.mating import load_mating_fixture
-from spft_drake.stations.machine import resolve_machine
-from spft_drake.stations.scenario import load_scenario
+from spft_drake.stations.machine import load_scenario, resolve_machine
 
 DT = 0.005
 HANDLE = np.array([0.4, 0.0, 0.35])

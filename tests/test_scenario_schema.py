@@ -20,7 +20,8 @@ from spft_drake.experiments.kinematics import KinematicsScenario
 from spft_drake.experiments.scenario import KnownLoadScenario, PoseCountScenario, PrecisionMapScenario
 from spft_drake.experiments.tolerance import ToleranceScenario
 from spft_drake.schema import Spec, numeric_leaves
-from spft_drake.stations.scenario import StationScenario, load_scenario
+from spft_drake.stations.machine import load_scenario
+from spft_drake.stations.scenario import StationScenario
 
 #: Scenario file -> (schema, the spft command before the file, arguments after it).
 COMMANDS = {

@@ -11,8 +11,7 @@ from spft_drake.core.fault_monitor import SAMPLE_SIZE
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.core.wrench import leg_wrench
 from spft_drake.multibody.mating import load_mating_fixture
-from spft_drake.stations.machine import resolve_machine
-from spft_drake.stations.scenario import load_scenario
+from spft_drake.stations.machine import load_scenario, resolve_machine
 from spft_drake.systems.docking import (
     TWIST_REQUEST_ACTIVE,
     TWIST_REQUEST_CENTRE,

@@ -17,9 +17,19 @@ from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
-from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, raise_first_problem, vector
+from spft_drake.schema import (
+    choice,
+    integer,
+    load_cached,
+    load_typed_file,
+    number,
+    one_line,
+    raise_first_problem,
+    vector,
+)
+from spft_drake.stations.machine import load_scenario
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
-from spft_drake.stations.scenario import StationScenario, load_scenario
+from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.calibration_run import CalibrationRunConfig
 from spft_drake.systems.docking_operator import DockingOperatorConfig, docking_start_pose
@@ -183,7 +193,7 @@ def load_alignment_scenario(
         try:
             scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
         except Exception as e:
-            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path="<overrides>")
+            raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path="<overrides>")
     validate(scenario, path=f"{filename} with overrides" if overrides else filename)
     return scenario
 
@@ -204,7 +214,7 @@ def base_chain(filename: Path | str) -> list[Path]:
         try:
             data = yaml.safe_load(path.read_text())
         except (OSError, yaml.YAMLError) as e:
-            raise SpftInputError(f"not a valid alignment scenario: {_one_line(e)}", path=path)
+            raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path=path)
         base = data.get("base") if isinstance(data, dict) else None
         if not base:
             break
@@ -228,10 +238,6 @@ def _load_files(chain, driver_file) -> AlignmentScenario:
     return scenario
 
 
-def _one_line(e: Exception) -> str:
-    return " ".join(str(e).split()) or type(e).__name__
-
-
 def validate(scenario: AlignmentScenario, *, path=None) -> None:
     """Check a loaded scenario completely, before anything is built.
 
@@ -244,7 +250,7 @@ def validate(scenario: AlignmentScenario, *, path=None) -> None:
         SpftInputError: naming the file, the dotted field, the value and the accepted range.
     """
     from spft_drake.stations.machine import check_pose
-    from spft_drake.stations.scenario import validate as validate_station
+    from spft_drake.stations.machine import validate as validate_station
 
     raise_first_problem(scenario, path=path)
     validate_station(scenario.station, path=path)

@@ -58,7 +58,7 @@ from spft_drake.experiments.scenario import (
 )
 from spft_drake.experiments.statics import leg_weight_error
 from spft_drake.multibody.model_data import load_multibody_data
-from spft_drake.schema import choice, integer, number
+from spft_drake.schema import choice, integer, number, one_line
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.stations.stewart_station import as_built_sensor_config, nominal_geometry
 
@@ -234,7 +234,7 @@ def station_override(station: StationScenario, text: str, *, path=None, field: s
     try:
         out = yaml_load_typed(schema=StationScenario, data=str(text), defaults=station)
     except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError, yaml errors ...
-        raise SpftInputError(f"not valid station overrides: {sc._one_line(e)}", path=path, field=field)
+        raise SpftInputError(f"not valid station overrides: {one_line(e)}", path=path, field=field)
     try:
         sc._check_station(out, path)
         for name in ("joint_centre_std", "load_cell_offset_std", "load_cell_gain_std"):

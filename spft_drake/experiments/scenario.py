@@ -21,9 +21,10 @@ from pydrake.common.yaml import yaml_load_typed
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
-from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, vector
+from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, one_line, vector
+from spft_drake.stations.machine import load_scenario
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
-from spft_drake.stations.scenario import StationScenario, load_scenario
+from spft_drake.stations.scenario import StationScenario
 
 KNOWN_LOAD_SCENARIO = DIAGRAMS_DIR / "experiment_known_load.yaml"
 POSE_COUNT_SCENARIO = DIAGRAMS_DIR / "experiment_pose_count.yaml"
@@ -168,10 +169,6 @@ class PrecisionMapScenario:
 # --------------------------------------------------------------------------- loading
 
 
-def _one_line(e: Exception) -> str:
-    return " ".join(str(e).split()) or type(e).__name__
-
-
 def load_experiment_scenario(
     schema,
     filename: Path | str | None,
@@ -201,12 +198,12 @@ def load_experiment_scenario(
         try:
             scenario = yaml_load_typed(schema=schema, data=scenario.quick, defaults=scenario)
         except Exception as e:
-            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path=source, field="quick")
+            raise SpftInputError(f"not a valid {schema.__name__}: {one_line(e)}", path=source, field="quick")
     if overrides:
         try:
             scenario = yaml_load_typed(schema=schema, data=overrides, defaults=scenario)
         except Exception as e:
-            raise SpftInputError(f"not a valid {schema.__name__}: {_one_line(e)}", path="<--set>")
+            raise SpftInputError(f"not a valid {schema.__name__}: {one_line(e)}", path="<--set>")
     where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
     validate(scenario, path=where)
     return scenario
@@ -245,7 +242,7 @@ def _check_int(obj, name: str, lo: int, hi: int, path, prefix: str = "") -> None
 
 
 def _check_station(station: StationScenario, path) -> None:
-    from spft_drake.stations.scenario import validate as validate_station
+    from spft_drake.stations.machine import validate as validate_station
 
     validate_station(station, path=path)
 

@@ -13,7 +13,8 @@ from spft_drake.stations.contract import (
     STATION_OUTPUT_PORTS,
     is_simulation_only,
 )
-from spft_drake.stations.scenario import DEFAULT_SCENARIO, AsBuiltConfig, StationScenario, load_scenario
+from spft_drake.stations.machine import load_scenario
+from spft_drake.stations.scenario import DEFAULT_SCENARIO, AsBuiltConfig, StationScenario
 from spft_drake.stations.stewart_station import MakeStewartStation
 
 __all__ = [

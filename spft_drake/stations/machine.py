@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
@@ -30,9 +31,9 @@ from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
-from spft_drake.schema import file_stamp
+from spft_drake.schema import file_stamp, load_typed_file, one_line, raise_first_problem
 from spft_drake.stations.limb_sensors import LimbSensorConfig
-from spft_drake.stations.scenario import StationScenario
+from spft_drake.stations.scenario import DEFAULT_SCENARIO, StationScenario
 
 
 @dataclass(frozen=True)
@@ -297,3 +298,47 @@ def _payload_part(name: str, payload: PayloadData) -> RigidPart:
     return RigidPart(
         name, payload.mass, np.asarray(payload.barycenter, dtype=float), _box_inertia(payload.mass, payload.size)
     )
+
+
+# --------------------------------------------------------------------------- loading a scenario
+
+
+def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:
+    """Load a scenario file, then apply YAML ``overrides`` on top of it, and check it (``validate``).
+
+    Args:
+        filename: A scenario YAML file; None starts from the dataclass defaults.
+        overrides: YAML text whose keys replace those of the file (nested
+            keys merge), e.g. ``"sensors: {load_cell_noise_std: 0.0}"``.
+
+    Raises:
+        SpftInputError: naming the file (or the overrides) and the field.
+    """
+    scenario = StationScenario()
+    if filename is not None:
+        scenario = load_typed_file(StationScenario, filename, scenario, "station scenario")
+    if overrides:
+        try:
+            scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path="<overrides>")
+    validate(scenario, path=f"{filename} with overrides" if overrides else filename, prefix="")
+    return scenario
+
+
+def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") -> None:
+    """Every field against its range, then what depends on the platform (``resolve_machine``).
+
+    Raises:
+        SpftInputError: naming ``path``, the dotted field (``prefix`` + name), the value and the range.
+    """
+    raise_first_problem(scenario, path=path, prefix=prefix)
+    for i, fault in enumerate(scenario.faults):
+        problem = fault.problem()
+        if problem is not None:
+            raise SpftInputError(
+                f"{problem[1]}, got {getattr(fault, problem[0])!r}",
+                path=path,
+                field=f"{prefix}faults[{i}].{problem[0]}",
+            )
+    resolve_machine(scenario, path=path, field_prefix=prefix)

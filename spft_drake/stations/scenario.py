@@ -1,14 +1,11 @@
 """The station scenario: what to build, loaded from YAML in ``diagrams/``."""
 
 import dataclasses
-from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from spft_drake import DIAGRAMS_DIR
-from spft_drake.errors import SpftInputError
-from spft_drake.schema import integer, load_typed_file, number, raise_first_problem, vector
+from spft_drake.schema import integer, number, vector
 from spft_drake.stations.faults import FaultSpec
 from spft_drake.stations.limb_sensors import LimbSensorConfig
 
@@ -106,51 +103,3 @@ class StationScenario:
     gravity: float | None = number(None, gt=0.0, le=100.0, unit="m/s^2", optional=True)
     faults: list[FaultSpec] = dataclasses.field(default_factory=list)
     mating: str = ""
-
-
-def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: str | None = None) -> StationScenario:
-    """Load a scenario file, then apply YAML ``overrides`` on top of it, and check it (``validate``).
-
-    Args:
-        filename: A scenario YAML file; None starts from the dataclass defaults.
-        overrides: YAML text whose keys replace those of the file (nested
-            keys merge), e.g. ``"sensors: {load_cell_noise_std: 0.0}"``.
-
-    Raises:
-        SpftInputError: naming the file (or the overrides) and the field.
-    """
-    scenario = StationScenario()
-    if filename is not None:
-        scenario = load_typed_file(StationScenario, filename, scenario, "station scenario")
-    if overrides:
-        try:
-            scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path="<overrides>")
-    validate(scenario, path=f"{filename} with overrides" if overrides else filename, prefix="")
-    return scenario
-
-
-def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") -> None:
-    """Every field against its range, then what depends on the platform (``resolve_machine``).
-
-    Raises:
-        SpftInputError: naming ``path``, the dotted field (``prefix`` + name), the value and the range.
-    """
-    from spft_drake.stations.machine import resolve_machine
-
-    raise_first_problem(scenario, path=path, prefix=prefix)
-    for i, fault in enumerate(scenario.faults):
-        problem = fault.problem()
-        if problem is not None:
-            raise SpftInputError(
-                f"{problem[1]}, got {getattr(fault, problem[0])!r}",
-                path=path,
-                field=f"{prefix}faults[{i}].{problem[0]}",
-            )
-    resolve_machine(scenario, path=path, field_prefix=prefix)
-
-
-def one_line(e: Exception) -> str:
-    """An exception's message on one line."""
-    return " ".join(str(e).split()) or type(e).__name__
