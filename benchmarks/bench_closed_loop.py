@@ -60,7 +60,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.fault_campaign import design_calibrated
+from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.core.fault_monitor import FAULT_STATUS_COUNT
 from spft_drake.stations import MakeStewartStation

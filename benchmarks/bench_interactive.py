@@ -33,7 +33,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.fault_campaign import design_calibrated
+from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.interactive import run_interactive
 from spft_drake.alignment.scenario import load_alignment_scenario
 from spft_drake.browser import headless_chromium

@@ -246,7 +246,7 @@ def _simulate_interactive(scenario, args) -> int:
         raise SpftInputError(f"--port must be in 1..65535, got {args.port}", field="--port")
     out = Path(args.output)
     if args.no_calibration:
-        from spft_drake.alignment.fault_campaign import design_calibrated
+        from spft_drake.alignment.calibration_first import design_calibrated
 
         scenario = design_calibrated(scenario, out)
     meshcat = Meshcat(MeshcatParams(host=args.host, port=args.port))
@@ -259,7 +259,8 @@ def _simulate_interactive(scenario, args) -> int:
 
 
 def _cmd_faults(args) -> int:
-    from spft_drake.alignment.fault_campaign import design_calibrated, run_fault_matrix, write_fault_report
+    from spft_drake.alignment.calibration_first import design_calibrated
+    from spft_drake.alignment.fault_campaign import run_fault_matrix, write_fault_report
     from spft_drake.alignment.scenario import load_alignment_scenario
 
     scenario = load_alignment_scenario(args.scenario, overrides=args.set)

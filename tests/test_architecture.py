@@ -21,7 +21,7 @@ LONG = {
     "cli.build_parser": 221,
     "alignment.hardware_run.run_on_hardware": 188,
     "platform_cli.add_parsers": 161,
-    "alignment.simulate.simulate": 158,
+    "alignment.simulation.run_simulation": 148,
     "experiments.cli.add_parsers": 146,
     "experiments.precision_map.markdown": 137,
     "experiments.kinematics.run_kinematics": 137,

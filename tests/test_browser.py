@@ -277,7 +277,7 @@ def _screenshot(driver, url: str, wait: float = 4.0) -> np.ndarray:
 def test_the_demo_replay_draws_the_model(browser, tmp_path):
     from pydrake.geometry import Meshcat
 
-    from spft_drake.alignment.fault_campaign import design_calibrated
+    from spft_drake.alignment.calibration_first import design_calibrated
     from spft_drake.alignment.scenario import load_alignment_scenario
     from spft_drake.alignment.simulate import simulate
 

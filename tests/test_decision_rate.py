@@ -37,7 +37,7 @@ def _run(scenario, seconds=0.6):
 
 @pytest.fixture(scope="module")
 def both(tmp_path_factory):
-    from spft_drake.alignment.fault_campaign import design_calibrated
+    from spft_drake.alignment.calibration_first import design_calibrated
 
     scenario = design_calibrated(load_alignment_scenario(), tmp_path_factory.mktemp("cal"))
     every_sample = ForwardKinematicsConfig(sample_period=1e-3)

@@ -13,8 +13,8 @@ from scipy.spatial.transform import Rotation
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
 from spft_drake.alignment.builder import build_alignment_diagram, machine_of
+from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.docking_report import IN_BORE_GIVE, bore_play, pin_offsets
-from spft_drake.alignment.fault_campaign import design_calibrated
 from spft_drake.alignment.scenario import load_alignment_scenario, start_pose, target_pose
 from spft_drake.alignment.simulate import simulate
 from spft_drake.core.kinematics import rotation_matrix

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat
 
-from spft_drake.alignment.fault_campaign import design_calibrated
+from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.interactive import GHOST_PATH, PACE_SLIDER, run_interactive
 from spft_drake.alignment.scenario import load_alignment_scenario, machine_of
 from spft_drake.cli import main

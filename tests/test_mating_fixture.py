@@ -172,7 +172,7 @@ def test_a_station_without_a_fixture_has_no_contact_port():
 def test_a_run_with_the_fixture_reports_and_draws_its_contact_and_the_monitor_stops_it(tmp_path):
     from pydrake.geometry import Meshcat
 
-    from spft_drake.alignment.fault_campaign import design_calibrated
+    from spft_drake.alignment.calibration_first import design_calibrated
     from spft_drake.alignment.scenario import load_alignment_scenario
     from spft_drake.alignment.simulate import simulate
 

@@ -39,7 +39,7 @@ from spft_drake.alignment.builder import build_alignment_diagram, planned_calibr
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import start_pose, target_pose
-from spft_drake.alignment.simulate import SimulationResult, logged_signals
+from spft_drake.alignment.simulation import SimulationResult, logged_signals
 from spft_drake.alignment.status_log import BusRecorder
 from spft_drake.core.gravity import save_calibration
 from spft_drake.fileio import atomic_write_json, atomic_write_text

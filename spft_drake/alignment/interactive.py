@@ -35,7 +35,7 @@ from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log, write_session_log
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.scenario import AlignmentScenario, machine_of, named_pivots, target_pose
-from spft_drake.alignment.simulate import logged_signals
+from spft_drake.alignment.simulation import logged_signals
 from spft_drake.fileio import atomic_write_json
 from spft_drake.multibody.plant import platform_transform
 from spft_drake.systems.alignment_controller import (

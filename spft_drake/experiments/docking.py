@@ -199,7 +199,7 @@ def run_docking(
     progress_bar: bool = True,
 ) -> dict:
     """Run the grid; write the output folder (also when some runs failed). Returns the summary."""
-    from spft_drake.alignment.fault_campaign import calibrated, design_calibrated
+    from spft_drake.alignment.calibration_first import calibrated, design_calibrated
 
     say = progress or (lambda _line: None)
     wall0 = time.perf_counter()

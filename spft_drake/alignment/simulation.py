@@ -1,0 +1,354 @@
+"""``run_simulation``: run the alignment diagram on the simulated station, then write what happened.
+
+The run behind ``simulate`` (``spft simulate``, ``make demo``): it builds the
+alignment diagram, runs it with progress lines and its stop conditions, and
+writes into an output folder the Meshcat replay (HTML), plots (PNG), the
+calibration file, a GraphViz picture of the diagram and a JSON summary.
+"""
+
+import math
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.alignment.builder import (
+    LOGGED_SIGNALS,
+    build_alignment_diagram,
+    component_centre,
+    nominal_gravity_model,
+    planned_calibration_time,
+)
+from spft_drake.alignment.docking_report import docking_metrics, write_docking_plot
+from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics, contact_metrics
+from spft_drake.alignment.plots import write_plots
+from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
+from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
+from spft_drake.alignment.scenario import AlignmentScenario, machine_of, start_pose, target_pose
+from spft_drake.core.docking import STATUS_CONTACT_FORCE, STATUS_JAMMED
+from spft_drake.core.gravity import save_calibration
+from spft_drake.fileio import atomic_write_json, atomic_write_text
+
+#: Simulated seconds between progress lines and stop checks.
+_CHUNK = 0.1
+
+
+@dataclass
+class SimulationResult:
+    """What ``simulate`` produced.
+
+    Attributes:
+        summary: The JSON summary (also written to ``summary.json``).
+        logs: Logged signals: name -> (times (k,), values (k, size)).
+        outputs: Files written: role -> path.
+        limb_log: Every sensor sample (``run_logs.limb_log_columns``).
+        identification: The calibration run's ``GravityIdentification`` (None without one, or when it failed).
+    """
+
+    summary: dict
+    logs: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+    limb_log: dict = field(default_factory=dict)
+    identification: object = None
+
+
+def logged_signals(diagram, context) -> dict:
+    """The ``log_<signal>`` loggers of an alignment diagram: name -> (times (k,), values (k, size))."""
+    out = {}
+    for name in LOGGED_SIGNALS:
+        if not diagram.HasSubsystemNamed(f"log_{name}"):
+            continue
+        sink = diagram.GetSubsystemByName(f"log_{name}")
+        log = sink.FindLog(context)
+        out[name] = (log.sample_times().copy(), log.data().T.copy())
+    return out
+
+
+def run_simulation(
+    scenario: AlignmentScenario,
+    *,
+    output_dir: Path | str | None = None,
+    meshcat=None,
+    record: bool = True,
+    realtime_rate: float = 0.0,
+    progress=print,
+    identified_before=None,
+) -> SimulationResult:
+    """Run calibration (when the scenario has one) and alignment on the simulated station, as it is.
+
+    ``simulate`` is this with a docking scenario's calibration run made first, away from
+    the mating fixture (``calibration_first.identified_first``).
+
+    Args:
+        scenario: What to run.
+        output_dir: Where to write outputs; None writes nothing.
+        meshcat: A Meshcat to draw in live (``--meshcat``); with None and
+            ``record`` and an ``output_dir``, a headless Meshcat records the
+            replay.
+        record: Save the Meshcat replay as ``replay.html``.
+        realtime_rate: Pace the simulation to this multiple of the wall clock (0: as fast as it goes).
+        progress: Called with one line of text now and then (None: silent).
+        identified_before: The identification a calibration run made before this one
+            (reported in the summary), or None.
+
+    Returns:
+        The summary, the logs and the files written.
+    """
+    say = progress or (lambda _line: None)
+    out = Path(output_dir) if output_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    recording = meshcat is None and record and out is not None
+    if recording:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+    if meshcat is not None and recording:
+        meshcat.StartRecording(frames_per_second=1.0 / scenario.station.visualization.publish_period)
+
+    diagram = build_alignment_diagram(scenario, meshcat=meshcat)  # reads the calibration file
+    if meshcat is not None:
+        from spft_drake.visualization.meshcat_points import frame_camera_on
+
+        frame_camera_on(meshcat, component_centre(scenario))
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(realtime_rate)
+    context = simulator.get_mutable_context()
+    operator = diagram.GetSubsystemByName("simulated_operator")
+    calibration = diagram.GetSubsystemByName("calibration_run") if scenario.calibration.run else None
+    operator_context = operator.GetMyContextFromRoot(context)
+    t_calibration = planned_calibration_time(scenario)
+    t_start = t_calibration + scenario.operator.start_delay
+    t_end = t_start + scenario.max_alignment_time
+
+    home = machine_of(scenario).home_pose
+    poses = f"({scenario.calibration.n_poses} poses) " if calibration is not None else ""
+    say(
+        f"spft simulate: calibration {poses}~{t_calibration:.1f} s, then alignment from"
+        f" {np.round(start_pose(scenario) - home, 4).tolist()} to {np.round(target_pose(scenario) - home, 4).tolist()}"
+        " (offsets from home, m and rad)"
+    )
+    wall0 = time.perf_counter()
+    simulator.Initialize()
+    aligned_since = None
+    jammed_since = None
+    docking = diagram.GetSubsystemByName("docking") if diagram.HasSubsystemNamed("docking") else None
+    docking_context = docking.GetMyContextFromRoot(context) if docking is not None else None
+    next_report = 0.0
+    failure = None
+    monitor = diagram.GetSubsystemByName("fault_monitor") if diagram.HasSubsystemNamed("fault_monitor") else None
+    faults_reported = 0
+    fault_seen = None
+    t = 0.0
+    while t < t_end - 1e-9:
+        t = min(t + _CHUNK, t_end)
+        simulator.AdvanceTo(t)
+        if monitor is not None:
+            faults_reported = _report_faults(monitor, context, faults_reported, say)
+            if faults_reported and fault_seen is None:
+                fault_seen = t
+        failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
+        if (
+            failure is None
+            and faults_reported
+            and calibration is not None
+            and not calibration.is_done(calibration.GetMyContextFromRoot(context))
+        ):
+            # The calibration run drives the legs itself: a fault during it ends it (and the run).
+            failure = f"stopped by a fault during the calibration run ({latched_fault(monitor, context)[1]})"
+        if failure is not None:
+            # Nothing after a failed calibration can be trusted: stop the run here.
+            say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
+            break
+        if fault_seen is not None and t - fault_seen >= scenario.hold_after_aligned - 1e-9:
+            # The platform is stopped and holds; the operator cannot align it now.
+            say(f"  t = {t:6.1f} s  run stopped after the fault")
+            break
+        if docking is not None:
+            jammed = docking.GetOutputPort("docking_status").Eval(docking_context)[STATUS_JAMMED] > 0.5
+            if jammed and jammed_since is None:
+                jammed_since = t
+                say(f"  t = {t:6.1f} s  docking: JAMMED, the pins stop (pull back to clear)")
+            elif not jammed:
+                jammed_since = None
+            if jammed_since is not None and t - jammed_since >= scenario.hold_after_aligned - 1e-9:
+                say(f"  t = {t:6.1f} s  run stopped: jammed")
+                break
+        aligned = operator.GetOutputPort("aligned").Eval(operator_context)[0] > 0.5 and t > t_start
+        if aligned and aligned_since is None:
+            aligned_since = t
+            say(f"  t = {t:6.1f} s  operator: {'seated' if docking else 'aligned'}, lets go")
+        elif not aligned:
+            aligned_since = None
+        if aligned_since is not None and t - aligned_since >= scenario.hold_after_aligned:
+            break
+        if t >= next_report:
+            next_report += 2.0
+            say("  " + _progress_line(diagram, context, calibration, t, t_start, scenario))
+    wall = time.perf_counter() - wall0
+    sim_time = context.get_time()
+    say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
+
+    logs = logged_signals(diagram, context)
+    limb_log = limb_log_columns(diagram, context)
+    machine = machine_of(scenario)
+    if failure is not None:
+        summary = calibration_failure_summary(machine, failure, sim_time, wall)
+        summary.update(run_safety_summary(scenario, logs, monitor))
+        result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log)
+        if out is not None:
+            # What the sensors read is what a user needs to see why the calibration failed.
+            result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
+            summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
+            result.outputs["summary"] = out / "summary.json"
+            atomic_write_json(result.outputs["summary"], summary)
+        say(f"NOT CONVERGED: {summary['reason']}")
+        return result
+    identification = (
+        calibration.get_identification(calibration.GetMyContextFromRoot(context))
+        if calibration is not None
+        else identified_before
+    )
+    summary = alignment_metrics(scenario, logs, t_start=t_start, t_calibration=t_calibration)
+    if "contact_wrench_true" in logs:
+        summary["contact"] = contact_metrics(logs)
+    if docking is not None:
+        summary["docking"] = docking_metrics(scenario, logs, t_start=t_start)
+        # Docking is done when the pins are seated (the pose error at o1 is then the bores' play).
+        summary["converged"] = summary["docking"]["seated"]
+    summary.update(run_safety_summary(scenario, logs, monitor))
+    summary["real_time_factor"] = sim_time / wall
+    summary["simulated_time_s"] = sim_time
+    summary["wall_time_s"] = wall
+    summary["calibration"] = {
+        "ran": calibration is not None or identified_before is not None,
+        "true_weight_N": machine.weight,
+        "true_barycenter_m": np.asarray(machine.barycenter).tolist(),
+    }
+    if identification is not None:
+        summary["calibration"].update(identification.to_dict())
+        if identified_before is not None:
+            summary["calibration"]["note"] = "identified before docking, away from the mating fixture"
+    elif calibration is None:
+        model = nominal_gravity_model(scenario)
+        summary["calibration"]["note"] = f"loaded from {scenario.calibration.file}"
+        summary["calibration"]["nominal_weight_N"] = model.weight
+
+    result = SimulationResult(summary=summary, logs=logs, limb_log=limb_log, identification=identification)
+    if out is not None:
+        result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
+        result.outputs["loop_log"] = write_loop_log(out / "loop_log.csv", logs)
+        result.outputs.update(
+            _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording, result.outputs)
+        )
+    say(_summary_line(summary))
+    return result
+
+
+def _report_faults(monitor, context, reported: int, say) -> int:
+    """Say the fault the monitor latched since the last look (its own time and cause); the new count."""
+    count, text = latched_fault(monitor, context)
+    if count > reported:
+        say(f"  t = {context.get_time():6.1f} s  PROTECTIVE STOP at {text}")
+    return count
+
+
+def calibration_failure_summary(machine, failure: str, sim_time: float, wall: float) -> dict:
+    """``summary.json`` of a run stopped by a calibration that could not identify."""
+    return {
+        "converged": False,
+        "reason": f"calibration failed: {failure}",
+        "simulated_time_s": sim_time,
+        "wall_time_s": wall,
+        "real_time_factor": sim_time / wall if wall > 0 else None,
+        "calibration": {
+            "ran": True,
+            "failed": True,
+            "failure": failure,
+            "platform": machine.nominal.source,
+            "true_weight_N": machine.weight,
+            "true_barycenter_m": np.asarray(machine.barycenter).tolist(),
+        },
+    }
+
+
+def _progress_line(diagram, context, calibration, t, t_start, scenario) -> str:
+    if calibration is not None and t < t_start:
+        cal_ctx = calibration.GetMyContextFromRoot(context)
+        p = calibration.GetOutputPort("calibration_progress").Eval(cal_ctx)
+        n = scenario.calibration.n_poses
+        return f"t = {t:6.1f} s  calibrating: pose {int(p[0]) + 1 if p[0] < n else 'done'}/{n}"
+    station = diagram.GetSubsystemByName("stewart_station")
+    q = station.GetOutputPort("platform_pose_true").Eval(station.GetMyContextFromRoot(context))
+    from spft_drake.core.operator_model import pose_error
+
+    if diagram.HasSubsystemNamed("docking"):
+        docking = diagram.GetSubsystemByName("docking")
+        status = docking.GetOutputPort("docking_status").Eval(docking.GetMyContextFromRoot(context))
+        machine = machine_of(scenario)
+        depth = machine.mating.insertion_depth(q, machine.home_pose) * 1e3
+        jam = "  JAMMED" if status[STATUS_JAMMED] > 0.5 else ""
+        return f"t = {t:6.1f} s  docking: depth {depth:7.2f} mm, contact {status[STATUS_CONTACT_FORCE]:6.1f} N{jam}"
+    dp, dr = pose_error(q, target_pose(scenario))
+    ep, er = np.linalg.norm(dp) * 1e3, math.degrees(np.linalg.norm(dr))
+    return f"t = {t:6.1f} s  aligning: error {ep:8.3f} mm, {er:7.4f} deg"
+
+
+def _summary_line(summary: dict) -> str:
+    if "docking" in summary:
+        return _docking_line(summary)
+    verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
+    if summary.get("faults"):
+        verdict = f"FAULT ({summary['fault']}), {verdict}"
+    return (
+        f"{verdict}: final error {summary['final_position_error_mm']:.4f} mm, "
+        f"{summary['final_orientation_error_deg']:.5f} deg; time to align "
+        f"{'-' if summary['time_to_align_s'] is None else format(summary['time_to_align_s'], '.1f') + ' s'}; "
+        f"external-force estimate error peak {summary['wrench_error']['force_peak_N']:.1f} N "
+        f"(rms {summary['wrench_error']['force_rms_N']:.1f} N; low-passed as the intention sees it: peak "
+        f"{summary['wrench_error']['low_passed']['force_peak_N']:.1f} N); limits hit: {summary['limits_hit'] or 'none'}"
+    )
+
+
+def _write_outputs(out, scenario, diagram, logs, summary, identification, meshcat, recording, outputs_so_far) -> dict:
+    files = {}
+    if identification is not None:
+        files["calibration"] = out / "calibration.yaml"
+        save_calibration(files["calibration"], identification)
+    files.update(write_plots(out, scenario, logs, t_alignment=summary["calibration_end_s"] + MODEL_SETTLE))
+    if "docking" in summary:
+        files["plot_docking"] = write_docking_plot(out, scenario, logs, t_start=summary["operator_start_s"])
+    dot = out / "diagram.dot"
+    atomic_write_text(dot, diagram.GetGraphvizString(max_depth=1))
+    files["diagram_dot"] = dot
+    if shutil.which("dot"):
+        svg = out / "diagram.svg"
+        subprocess.run(["dot", "-Tsvg", str(dot), "-o", str(svg)], check=False, capture_output=True)
+        if svg.exists():
+            files["diagram_svg"] = svg
+    if recording and meshcat is not None:
+        from spft_drake.visualization.meshcat_wrench import write_recording_html
+
+        files["replay"] = write_recording_html(meshcat, out / "replay.html")
+    summary["outputs"] = {k: str(v) for k, v in {**outputs_so_far, **files}.items()}
+    files["summary"] = out / "summary.json"
+    atomic_write_json(files["summary"], summary)
+    return files
+
+
+def _docking_line(summary: dict) -> str:
+    d = summary["docking"]
+    verdict = d["outcome"].upper()
+    if summary.get("faults"):
+        verdict = f"FAULT ({summary['fault']}), {verdict}"
+    seat = "-" if d["time_to_seat_s"] is None else f"{d['time_to_seat_s']:.1f} s"
+    return (
+        f"{verdict}: depth {d['final_depth_mm']:.2f} of {d['seat_depth_mm']:.1f} mm, pins"
+        f" {max(d['pin_offsets_mm']):.3f} mm off their bores' axes; time to seat {seat}; contact force peak"
+        f" {d['peak_contact_force_true_N']:.1f} N true, {d['peak_contact_force_seen_N']:.1f} N seen"
+        f" (limit {d['contact_force_limit_N']:.0f} N); jams {d['jams']}; limits hit: {summary['limits_hit'] or 'none'}"
+    )
