@@ -84,14 +84,7 @@ def run_simulation(
     the mating fixture (``calibration_first.identified_first``).
 
     Args:
-        scenario: What to run.
-        output_dir: Where to write outputs; None writes nothing.
-        meshcat: A Meshcat to draw in live (``--meshcat``); with None and
-            ``record`` and an ``output_dir``, a headless Meshcat records the
-            replay.
-        record: Save the Meshcat replay as ``replay.html``.
-        realtime_rate: Pace the simulation to this multiple of the wall clock (0: as fast as it goes).
-        progress: Called with one line of text now and then (None: silent).
+        scenario, output_dir, meshcat, record, realtime_rate, progress: as ``simulate``.
         identified_before: The identification a calibration run made before this one
             (reported in the summary), or None.
 
