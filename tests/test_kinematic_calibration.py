@@ -211,7 +211,7 @@ def test_bad_logs_are_refused():
         bad = readings.copy()
         bad[3, 2] = math.nan
         kc.identify_kinematics(NOMINAL, poses, bad)
-    with pytest.raises(ValueError, match="at least one noise"):
+    with pytest.raises(ValueError, match=r"^at least one noise figure must be positive \(the fit weighs by them\)$"):
         kc.MeasurementNoise(reading=0.0, position=0.0, rotation=0.0)
 
 
@@ -483,6 +483,7 @@ def test_evaluation_poses_hold_the_feasible_corners_and_uniform_poses():
         NOMINAL, NOMINAL.home_pose + np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T * (hi - lo) / 2
     )
     assert np.count_nonzero(corners) == np.count_nonzero(feasible_corners) > 32
+    assert np.unique(poses[corners], axis=0).shape[0] == np.count_nonzero(corners)  # distinct corners
     assert poses.shape[0] == np.count_nonzero(corners) + np.count_nonzero(kc._feasible(NOMINAL, poses[~corners]))
     assert 40 <= np.count_nonzero(~corners) <= 50 and np.all(NOMINAL.in_workspace(poses))
     np.testing.assert_array_equal(kc.evaluation_poses(NOMINAL, 50, 3), poses)  # seeded
@@ -637,3 +638,47 @@ def test_a_prediction_from_poses_that_leave_directions_undetermined_ignores_them
     poses[:, 3:] = 0.0
     t, r = kc.predicted_fk_error(NOMINAL, poses, NOISE)
     assert np.isfinite(t) and np.isfinite(r) and t < 1e-3 and r < 1e-2
+
+
+def test_feasibility_is_judged_pose_by_pose():
+    import dataclasses
+
+    from spft_drake.core.geometry import StrokeLimits
+
+    home = NOMINAL.home_pose
+    raised = home + np.array([0, 0, 0.02, 0, 0, 0])
+    tight = dataclasses.replace(
+        NOMINAL, stroke=StrokeLimits(inverse_kinematics(NOMINAL, home).max() + 1e-4, NOMINAL.stroke.max_length)
+    )
+    np.testing.assert_array_equal(kc._feasible(tight, np.array([raised, home, raised])), [True, False, True])
+
+
+def test_the_condition_number_of_poses_that_miss_parameters():
+    # A parameter no reading sees (see above) leaves a zero singular value: an infinite condition number,
+    # without dividing by zero. Pure translations leave directions nearly unseen: finite, huge.
+    theta = kc.parameters_of(NOMINAL)
+    theta[18:20] = theta[0:2]
+    vertical = kc.with_parameters(NOMINAL, theta)
+    poses = np.tile(NOMINAL.home_pose, (9, 1))
+    poses[:, 2] += np.linspace(-0.04, 0.04, 9)
+    with np.errstate(divide="raise", invalid="raise"):
+        assert kc.condition_number(vertical, poses) == math.inf
+    translations = NOMINAL.sample_workspace(40, np.random.default_rng(17))
+    translations[:, 3:] = 0.0
+    assert 1e8 < kc.condition_number(NOMINAL, translations) < math.inf
+
+
+def test_a_design_reports_its_figures_for_the_stated_noise():
+    noise = kc.MeasurementNoise(reading=2e-5, position=3e-5, rotation=1e-4)
+    design = kc.design_poses(NOMINAL, 25, noise=noise, candidates=300, seed=13, random_trials=2)
+    assert design.condition_number == pytest.approx(kc.condition_number(NOMINAL, design.poses, noise), rel=1e-12)
+    assert design.condition_number != pytest.approx(kc.condition_number(NOMINAL, design.poses), rel=1e-3)
+    randoms = [
+        kc.condition_number(NOMINAL, kc._feasible_random(NOMINAL, 25, 1.0, np.random.default_rng([13, 8, t])), noise)
+        for t in range(2)
+    ]
+    assert design.random_condition_number == pytest.approx(np.median(randoms), rel=1e-12)
+    # Without a target the prediction is still made, for the poses chosen.
+    t, r = kc.predicted_fk_error(NOMINAL, design.poses, noise)
+    assert design.predicted_translation == pytest.approx(t, rel=0.01)  # the design adds a weak prior
+    assert design.predicted_rotation == pytest.approx(r, rel=0.01)
