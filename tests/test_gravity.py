@@ -111,23 +111,27 @@ def test_calibration_file_round_trip(tmp_path, geometry, truth, rng):
 
 
 @pytest.mark.parametrize(
-    "text, field",
+    "text, field, message",
     [
-        ("weight: [1, 2\n", None),  # not YAML
-        ("- 1\n- 2\n", None),  # not a mapping
-        ("barycenter: [0, 0, 0]\n", "weight"),
-        ("weight: -5\nbarycenter: [0, 0, 0]\n", "weight"),
-        ("weight: .nan\nbarycenter: [0, 0, 0]\n", "weight"),
-        ("weight: 700\n", "barycenter"),
-        ("weight: 700\nbarycenter: [0, 0]\n", "barycenter"),
-        ("weight: 700\nbarycenter: [0, a, 0]\n", "barycenter"),
-        ("model: magic\nweight: 700\nbarycenter: [0, 0, 0]\n", "model"),
+        ("weight: [1, 2\n", None, ""),  # not YAML
+        ("- 1\n- 2\n", None, "expected a mapping with 'model', 'weight' and 'barycenter'"),
+        ("barycenter: [0, 0, 0]\n", "weight", "missing"),
+        ("weight: -5\nbarycenter: [0, 0, 0]\n", "weight", "outside the accepted range"),
+        ("weight: .nan\nbarycenter: [0, 0, 0]\n", "weight", "outside the accepted range"),
+        ("weight: 700\n", "barycenter", "missing"),
+        ("weight: 700\nbarycenter: [0, 0]\n", "barycenter", r"expected 3 finite numbers in \[-100, 100\] m"),
+        ("weight: 700\nbarycenter: [0, a, 0]\n", "barycenter", r"expected 3 numbers \(m\), got \[0, 'a', 0\]"),
+        (
+            "model: magic\nweight: 700\nbarycenter: [0, 0, 0]\n",
+            "model",
+            "unknown model 'magic'; accepted: paper, extended",
+        ),
     ],
 )
-def test_bad_calibration_files_name_file_and_field(tmp_path, text, field):
+def test_bad_calibration_files_name_file_and_field(tmp_path, text, field, message):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    with pytest.raises(SpftInputError) as e:
+    with pytest.raises(SpftInputError, match=message or None) as e:
         load_calibration(path)
     assert str(path) in str(e.value)
     assert e.value.field == field
@@ -318,7 +322,12 @@ def test_the_summary_and_the_record_say_what_was_found(geometry, truth, rng):
     assert lines[0] == "gravity model (paper) from 12 poses"
     assert f"{ident.model.weight:12.3f} N" in lines[1] and f"{ident.weight_std:.3g} N" in lines[1]
     for k, axis in enumerate("xyz"):
-        assert f"C_{axis} = {ident.model.barycenter[k] * 1e3:12.3f} mm" in lines[2 + k]
+        C, sC = ident.model.barycenter[k], ident.barycenter_std[k]
+        assert lines[2 + k] == f"  C_{axis} = {C * 1e3:12.3f} mm   +- {sC * 1e3:.3g} mm"
+    force, torque = ident.prediction_std
+    assert lines[-1] == (
+        f"  predicted unloaded wrench over the workspace: +- {force:.3g} N, +- {torque:.3g} N·m (1 sigma, worst pose)"
+    )
     assert any(f"force {ident.residual_rms_force:.3g} N" in line for line in lines)
     assert any(f"+- {ident.prediction_std[0]:.3g} N" in line for line in lines)
     record = ident.to_dict()
@@ -369,7 +378,11 @@ def test_the_extended_summary_and_record_carry_the_legs_and_offsets(geometry, tr
     assert lumped.to_dict()["identification"]["collinear"] == [["p_c", "o1"]]
     assert "prediction_std" not in lumped.to_dict()["identification"]
     text = "\n".join(lumped.summary_lines())
-    assert "nearly collinear, not separated by these poses: p_c, o1" in text and "predicted unloaded" not in text
+    assert (
+        "  nearly collinear, not separated by these poses: p_c, o1 (lumped: their sum effect is fitted, each alone"
+        " is uncertain)" in lumped.summary_lines()
+    )
+    assert "predicted unloaded" not in text
     assert "C_z is the least determined (8.0x the error of the best)" in text
 
 
@@ -388,13 +401,22 @@ def test_a_model_alone_saves_and_loads(tmp_path, geometry, truth):
     assert again.model == "extended" and again.geometry is geometry
     np.testing.assert_array_equal(again.leg_parameters, [3.0, -1.5])
     np.testing.assert_array_equal(again.load_cell_offsets, [1, -2, 3, -4, 5, -6])
-    with pytest.raises(SpftInputError, match="needs the platform model"):
+    with pytest.raises(SpftInputError, match="needs the platform model") as e:
         load_calibration(extended)
+    assert str(extended) in str(e.value)
 
 
 @pytest.mark.parametrize(
     "weight, ok",
-    [("700", True), ("1.0e+7", True), ("1.00001e+7", False), ("true", False), ("'700'", False), ("0", False)],
+    [
+        ("700", True),
+        ("0.5", True),
+        ("1.0e+7", True),
+        ("1.00001e+7", False),
+        ("true", False),
+        ("'700'", False),
+        ("0", False),
+    ],
 )
 def test_the_weight_accepted_is_a_number_in_range(tmp_path, weight, ok):
     path = tmp_path / "w.yaml"
@@ -418,9 +440,22 @@ def yaml_number(text):
     [
         ("barycenter: [0, 0, 100.1]\n", "barycenter", r"3 finite numbers in \[-100, 100\] m"),
         ("barycenter: [0, 0, .inf]\n", "barycenter", "finite numbers"),
-        ("leg_parameters: [1]\nload_cell_offsets: [0, 0, 0, 0, 0, 0]\n", "leg_parameters", "2 finite numbers"),
+        (
+            "leg_parameters: [1]\nload_cell_offsets: [0, 0, 0, 0, 0, 0]\n",
+            "leg_parameters",
+            r"expected 2 finite numbers in \[-1e\+06, 1e\+06\] N·m, N, got \[1\]",
+        ),
+        (
+            "leg_parameters: [1, b]\nload_cell_offsets: [0, 0, 0, 0, 0, 0]\n",
+            "leg_parameters",
+            r"expected 2 numbers \(N·m, N\)",
+        ),
         ("leg_parameters: [1, 2]\n", "load_cell_offsets", "missing"),
-        ("leg_parameters: [1, 2]\nload_cell_offsets: [0, 0, 0, 0, 0, 2.0e6]\n", "load_cell_offsets", r"\[-1e\+06"),
+        (
+            "leg_parameters: [1, 2]\nload_cell_offsets: [0, 0, 0, 0, 0, 2.0e6]\n",
+            "load_cell_offsets",
+            r"expected 6 finite numbers in \[-1e\+06, 1e\+06\] N, got",
+        ),
     ],
 )
 def test_bad_extended_calibration_files_name_the_field(tmp_path, geometry, extra, field, message):
@@ -430,3 +465,54 @@ def test_bad_extended_calibration_files_name_the_field(tmp_path, geometry, extra
     with pytest.raises(SpftInputError, match=message) as e:
         load_calibration(path, geometry)
     assert e.value.field == field and str(path) in str(e.value)
+
+
+def test_a_light_component_is_identified(geometry, rng):
+    # Half a newton: a weight is positive, not more than a newton.
+    light = GravityModel(weight=0.5, barycenter=np.array([0.01, -0.02, 0.05]))
+    poses = geometry.sample_workspace(12, rng)
+    assert identify_gravity(poses, light.wrench(poses)).model.weight == pytest.approx(0.5, rel=1e-9)
+
+
+def test_tilts_about_one_axis_determine_the_barycenter(geometry, truth):
+    # gamma alone varies, by +-1.7 deg: the gravity directions spread along one line (their spread across
+    # it is of second order), which is enough.
+    poses = np.tile(geometry.home_pose, (7, 1))
+    poses[:, 5] = np.linspace(-0.03, 0.03, 7)
+    ident = identify_gravity(poses, truth.wrench(poses))
+    np.testing.assert_allclose(ident.model.barycenter, truth.barycenter, atol=1e-9)
+
+
+def test_the_condition_number_is_that_of_the_column_normalised_design(geometry, truth, rng):
+    # Noiseless data: every component's weight is the floor, so the weighted design is the design.
+    from spft_drake.core.gravity import design_matrix
+
+    poses = geometry.sample_workspace(10, rng)
+    ident = identify_gravity(poses, truth.wrench(poses))
+    A = design_matrix(gravity_direction(poses)).reshape(-1, 4)
+    s = np.linalg.svd(A / np.linalg.norm(A, axis=0), compute_uv=False)
+    assert ident.condition_number == pytest.approx(s[0] / s[-1], rel=1e-9)
+
+
+@pytest.mark.parametrize("model, n, force_noise", [("paper", 3, 20.0), ("extended", 12, 1.0)])
+def test_standard_errors_stay_honest_with_few_poses_and_a_far_barycenter(geometry, model, n, force_noise):
+    # Few degrees of freedom and a barycenter 0.9 m from o1 with noisy forces: the spread of the
+    # estimates over noise draws is what the fit reports. The barycenter's error is then mostly the
+    # weight's (the delta method's -m/w^2 term), and in the extended model the weight's error is
+    # correlated with the moment's, so the term's sign counts.
+    from spft_drake.core.calibration_poses import calibration_poses
+
+    rng = np.random.default_rng(23)
+    far = GravityModel(3000.0, np.array([0.7, -0.5, 0.25]), model, geometry=geometry if model == "extended" else None)
+    poses = calibration_poses(geometry, n) if n > 3 else geometry.sample_workspace(3, rng)
+    if n == 3:
+        poses[:, 3:] = [[0.0, 0.08, -0.08], [0.05, -0.08, 0.0], [-0.05, 0.0, 0.08]]
+    est, reported = [], []
+    for _ in range(1500 if n == 3 else 600):
+        noise = np.hstack([rng.normal(0, force_noise, (n, 3)), rng.normal(0, 0.05, (n, 3))])
+        ident = identify_gravity(poses, far.wrench(poses) + noise, model=model, geometry=geometry)
+        est.append(np.r_[ident.model.weight, ident.model.barycenter])
+        reported.append(np.r_[ident.weight_std, ident.barycenter_std])
+    empirical = np.std(est, axis=0, ddof=1)
+    # The reported errors scatter with the residual's few degrees of freedom: compare their RMS.
+    np.testing.assert_allclose(np.sqrt(np.mean(np.square(reported), axis=0)), empirical, rtol=0.12)

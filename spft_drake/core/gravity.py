@@ -373,7 +373,6 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
         for s_k, v in zip(singular, Vt, strict=True)
         if s_k < COLLINEAR_RATIO * singular[0]
     )
-    prediction_std = (math.nan, math.nan)
     check = poses
     if geometry is not None:
         lo, hi = geometry.pose_bounds()
