@@ -435,3 +435,57 @@ def test_a_set_point_outside_the_box_is_not_brought_back_through_a_stroke_limit(
     np.testing.assert_array_equal(v_new, 0.0)
     assert flags == (False, True, True)
     np.testing.assert_array_equal(lengths, old)
+
+
+def test_the_float_rotation_is_rotation_matrix(rng):
+    from spft_drake.core.admittance import _rotation
+
+    for a, b, c in rng.uniform(-1.2, 1.2, size=(20, 3)):
+        np.testing.assert_allclose(_rotation(a, b, c), rotation_matrix([a, b, c]), atol=1e-15)
+
+
+def test_a_twist_is_capped_as_a_whole_and_flagged_about_a_centre_too(geometry):
+    stepper = _stepper(geometry)
+    fast = np.array([0.3, -0.2, 0.4, 0.1, -0.3, 0.2])
+    capped = np.concatenate([CONFIG.max_speed * _unit(fast[:3]), CONFIG.max_angular_speed * _unit(fast[3:])])
+    for centre in (None, [0.3, -0.2, 0.1]):
+        q, v = geometry.home_pose, [0.0] * 6
+        for _ in range(1500):
+            q_before = q
+            q, v, flags, _ = stepper.step_twist(q, list(v), fast.tolist(), centre)
+        assert flags[0] is True
+        omega = np.asarray(v[3:])
+        np.testing.assert_allclose(omega, capped[3:], rtol=1e-9)
+        # The centre's velocity is the capped one: v + omega x (R c).
+        r = rotation_matrix(q_before[3:]) @ (np.zeros(3) if centre is None else np.asarray(centre))
+        np.testing.assert_allclose(np.asarray(v[:3]) + np.cross(omega, r), capped[:3], rtol=1e-9, atol=1e-12)
+    slow = [0.001, 0.002, 0.0, 0.0, 0.0, 0.004]
+    assert stepper.step_twist(geometry.home_pose, [0.0] * 6, slow)[2][0] is False
+    assert stepper.step_twist(geometry.home_pose, [0.0] * 6, slow, [0.3, 0.0, 0.0])[2][0] is False
+
+
+def test_a_turn_about_a_far_centre_brakes_its_limbs_in_time(geometry):
+    # Turning about a point 2 m from o1 (a long component's far end) moves the legs' joints faster than a turn about o1: the braking
+    # zone grows with that reach, and the limbs still slow down smoothly to their limits.
+    from spft_drake.core.admittance import _braking_rate
+
+    tight = _tight(geometry, room=0.03)
+    stepper = _stepper(tight)
+    smin, smax = tight.stroke.min_length + CONFIG.stroke_margin, tight.stroke.max_length - CONFIG.stroke_margin
+    centre = [2.0, 0.0, 0.0]
+    twist = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    lengths = [inverse_kinematics(tight, tight.home_pose)]
+    q, v = tight.home_pose, [0.0] * 6
+    for _ in range(4000):
+        q, v, flags, l_new = stepper.step_twist(q, list(v), twist, centre)
+        lengths.append(l_new)
+    lengths = np.array(lengths)
+    assert lengths.max() <= smax + 1e-12 and lengths.min() >= smin - 1e-12
+    rates = np.diff(lengths, axis=0) / DT
+    assert np.abs(rates).max() > CONFIG.max_speed  # the joints did move faster than o1 may
+    for i in range(6):
+        before = lengths[:-1, i]
+        distance = np.where(rates[:, i] > 0, smax - before, before - smin)
+        caps = np.array([_braking_rate(max(d, 0.0), CONFIG.stop_deceleration, DT) for d in distance])
+        assert np.all(np.abs(rates[:, i]) <= caps * (1 + 1e-6) + 1e-12), i
+    assert np.abs(np.diff(rates, axis=0)).max() <= 1.5 * CONFIG.stop_deceleration * DT
