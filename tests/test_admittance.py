@@ -489,3 +489,88 @@ def test_a_turn_about_a_far_centre_brakes_its_limbs_in_time(geometry):
         caps = np.array([_braking_rate(max(d, 0.0), CONFIG.stop_deceleration, DT) for d in distance])
         assert np.all(np.abs(rates[:, i]) <= caps * (1 + 1e-6) + 1e-12), i
     assert np.abs(np.diff(rates, axis=0)).max() <= 1.5 * CONFIG.stop_deceleration * DT
+
+
+def test_the_lengths_are_inverse_kinematics_for_joints_off_the_platform_plane(geometry, rng):
+    # The reference platform's joints lie in P's plane, where R's third column never counts: give them
+    # heights, so that every entry of R does.
+    from spft_drake.core.admittance import admittance_step_with_lengths
+
+    A = geometry.A.copy()
+    A[:, 2] = [0.03, -0.02, 0.05, -0.04, 0.01, -0.05]
+    raised = dataclasses.replace(geometry, A=A)
+    for _ in range(10):
+        q = raised.home_pose + rng.uniform(-0.9, 0.9, 6) * raised.workspace.half_widths
+        intention = Intention(Motion.ROTATE, _unit(rng.normal(size=3)), 70.0, 10.0)
+        q_new, _, _, lengths = admittance_step_with_lengths(raised, q, np.zeros(6), intention, DT, CONFIG)
+        np.testing.assert_array_equal(lengths, inverse_kinematics(raised, q_new))
+
+
+def test_a_lower_stroke_limit_is_approached_as_the_upper_one(geometry):
+    # Straight down: every limb shortens towards its (margin) lower limit and stops there smoothly.
+    from spft_drake.core.admittance import _braking_rate
+
+    tight = _tight(geometry)
+    stepper = _stepper(tight)
+    smin = tight.stroke.min_length + CONFIG.stroke_margin
+    lengths = [inverse_kinematics(tight, tight.home_pose)]
+    q, v = tight.home_pose, [0.0, 0.0, -CONFIG.max_speed, 0.0, 0.0, 0.0]
+    for _ in range(3000):
+        q, v, flags, l_new = stepper.step_twist(q, list(v), [0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+        lengths.append(l_new)
+    lengths = np.array(lengths)
+    assert lengths.min() >= smin - 1e-12 and lengths.min() < smin + 1e-4 and flags[2]
+    rates = np.diff(lengths, axis=0) / DT
+    caps = np.array(
+        [[_braking_rate(max(l - smin, 0.0), CONFIG.stop_deceleration, DT) for l in row] for row in lengths[:-1]]
+    )
+    assert np.all(-rates <= caps * (1 + 1e-6) + 1e-12)
+    assert np.abs(np.diff(rates, axis=0)).max() <= 1.5 * CONFIG.stop_deceleration * DT
+
+
+@pytest.mark.parametrize("axis", [0, 3])
+def test_a_braked_approach_runs_at_the_cap_itself(geometry, axis):
+    # Braking holds the rate at the cap of the distance left (the fastest that still stops at the wall
+    # at the stop deceleration), not below it: each coordinate brakes with its own deceleration.
+    from spft_drake.core.admittance import _braking_rate
+
+    stepper = _stepper(geometry)
+    lo, hi = geometry.pose_bounds()
+    q = geometry.home_pose.copy()
+    rotation = axis >= 3
+    component = 8 - axis if rotation else axis
+    brake = CONFIG.stop_angular_deceleration if rotation else CONFIG.stop_deceleration
+    full = CONFIG.max_angular_speed if rotation else CONFIG.max_speed
+    v = np.zeros(6)
+    v[component] = full
+    direction = np.zeros(3)
+    direction[component % 3] = 1.0
+    poses = [q]
+    for _ in range(3000):
+        q, v, _, _ = stepper.step(
+            q, list(v), int(Motion.ROTATE if rotation else Motion.TRANSLATE), direction.tolist(), 1e4
+        )
+        poses.append(q)
+    poses = np.array(poses)[:, axis]
+    rates = np.diff(poses) / DT
+    caps = np.array([_braking_rate(max(hi[axis] - p, 0.0), brake, DT) for p in poses[:-1]])
+    braking = (caps < full * (1 - 1e-9)) & (hi[axis] - poses[:-1] > 1e-6)
+    assert np.count_nonzero(braking) > 3
+    np.testing.assert_allclose(rates[braking], caps[braking], rtol=1e-6)
+
+
+def test_a_set_point_below_the_box_is_not_brought_back_through_the_upper_stroke_limit(geometry):
+    lo, hi = geometry.pose_bounds()
+    below = geometry.home_pose.copy()
+    below[2] = lo[2] - 0.02
+    between = below.copy()
+    between[2] = lo[2] - 0.01
+    limit = inverse_kinematics(geometry, between).max()
+    tight = dataclasses.replace(geometry, stroke=StrokeLimits(0.1, limit + CONFIG.stroke_margin))
+    old = inverse_kinematics(tight, below)
+    stepper = _stepper(tight)
+    q_new, v_new, flags, lengths = stepper.step(below, [0.0] * 6, int(Motion.IDLE), None, 0.0)
+    np.testing.assert_array_equal(q_new, below)
+    np.testing.assert_array_equal(v_new, 0.0)
+    assert flags == (False, True, True)
+    np.testing.assert_array_equal(lengths, old)
