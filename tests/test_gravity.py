@@ -135,6 +135,8 @@ def test_bad_calibration_files_name_file_and_field(tmp_path, text, field, messag
         load_calibration(path)
     assert str(path) in str(e.value)
     assert e.value.field == field
+    if message in ("missing", "expected a mapping with 'model', 'weight' and 'barycenter'"):
+        assert e.value.detail == message
 
 
 def test_standard_errors_stay_honest_with_load_cell_noise_through_G(geometry, truth):
@@ -196,14 +198,14 @@ def test_the_model_wrench_adds_the_extended_terms_only_when_there_are_any(geomet
         extra = gravity_extended.extended_wrench(geometry, q, legs, np.zeros(6) if offs is None else offs)
         np.testing.assert_allclose(got, paper + extra, atol=1e-12)
         assert np.abs(extra).max() > 1.0
-        with pytest.raises(ValueError, match="need the platform geometry"):
+        with pytest.raises(ValueError, match="^the extended gravity model's terms need the platform geometry$"):
             model_wrench(truth.weight, truth.barycenter, q, leg_parameters=legs, offsets=offs)
 
 
 def test_a_gravity_model_checks_its_kind_and_terms(geometry, truth):
-    with pytest.raises(ValueError, match="unknown gravity model 'magic'; accepted: paper, extended"):
+    with pytest.raises(ValueError, match="^unknown gravity model 'magic'; accepted: paper, extended$"):
         GravityModel(weight=1.0, barycenter=np.zeros(3), model="magic")
-    with pytest.raises(ValueError, match="needs the platform geometry"):
+    with pytest.raises(ValueError, match="^an extended gravity model needs the platform geometry$"):
         GravityModel(weight=1.0, barycenter=np.zeros(3), model="extended")
     for legs, offsets in ((np.zeros(3), None), (None, np.zeros(5))):
         with pytest.raises(ValueError, match=r"leg_parameters must be \(2,\) and load_cell_offsets \(6,\)"):
@@ -229,16 +231,16 @@ def _tilted(geometry, n, rng):
 def test_identification_refuses_bad_requests_and_data(geometry, truth, rng):
     poses = _tilted(geometry, 8, rng)
     W = truth.wrench(poses)
-    with pytest.raises(ValueError, match="unknown gravity model 'magic'"):
+    with pytest.raises(ValueError, match="^unknown gravity model 'magic'; accepted: paper, extended$"):
         identify_gravity(poses, W, model="magic")
-    with pytest.raises(ValueError, match="extended gravity model needs the platform geometry"):
+    with pytest.raises(ValueError, match="^the extended gravity model needs the platform geometry$"):
         identify_gravity(poses, W, model="extended")
     for p, w in ((poses[:, :5], W[:, :5]), (poses, W[:7]), (poses[0], W[0])):
         with pytest.raises(ValueError, match=r"must both be \(n, 6\)"):
             identify_gravity(p, w)
     bad = W.copy()
     bad[2, 4] = np.inf
-    with pytest.raises(ValueError, match="must be finite"):
+    with pytest.raises(ValueError, match="^poses and wrenches must be finite$"):
         identify_gravity(poses, bad)
     with pytest.raises(ValueError, match="weight .* is not positive"):
         identify_gravity(poses, -W)
@@ -259,7 +261,10 @@ def test_the_tilt_spread_needed_is_the_stated_one(geometry, truth):
     ok = tilts(1.02 * MIN_TILT_SPREAD)
     assert identify_gravity(ok, truth.wrench(ok)).n_poses == 4
     low = tilts(0.98 * MIN_TILT_SPREAD)
-    with pytest.raises(ValueError, match=r"spread by .* rad RMS, need 0.001"):
+    with pytest.raises(
+        ValueError,
+        match=r"^the poses do not determine the barycenter: use poses with different tilts \(their gravity directions spread by .* rad RMS, need 0.001\)$",
+    ):
         identify_gravity(low, truth.wrench(low))
 
 
@@ -404,6 +409,7 @@ def test_a_model_alone_saves_and_loads(tmp_path, geometry, truth):
     with pytest.raises(SpftInputError, match="needs the platform model") as e:
         load_calibration(extended)
     assert str(extended) in str(e.value)
+    assert e.value.detail == "an extended gravity model needs the platform model to be read with"
 
 
 @pytest.mark.parametrize(
@@ -465,6 +471,8 @@ def test_bad_extended_calibration_files_name_the_field(tmp_path, geometry, extra
     with pytest.raises(SpftInputError, match=message) as e:
         load_calibration(path, geometry)
     assert e.value.field == field and str(path) in str(e.value)
+    if message == "missing":
+        assert e.value.detail == "missing"
 
 
 def test_a_light_component_is_identified(geometry, rng):
