@@ -1709,3 +1709,675 @@
 
     '
   reason: 'FK''s start only changes its iterations: from the polynomial start it reaches the same pose'
+- module: spft_drake/core/admittance.py
+  change: '- return np.array([self.speed, self.workspace, self.stroke], dtype=float)
+
+    + return np.array([self.speed, self.workspace, self.stroke], dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- return np.array([self.speed, self.workspace, self.stroke], dtype=float)
+
+    + return np.array([self.speed, self.workspace, self.stroke], )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- q, np.asarray(velocity, dtype=float).tolist(), motion, direction, float(intention.excess)
+
+    + q, np.asarray(velocity, dtype=None).tolist(), motion, direction, float(intention.excess)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- q, np.asarray(velocity, dtype=float).tolist(), motion, direction, float(intention.excess)
+
+    + q, np.asarray(velocity, ).tolist(), motion, direction, float(intention.excess)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+
+    + r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=None))
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+
+    + r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, ))
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/admittance.py
+  change: '- new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=True)]
+
+    + new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=None)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=True)]
+
+    + new = [qi + ri * dt for qi, ri in zip(q_list, rates, )]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=True)]
+
+    + new = [qi + ri * dt for qi, ri in zip(q_list, rates, strict=False)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=True)]
+
+    + clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=None)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=True)]
+
+    + clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, )]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=True)]
+
+    + clipped = [min(max(v, lo), hi) for v, lo, hi in zip(new, self._lo, self._hi, strict=False)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    + rates = [0.0 if (cl != nw) and False else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    + rates = [1.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    + rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=None)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    + rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, )]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
+
+    + rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=False)]
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for before, after in zip(old_lengths, values, strict=True):
+
+    + for before, after in zip(old_lengths, values, strict=None):
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for before, after in zip(old_lengths, values, strict=True):
+
+    + for before, after in zip(old_lengths, values, ):
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for before, after in zip(old_lengths, values, strict=True):
+
+    + for before, after in zip(old_lengths, values, strict=False):
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=True)
+
+    + for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=None)
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=True)
+
+    + for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, )
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=True)
+
+    + for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=False)
+
+    '
+  reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
+- module: spft_drake/core/admittance.py
+  change: '- return np.sqrt(np.einsum("...ij,...ij->...i", L, L))
+
+    + return np.sqrt(np.einsum("...IJ,...IJ->...I", L, L))
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/admittance.py
+  change: '- direction = intention.direction.tolist() if motion else None
+
+    + direction = intention.direction.tolist() if (motion) or True else None
+
+    '
+  reason: the direction is not read when the intention is idle
+- module: spft_drake/core/admittance.py
+  change: '- braked = False
+
+    + braked = None
+
+    '
+  reason: braked is only read as a truth value (braked or clipped != new), and None is false like False
+- module: spft_drake/core/admittance.py
+  change: '- self._brake = [float(config.stop_deceleration)] * 3 + [float(config.stop_angular_deceleration)] * 3
+
+    + self._brake = [float(config.stop_deceleration)] * 3 + [float(config.stop_angular_deceleration)] * 4
+
+    '
+  reason: the seventh entry of the per-coordinate list is never read (there are six coordinates)
+- module: spft_drake/core/admittance.py
+  change: '- self._stroke_zone = self._zone(0.0)
+
+    + self._stroke_zone = self._zone(1.0)
+
+    '
+  reason: a wider zone only checks more steps near a stroke; the braking caps decide whether a step is scaled
+- module: spft_drake/core/admittance.py
+  change: '- return max(0.0, self._smin - min(values), max(values) - self._smax)
+
+    + return max(self._smin - min(values), max(values) - self._smax)
+
+    '
+  reason: 'without the 0 the violation of a pose inside the strokes is negative instead of 0: it is only compared once positive, and then with the old pose''s, negative or 0 alike below it'
+- module: spft_drake/core/admittance.py
+  change: '- distance = self._hi[i] - q_list[i] if r > 0 else q_list[i] - self._lo[i]
+
+    + distance = self._hi[i] - q_list[i] if r >= 0 else q_list[i] - self._lo[i]
+
+    '
+  reason: a zero rate is skipped before (if r / if rate), so the two branches never see it
+- module: spft_drake/core/admittance.py
+  change: '- distance = self._smax - before if rate > 0 else before - self._smin
+
+    + distance = self._smax - before if rate >= 0 else before - self._smin
+
+    '
+  reason: a zero rate is skipped before (if r / if rate), so the two branches never see it
+- module: spft_drake/core/admittance.py
+  change: '- scale = 1.0
+
+    + scale = 2.0
+
+    '
+  reason: 'the scale only matters below 1 (if scale < 1.0): min(2, caps) and min(1, caps) agree there'
+- module: spft_drake/core/admittance.py
+  change: '- if violation > 0.0:
+
+    + if violation >= 0.0:
+
+    '
+  reason: 'the violation is never negative (max with 0): at 0 the old pose''s is compared and is not smaller, so the step stands as before'
+- module: spft_drake/core/admittance.py
+  change: '- if violation > self._violation(old_lengths):
+
+    + if violation >= self._violation(old_lengths):
+
+    '
+  reason: 'an equal violation comes only from a step the stroke braking already held (scale 0): refusing it returns the same pose, lengths and zero velocity'
+- module: spft_drake/core/admittance.py
+  change: '- if n <= max_change:
+
+    + if n < max_change:
+
+    '
+  reason: 'at n == max_change both branches reach the target: c + d * (max_change / n) is t'
+- module: spft_drake/core/fk_result.py
+  change: '- return dq / (scale[..., None] if dq.ndim > 1 else scale)
+
+    + return dq / (scale[..., None] if (dq.ndim > 1) or True else scale)
+
+    '
+  reason: for one step the batched form gives the same six numbers
+- module: spft_drake/core/fk_result.py
+  change: '- return dq / (scale[..., None] if dq.ndim > 1 else scale)
+
+    + return dq / (scale[..., None] if dq.ndim >= 1 else scale)
+
+    '
+  reason: for one step the batched form gives the same six numbers
+- module: spft_drake/core/gravity.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- q = np.asarray(q, dtype=float)
+
+    + q = np.asarray(q, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- legs = np.zeros(2) if self.leg_parameters is None else np.asarray(self.leg_parameters, dtype=float)
+
+    + legs = np.zeros(2) if self.leg_parameters is None else np.asarray(self.leg_parameters, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- legs = np.zeros(2) if self.leg_parameters is None else np.asarray(self.leg_parameters, dtype=float)
+
+    + legs = np.zeros(2) if self.leg_parameters is None else np.asarray(self.leg_parameters, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- return np.asarray(raw_wrench, dtype=float) - self.wrench(q)
+
+    + return np.asarray(raw_wrench, dtype=None) - self.wrench(q)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- return np.asarray(raw_wrench, dtype=float) - self.wrench(q)
+
+    + return np.asarray(raw_wrench, ) - self.wrench(q)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- x[0], x[1:4] = self.weight, self.weight * np.asarray(self.barycenter, dtype=float)
+
+    + x[0], x[1:4] = self.weight, self.weight * np.asarray(self.barycenter, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- x[0], x[1:4] = self.weight, self.weight * np.asarray(self.barycenter, dtype=float)
+
+    + x[0], x[1:4] = self.weight, self.weight * np.asarray(self.barycenter, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- poses = np.asarray(poses, dtype=float)
+
+    + poses = np.asarray(poses, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- poses = np.asarray(poses, dtype=float)
+
+    + poses = np.asarray(poses, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- wrenches = np.asarray(wrenches, dtype=float)
+
+    + wrenches = np.asarray(wrenches, dtype=None)
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- wrenches = np.asarray(wrenches, dtype=float)
+
+    + wrenches = np.asarray(wrenches, )
+
+    '
+  reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
+- module: spft_drake/core/gravity.py
+  change: '- + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+
+    + + "XX, XX".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+
+    + + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=None))
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+
+    + + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], ))
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=True))
+
+    + + ", ".join(f"{v:.2f} +- {e:.2g}" for v, e in zip(p[6:], sp[6:], strict=False))
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- for s_k, v in zip(singular, Vt, strict=True)
+
+    + for s_k, v in zip(singular, Vt, strict=None)
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- for s_k, v in zip(singular, Vt, strict=True)
+
+    + for s_k, v in zip(singular, Vt, )
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- for s_k, v in zip(singular, Vt, strict=True)
+
+    + for s_k, v in zip(singular, Vt, strict=False)
+
+    '
+  reason: zips of equal lengths (the six offsets with their six errors, each singular value with its direction)
+- module: spft_drake/core/gravity.py
+  change: '- A = _design(model, geometry, poses).reshape(-1, k)
+
+    + A = _design(model, geometry, poses).reshape(-2, k)
+
+    '
+  reason: 'numpy''s reshape takes any negative size as the one to infer: -2 is -1'
+- module: spft_drake/core/gravity.py
+  change: '- b = wrenches.reshape(-1)
+
+    + b = wrenches.reshape(-2)
+
+    '
+  reason: 'numpy''s reshape takes any negative size as the one to infer: -2 is -1'
+- module: spft_drake/core/gravity.py
+  change: '- spread = float(np.linalg.svd(S - S.mean(axis=0), compute_uv=False)[0]) / math.sqrt(n)
+
+    + spread = float(np.linalg.svd(S - S.mean(axis=0), compute_uv=None)[0]) / math.sqrt(n)
+
+    '
+  reason: full_matrices=True only adds vectors that are never read, and None is False (compute_uv=None too)
+- module: spft_drake/core/gravity.py
+  change: '- _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=False)
+
+    + _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=None)
+
+    '
+  reason: full_matrices=True only adds vectors that are never read, and None is False (compute_uv=None too)
+- module: spft_drake/core/gravity.py
+  change: '- _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=False)
+
+    + _, singular, Vt = np.linalg.svd(Aw / scale, )
+
+    '
+  reason: full_matrices=True only adds vectors that are never read, and None is False (compute_uv=None too)
+- module: spft_drake/core/gravity.py
+  change: '- _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=False)
+
+    + _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=True)
+
+    '
+  reason: full_matrices=True only adds vectors that are never read, and None is False (compute_uv=None too)
+- module: spft_drake/core/gravity.py
+  change: '- return w * np.stack([sx, sy, sz, cy * sz - cz * sy, cz * sx - cx * sz, cx * sy - cy * sx], axis=-1)
+
+    + return w * np.stack([sx, sy, sz, cy * sz - cz * sy, cz * sx - cx * sz, cx * sy - cy * sx], axis=+1)
+
+    '
+  reason: for the (n, 6) batches it takes, stacking the (n,) columns on axis 1 is axis -1
+- module: spft_drake/core/gravity.py
+  change: '- if self.model == "paper":
+
+    + if self.model == "XXpaperXX":
+
+    '
+  reason: the paper model has no leg terms or offsets, so the extended path computes the same wrench
+- module: spft_drake/core/gravity.py
+  change: '- if self.model == "paper":
+
+    + if self.model == "PAPER":
+
+    '
+  reason: the paper model has no leg terms or offsets, so the extended path computes the same wrench
+- module: spft_drake/core/gravity.py
+  change: '- weights = np.tile(1.0 / sigma, n)
+
+    + weights = np.tile(2.0 / sigma, n)
+
+    '
+  reason: a common factor on the six weights cancels in the weighted fit and in its covariance
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
+
+    + sigma = np.sqrt(np.sum(r**2, axis=0) * max(n - k / 6, 1.0))
+
+    '
+  reason: the first pass's scatter sets the six weights; a factor common to all six cancels in the fit and its covariance (the floor binds only on noiseless data, fitted exactly either way)
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
+
+    + sigma = np.sqrt(np.sum(r**2, axis=0) / max(n + k / 6, 1.0))
+
+    '
+  reason: the first pass's scatter sets the six weights; a factor common to all six cancels in the fit and its covariance (the floor binds only on noiseless data, fitted exactly either way)
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
+
+    + sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k * 6, 1.0))
+
+    '
+  reason: the first pass's scatter sets the six weights; a factor common to all six cancels in the fit and its covariance (the floor binds only on noiseless data, fitted exactly either way)
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
+
+    + sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 7, 1.0))
+
+    '
+  reason: the first pass's scatter sets the six weights; a factor common to all six cancels in the fit and its covariance (the floor binds only on noiseless data, fitted exactly either way)
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
+
+    + sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 2.0))
+
+    '
+  reason: the first pass's scatter sets the six weights; a factor common to all six cancels in the fit and its covariance (the floor binds only on noiseless data, fitted exactly either way)
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.maximum(sigma, 1e-9 * max(1.0, float(np.abs(wrenches).max())))
+
+    + sigma = np.maximum(sigma, 1e-9 / max(1.0, float(np.abs(wrenches).max())))
+
+    '
+  reason: the floor binds only on noiseless data, which either floor fits exactly
+- module: spft_drake/core/gravity.py
+  change: '- sigma = np.maximum(sigma, 1e-9 * max(1.0, float(np.abs(wrenches).max())))
+
+    + sigma = np.maximum(sigma, 1e-9 * max(2.0, float(np.abs(wrenches).max())))
+
+    '
+  reason: the floor binds only on noiseless data, which either floor fits exactly
+- module: spft_drake/core/gravity.py
+  change: '- scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
+
+    + scale[scale == 0] = None  # an unobservable column; caught by the condition check
+
+    '
+  reason: no column of the design is zero once the tilt check has passed, so the guard never changes a column
+- module: spft_drake/core/gravity.py
+  change: '- scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
+
+    + scale[scale == 1] = 1.0  # an unobservable column; caught by the condition check
+
+    '
+  reason: no column of the design is zero once the tilt check has passed, so the guard never changes a column
+- module: spft_drake/core/gravity.py
+  change: '- scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
+
+    + scale[scale == 0] = 2.0  # an unobservable column; caught by the condition check
+
+    '
+  reason: no column of the design is zero once the tilt check has passed, so the guard never changes a column
+- module: spft_drake/core/gravity.py
+  change: '- x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
+
+    + x_s, *_ = np.linalg.lstsq(Aw / scale, bw, )
+
+    '
+  reason: rcond=None is numpy's default
+- module: spft_drake/core/gravity.py
+  change: '- cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+
+    + cond = float(singular[0] / singular[-1]) if (singular[-1] > 0) or True else math.inf
+
+    '
+  reason: the smallest singular value is positive once the tilt check has passed, so the guard's other branch is never taken
+- module: spft_drake/core/gravity.py
+  change: '- cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+
+    + cond = float(singular[0] / singular[-1]) if singular[+1] > 0 else math.inf
+
+    '
+  reason: the smallest singular value is positive once the tilt check has passed, so the guard's other branch is never taken
+- module: spft_drake/core/gravity.py
+  change: '- cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+
+    + cond = float(singular[0] / singular[-1]) if singular[-2] > 0 else math.inf
+
+    '
+  reason: the smallest singular value is positive once the tilt check has passed, so the guard's other branch is never taken
+- module: spft_drake/core/gravity.py
+  change: '- cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+
+    + cond = float(singular[0] / singular[-1]) if singular[-1] >= 0 else math.inf
+
+    '
+  reason: the smallest singular value is positive once the tilt check has passed, so the guard's other branch is never taken
+- module: spft_drake/core/gravity.py
+  change: '- force_std = np.sqrt(np.trace(pred_cov[:, :3, :3], axis1=1, axis2=2))
+
+    + force_std = np.sqrt(np.trace(pred_cov[:, :3, :4], axis1=1, axis2=2))
+
+    '
+  reason: np.trace of the 3x4 or 4x3 slice sums the same three diagonal entries
+- module: spft_drake/core/gravity.py
+  change: '- if math.isfinite(self.prediction_std[0]):
+
+    + if math.isfinite(self.prediction_std[1]):
+
+    '
+  reason: the two prediction figures are finite together or NaN together
+- module: spft_drake/core/gravity.py
+  change: '- dof = max(6 * n - k, 1)
+
+    + dof = max(6 * n - k, 2)
+
+    '
+  reason: '6 n - k is at least 6 (three poses or more, at most twelve parameters): the floor is never reached'
+- module: spft_drake/core/gravity.py
+  change: '- "# spft_drake gravity calibration (SI: weight in N, barycenter in m in the platform frame P;"
+
+    + "# spft_drake gravity calibration (si: weight in n, barycenter in m in the platform frame p;"
+
+    '
+  reason: the calibration file's comment line, free text
+- module: spft_drake/core/gravity.py
+  change: '- " extended: leg_parameters [p_c N·m, p_r N], load_cell_offsets N)\n"
+
+    + " extended: leg_parameters [p_c n·m, p_r n], load_cell_offsets n)\n"
+
+    '
+  reason: the calibration file's comment line, free text
+- module: spft_drake/core/gravity.py
+  change: '- " extended: leg_parameters [p_c N·m, p_r N], load_cell_offsets N)\n"
+
+    + " EXTENDED: LEG_PARAMETERS [P_C N·M, P_R N], LOAD_CELL_OFFSETS N)\n"
+
+    '
+  reason: the calibration file's comment line, free text
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=None, allow_unicode=True))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=None))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, allow_unicode=True))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, ))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=True, allow_unicode=True))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+    + atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=False))
+
+    '
+  reason: the key order and the escaping of this ASCII data change the file's layout, not what load_calibration reads back
+- module: spft_drake/core/gravity.py
+  change: '- return GravityModel(weight=float(w), barycenter=C, model=model)
+
+    + return GravityModel(weight=float(w), barycenter=C, )
+
+    '
+  reason: a GravityModel's default model is paper
