@@ -2381,3 +2381,24 @@
 
     '
   reason: a GravityModel's default model is paper
+- module: spft_drake/core/gravity.py
+  change: '- pred_cov = np.einsum("nik,kl,njl->nij", rows, cov, rows)
+
+    + pred_cov = np.einsum("NIK,KL,NJL->NIJ", rows, cov, rows)
+
+    '
+  reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
+- module: spft_drake/core/gravity.py
+  change: '- force_std = np.sqrt(np.trace(pred_cov[:, :3, :3], axis1=1, axis2=2))
+
+    + force_std = np.sqrt(np.trace(pred_cov[:, :4, :3], axis1=1, axis2=2))
+
+    '
+  reason: np.trace of the 3x4 or 4x3 slice sums the same three diagonal entries
+- module: spft_drake/core/gravity.py
+  change: '- corners = np.array([[(lo, hi)[(c >> j) & 1][j] for j in range(6)] for c in range(64)])
+
+    + corners = np.array([[(lo, hi)[(c >> j) & 1][j] for j in range(6)] for c in range(65)])
+
+    '
+  reason: 'the 65th corner repeats the first: the largest is the same'
