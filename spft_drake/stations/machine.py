@@ -13,6 +13,10 @@ drives the plant, the estimator and every run alike.
 in its workspace and stroke) and raises ``SpftInputError`` naming the file and
 field; results are cached by the scenario's content and the files' times, so
 helpers that are handed only a scenario do not re-read the files.
+
+``load_scenario`` reads a station scenario file (and YAML overrides) and
+``validate`` checks it, field ranges first and then ``resolve_machine``: a
+scenario that loads has a machine.
 """
 
 from __future__ import annotations
