@@ -204,7 +204,7 @@ def test_linearised_guess_is_first_order_about_home(geometry, rng):
 
 
 def test_newton_steps_are_clipped_to_the_step_limits_keeping_direction():
-    from spft_drake.core.kinematics import MAX_STEP_ROTATION, MAX_STEP_TRANSLATION, _clip_step
+    from spft_drake.core.fk_result import MAX_STEP_ROTATION, MAX_STEP_TRANSLATION, _clip_step
 
     small = np.array([0.01, -0.02, 0.03, 0.01, 0.02, -0.03])
     np.testing.assert_array_equal(_clip_step(small), small)

@@ -27,7 +27,6 @@ from spft_drake.core.fk_result import (  # noqa: F401 (re-exported: import them 
     FkBatchResult,
     FkResult,
     FkStatus,
-    _clip_step,
 )
 from spft_drake.core.fk_solver import FkSolver, FkTrack  # noqa: F401 (re-exported)
 from spft_drake.core.geometry import PlatformGeometry
