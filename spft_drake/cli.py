@@ -297,29 +297,76 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in (_add_model, _add_estimate, _add_calibrate, _add_precision, _add_demo, _add_simulate, _add_faults):
+        add(sub)
 
-    def add_model(p):
-        p.add_argument(
-            "--model",
-            default=str(REFERENCE_PLATFORM),
-            metavar="PATH",
-            help="platform model YAML (default: %(default)s)",
-        )
+    # Commands of other packages, each registering its own parsers.
+    from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
+    from spft_drake.hardware_cli import add_parsers as add_hardware_parsers
+    from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
+    from spft_drake.platform_cli import add_parsers as add_platform_parsers
 
-    def add_log_source(p):
-        p.add_argument("--format", choices=LOG_FORMATS, help="the log's format (default: from its name; else csv)")
-        p.add_argument(
-            "--driver",
-            default=str(DEFAULT_DRIVER_FILE),
-            metavar="DRIVER.yaml",
-            help="for LCM logs: the machine link whose status channel to read (default: %(default)s)",
-        )
+    add_experiment_parsers(sub)
+    add_hardware_parsers(sub)
+    add_platform_parsers(sub)
+    add_kinematics_parsers(sub)
+    return parser
 
+
+def _add_model_option(p) -> None:
+    """``--model``: the platform model file."""
+    p.add_argument(
+        "--model",
+        default=str(REFERENCE_PLATFORM),
+        metavar="PATH",
+        help="platform model YAML (default: %(default)s)",
+    )
+
+
+def _add_json_option(p, what: str) -> None:
+    """``--json``: print ``what`` as JSON instead of text."""
+    p.add_argument("--json", action="store_true", help=f"print {what} as JSON (SI units)")
+
+
+def _add_driver_option(p, purpose: str) -> None:
+    """``--driver``: the machine link's config file, for ``purpose``."""
+    p.add_argument(
+        "--driver",
+        default=str(DEFAULT_DRIVER_FILE),
+        metavar="DRIVER.yaml",
+        help=f"{purpose} (default: %(default)s)",
+    )
+
+
+def _add_log_source(p) -> None:
+    """``--format`` and ``--driver``: how to read a log."""
+    p.add_argument("--format", choices=LOG_FORMATS, help="the log's format (default: from its name; else csv)")
+    _add_driver_option(p, "for LCM logs: the machine link whose status channel to read")
+
+
+def _add_scenario_options(p, output: str, set_help: str) -> None:
+    """The alignment scenario positional, ``-o`` (an output folder, default ``output``) and ``--set``."""
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(DEFAULT_ALIGNMENT_SCENARIO),
+        metavar="SCENARIO.yaml",
+        help="alignment scenario (default: %(default)s)",
+    )
+    p.add_argument("-o", "--output", default=output, metavar="DIR", help="output folder (default: %(default)s)")
+    p.add_argument("--set", metavar="YAML", help=set_help)
+
+
+def _add_model(sub) -> None:
+    """``spft model``."""
     p = sub.add_parser("model", help="print the platform model", description="Print the loaded platform model.")
-    add_model(p)
-    p.add_argument("--json", action="store_true", help="print the model as JSON (SI units)")
+    _add_model_option(p)
+    _add_json_option(p, "the model")
     p.set_defaults(func=_cmd_model)
 
+
+def _add_estimate(sub) -> None:
+    """``spft estimate``."""
     p = sub.add_parser(
         "estimate",
         help="pose and wrench for every row of a log",
@@ -342,11 +389,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-o", "--output", metavar="OUT.csv", help="output file, Parquet if it ends in .parquet (default: CSV on stdout)"
     )
-    add_log_source(p)
-    add_model(p)
+    _add_log_source(p)
+    _add_model_option(p)
     p.set_defaults(func=_cmd_estimate)
 
-    default_mm, default_deg = DEFAULT_GROUP_TOLERANCE[0] * 1e3, math.degrees(DEFAULT_GROUP_TOLERANCE[1])
+
+def _add_calibrate(sub) -> None:
+    """``spft calibrate``."""
     p = sub.add_parser(
         "calibrate",
         help="identify the gravity model from an unloaded log",
@@ -364,14 +413,14 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     p.add_argument("log", metavar="LOG", help="the unloaded log (CSV, Parquet or LCM log)")
-    add_log_source(p)
+    _add_log_source(p)
     p.add_argument("-o", "--output", metavar="CAL.yaml", required=True, help="calibration file to write")
     p.add_argument(
         "--group-tolerance",
         nargs=2,
         type=float,
         metavar=("MM", "DEG"),
-        default=[default_mm, default_deg],
+        default=[DEFAULT_GROUP_TOLERANCE[0] * 1e3, math.degrees(DEFAULT_GROUP_TOLERANCE[1])],
         help="largest translation (mm) and angle (deg) difference within a pose (default: %(default)s)",
     )
     p.add_argument(
@@ -388,9 +437,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="paper: w and C (eq. 13-16); extended: also the legs' weight and the load-cell offsets"
         " (default: %(default)s)",
     )
-    add_model(p)
+    _add_model_option(p)
     p.set_defaults(func=_cmd_calibrate)
 
+
+def _add_precision(sub) -> None:
+    """``spft precision``."""
     p = sub.add_parser(
         "precision",
         help="accuracy and repeatability of an estimate (paper section 3)",
@@ -413,10 +465,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="COLUMN=VALUE",
         help="only the rows whose COLUMN reads VALUE, e.g. set=1 (a known-load experiment's first set)",
     )
-    p.add_argument("--json", action="store_true", help="print the report as JSON (SI units)")
+    _add_json_option(p, "the report")
     p.add_argument("--paper-units", action="store_true", help="torques in N*mm, as in the paper's tables")
     p.set_defaults(func=_cmd_precision)
 
+
+def _add_demo(sub) -> None:
+    """``spft demo``."""
     p = sub.add_parser(
         "demo",
         help="the paper's known-load experiment, simulated",
@@ -426,12 +481,15 @@ def build_parser() -> argparse.ArgumentParser:
             " compensation on noisy repeats, compared with the expected wrench."
         ),
     )
-    add_model(p)
+    _add_model_option(p)
     p.add_argument("--seed", type=int, default=DEMO_SEED, help="noise seed (default: %(default)s)")
     p.add_argument("--repeats", type=int, default=1000, help="noisy repeats of the load (default: %(default)s)")
-    p.add_argument("--json", action="store_true", help="print the numbers as JSON (SI units)")
+    _add_json_option(p, "the numbers")
     p.set_defaults(func=_cmd_demo)
 
+
+def _add_simulate(sub) -> None:
+    """``spft simulate``."""
     p = sub.add_parser(
         "simulate",
         help="closed-loop F/T-driven alignment on the simulated station",
@@ -443,11 +501,16 @@ def build_parser() -> argparse.ArgumentParser:
             " the fault monitor latched a fault (summary.json lists it, with every protective stop)."
         ),
     )
-    _add_alignment_scenario(p)
-    p.add_argument("-o", "--output", default="out/simulate", metavar="DIR", help="output folder (default: %(default)s)")
-    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
+    _add_scenario_options(p, "out/simulate", "YAML overrides on top of the scenario, e.g. 'max_alignment_time: 30'")
     p.add_argument("--meshcat", action="store_true", help="serve Meshcat live (at real time) instead of a replay")
     p.add_argument("--no-replay", action="store_true", help="do not record replay.html")
+    _add_interactive_options(p)
+    _add_hardware_options(p)
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _add_interactive_options(p) -> None:
+    """``spft simulate --interactive`` and the options that go with it."""
     p.add_argument(
         "--interactive",
         action="store_true",
@@ -468,26 +531,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--host", default="localhost", help="with --interactive: where Meshcat listens ('*': every interface)"
     )
+
+
+def _add_hardware_options(p) -> None:
+    """``spft simulate --hardware`` and the options that go with it."""
     p.add_argument(
         "--hardware",
         action="store_true",
         help="run the same diagram against the machine over LCM (the hardware station; see 'spft fake-hardware'):"
         " applies --driver, writes summary.json, diagram.dot, calibration.yaml",
     )
-    p.add_argument(
-        "--driver",
-        default=str(DEFAULT_DRIVER_FILE),
-        metavar="DRIVER.yaml",
-        help="with --hardware: the machine link (LCM URL, channels, watchdog) laid over the scenario"
-        " (default: %(default)s)",
-    )
+    _add_driver_option(p, "with --hardware: the machine link (LCM URL, channels, watchdog) laid over the scenario")
     p.add_argument(
         "--in-process",
         action="store_true",
         help="with --hardware: run the fake hardware in this process, in lockstep over memq:// (a check of the swap)",
     )
-    p.set_defaults(func=_cmd_simulate)
 
+
+def _add_faults(sub) -> None:
+    """``spft faults``."""
     p = sub.add_parser(
         "faults",
         help="rehearse every fault class on the simulated station: what the safety layer caught, how fast",
@@ -501,27 +564,13 @@ def build_parser() -> argparse.ArgumentParser:
             " baseline raised nothing and no limit was violated, 1 otherwise, 2 on bad input."
         ),
     )
-    _add_alignment_scenario(p)
-    p.add_argument("-o", "--output", default="out/faults", metavar="DIR", help="output folder (default: %(default)s)")
-    p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario")
+    _add_scenario_options(p, "out/faults", "YAML overrides on top of the scenario")
     p.add_argument(
         "--quick",
         action="store_true",
         help="take the gravity model from the design data instead of identifying it in a calibration run",
     )
     p.set_defaults(func=_cmd_faults)
-
-    # Commands of other packages, each registering its own parsers.
-    from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
-    from spft_drake.hardware_cli import add_parsers as add_hardware_parsers
-    from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
-    from spft_drake.platform_cli import add_parsers as add_platform_parsers
-
-    add_experiment_parsers(sub)
-    add_hardware_parsers(sub)
-    add_platform_parsers(sub)
-    add_kinematics_parsers(sub)
-    return parser
 
 
 #: Exit status of ``spft simulate`` when the run ended without alignment.
@@ -532,16 +581,6 @@ EXIT_FAULT = 3
 DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
 #: The machine link ``--hardware`` applies (``spft_drake.alignment.scenario.DEFAULT_DRIVER_FILE``).
 DEFAULT_DRIVER_FILE = Path(__file__).resolve().parents[1] / "diagrams" / "alignment_hardware.yaml"
-
-
-def _add_alignment_scenario(p) -> None:
-    p.add_argument(
-        "scenario",
-        nargs="?",
-        default=str(DEFAULT_ALIGNMENT_SCENARIO),
-        metavar="SCENARIO.yaml",
-        help="alignment scenario (default: %(default)s)",
-    )
 
 
 def main(argv=None) -> int:
