@@ -134,14 +134,6 @@ def _missing_platform_command(_args) -> int:
 
 def add_parsers(sub) -> None:
     """Add ``platform new`` and ``platform check`` to ``spft``'s subparsers (``sub``)."""
-    from spft_drake.core.platform_check import (
-        COND_G_CEILING,
-        SIGMA_MIN_FLOOR,
-        U_JOINT_ANGLE_LIMIT_DEG,
-    )
-    from spft_drake.core.platform_design import STROKE_MARGIN_FRACTION, PlatformDesign
-
-    d = PlatformDesign()
     p = sub.add_parser(
         "platform",
         help="design a platform file, or check one",
@@ -152,7 +144,64 @@ def add_parsers(sub) -> None:
     )
     p.set_defaults(func=_missing_platform_command)
     cmds = p.add_subparsers(dest="platform_command", metavar="COMMAND")
+    _add_new(cmds)
+    _add_check(cmds)
 
+
+#: ``platform new``'s design options, in help order: (option, PlatformDesign field, metavar, help before the
+#: default). A tuple metavar is a 3-vector. ``--stroke`` goes between the joint layout and the rest.
+_LAYOUT_OPTIONS = (
+    ("--base-radius", "base_radius", "M", "base joint circle"),
+    ("--platform-radius", "platform_radius", "M", "platform joint circle"),
+    ("--base-half-spacing", "base_half_spacing_deg", "DEG", "half the angle between a base pair's joints, in (0, 60)"),
+    (
+        "--platform-half-spacing",
+        "platform_half_spacing_deg",
+        "DEG",
+        "half the angle between a platform pair's joints, in (0, 60)",
+    ),
+    ("--home-height", "home_height", "M", "z of P in B at the home pose"),
+)
+_BODY_OPTIONS = (
+    ("--workspace-translation", "workspace_translation", ("X", "Y", "Z"), "workspace half-widths about home, m"),
+    (
+        "--workspace-rotation",
+        "workspace_rotation_deg",
+        ("A", "B", "C"),
+        "workspace half-widths in alpha, beta, gamma, deg",
+    ),
+    ("--gravity", "gravity", "G", "m/s^2"),
+    ("--platform-mass", "platform_mass", "KG", ""),
+    ("--platform-barycenter", "platform_barycenter", ("X", "Y", "Z"), "in P, m"),
+    ("--fixtures-mass", "fixtures_mass", "KG", "0: none"),
+    ("--fixtures-barycenter", "fixtures_barycenter", ("X", "Y", "Z"), "in P, m"),
+    ("--cylinder-mass", "cylinder_mass", "KG", "each leg's"),
+    ("--cylinder-barycenter", "cylinder_barycenter_from_base", "M", "distance from the base joint along the leg"),
+    ("--rod-mass", "rod_mass", "KG", "each leg's"),
+    ("--rod-barycenter", "rod_barycenter_from_platform", "M", "distance from the platform joint along the leg"),
+)
+
+
+def _add_design_options(q, design, options) -> None:
+    """Add float options from a table, each defaulting to ``design``'s field."""
+    for option, field, metavar, text in options:
+        default = getattr(design, field)
+        vector = isinstance(metavar, tuple)
+        q.add_argument(
+            option,
+            type=float,
+            nargs=3 if vector else None,
+            default=list(default) if vector else default,
+            metavar=metavar,
+            help=f"{text} (default: %(default)s)".lstrip(),
+        )
+
+
+def _add_new(cmds) -> None:
+    """``spft platform new``."""
+    from spft_drake.core.platform_design import STROKE_MARGIN_FRACTION, PlatformDesign
+
+    d = PlatformDesign()
     q = cmds.add_parser(
         "new",
         help="write a platform file from design parameters",
@@ -168,37 +217,7 @@ def add_parsers(sub) -> None:
     )
     q.add_argument("-o", "--output", required=True, metavar="FILE", help="platform file to write")
     q.add_argument("--name", default=d.name, help="model name (default: %(default)s)")
-    q.add_argument(
-        "--base-radius", type=float, default=d.base_radius, metavar="M", help="base joint circle (default: %(default)s)"
-    )
-    q.add_argument(
-        "--platform-radius",
-        type=float,
-        default=d.platform_radius,
-        metavar="M",
-        help="platform joint circle (default: %(default)s)",
-    )
-    q.add_argument(
-        "--base-half-spacing",
-        type=float,
-        default=d.base_half_spacing_deg,
-        metavar="DEG",
-        help="half the angle between a base pair's joints, in (0, 60) (default: %(default)s)",
-    )
-    q.add_argument(
-        "--platform-half-spacing",
-        type=float,
-        default=d.platform_half_spacing_deg,
-        metavar="DEG",
-        help="half the angle between a platform pair's joints, in (0, 60) (default: %(default)s)",
-    )
-    q.add_argument(
-        "--home-height",
-        type=float,
-        default=d.home_height,
-        metavar="M",
-        help="z of P in B at the home pose (default: %(default)s)",
-    )
+    _add_design_options(q, d, _LAYOUT_OPTIONS)
     q.add_argument(
         "--stroke",
         type=float,
@@ -208,61 +227,7 @@ def add_parsers(sub) -> None:
         help="limb length limits (m); default: the workspace's limb length range widened by"
         f" {100 * STROKE_MARGIN_FRACTION:g} %% of it on each side, rounded outwards to 1 mm",
     )
-    q.add_argument(
-        "--workspace-translation",
-        type=float,
-        nargs=3,
-        default=list(d.workspace_translation),
-        metavar=("X", "Y", "Z"),
-        help="workspace half-widths about home, m (default: %(default)s)",
-    )
-    q.add_argument(
-        "--workspace-rotation",
-        type=float,
-        nargs=3,
-        default=list(d.workspace_rotation_deg),
-        metavar=("A", "B", "C"),
-        help="workspace half-widths in alpha, beta, gamma, deg (default: %(default)s)",
-    )
-    q.add_argument("--gravity", type=float, default=d.gravity, metavar="G", help="m/s^2 (default: %(default)s)")
-    q.add_argument("--platform-mass", type=float, default=d.platform_mass, metavar="KG", help="(default: %(default)s)")
-    q.add_argument(
-        "--platform-barycenter",
-        type=float,
-        nargs=3,
-        default=list(d.platform_barycenter),
-        metavar=("X", "Y", "Z"),
-        help="in P, m (default: %(default)s)",
-    )
-    q.add_argument(
-        "--fixtures-mass", type=float, default=d.fixtures_mass, metavar="KG", help="0: none (default: %(default)s)"
-    )
-    q.add_argument(
-        "--fixtures-barycenter",
-        type=float,
-        nargs=3,
-        default=list(d.fixtures_barycenter),
-        metavar=("X", "Y", "Z"),
-        help="in P, m (default: %(default)s)",
-    )
-    q.add_argument(
-        "--cylinder-mass", type=float, default=d.cylinder_mass, metavar="KG", help="each leg's (default: %(default)s)"
-    )
-    q.add_argument(
-        "--cylinder-barycenter",
-        type=float,
-        default=d.cylinder_barycenter_from_base,
-        metavar="M",
-        help="distance from the base joint along the leg (default: %(default)s)",
-    )
-    q.add_argument("--rod-mass", type=float, default=d.rod_mass, metavar="KG", help="each leg's (default: %(default)s)")
-    q.add_argument(
-        "--rod-barycenter",
-        type=float,
-        default=d.rod_barycenter_from_platform,
-        metavar="M",
-        help="distance from the platform joint along the leg (default: %(default)s)",
-    )
+    _add_design_options(q, d, _BODY_OPTIONS)
     q.add_argument(
         "--multibody",
         default=None,
@@ -271,6 +236,11 @@ def add_parsers(sub) -> None:
         " default: none named (models/multibody.yaml)",
     )
     q.set_defaults(func=_cmd_new)
+
+
+def _add_check(cmds) -> None:
+    """``spft platform check``."""
+    from spft_drake.core.platform_check import COND_G_CEILING, SIGMA_MIN_FLOOR, U_JOINT_ANGLE_LIMIT_DEG
 
     q = cmds.add_parser(
         "check",
