@@ -18,9 +18,7 @@ PACKAGE = Path(spft_drake.__file__).parent
 LONG = {
     "alignment.builder.build_alignment_diagram": 253,
     "experiments.gravity_models._run_case": 234,
-    "cli.build_parser": 221,
     "alignment.hardware_run.run_on_hardware": 188,
-    "platform_cli.add_parsers": 161,
     "alignment.simulation.run_simulation": 148,
     "experiments.cli.add_parsers": 146,
     "experiments.precision_map.markdown": 137,
