@@ -14,6 +14,7 @@ seeds) can be compared pose by pose.
 """
 
 import dataclasses
+import functools
 import math
 import time
 
@@ -25,7 +26,7 @@ from spft_drake.core.precision import precision
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments import paper, plots
-from spft_drake.experiments.measure import estimate_samples, identify, measure_poses, pose_means
+from spft_drake.experiments.measure import PoseSamples, estimate_samples, identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import (
     OutputFolder,
     identification_summary,
@@ -85,66 +86,84 @@ def run_precision_map(scenario: PrecisionMapScenario, *, output_dir=None, source
     cal_poses = calibration_poses(geometry, n_cal)
     sweeps = sweep_poses(geometry, scenario)
     sweep_q = np.array([q for _, _, q in sweeps])
-    m = len(sweeps)
     payload = load_multibody_data().payloads[scenario.load] if scenario.load else None
     say(
         f"spft experiment precision-map ({configuration(scenario)}, {kind} gravity model): calibration"
-        f" ({n_cal} poses x {spp} samples), then {m} sweep poses x {N} samples"
+        f" ({n_cal} poses x {spp} samples), then {len(sweeps)} sweep poses x {N} samples"
         + (f" with {scenario.load}" if payload else ", unloaded")
     )
-    seeds = {"calibration": station.sensors.seed}
-    if payload is None:
-        run = measure_poses(
-            station,
-            np.vstack([cal_poses, sweep_q]),
-            [spp] * n_cal + [N] * m,
-            motion=scenario.motion,
-            noise_seed=station.sensors.seed,
-            progress=say,
-            label="calibration + sweeps",
-        )
-        cal_run, sweep_run = run.subset(range(n_cal)), run.subset(range(n_cal, n_cal + m))
-        seeds["sweeps"] = station.sensors.seed
-        simulated, sim_wall = run.simulated_time, run.wall_time
-    else:
-        cal_run = measure_poses(
-            station,
-            cal_poses,
-            spp,
-            motion=scenario.motion,
-            noise_seed=station.sensors.seed,
-            progress=say,
-            label="calibration",
-        )
-        sweep_station = dataclasses.replace(station, payloads=list(station.payloads) + [scenario.load])
-        sweep_run = measure_poses(
-            sweep_station,
-            sweep_q,
-            N,
-            motion=scenario.motion,
-            noise_seed=station.sensors.seed + 1,
-            progress=say,
-            label="sweeps",
-        )
-        seeds["sweeps"] = station.sensors.seed + 1
-        simulated = cal_run.simulated_time + sweep_run.simulated_time
-        sim_wall = cal_run.wall_time + sweep_run.wall_time
-    cal_means = pose_means(geometry, cal_run)
+    runs = _measure(scenario, cal_poses, sweep_q, loaded=payload is not None, say=say)
+    cal_means = pose_means(geometry, runs.calibration)
     try:
         identification = identify(geometry, cal_means, model=kind)
     except ValueError as e:
         raise SpftInputError(" ".join(str(e).split()), field="gravity_model")
     model = identification.model
     say(f"  identified ({kind}) w = {model.weight:.2f} N, C = {np.round(model.barycenter * 1e3, 3).tolist()} mm")
+    legs, legs_change = _legs_weight_errors(station, cal_poses, sweep_q, kind)
+    rows, samples_rows = _pose_rows(geometry, sweeps, runs.sweeps, model, payload, legs)
+    summary = _summary(
+        scenario, source, rows, identification, runs.seeds, legs, wall0, runs.simulated_time, runs.wall_time
+    )
+    summary["headline"]["legs_weight_statics_change_from_fixtures"] = legs_change
+    h = summary["headline"]
+    say(
+        f"  worst A_FM {h['worst_A_FM']:.2f} N at {h['worst_A_FM_pose']}; worst torque accuracy"
+        f" {h['worst_torque_accuracy'] * 1e3:.0f} N·mm at {h['worst_torque_pose']}"
+    )
+    if output_dir is not None:
+        _write(output_dir, summary, cal_poses, cal_means, identification, runs.sweeps, samples_rows, legs)
+    return summary
+
+
+@dataclasses.dataclass
+class _Runs:
+    """The calibration's and the sweeps' samples, their noise seeds and the simulation's times."""
+
+    calibration: PoseSamples
+    sweeps: PoseSamples
+    seeds: dict
+    simulated_time: float
+    wall_time: float
+
+
+def _measure(scenario: PrecisionMapScenario, cal_poses, sweep_q, *, loaded: bool, say) -> _Runs:
+    """Unloaded: calibration and sweeps in one run; loaded: the sweeps in a second run with the load hung."""
+    station, spp, N = scenario.station, scenario.calibration.samples_per_pose, scenario.samples
+    n_cal, m = cal_poses.shape[0], sweep_q.shape[0]
+    seed = station.sensors.seed
+    measure = functools.partial(measure_poses, motion=scenario.motion, progress=say)
+    if not loaded:
+        both = np.vstack([cal_poses, sweep_q])
+        run = measure(station, both, [spp] * n_cal + [N] * m, noise_seed=seed, label="calibration + sweeps")
+        cal_run, sweep_run = run.subset(range(n_cal)), run.subset(range(n_cal, n_cal + m))
+        return _Runs(cal_run, sweep_run, {"calibration": seed, "sweeps": seed}, run.simulated_time, run.wall_time)
+    cal_run = measure(station, cal_poses, spp, noise_seed=seed, label="calibration")
+    sweep_station = dataclasses.replace(station, payloads=list(station.payloads) + [scenario.load])
+    sweep_run = measure(sweep_station, sweep_q, N, noise_seed=seed + 1, label="sweeps")
+    return _Runs(
+        cal_run,
+        sweep_run,
+        {"calibration": seed, "sweeps": seed + 1},
+        cal_run.simulated_time + sweep_run.simulated_time,
+        cal_run.wall_time + sweep_run.wall_time,
+    )
+
+
+def _legs_weight_errors(station, cal_poses, sweep_q, kind: str):
+    """The statics' legs'-weight error per sweep pose (or None) and, with fixtures, the most they change its force."""
     try:
         legs = leg_weight_error(station, cal_poses, sweep_q, model=kind)
     except ValueError:
-        legs = None
+        return None, None
+    if not station.fixtures:
+        return legs, None
+    bare = leg_weight_error(dataclasses.replace(station, fixtures=False), cal_poses, sweep_q, model=kind)
+    return legs, float(np.max(np.linalg.norm(legs[:, :3] - bare[:, :3], axis=1)))
 
-    legs_change = None
-    if station.fixtures and legs is not None:
-        bare = leg_weight_error(dataclasses.replace(station, fixtures=False), cal_poses, sweep_q, model=kind)
-        legs_change = float(np.max(np.linalg.norm(legs[:, :3] - bare[:, :3], axis=1)))
+
+def _pose_rows(geometry, sweeps, sweep_run: PoseSamples, model, payload, legs) -> tuple[list[dict], list[tuple]]:
+    """Each sweep pose's figures, and its per-sample poses and compensated wrenches."""
     rows, samples_rows = [], []
     for j, (axis, value, q) in enumerate(sweeps):
         poses, raw = estimate_samples(geometry, sweep_run.lengths[j], sweep_run.forces[j])
@@ -177,16 +196,7 @@ def run_precision_map(scenario: PrecisionMapScenario, *, output_dir=None, source
             }
         )
         samples_rows.append((poses, comp))
-    summary = _summary(scenario, source, rows, identification, seeds, legs, wall0, simulated, sim_wall)
-    summary["headline"]["legs_weight_statics_change_from_fixtures"] = legs_change
-    h = summary["headline"]
-    say(
-        f"  worst A_FM {h['worst_A_FM']:.2f} N at {h['worst_A_FM_pose']}; worst torque accuracy"
-        f" {h['worst_torque_accuracy'] * 1e3:.0f} N·mm at {h['worst_torque_pose']}"
-    )
-    if output_dir is not None:
-        _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run, samples_rows, legs)
-    return summary
+    return rows, samples_rows
 
 
 def _summary(scenario, source, rows, identification, seeds, legs, wall0, simulated, sim_wall) -> dict:
@@ -258,21 +268,20 @@ def _summary(scenario, source, rows, identification, seeds, legs, wall0, simulat
     }
 
 
+#: The raw readings' columns: limb lengths, then limb forces.
+_READINGS = [f"l{i}" for i in range(1, 7)] + [f"f{i}" for i in range(1, 7)]
+
+
 def _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run, samples_rows, legs) -> None:
-    axes = list(POSE_AXES)
-    comps = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+    """The output folder: the calibration, the per-pose and per-sample tables, the figures, the summary."""
+    comps = list(plots.COMPONENTS)
     rows = summary["per_pose"]
     with OutputFolder(output_dir) as out:
         save_calibration(out.path("calibration.yaml"), identification)
         out.files["calibration.yaml"] = out.final / "calibration.yaml"
         out.write_csv(
             "calibration.csv",
-            ["pose"]
-            + [f"cmd_{a}" for a in axes]
-            + [f"l{i}" for i in range(1, 7)]
-            + [f"f{i}" for i in range(1, 7)]
-            + axes
-            + comps,
+            ["pose", *(f"cmd_{a}" for a in POSE_AXES), *_READINGS, *POSE_AXES, *comps],
             [
                 [
                     j,
@@ -287,33 +296,13 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run,
         )
         out.write_csv(
             "per_pose.csv",
-            ["pose", "axis", "value", "A_FM", "force_error_norm"]
-            + [f"{c}_error" for c in comps]
-            + ["S_FM", "S_MX", "S_MY", "S_MZ"]
-            + [f"{c}_legs_weight_statics" for c in comps],
-            [
-                [
-                    j,
-                    r["axis"],
-                    r["value"],
-                    r["A_FM"],
-                    r["force_error_norm"],
-                    *r["force_error"],
-                    *r["torque_error"],
-                    r["S_FM"],
-                    *r["S_M"],
-                    *(r["legs_weight_statics_error"] if r["legs_weight_statics_error"] is not None else [""] * 6),
-                ]
-                for j, r in enumerate(rows)
-            ],
+            ["pose", "axis", "value", "A_FM", "force_error_norm", *(f"{c}_error" for c in comps)]
+            + ["S_FM", "S_MX", "S_MY", "S_MZ", *(f"{c}_legs_weight_statics" for c in comps)],
+            [_per_pose_csv_row(j, r) for j, r in enumerate(rows)],
         )
         out.write_csv(
             "samples.csv",
-            ["pose", "axis", "value", "k", "t"]
-            + [f"l{i}" for i in range(1, 7)]
-            + [f"f{i}" for i in range(1, 7)]
-            + axes
-            + comps,
+            ["pose", "axis", "value", "k", "t", *_READINGS, *POSE_AXES, *comps],
             [
                 [
                     j,
@@ -330,19 +319,40 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run,
                 for k in range(sweep_run.lengths[j].shape[0])
             ],
         )
-        label = f"{summary['configuration']}, {summary['gravity_model']} gravity model"
-        for kind in ("translation", "rotation"):
-            if any(
-                r["axis"] in (("x", "y", "z") if kind == "translation" else ("alpha", "beta", "gamma")) for r in rows
-            ):
-                fig = plots.precision_map_figure(rows, kind=kind, title=f"Fig. 9/11 style, {kind}s ({label})")
-                out.save_figure(f"precision_map_{kind}.png", fig)
-        prediction = None if legs is None else np.linalg.norm(legs[:, :3], axis=1)
-        fig = plots.force_accuracy_figure(
-            rows, prediction, title=f"Force error per pose ({label})", paper_worst=summary["paper"]["worst"]
-        )
-        out.save_figure("force_accuracy.png", fig)
+        _save_figures(out, summary, legs)
         out.write_summary(summary, markdown)
+
+
+def _per_pose_csv_row(j: int, r: dict) -> list:
+    """Row of ``per_pose.csv``: the pose's accuracy, errors, repeatability and the statics' prediction."""
+    legs = r["legs_weight_statics_error"]
+    return [
+        j,
+        r["axis"],
+        r["value"],
+        r["A_FM"],
+        r["force_error_norm"],
+        *r["force_error"],
+        *r["torque_error"],
+        r["S_FM"],
+        *r["S_M"],
+        *(legs if legs is not None else [""] * 6),
+    ]
+
+
+def _save_figures(out: OutputFolder, summary: dict, legs) -> None:
+    """The Fig. 9/11 style maps (translations, rotations, where swept) and the force error per pose."""
+    rows = summary["per_pose"]
+    label = f"{summary['configuration']}, {summary['gravity_model']} gravity model"
+    for kind, swept in (("translation", ("x", "y", "z")), ("rotation", ("alpha", "beta", "gamma"))):
+        if any(r["axis"] in swept for r in rows):
+            fig = plots.precision_map_figure(rows, kind=kind, title=f"Fig. 9/11 style, {kind}s ({label})")
+            out.save_figure(f"precision_map_{kind}.png", fig)
+    prediction = None if legs is None else np.linalg.norm(legs[:, :3], axis=1)
+    fig = plots.force_accuracy_figure(
+        rows, prediction, title=f"Force error per pose ({label})", paper_worst=summary["paper"]["worst"]
+    )
+    out.save_figure("force_accuracy.png", fig)
 
 
 # --------------------------------------------------------------------------- Markdown
@@ -351,10 +361,69 @@ def _write(output_dir, summary, cal_poses, cal_means, identification, sweep_run,
 def markdown(summary: dict, figure_dir: str = "") -> str:
     """The study's section: per-pose table, worst pose beside the paper's, figures, why they differ."""
     s = summary
-    h = s["headline"]
-    sc = s["scenario"]
-    ref = s["paper"]
-    cal = s["calibration"]
+    h, sc, ref = s["headline"], s["scenario"], s["paper"]
+    ranges = (
+        f"x, y, z over ±{sc['translation_range'] * 1e3:g} mm in {sc['translation_step'] * 1e3:g} mm steps and the"
+        f" angles over ±{math.degrees(sc['rotation_range']):g}° in {math.degrees(sc['rotation_step']):g}° steps"
+    )
+    load = f"with {sc['load']} hung" if sc["load"] else "unloaded (expected wrench 0)"
+    paper_typical = "–".join(f"{v:g}" for v in ref["typical_A_FM"])
+    text = [
+        f"{s['configuration'].capitalize()}: moving rigid system {s['station']['rigid_system']['weight']:.2f} N"
+        f" (the paper: {ref['weight']} N). After the n = {sc['calibration']['n_poses']} calibration, {ranges}, one"
+        f" parameter at a time, {sc['samples']} measurements per pose, {load}, compensated with the"
+        f" **{s['gravity_model']}** gravity model (identified w = {s['calibration']['weight']:.2f} N).",
+        "",
+        _paper_table(h, ref, paper_typical),
+        "",
+        "**Per pose** (paper units; A_FM = |F̄| − |F_c|)",
+        "",
+        _per_pose_table(s["per_pose"]),
+        "",
+        "**Why the numbers differ from the paper's.**",
+        "",
+        _legs_weight_note(s, paper_typical),
+        f"- Direction: {h['poses_with_error_towards_minus_x_minus_y']} of {h['poses']} force errors point towards"
+        f" −x and −y (the paper: all). Off-centre in x, y or z, {h['translated_poses_with_error_along_displacement']}"
+        f" of {h['translated_poses']} point along the displacement, away from the home pose: the legs' weight"
+        " acts symmetrically in this layout. A one-sided bias like the paper's needs a one-sided error, such"
+        " as the as-built joint-centre or load-cell errors below.",
+        *_fixtures_note(s),
+        _as_built_note(s["station"]["as_built"]),
+        _torque_note(s),
+        f"- Noise: {sc['samples']} measurements per pose leave about ±"
+        f"{md.fixed(float(np.median([r['standard_error'][2] for r in s['per_pose']])), 2)} N on F_z of each mean"
+        " (one standard error); the sensor noise was fitted to the paper's known-load scatter.",
+        "",
+        *[f + "\n" for f in _figures(s, figure_dir)],
+    ]
+    return "\n".join(text).rstrip() + "\n"
+
+
+def _paper_table(h: dict, ref: dict, paper_typical: str) -> str:
+    """Worst and typical accuracy, worst torque accuracy and the errors' direction, the paper's beside ours."""
+    return md.table(
+        ["", "paper", "simulation"],
+        [
+            ["worst A_FM", h["paper_worst"], f"{h['worst_A_FM']:.2f} N at {h['worst_A_FM_pose']}"],
+            ["typical A_FM", f"{paper_typical} N", f"median |F̄ − F_c| {h['median_force_error']:.2f} N"],
+            [
+                "worst torque accuracy",
+                ref["torque"],
+                f"{h['worst_torque_accuracy'] * 1e3:.0f} N·mm ({h['worst_torque_component']}) at"
+                f" {h['worst_torque_pose']}",
+            ],
+            [
+                "direction of the force errors",
+                ref["direction"],
+                f"{h['poses_with_error_towards_minus_x_minus_y']} of {h['poses']} poses towards −x and −y",
+            ],
+        ],
+    )
+
+
+def _per_pose_table(per_pose: list[dict]) -> str:
+    """Accuracy, force error, torque errors and the statics' prediction of each pose (paper units)."""
     header = [
         "pose",
         "A_FM (N)",
@@ -365,51 +434,34 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         "legs' weight, statics |ΔF| (N)",
     ]
     rows = []
-    for r in s["per_pose"]:
-        fe = r["force_error"]
+    for r in per_pose:
         te = np.asarray(r["torque_error"]) * 1e3
         legs = r["legs_weight_statics_error"]
         rows.append(
             [
                 r["name"],
                 md.fixed(r["A_FM"], 2),
-                "[" + ", ".join(md.fixed(v, 1) for v in fe) + "]",
+                "[" + ", ".join(md.fixed(v, 1) for v in r["force_error"]) + "]",
                 md.fixed(te[0], 0),
                 md.fixed(te[1], 0),
                 md.fixed(te[2], 0),
                 "n/a" if legs is None else md.fixed(float(np.linalg.norm(legs[:3])), 2),
             ]
         )
-    ranges = (
-        f"x, y, z over ±{sc['translation_range'] * 1e3:g} mm in {sc['translation_step'] * 1e3:g} mm steps and the"
-        f" angles over ±{math.degrees(sc['rotation_range']):g}° in {math.degrees(sc['rotation_step']):g}° steps"
-    )
-    load = f"with {sc['load']} hung" if sc["load"] else "unloaded (expected wrench 0)"
-    n_cal = sc["calibration"]["n_poses"]
+    return md.table(header, rows)
+
+
+def _legs_weight_note(s: dict, paper_typical: str) -> str:
+    """The legs' weight as the only systematic error, its statics against the simulated error and the noise."""
+    h, ref, cal, station = s["headline"], s["paper"], s["calibration"], s["station"]
     legs_worst = h["legs_weight_statics_worst"]
-    figs = []
-    for kind in ("translation", "rotation"):
-        name = f"precision_map_{kind}.png"
-        if name in s.get("outputs", []):
-            figs.append(md.figure(md.join_path(figure_dir, name), f"Fig. 9/11 style, {kind}s"))
-    figs.append(
-        md.figure(md.join_path(figure_dir, "force_accuracy.png"), "Force error per pose with the statics prediction")
-    )
-    as_built = s["station"]["as_built"]
     if s["gravity_model"] == "paper":
         legs_term = "which the paper's model has no term for"
     else:
         legs_term = (
             f"which the {s['gravity_model']} model has terms for: the statics give what a noise-free fit of it leaves"
         )
-    fixtures_note = []
-    if s["station"]["fixtures"] and h.get("legs_weight_statics_change_from_fixtures") is not None:
-        fixtures_note = [
-            "- Fixtures: the paper found its accuracy worse with them (up to 80 N) and puts it down to their"
-            " weight. Here the legs' weight error at a pose is the same with or without fixtures (statics: they"
-            f" change it by at most {h['legs_weight_statics_change_from_fixtures']:.2f} N over these poses): the"
-            " fit absorbs the fixtures' weight exactly, and nothing else in the model scales with it."
-        ]
+    as_built = station["as_built"]
     any_as_built = any(as_built[k] for k in ("joint_centre_std", "load_cell_offset_std", "load_cell_gain_std"))
     se_f = float(np.median([np.linalg.norm(r["standard_error"][:3]) for r in s["per_pose"]]))
     w_std = float(cal["identification"]["standard_errors"]["weight"])
@@ -418,45 +470,10 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
     else:
         d = [np.asarray(r["force_error"]) - np.asarray(r["legs_weight_statics_error"])[:3] for r in s["per_pose"]]
         agreement = f"{float(np.sqrt(np.mean(np.sum(np.square(d), axis=1)))):.2f} N"
-    worst_row = next(r for r in s["per_pose"] if r["name"] == h["worst_torque_pose"])
-    worst_legs_torque = None
-    if worst_row["legs_weight_statics_error"] is not None:
-        worst_legs_torque = float(np.max(np.abs(np.asarray(worst_row["legs_weight_statics_error"])[3:])))
-    paper_typical = "–".join(f"{v:g}" for v in ref["typical_A_FM"])
-    text = [
-        f"{s['configuration'].capitalize()}: moving rigid system {s['station']['rigid_system']['weight']:.2f} N"
-        f" (the paper: {ref['weight']} N). After the n = {n_cal} calibration, {ranges}, one parameter at a time,"
-        f" {sc['samples']} measurements per pose, {load}, compensated with the **{s['gravity_model']}** gravity"
-        f" model (identified w = {cal['weight']:.2f} N).",
-        "",
-        md.table(
-            ["", "paper", "simulation"],
-            [
-                ["worst A_FM", h["paper_worst"], f"{h['worst_A_FM']:.2f} N at {h['worst_A_FM_pose']}"],
-                ["typical A_FM", f"{paper_typical} N", f"median |F̄ − F_c| {h['median_force_error']:.2f} N"],
-                [
-                    "worst torque accuracy",
-                    ref["torque"],
-                    f"{h['worst_torque_accuracy'] * 1e3:.0f} N·mm ({h['worst_torque_component']}) at"
-                    f" {h['worst_torque_pose']}",
-                ],
-                [
-                    "direction of the force errors",
-                    ref["direction"],
-                    f"{h['poses_with_error_towards_minus_x_minus_y']} of {h['poses']} poses towards −x and −y",
-                ],
-            ],
-        ),
-        "",
-        "**Per pose** (paper units; A_FM = |F̄| − |F_c|)",
-        "",
-        md.table(header, rows),
-        "",
-        "**Why the numbers differ from the paper's.**",
-        "",
+    return (
         f"- {'With the as-built errors off, the' if not any_as_built else 'Besides the as-built errors below, the'}"
         " simulated machine's only systematic error source is the legs' weight"
-        f" ({s['station']['legs']['total_mass']:g} kg of legs, {legs_term}): the"
+        f" ({station['legs']['total_mass']:g} kg of legs, {legs_term}): the"
         f" statics of the nominal machine predict at most"
         f" {'n/a' if legs_worst is None else f'{legs_worst:.1f}'} N of force error over these poses (last"
         f" column); the simulated error differs from that prediction by {agreement} (RMS over the poses),"
@@ -464,28 +481,59 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         " weight. The paper's"
         f" {paper_typical} N, up to {max(w[2] for w in ref['worst']):g} N, are several times larger: the real"
         " machine has error sources this model does not (for example joint-centre and load-cell errors, joint"
-        " friction, compliance of the structure).",
-        f"- Direction: {h['poses_with_error_towards_minus_x_minus_y']} of {h['poses']} force errors point towards"
-        f" −x and −y (the paper: all). Off-centre in x, y or z, {h['translated_poses_with_error_along_displacement']}"
-        f" of {h['translated_poses']} point along the displacement, away from the home pose: the legs' weight"
-        " acts symmetrically in this layout. A one-sided bias like the paper's needs a one-sided error, such"
-        " as the as-built joint-centre or load-cell errors below.",
-        *fixtures_note,
+        " friction, compliance of the structure)."
+    )
+
+
+def _fixtures_note(s: dict) -> list[str]:
+    """With fixtures: why they leave the legs' weight error as it was (no line without)."""
+    change = s["headline"].get("legs_weight_statics_change_from_fixtures")
+    if not s["station"]["fixtures"] or change is None:
+        return []
+    return [
+        "- Fixtures: the paper found its accuracy worse with them (up to 80 N) and puts it down to their"
+        " weight. Here the legs' weight error at a pose is the same with or without fixtures (statics: they"
+        f" change it by at most {change:.2f} N over these poses): the"
+        " fit absorbs the fixtures' weight exactly, and nothing else in the model scales with it."
+    ]
+
+
+def _as_built_note(as_built: dict) -> str:
+    """The as-built errors simulated, and how load-cell gain errors grow with the load."""
+    return (
         f"- As-built errors: joint centres ±{as_built['joint_centre_std'] * 1e3:g} mm, load-cell offsets"
         f" ±{as_built['load_cell_offset_std']:g} N, gains ±{as_built['load_cell_gain_std']:g} (standard deviations;"
         " `station: {as_built: ...}` sets them). Load-cell gain errors grow with the load, which is one way"
-        " the paper's accuracy with fixtures can be worse; the legs' weight does not grow with the load.",
+        " the paper's accuracy with fixtures can be worse; the legs' weight does not grow with the load."
+    )
+
+
+def _torque_note(s: dict) -> str:
+    """The largest torque error beside the legs' weight's prediction at that pose."""
+    h = s["headline"]
+    worst_row = next(r for r in s["per_pose"] if r["name"] == h["worst_torque_pose"])
+    worst_legs_torque = None
+    if worst_row["legs_weight_statics_error"] is not None:
+        worst_legs_torque = float(np.max(np.abs(np.asarray(worst_row["legs_weight_statics_error"])[3:])))
+    return (
         f"- Torque accuracy: the largest torque error is {h['worst_torque_accuracy'] * 1e3:.0f} N·mm"
         f" ({h['worst_torque_component']}) at {h['worst_torque_pose']}; the legs' weight predicts"
         f" {'n/a' if worst_legs_torque is None else f'{worst_legs_torque * 1e3:.0f}'} N·mm there (their lateral"
-        f" forces act at the platform joints, {s['station']['platform_joint_radius']:.2f} m from o1).",
-        f"- Noise: {sc['samples']} measurements per pose leave about ±"
-        f"{md.fixed(float(np.median([r['standard_error'][2] for r in s['per_pose']])), 2)} N on F_z of each mean"
-        " (one standard error); the sensor noise was fitted to the paper's known-load scatter.",
-        "",
-        *[f + "\n" for f in figs],
-    ]
-    return "\n".join(text).rstrip() + "\n"
+        f" forces act at the platform joints, {s['station']['platform_joint_radius']:.2f} m from o1)."
+    )
+
+
+def _figures(s: dict, figure_dir: str) -> list[str]:
+    """The figures the folder holds: the maps swept, then the force error per pose."""
+    figs = []
+    for kind in ("translation", "rotation"):
+        name = f"precision_map_{kind}.png"
+        if name in s.get("outputs", []):
+            figs.append(md.figure(md.join_path(figure_dir, name), f"Fig. 9/11 style, {kind}s"))
+    figs.append(
+        md.figure(md.join_path(figure_dir, "force_accuracy.png"), "Force error per pose with the statics prediction")
+    )
+    return figs
 
 
 def headline_rows(summary: dict) -> list[list[str]]:
