@@ -45,7 +45,7 @@ from spft_drake.core import kinematic_calibration as kc
 from spft_drake.core.calibration_poses import calibration_poses, tour_order
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
-from spft_drake.experiments.measure import identify, measure_poses, pose_means
+from spft_drake.experiments.measure import PoseSamples, identify, measure_poses, pose_means
 from spft_drake.experiments.outputs import OutputFolder, station_parameters
 from spft_drake.experiments.scenario import MotionConfig
 from spft_drake.schema import choice, integer, number
@@ -193,15 +193,37 @@ def measurement_noise(scenario: KinematicsScenario) -> kc.MeasurementNoise:
 
 def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str = "", progress=None) -> dict:
     """Run the study; write the output folder when ``output_dir`` is given. Returns the summary."""
-    from spft_drake.kinematics_cli import calibrated_platform_text, tracker_log_text
-    from spft_drake.stations.machine import platform_path, resolve_machine
+    from spft_drake.stations.machine import resolve_machine
 
     say = progress or (lambda _line: None)
     wall0 = time.perf_counter()
-    station = scenario.station
-    machine = resolve_machine(station)
+    machine = resolve_machine(scenario.station)
     nominal, truth = machine.nominal, machine.as_built
     noise = measurement_noise(scenario)
+    design, poses = _design(scenario, nominal, noise, say)
+    run = _tracker_run(scenario, nominal, truth, poses, noise, say)
+    held = kc.evaluation_poses(nominal, scenario.evaluation_poses, scenario.design.seed)
+    fk_raw = {
+        label: kc.fk_model_error(truth, g, held)
+        for label, g in (("nominal", nominal), ("calibrated", run.fit.geometry))
+    }
+    fk = {label: _fk_errors(*errors) for label, errors in fk_raw.items()}
+    say(
+        f"  FK model error over the workspace, max: {fk['nominal']['translation_max'] * 1e3:.4f} mm"
+        f" {math.degrees(fk['nominal']['rotation_max']):.5f}° before, {fk['calibrated']['translation_max'] * 1e3:.4f}"
+        f" mm {math.degrees(fk['calibrated']['rotation_max']):.5f}° after"
+    )
+    wrench = _station_check(scenario, nominal, run.fit.geometry, say)
+    mc, mc_errors = _monte_carlo(scenario, nominal, poses, noise, say)
+    wall = time.perf_counter() - wall0
+    summary = _summary(scenario, source, design, poses, held, noise, run, fk, wrench, mc, wall)
+    if output_dir is not None:
+        _write(Path(output_dir), summary, scenario.station, nominal, run, fk_raw, mc_errors)
+    return summary
+
+
+def _design(scenario: KinematicsScenario, nominal, noise, say) -> tuple:
+    """The designed measurement poses, in tour order, and the design they came from."""
     d = scenario.design
     wanted = f"{d.poses}" if d.target is None else f"at least {d.poses}, as many as the target needs,"
     say(f"spft experiment kinematics: designing {wanted} measurement poses")
@@ -217,34 +239,42 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
         f" {design.random_condition_number:.0f}), predicted FK error {design.predicted_translation * 1e3:.4f} mm"
         f" {math.degrees(design.predicted_rotation):.5f}°"
     )
+    return design, poses
+
+
+@dataclasses.dataclass
+class _TrackerRun:
+    """The tracker run and the fit: samples, mean readings, tracked poses, the fit, the truth, error / s.e."""
+
+    samples: PoseSamples
+    readings: np.ndarray
+    tracker: np.ndarray
+    fit: kc.KinematicFit
+    truth_theta: np.ndarray
+    z: np.ndarray
+
+
+def _tracker_run(scenario: KinematicsScenario, nominal, truth, poses, noise, say) -> _TrackerRun:
+    """Measure the poses on the station beside the tracker and identify the kinematics from the log."""
     samples = measure_poses(
-        station, poses, scenario.samples_per_pose, motion=scenario.motion, progress=say, label="tracker run"
+        scenario.station, poses, scenario.samples_per_pose, motion=scenario.motion, progress=say, label="tracker run"
     )
     readings = np.array([x.mean(axis=0) for x in samples.lengths])
     tracker = kc.perturb_poses(samples.true_poses, noise, np.random.default_rng([scenario.tracker.seed, 0]))
     fit = kc.identify_kinematics(nominal, tracker, readings, noise)
-    calibrated = fit.geometry
     truth_theta = kc.parameters_of(truth)
     z = (fit.parameters - truth_theta) / fit.standard_errors
     say(
         f"  fit: rms residual {np.sqrt(np.mean(fit.residuals**2)) * 1e6:.2f} µm, reduced chi-square"
         f" {fit.reduced_chi_square:.2f}, parameters within 2 s.e. of the truth: {np.mean(np.abs(z) <= 2):.0%}"
     )
+    return _TrackerRun(samples, readings, tracker, fit, truth_theta, z)
 
-    held = kc.evaluation_poses(nominal, scenario.evaluation_poses, d.seed)
-    fk_raw = {
-        label: kc.fk_model_error(truth, g, held) for label, g in (("nominal", nominal), ("calibrated", calibrated))
-    }
-    fk = {label: _fk_errors(*errors) for label, errors in fk_raw.items()}
-    say(
-        f"  FK model error over the workspace, max: {fk['nominal']['translation_max'] * 1e3:.4f} mm"
-        f" {math.degrees(fk['nominal']['rotation_max']):.5f}° before, {fk['calibrated']['translation_max'] * 1e3:.4f}"
-        f" mm {math.degrees(fk['calibrated']['rotation_max']):.5f}° after"
-    )
-    wrench = _station_check(scenario, nominal, calibrated, say)
-    mc, mc_errors = _monte_carlo(scenario, nominal, poses, noise, say)
-    wall = time.perf_counter() - wall0
-    summary = {
+
+def _summary(scenario: KinematicsScenario, source, design, poses, held, noise, run, fk, wrench, mc, wall) -> dict:
+    """The study's summary (``summary.json``)."""
+    fit, truth_theta, z = run.fit, run.truth_theta, run.z
+    return {
         "experiment": EXPERIMENT,
         "title": "Kinematic calibration of an as-built machine",
         "source": source,
@@ -259,7 +289,7 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
             "monte_carlo": dataclasses.asdict(scenario.monte_carlo),
             "noise": dataclasses.asdict(noise),
         },
-        "station": station_parameters(station),
+        "station": station_parameters(scenario.station),
         "design": {
             "poses": int(poses.shape[0]),
             "predicted_translation": design.predicted_translation,
@@ -294,43 +324,38 @@ def run_kinematics(scenario: KinematicsScenario, *, output_dir=None, source: str
         },
         "timing": {
             "wall_time_s": wall,
-            "simulated_time_s": samples.simulated_time + wrench["simulated_time_s"],
-            "simulation_wall_time_s": samples.wall_time + wrench["simulation_wall_time_s"],
+            "simulated_time_s": run.samples.simulated_time + wrench["simulated_time_s"],
+            "simulation_wall_time_s": run.samples.wall_time + wrench["simulation_wall_time_s"],
         },
     }
-    if output_dir is not None:
-        out_dir = Path(output_dir)
-        with OutputFolder(out_dir) as out:
-            out.write_text("tracker_log.csv", tracker_log_text(tracker, readings))
-            out.write_text(
-                "platform_calibrated.yaml",
-                calibrated_platform_text(
-                    platform_path(station),
-                    fit,
-                    name=f"{nominal.name}_calibrated",
-                    output=out_dir / "platform_calibrated.yaml",
-                    log=str(out_dir / "tracker_log.csv"),
-                ),
-            )
-            out.write_csv(
-                "parameters.csv",
-                ["parameter", "nominal", "identified", "standard_error", "truth", "error_over_se"],
-                [
-                    [n, *vals]
-                    for n, *vals in zip(
-                        kc.PARAMETER_NAMES,
-                        fit.nominal,
-                        fit.parameters,
-                        fit.standard_errors,
-                        truth_theta,
-                        z,
-                        strict=True,
-                    )
-                ],
-            )
-            out.save_figure("kinematics.png", _figure(fk_raw, mc_errors))
-            out.write_summary(summary, markdown)
-    return summary
+
+
+def _write(out_dir: Path, summary, station, nominal, run: _TrackerRun, fk_raw, mc_errors) -> None:
+    """The output folder: the tracker log, the calibrated platform file, the parameters, the figure, the summary."""
+    from spft_drake.kinematics_cli import calibrated_platform_text, tracker_log_text
+    from spft_drake.stations.machine import platform_path
+
+    fit = run.fit
+    columns = (kc.PARAMETER_NAMES, fit.nominal, fit.parameters, fit.standard_errors, run.truth_theta, run.z)
+    with OutputFolder(out_dir) as out:
+        out.write_text("tracker_log.csv", tracker_log_text(run.tracker, run.readings))
+        out.write_text(
+            "platform_calibrated.yaml",
+            calibrated_platform_text(
+                platform_path(station),
+                fit,
+                name=f"{nominal.name}_calibrated",
+                output=out_dir / "platform_calibrated.yaml",
+                log=str(out_dir / "tracker_log.csv"),
+            ),
+        )
+        out.write_csv(
+            "parameters.csv",
+            ["parameter", "nominal", "identified", "standard_error", "truth", "error_over_se"],
+            [list(row) for row in zip(*columns, strict=True)],
+        )
+        out.save_figure("kinematics.png", _figure(fk_raw, mc_errors))
+        out.write_summary(summary, markdown)
 
 
 def _fk_errors(translation: np.ndarray, rotation: np.ndarray) -> dict:
@@ -452,57 +477,17 @@ def _figure(fk_raw: dict, normalised_errors: np.ndarray):
 def markdown(summary: dict, figure_dir: str = "") -> str:
     """The study's section: FK and wrench before and after, and whether the standard errors are honest."""
     s = summary
-    sc, fk, st, mc, fit = s["scenario"], s["fk_model_error"], s["station_check"], s["monte_carlo"], s["fit"]
-    ab = s["station"]["as_built"]
-
-    def fk_row(label, name):
-        e = fk[label]
-        return [
-            name,
-            md.fixed(e["translation_max"] * 1e3, 4),
-            md.fixed(e["translation_p95"] * 1e3, 4),
-            md.fixed(math.degrees(e["rotation_max"]), 5),
-            md.fixed(math.degrees(e["rotation_p95"]), 5),
-        ]
-
-    def station_row(label, name):
-        e = st[label]
-        return [
-            name,
-            md.fixed(e["fk_translation_max"] * 1e3, 4),
-            md.fixed(math.degrees(e["fk_rotation_max"]), 5),
-            md.fixed(e["force_max"], 2),
-            md.fixed(e["moment_max"], 3),
-        ]
-
-    h = s["headline"]
-    verdict = "meets" if h["meets_target"] else "does not meet"
+    sc, fk, st, mc = s["scenario"], s["fk_model_error"], s["station_check"], s["monte_carlo"]
+    verdict = "meets" if s["headline"]["meets_target"] else "does not meet"
     text = [
-        f"An as-built machine (joint centres ±{ab['joint_centre_std'] * 1e3:g} mm per axis, encoder offsets"
-        f" ±{ab['encoder_offset_std'] * 1e3:g} mm, seed {ab['seed']}) measured at {sc['poses']} designed poses"
-        f" (condition number {s['design']['condition_number']:.0f}; random poses"
-        f" {s['design']['random_condition_number']:.0f}; predicted FK error"
-        f" {s['design']['predicted_translation'] * 1e3:.4f} mm, {math.degrees(s['design']['predicted_rotation']):.5f}°"
-        + (
-            ", as many poses as that prediction needed to meet the target"
-            if sc["design"]["target_translation"] > 0 and sc["design"]["target_rotation"] > 0
-            else ""
-        )
-        + ") by a tracker with"
-        f" {sc['tracker']['position_std'] * 1e3:g} mm and {math.degrees(sc['tracker']['rotation_std']):g}°"
-        f" noise, encoders averaged over {sc['samples_per_pose']} samples. The fit: rms residual"
-        f" {fit['rms_residual'] * 1e6:.2f} µm, reduced chi-square {fit['reduced_chi_square']:.2f},"
-        f" {s['truth']['within_2_se']:.0%} of the 42 parameters within 2 standard errors of the truth.",
+        _intro(s),
         "",
         f"**FK model error over the workspace** ({sc['evaluation_poses']} held-out poses, corners included;"
         " exact readings of the as-built machine):",
         "",
         md.table(
             ["platform file", "max (mm)", "95 % (mm)", "max (°)", "95 % (°)"],
-            [
-                fk_row("nominal", "nominal (the drawing)"),
-                fk_row("calibrated", "calibrated"),
-            ],
+            [_fk_row(fk["nominal"], "nominal (the drawing)"), _fk_row(fk["calibrated"], "calibrated")],
         ),
         "",
         f"After calibration the FK {verdict} the target (0.02 mm and 0.002° everywhere).",
@@ -516,10 +501,7 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         "",
         md.table(
             ["platform file", "FK max (mm)", "FK max (°)", "max |F| (N)", "max |M| (N·m)"],
-            [
-                station_row("nominal", "nominal"),
-                station_row("calibrated", "calibrated"),
-            ],
+            [_station_row(st["nominal"], "nominal"), _station_row(st["calibrated"], "calibrated")],
         ),
         "",
         f"**Are the standard errors honest?** Over {mc['machines']} further machines measured at the same poses,"
@@ -537,6 +519,50 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         md.figure(md.join_path(figure_dir, "kinematics.png"), "FK error before and after; normalised parameter errors"),
     ]
     return "\n".join(text)
+
+
+def _intro(s: dict) -> str:
+    """The machine, the design, the tracker and the fit, in one paragraph."""
+    sc, fit, design, ab = s["scenario"], s["fit"], s["design"], s["station"]["as_built"]
+    return (
+        f"An as-built machine (joint centres ±{ab['joint_centre_std'] * 1e3:g} mm per axis, encoder offsets"
+        f" ±{ab['encoder_offset_std'] * 1e3:g} mm, seed {ab['seed']}) measured at {sc['poses']} designed poses"
+        f" (condition number {design['condition_number']:.0f}; random poses"
+        f" {design['random_condition_number']:.0f}; predicted FK error"
+        f" {design['predicted_translation'] * 1e3:.4f} mm, {math.degrees(design['predicted_rotation']):.5f}°"
+        + (
+            ", as many poses as that prediction needed to meet the target"
+            if sc["design"]["target_translation"] > 0 and sc["design"]["target_rotation"] > 0
+            else ""
+        )
+        + ") by a tracker with"
+        f" {sc['tracker']['position_std'] * 1e3:g} mm and {math.degrees(sc['tracker']['rotation_std']):g}°"
+        f" noise, encoders averaged over {sc['samples_per_pose']} samples. The fit: rms residual"
+        f" {fit['rms_residual'] * 1e6:.2f} µm, reduced chi-square {fit['reduced_chi_square']:.2f},"
+        f" {s['truth']['within_2_se']:.0%} of the 42 parameters within 2 standard errors of the truth."
+    )
+
+
+def _fk_row(e: dict, name: str) -> list:
+    """Row of the FK model error table: max and 95 % of translation (mm) and rotation (°)."""
+    return [
+        name,
+        md.fixed(e["translation_max"] * 1e3, 4),
+        md.fixed(e["translation_p95"] * 1e3, 4),
+        md.fixed(math.degrees(e["rotation_max"]), 5),
+        md.fixed(math.degrees(e["rotation_p95"]), 5),
+    ]
+
+
+def _station_row(e: dict, name: str) -> list:
+    """Row of the station check's table: FK max (mm, °), max |F| and max |M|."""
+    return [
+        name,
+        md.fixed(e["fk_translation_max"] * 1e3, 4),
+        md.fixed(math.degrees(e["fk_rotation_max"]), 5),
+        md.fixed(e["force_max"], 2),
+        md.fixed(e["moment_max"], 3),
+    ]
 
 
 def headline_rows(summary: dict) -> list[list[str]]:
