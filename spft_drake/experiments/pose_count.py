@@ -60,61 +60,11 @@ def run_pose_count(scenario: PoseCountScenario, *, output_dir=None, source: str 
     """
     say = progress or (lambda _line: None)
     wall0 = time.perf_counter()
-    station = scenario.station
-    geometry = nominal_geometry(station)
-    P, V, spp = scenario.calibration_pool, scenario.validation_poses, scenario.samples_per_pose
-    pose_rng = np.random.default_rng([scenario.seed, 0])
-    draw_rng = np.random.default_rng([scenario.seed, 1])
-    pool = geometry.sample_workspace(P + V, pose_rng, fraction=scenario.workspace_fraction)
-    order = tour_order(geometry, pool, geometry.home_pose)
-    say(
-        f"spft experiment pose-count: {P} + {V} random unloaded poses x {spp} samples, then n ="
-        f" {scenario.min_poses} ... {scenario.max_poses}, {scenario.draws} draws each"
-    )
-    samples = measure_poses(
-        station,
-        pool[order],
-        spp,
-        motion=scenario.motion,
-        noise_seed=station.sensors.seed,
-        progress=say,
-        label="pool",
-    )
-    inverse = np.empty_like(order)
-    inverse[order] = np.arange(order.size)
-    samples = samples.subset(inverse)  # back in pool order: calibration poses first
-    means = pose_means(geometry, samples)
-    if not np.all(np.isfinite(means.wrenches)):
-        raise RuntimeError("a pool pose has no FK solution for its mean lengths")
-    cal_q, cal_w = means.poses[:P], means.wrenches[:P]
-    val_q, val_w = means.poses[P:], means.wrenches[P:]
-
-    # Noise floor: the scatter of each validation pose's mean over its samples (how well 200 samples average).
-    mean_noise = []
-    for j in range(P, P + V):
-        _, raw = estimate_samples(geometry, samples.lengths[j], samples.forces[j])
-        mean_noise.append(raw.std(axis=0, ddof=1) / math.sqrt(raw.shape[0]))
-    noise_floor = 3.0 * np.sqrt(np.mean(np.square(mean_noise), axis=0))
-    legs = leg_weight_error(station, samples.poses[:P], samples.poses[P:])
-    legs_floor = 3.0 * np.sqrt(np.mean(legs**2, axis=0))
-
-    ns = np.arange(scenario.min_poses, scenario.max_poses + 1)
-    rms = np.full((ns.size, scenario.draws, 6), np.nan)
-    spread = np.full((ns.size, scenario.draws, 6), np.nan)
-    failures = np.zeros(ns.size, dtype=int)
-    t_draws = time.perf_counter()
-    for i, n in enumerate(ns):
-        for d in range(scenario.draws):
-            pick = draw_rng.choice(P, size=int(n), replace=False)
-            try:
-                fit = identify_gravity(cal_q[pick], cal_w[pick], model="paper", geometry=geometry)
-            except ValueError:
-                failures[i] += 1
-                continue
-            residual = fit.model.compensate(val_q, val_w)
-            rms[i, d] = 3.0 * np.sqrt(np.mean(residual**2, axis=0))
-            spread[i, d] = 3.0 * residual.std(axis=0, ddof=1)
-    say(f"  {ns.size * scenario.draws} identifications in {time.perf_counter() - t_draws:.1f} s")
+    geometry = nominal_geometry(scenario.station)
+    P = scenario.calibration_pool
+    pool, samples, means = _measure_pool(scenario, geometry, say)
+    noise_floor, legs_floor = _floors(scenario, geometry, samples)
+    ns, rms, spread, failures = _draws(scenario, geometry, means, say)
     q_lo, q_hi = BAND
     quant = {
         "median": np.nanmedian(rms, axis=1),
@@ -135,15 +85,89 @@ def run_pose_count(scenario: PoseCountScenario, *, output_dir=None, source: str 
         }
         for i, n in enumerate(ns)
     ]
-    summary = {
+    summary = _summary(scenario, source, samples, per_n, noise_floor, legs_floor, ns, quant, needed, wall)
+    say(
+        f"  needed n = {needed} (paper 18); median 3 sigma at n = {ns[0]}:"
+        f" {np.round(quant['median'][0], 2).tolist()}, at n = {ns[-1]}: {np.round(quant['median'][-1], 2).tolist()}"
+    )
+    if output_dir is not None:
+        _write(output_dir, summary, pool, P, samples, means, ns, rms, quant, needed)
+    return summary
+
+
+def _measure_pool(scenario: PoseCountScenario, geometry, say):
+    """The random pool, simulated once in tour order; its samples and means back in pool order."""
+    station = scenario.station
+    P, V, spp = scenario.calibration_pool, scenario.validation_poses, scenario.samples_per_pose
+    pose_rng = np.random.default_rng([scenario.seed, 0])
+    pool = geometry.sample_workspace(P + V, pose_rng, fraction=scenario.workspace_fraction)
+    order = tour_order(geometry, pool, geometry.home_pose)
+    say(
+        f"spft experiment pose-count: {P} + {V} random unloaded poses x {spp} samples, then n ="
+        f" {scenario.min_poses} ... {scenario.max_poses}, {scenario.draws} draws each"
+    )
+    samples = measure_poses(
+        station, pool[order], spp, motion=scenario.motion, noise_seed=station.sensors.seed, progress=say, label="pool"
+    )
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(order.size)
+    samples = samples.subset(inverse)  # back in pool order: calibration poses first
+    means = pose_means(geometry, samples)
+    if not np.all(np.isfinite(means.wrenches)):
+        raise RuntimeError("a pool pose has no FK solution for its mean lengths")
+    return pool, samples, means
+
+
+def _floors(scenario: PoseCountScenario, geometry, samples) -> tuple[np.ndarray, np.ndarray]:
+    """3 sigma of what no n removes: the validation means' own noise, and the legs' weight (statics)."""
+    P, V = scenario.calibration_pool, scenario.validation_poses
+    # Noise floor: the scatter of each validation pose's mean over its samples (how well 200 samples average).
+    mean_noise = []
+    for j in range(P, P + V):
+        _, raw = estimate_samples(geometry, samples.lengths[j], samples.forces[j])
+        mean_noise.append(raw.std(axis=0, ddof=1) / math.sqrt(raw.shape[0]))
+    noise_floor = 3.0 * np.sqrt(np.mean(np.square(mean_noise), axis=0))
+    legs = leg_weight_error(scenario.station, samples.poses[:P], samples.poses[P:])
+    return noise_floor, 3.0 * np.sqrt(np.mean(legs**2, axis=0))
+
+
+def _draws(scenario: PoseCountScenario, geometry, means, say):
+    """For each n, ``draws`` calibrations from n pool poses: 3 sigma about 0 and about the mean, failures."""
+    P = scenario.calibration_pool
+    draw_rng = np.random.default_rng([scenario.seed, 1])
+    cal_q, cal_w = means.poses[:P], means.wrenches[:P]
+    val_q, val_w = means.poses[P:], means.wrenches[P:]
+    ns = np.arange(scenario.min_poses, scenario.max_poses + 1)
+    rms = np.full((ns.size, scenario.draws, 6), np.nan)
+    spread = np.full((ns.size, scenario.draws, 6), np.nan)
+    failures = np.zeros(ns.size, dtype=int)
+    t_draws = time.perf_counter()
+    for i, n in enumerate(ns):
+        for d in range(scenario.draws):
+            pick = draw_rng.choice(P, size=int(n), replace=False)
+            try:
+                fit = identify_gravity(cal_q[pick], cal_w[pick], model="paper", geometry=geometry)
+            except ValueError:
+                failures[i] += 1
+                continue
+            residual = fit.model.compensate(val_q, val_w)
+            rms[i, d] = 3.0 * np.sqrt(np.mean(residual**2, axis=0))
+            spread[i, d] = 3.0 * residual.std(axis=0, ddof=1)
+    say(f"  {ns.size * scenario.draws} identifications in {time.perf_counter() - t_draws:.1f} s")
+    return ns, rms, spread, failures
+
+
+def _summary(scenario: PoseCountScenario, source, samples, per_n, noise_floor, legs_floor, ns, quant, needed, wall):
+    """The study's summary (``summary.json``)."""
+    return {
         "experiment": EXPERIMENT,
         "title": "Number of calibration poses (paper section 2.3.2, Fig. 6)",
         "units": "SI (m, rad, N, N*m); paper units only in the Markdown",
         "scenario": {
             "source": source,
-            "samples_per_pose": spp,
-            "calibration_pool": P,
-            "validation_poses": V,
+            "samples_per_pose": scenario.samples_per_pose,
+            "calibration_pool": scenario.calibration_pool,
+            "validation_poses": scenario.validation_poses,
             "min_poses": scenario.min_poses,
             "max_poses": scenario.max_poses,
             "draws": scenario.draws,
@@ -155,7 +179,7 @@ def run_pose_count(scenario: PoseCountScenario, *, output_dir=None, source: str 
             "band_quantiles": list(BAND),
             "sigma": "RMS over the validation poses of each compensated component (about the expected 0)",
         },
-        "station": station_parameters(station),
+        "station": station_parameters(scenario.station),
         "paper": paper.POSE_COUNT,
         "per_n": per_n,
         "floors": {
@@ -182,13 +206,6 @@ def run_pose_count(scenario: PoseCountScenario, *, output_dir=None, source: str 
             "simulation_wall_time_s": samples.wall_time,
         },
     }
-    say(
-        f"  needed n = {needed} (paper 18); median 3 sigma at n = {ns[0]}:"
-        f" {np.round(quant['median'][0], 2).tolist()}, at n = {ns[-1]}: {np.round(quant['median'][-1], 2).tolist()}"
-    )
-    if output_dir is not None:
-        _write(output_dir, summary, pool, P, samples, means, ns, rms, quant, needed)
-    return summary
 
 
 def _write(output_dir, summary, pool, P, samples, means, ns, rms, quant, needed) -> None:
