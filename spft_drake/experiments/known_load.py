@@ -107,23 +107,9 @@ def run_known_load(scenario: KnownLoadScenario, *, output_dir=None, source: str 
         f"spft experiment known-load: calibration ({n_cal} poses x {spp} samples, unloaded, g = {g:g}),"
         f" then {scenario.load} ({payload.mass:g} kg) at the pose, 2 x {N} measurements"
     )
-    unloaded = measure_poses(
-        station,
-        np.vstack([cal_poses, q]),
-        [spp] * n_cal + [N],
-        motion=scenario.motion,
-        noise_seed=station.sensors.seed,
-        progress=say,
-        label="calibration",
-    )
-    cal_means = pose_means(geometry, unloaded.subset(range(n_cal)))
-    identification = identify(geometry, cal_means)
-    model = identification.model
-    say(f"  identified w = {model.weight:.2f} N, C = {np.round(model.barycenter * 1e3, 3).tolist()} mm")
-
-    loaded_station = _with_payload(station, scenario.load)
+    unloaded, cal_means, identification = _calibrate(scenario, geometry, cal_poses, q, say)
     loaded = measure_poses(
-        loaded_station,
+        _with_payload(station, scenario.load),
         q[None, :],
         2 * N,
         motion=scenario.motion,
@@ -132,38 +118,17 @@ def run_known_load(scenario: KnownLoadScenario, *, output_dir=None, source: str 
         label="known load",
     )
     poses, raw = estimate_samples(geometry, loaded.lengths[0], loaded.forces[0])
-    compensated = model.compensate(poses, raw)
-    set1, set2 = compensated[:N], compensated[N:]
+    compensated = identification.model.compensate(poses, raw)
     expected = expected_wrench(payload.mass, payload.barycenter, q, g)
-
-    # The unloaded platform at the same pose: the model's error there, and the reference of the load effect.
-    poses_u, raw_u = estimate_samples(geometry, unloaded.lengths[n_cal], unloaded.forces[n_cal])
-    unloaded_residual = model.compensate(poses_u, raw_u)
-    effect = raw.mean(axis=0) - raw_u.mean(axis=0)
-    effect_se = np.sqrt(raw.var(axis=0, ddof=1) / raw.shape[0] + raw_u.var(axis=0, ddof=1) / raw_u.shape[0])
-    statics_error = leg_weight_error(station, cal_poses, q[None, :])[0]
-
-    rep1, rep2 = precision(set1, expected), precision(set2, expected)
-    sim2 = {k: getattr(rep1, k) for k in _TABLE2}
-    sim3 = {k: getattr(rep1, k) for k in _TABLE3}
-    checks = within_bounds(set1, set2)
-    mean1 = set1.mean(axis=0)
-    se1 = set1.std(axis=0, ddof=1) / math.sqrt(N)
+    raw_u, model_error = _unloaded_at_pose(scenario, geometry, identification.model, unloaded, cal_poses, q)
+    sets = _sets(compensated[:N], compensated[N:], expected)
     wall = time.perf_counter() - wall0
 
     summary = {
         "experiment": EXPERIMENT,
         "title": "Known load (paper section 4.1, Tables 2 and 3, Fig. 8)",
         "units": "SI (m, rad, N, N*m); paper units only in the Markdown",
-        "scenario": {
-            "source": source,
-            "load": scenario.load,
-            "pose_offset": list(scenario.pose_offset),
-            "samples_per_set": N,
-            "calibration": {"n_poses": n_cal, "samples_per_pose": spp},
-            "motion": dataclasses.asdict(scenario.motion),
-            "noise_seeds": {"calibration": unloaded.noise_seed, "loaded": loaded.noise_seed},
-        },
+        "scenario": _scenario_section(scenario, source, unloaded, loaded),
         "station": station_parameters(station, hung=(scenario.load,)),
         "calibration": identification_summary(identification, station),
         "load": {
@@ -174,47 +139,109 @@ def run_known_load(scenario: KnownLoadScenario, *, output_dir=None, source: str 
         },
         "pose": q,
         "expected_wrench": expected,
-        "mean_wrench_set1": mean1,
-        "standard_error_set1": se1,
-        "mean_error_set1": mean1 - expected,
-        "table2": {"paper": paper.KNOWN_LOAD["table2"], "simulation": sim2},
-        "table3": {"paper": paper.KNOWN_LOAD["table3"], "simulation": sim3},
-        "precision_set1": rep1.to_dict(),
-        "precision_set2": rep2.to_dict(),
-        "second_set_within_first_set_scopes": checks,
-        "load_effect": {
-            "what": "mean raw G f loaded minus unloaded at the same pose: needs no gravity model",
-            "measured": effect,
-            "standard_error": effect_se,
-            "z": (effect - expected) / effect_se,
-        },
-        "model_error_at_pose": {
-            "measured_unloaded": unloaded_residual.mean(axis=0),
-            "measured_unloaded_standard_error": unloaded_residual.std(axis=0, ddof=1) / math.sqrt(N),
-            "legs_weight_statics": statics_error,
-        },
-        "headline": {
-            "A_FM": rep1.A_FM,
-            "A_FM_paper": paper.KNOWN_LOAD["table2"]["A_FM"],
-            "S_FM": rep1.S_FM,
-            "S_FM_paper": paper.KNOWN_LOAD["table3"]["S_FM"],
-            "second_set_fraction_within_scopes": checks["fraction_all_scopes"],
-        },
+        **sets,
+        "load_effect": _load_effect(raw, raw_u, expected),
+        "model_error_at_pose": model_error,
+        "headline": _headline(sets),
         "timing": {
             "wall_time_s": wall,
             "simulated_time_s": unloaded.simulated_time + loaded.simulated_time,
             "simulation_wall_time_s": unloaded.wall_time + loaded.wall_time,
         },
     }
+    h, checks = summary["headline"], sets["second_set_within_first_set_scopes"]
     say(
-        f"  A_FM = {rep1.A_FM:.3f} N (paper {paper.KNOWN_LOAD['table2']['A_FM']} N), S_FM = {rep1.S_FM:.3f} N"
-        f" (paper {paper.KNOWN_LOAD['table3']['S_FM']} N); set 2 within set 1's scopes:"
-        f" {checks['all_scopes']}/{checks['n']}"
+        f"  A_FM = {h['A_FM']:.3f} N (paper {h['A_FM_paper']} N), S_FM = {h['S_FM']:.3f} N"
+        f" (paper {h['S_FM_paper']} N); set 2 within set 1's scopes: {checks['all_scopes']}/{checks['n']}"
     )
     if output_dir is not None:
         cal_times = unloaded.subset(range(n_cal)).times
         _write(output_dir, summary, cal_poses, cal_means, cal_times, identification, loaded, poses, compensated, N)
     return summary
+
+
+def _calibrate(scenario: KnownLoadScenario, geometry, cal_poses, q, say):
+    """Measure the unloaded station at the calibration poses and the load pose; identify from the former."""
+    station, n_cal = scenario.station, scenario.calibration.n_poses
+    unloaded = measure_poses(
+        station,
+        np.vstack([cal_poses, q]),
+        [scenario.calibration.samples_per_pose] * n_cal + [scenario.samples],
+        motion=scenario.motion,
+        noise_seed=station.sensors.seed,
+        progress=say,
+        label="calibration",
+    )
+    cal_means = pose_means(geometry, unloaded.subset(range(n_cal)))
+    identification = identify(geometry, cal_means)
+    model = identification.model
+    say(f"  identified w = {model.weight:.2f} N, C = {np.round(model.barycenter * 1e3, 3).tolist()} mm")
+    return unloaded, cal_means, identification
+
+
+def _unloaded_at_pose(scenario: KnownLoadScenario, geometry, model, unloaded, cal_poses, q) -> tuple[np.ndarray, dict]:
+    """The unloaded platform at the load pose: its raw G f samples and the model's error there."""
+    n_cal = scenario.calibration.n_poses
+    poses_u, raw_u = estimate_samples(geometry, unloaded.lengths[n_cal], unloaded.forces[n_cal])
+    residual = model.compensate(poses_u, raw_u)
+    return raw_u, {
+        "measured_unloaded": residual.mean(axis=0),
+        "measured_unloaded_standard_error": residual.std(axis=0, ddof=1) / math.sqrt(scenario.samples),
+        "legs_weight_statics": leg_weight_error(scenario.station, cal_poses, q[None, :])[0],
+    }
+
+
+def _load_effect(raw, raw_u, expected) -> dict:
+    """Mean raw G f loaded minus unloaded at the same pose, against the expected wrench: needs no gravity model."""
+    effect = raw.mean(axis=0) - raw_u.mean(axis=0)
+    effect_se = np.sqrt(raw.var(axis=0, ddof=1) / raw.shape[0] + raw_u.var(axis=0, ddof=1) / raw_u.shape[0])
+    return {
+        "what": "mean raw G f loaded minus unloaded at the same pose: needs no gravity model",
+        "measured": effect,
+        "standard_error": effect_se,
+        "z": (effect - expected) / effect_se,
+    }
+
+
+def _sets(set1, set2, expected) -> dict:
+    """The first set's mean, Tables 2 and 3 and precision, the second's precision and how much of it is in scope."""
+    rep1, rep2 = precision(set1, expected), precision(set2, expected)
+    mean1 = set1.mean(axis=0)
+    return {
+        "mean_wrench_set1": mean1,
+        "standard_error_set1": set1.std(axis=0, ddof=1) / math.sqrt(set1.shape[0]),
+        "mean_error_set1": mean1 - expected,
+        "table2": {"paper": paper.KNOWN_LOAD["table2"], "simulation": {k: getattr(rep1, k) for k in _TABLE2}},
+        "table3": {"paper": paper.KNOWN_LOAD["table3"], "simulation": {k: getattr(rep1, k) for k in _TABLE3}},
+        "precision_set1": rep1.to_dict(),
+        "precision_set2": rep2.to_dict(),
+        "second_set_within_first_set_scopes": within_bounds(set1, set2),
+    }
+
+
+def _headline(sets: dict) -> dict:
+    """A_FM and S_FM beside the paper's, and the share of the second set within the first set's scopes."""
+    return {
+        "A_FM": sets["table2"]["simulation"]["A_FM"],
+        "A_FM_paper": paper.KNOWN_LOAD["table2"]["A_FM"],
+        "S_FM": sets["table3"]["simulation"]["S_FM"],
+        "S_FM_paper": paper.KNOWN_LOAD["table3"]["S_FM"],
+        "second_set_fraction_within_scopes": sets["second_set_within_first_set_scopes"]["fraction_all_scopes"],
+    }
+
+
+def _scenario_section(scenario: KnownLoadScenario, source: str, unloaded, loaded) -> dict:
+    """The summary's record of what ran."""
+    cal = scenario.calibration
+    return {
+        "source": source,
+        "load": scenario.load,
+        "pose_offset": list(scenario.pose_offset),
+        "samples_per_set": scenario.samples,
+        "calibration": {"n_poses": cal.n_poses, "samples_per_pose": cal.samples_per_pose},
+        "motion": dataclasses.asdict(scenario.motion),
+        "noise_seeds": {"calibration": unloaded.noise_seed, "loaded": loaded.noise_seed},
+    }
 
 
 def _with_payload(station, name: str):
@@ -278,53 +305,46 @@ def _write(
 # --------------------------------------------------------------------------- Markdown
 
 
-def markdown(summary: dict, figure_dir: str = "") -> str:
-    """The experiment's section: Tables 2 and 3 beside the paper's, the checks, the figure, why they differ."""
-    t2p, t2s = summary["table2"]["paper"], summary["table2"]["simulation"]
-    t3p, t3s = summary["table3"]["paper"], summary["table3"]["simulation"]
+def _r_fd(t3: dict) -> str:
+    """Table 3's force-direction scope, mean + 3 sigma (rad)."""
+    return f"{md.fixed(t3['R_FD_mean'], 3)} + 3 × {md.fixed(t3['S_FD'], 3)}"
+
+
+def _pm3(std: float, digits: int) -> str:
+    """A ±3 sigma scope."""
+    return f"± 3 × {md.fixed(std, digits)}"
+
+
+def _table_rows(t2p: dict, t2s: dict, t3p: dict, t3s: dict) -> tuple[list, list]:
+    """Rows [item, paper, simulation] of Tables 2 and 3 (paper units)."""
     mm = 1e3
     rows2 = [
         ["A_FD (rad)", md.num(t2p["A_FD"], 3), md.num(t2s["A_FD"], 3)],
         ["A_FM (N)", md.fixed(t2p["A_FM"], 3), md.fixed(t2s["A_FM"], 3)],
-        ["A_MX (N·mm)", md.fixed(t2p["A_MX"] * mm, 3), md.fixed(t2s["A_MX"] * mm, 1)],
-        ["A_MY (N·mm)", md.fixed(t2p["A_MY"] * mm, 3), md.fixed(t2s["A_MY"] * mm, 1)],
-        ["A_MZ (N·mm)", md.fixed(t2p["A_MZ"] * mm, 3), md.fixed(t2s["A_MZ"] * mm, 1)],
-    ]
+    ] + [[f"{k} (N·mm)", md.fixed(t2p[k] * mm, 3), md.fixed(t2s[k] * mm, 1)] for k in ("A_MX", "A_MY", "A_MZ")]
     rows3 = [
-        [
-            "R_FD (rad)",
-            f"{md.fixed(t3p['R_FD_mean'], 3)} + 3 × {md.fixed(t3p['S_FD'], 3)}",
-            f"{md.fixed(t3s['R_FD_mean'], 3)} + 3 × {md.fixed(t3s['S_FD'], 3)}",
-        ],
-        ["R_FM (N)", f"± 3 × {md.fixed(t3p['S_FM'], 3)}", f"± 3 × {md.fixed(t3s['S_FM'], 3)}"],
-        ["R_MX (N·mm)", f"± 3 × {md.fixed(t3p['S_MX'] * mm, 1)}", f"± 3 × {md.fixed(t3s['S_MX'] * mm, 1)}"],
-        ["R_MY (N·mm)", f"± 3 × {md.fixed(t3p['S_MY'] * mm, 1)}", f"± 3 × {md.fixed(t3s['S_MY'] * mm, 1)}"],
-        ["R_MZ (N·mm)", f"± 3 × {md.fixed(t3p['S_MZ'] * mm, 1)}", f"± 3 × {md.fixed(t3s['S_MZ'] * mm, 1)}"],
-    ]
+        ["R_FD (rad)", _r_fd(t3p), _r_fd(t3s)],
+        ["R_FM (N)", _pm3(t3p["S_FM"], 3), _pm3(t3s["S_FM"], 3)],
+    ] + [[f"R_{k[2:]} (N·mm)", _pm3(t3p[k] * mm, 1), _pm3(t3s[k] * mm, 1)] for k in ("S_MX", "S_MY", "S_MZ")]
+    return rows2, rows3
+
+
+def markdown(summary: dict, figure_dir: str = "") -> str:
+    """The experiment's section: Tables 2 and 3 beside the paper's, the checks, the figure, why they differ."""
     s = summary
+    rows2, rows3 = _table_rows(
+        s["table2"]["paper"], s["table2"]["simulation"], s["table3"]["paper"], s["table3"]["simulation"]
+    )
     N = s["scenario"]["samples_per_set"]
-    cal = s["calibration"]
     exp = np.asarray(s["expected_wrench"])
-    se = np.asarray(s["standard_error_set1"])
-    err = np.asarray(s["mean_error_set1"])
-    legs = np.asarray(s["model_error_at_pose"]["legs_weight_statics"])
-    resid = np.asarray(s["model_error_at_pose"]["measured_unloaded"])
     chk = s["second_set_within_first_set_scopes"]
     effect = s["load_effect"]
     z = np.abs(np.asarray(effect["z"]))
-    sensors = s["station"]["sensors"]
-    # The lateral force scatter the paper's R_FD implies: for a 2D Gaussian of std s about |F|, the
-    # angle's mean is sqrt(pi/2) s / |F|.
-    F_mag = float(np.linalg.norm(exp[:3]))
-    lateral_paper = t3p["R_FD_mean"] * F_mag / math.sqrt(math.pi / 2)
-    lateral_sim = t3s["R_FD_mean"] * F_mag / math.sqrt(math.pi / 2)
-    weight = s["load"]["weight"]
-    as_built = s["station"]["as_built"]
-    g = s["station"]["gravity"]
     text = [
         f"{s['load']['mass']:g} kg hung at [{', '.join(f'{v * 1e3:g}' for v in s['load']['point'])}] mm in P"
-        f" at pose zero, g = {g:g} m/s² (as in the paper), after the n = {s['scenario']['calibration']['n_poses']}"
-        f" calibration ({s['scenario']['calibration']['samples_per_pose']} samples per pose) of the unloaded"
+        f" at pose zero, g = {s['station']['gravity']:g} m/s² (as in the paper), after the"
+        f" n = {s['scenario']['calibration']['n_poses']} calibration"
+        f" ({s['scenario']['calibration']['samples_per_pose']} samples per pose) of the unloaded"
         f" station. Expected wrench [{', '.join(md.fixed(v, 1) for v in exp[:3])} N,"
         f" {', '.join(md.fixed(v * 1e3, 1) for v in exp[3:])} N·mm] (the paper: [0, 0, -150 N, 26278.8,"
         f" 45431.1, 0 N·mm]). {N} measurements give the tables; {N} more are checked against them.",
@@ -350,6 +370,34 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         "",
         "**Why the numbers are what they are.**",
         "",
+        *_why(s),
+        "",
+        md.figure(md.join_path(figure_dir, "known_load.png"), "Fig. 8 style: the six compensated components"),
+    ]
+    return "\n".join(text)
+
+
+def _why(s: dict) -> list[str]:
+    """The bullets explaining each table's numbers: noise, direction, accuracy, model error, as-built errors."""
+    t2p = s["table2"]["paper"]
+    t3p, t3s = s["table3"]["paper"], s["table3"]["simulation"]
+    mm = 1e3
+    N = s["scenario"]["samples_per_set"]
+    cal = s["calibration"]
+    exp = np.asarray(s["expected_wrench"])
+    se = np.asarray(s["standard_error_set1"])
+    err = np.asarray(s["mean_error_set1"])
+    legs = np.asarray(s["model_error_at_pose"]["legs_weight_statics"])
+    resid = np.asarray(s["model_error_at_pose"]["measured_unloaded"])
+    sensors = s["station"]["sensors"]
+    # The lateral force scatter the paper's R_FD implies: for a 2D Gaussian of std s about |F|, the
+    # angle's mean is sqrt(pi/2) s / |F|.
+    F_mag = float(np.linalg.norm(exp[:3]))
+    lateral_paper = t3p["R_FD_mean"] * F_mag / math.sqrt(math.pi / 2)
+    lateral_sim = t3s["R_FD_mean"] * F_mag / math.sqrt(math.pi / 2)
+    weight = s["load"]["weight"]
+    as_built = s["station"]["as_built"]
+    return [
         f"- *Repeatability (Table 3) matches the paper by construction:* the load-cell noise"
         f" ({md.fixed(sensors['load_cell_noise_std'], 3)} N per cell plus"
         f" {md.fixed(sensors['load_cell_common_noise_std'], 3)} N common-mode,"
@@ -382,10 +430,7 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
             if not any(as_built[k] for k in ("joint_centre_std", "load_cell_offset_std", "load_cell_gain_std"))
             else f"; they bias the {weight:g} N load too."
         ),
-        "",
-        md.figure(md.join_path(figure_dir, "known_load.png"), "Fig. 8 style: the six compensated components"),
     ]
-    return "\n".join(text)
 
 
 def headline_rows(summary: dict) -> list[list[str]]:
@@ -400,11 +445,7 @@ def headline_rows(summary: dict) -> list[list[str]]:
             " / ".join(md.fixed(t2p[k] * 1e3, 3) for k in ("A_MX", "A_MY", "A_MZ")),
             " / ".join(md.fixed(t2s[k] * 1e3, 1) for k in ("A_MX", "A_MY", "A_MZ")),
         ],
-        ["R_FM (N)", f"± 3 × {md.fixed(t3p['S_FM'], 3)}", f"± 3 × {md.fixed(t3s['S_FM'], 3)}"],
-        [
-            "R_FD (rad)",
-            f"{md.fixed(t3p['R_FD_mean'], 3)} + 3 × {md.fixed(t3p['S_FD'], 3)}",
-            f"{md.fixed(t3s['R_FD_mean'], 3)} + 3 × {md.fixed(t3s['S_FD'], 3)}",
-        ],
+        ["R_FM (N)", _pm3(t3p["S_FM"], 3), _pm3(t3s["S_FM"], 3)],
+        ["R_FD (rad)", _r_fd(t3p), _r_fd(t3s)],
         ["second set within the first's scopes", "all 1000", f"{chk['all_scopes']} of {chk['n']}"],
     ]
