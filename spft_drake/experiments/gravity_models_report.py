@@ -177,117 +177,178 @@ def _percent(p: float) -> str:
     return f"above {100 * p:.0f} % of the draws"
 
 
+def _noise_free_parts(e: dict, t: dict) -> list[str]:
+    """The model's systematic error alone, and what the encoders' quantisation leaves of it."""
+    nf = e["worst"].get("noise_free")
+    if nf is None:
+        return []
+    statics = max(np.linalg.norm(np.asarray(r["legs_weight_statics"]["paper"])[:3]) for r in e["per_pose"])
+    pose = e.get("noise_free", {}).get("pose_error")
+    parts = [
+        f"*Noise-free* (the model's systematic error alone), the paper's model leaves"
+        f" {md.fixed(nf['paper']['force'], 2)} N at {nf['paper']['force_pose']} (the legs' weight, statics:"
+        f" {md.fixed(statics, 2)} N at worst) and the extended model {md.fixed(nf['extended']['force'], 3)} N:"
+        f" force ratio {nf['force_ratio']:.3g}, torque ratio {nf['torque_ratio']:.3g}."
+    ]
+    if pose is not None:
+        parts.append(
+            "What the extended model leaves is of the size of the encoders' 0.05 mm quantisation, which the"
+            f" noise-free run keeps: FK of the quantised lengths is off the true pose by up to"
+            f" {md.fixed(pose['translation_max'] * 1e6, 0)} µm and {md.num(math.degrees(pose['tilt_max']), 2)}°"
+            f" of tilt, and the weight times that tilt is {md.fixed(pose['weight_times_tilt_max'], 3)} N."
+        )
+    return parts
+
+
+def _corners_parts(e: dict, t: dict) -> list[str]:
+    """The legs' weight over the whole box the sweeps span (its corners' statics)."""
+    corners = e.get("workspace_corners_statics")
+    if corners is None:
+        return []
+    return [
+        "Over the whole box the sweeps span (its 64 corners, closed-form statics of the nominal machine)"
+        f" the legs' weight leaves the paper's model up to {md.fixed(corners['paper']['force'], 2)} N and"
+        f" {md.fixed(corners['paper']['torque'] * 1e3, 0)} N·mm, more than on the one-axis sweeps (the"
+        f" extended model, whose leg terms are these statics, {md.num(corners['extended']['force'], 2)} N)."
+    ]
+
+
+def _noisy_parts(e: dict, t: dict) -> list[str]:
+    """The worst pose with the default noise against what an exact model would show, force then torque."""
+    w = e["worst"]["noisy"]
+    n = e["noise"]
+    ne = n["noise_only"]["extended"]
+    pe = n["prediction_std"]["extended"]
+    rank = n.get("measured_worst_percentile", {}).get("extended", {})
+    k_f = _needed_factor(e, "force", t["force_ratio"])
+    consistent = rank.get("force") is not None and rank["force"] <= 0.99
+    return [
+        f"*With the default noise* the extended model's worst pose reads {md.fixed(w['extended']['force'], 2)} N"
+        f" (ratio {w['force_ratio']:.3g}). An exact model would show {md.fixed(ne['worst_force_median'], 2)} N"
+        f" (median of the worst pose over these {len(e['per_pose'])} poses; 90 %:"
+        f" {md.fixed(ne['worst_force_p90'], 2)} N)"
+        + (f"; the measured worst is {_percent(rank['force'])}" if "force" in rank else "")
+        + f". Each pose mean carries ±{md.fixed(n['pose_mean_force_computed_median'], 2)} N (RMS |ΔF|, from"
+        f" the sensor figures and G; measured ±{md.fixed(n['pose_mean_force_measured_median'], 2)} N) and the"
+        f" calibration ±{md.fixed(pe[0], 2)} N (its prediction_std, worst over the workspace; one error common"
+        " to every pose). "
+        + (
+            "So the ratio reached is the noise floor over the paper model's error, not a model error"
+            if consistent
+            else "The measured worst is above what noise alone gives: part of it is model error"
+        )
+        + (
+            f"; reaching {t['force_ratio']:g} with this noise needs about {md.num(k_f, 2)}× the samples at every"
+            " pose, calibration included."
+            if k_f is not None and k_f > 1
+            else "."
+        ),
+        f"Torque: worst {md.fixed(w['extended']['torque'] * 1e3, 0)} N·mm against"
+        f" {md.fixed(ne['worst_torque_median'] * 1e3, 0)} N·mm for an exact model"
+        + (f" ({_percent(rank['torque'])})" if "torque" in rank else "")
+        + f", ratio {w['torque_ratio']:.3g} (target {t['torque_ratio']:g}).",
+    ]
+
+
+def _held_out_parts(e: dict, t: dict) -> list[str]:
+    """The held-out random poses, with noise and without."""
+    ho = e.get("held_out")
+    if ho is None:
+        return []
+    nfh = e.get("noise_free", {}).get("held_out")
+    hs = ho["summary"]
+    return [
+        f"*Held out* ({len(ho['poses'])} random poses moving all six parameters, another seed): paper's"
+        f" model up to {md.fixed(hs['paper']['worst_force'], 2)} N, extended"
+        f" {md.fixed(hs['extended']['worst_force'], 2)} N"
+        + (
+            f" (noise-free {md.fixed(nfh['paper']['worst_force'], 2)} N against"
+            f" {md.fixed(nfh['extended']['worst_force'], 3)} N)"
+            if nfh is not None
+            else ""
+        )
+        + "."
+    ]
+
+
+def _offsets_parts(e: dict, t: dict) -> list[str]:
+    """Seeded load-cell offsets: what the extended model finds, and how they change both models' errors."""
+    if "offsets" not in e:
+        return []
+    o = e["offsets"]
+    true, ident, se = (np.asarray(o[k], dtype=float) for k in ("true", "identified", "standard_error"))
+    dev = true - true.mean() - (ident - ident.mean())
+    nf_text = ""
+    if o.get("identified_noise_free") is not None:
+        nf_dev = float(np.max(np.abs(np.asarray(o["identified_noise_free"]) - true)))
+        nf_text = f"; noise-free each offset to {md.num(nf_dev, 2)} N"
+    parts = [
+        f"*Seeded load-cell offsets* [{', '.join(md.fixed(v, 2) for v in true)}] N: the extended model finds"
+        f" [{', '.join(md.fixed(v, 2) for v in ident)}] ± [{', '.join(md.fixed(v, 1) for v in se)}] N (their"
+        f" mean is nearly collinear with the weight; their differences, what the poses separate, to"
+        f" {md.num(float(np.abs(dev).max()), 2)} N{nf_text})."
+    ]
+    change = o.get("change_from_nominal")
+    if change is not None:
+        parts.append(
+            "On the same poses with the same seeds as the nominal machine, the offsets change the extended"
+            f" model's errors by at most {md.num(change['extended']['force'], 2)} N and"
+            f" {md.num(change['extended']['torque'] * 1e3, 2)} N·mm, the paper's (which has no term for"
+            f" their torques) by {md.fixed(change['paper']['force'], 2)} N and"
+            f" {md.fixed(change['paper']['torque'] * 1e3, 0)} N·mm."
+        )
+    return parts
+
+
+#: The sentences of each case's explanation, in order; each takes (case, targets).
+_EXPLAINERS = (_noise_free_parts, _corners_parts, _noisy_parts, _held_out_parts, _offsets_parts)
+
+
 def _explanation(summary: dict) -> list[str]:
+    """One paragraph per case: what limits each model's worst pose."""
     t = summary["targets"]
-    out = []
-    for e in summary["cases"]:
-        w = e["worst"]["noisy"]
-        n = e["noise"]
-        ne = n["noise_only"]["extended"]
-        pe = n["prediction_std"]["extended"]
-        rank = n.get("measured_worst_percentile", {}).get("extended", {})
-        parts = [f"- **{e['label'].capitalize()}.**"]
-        nf = e["worst"].get("noise_free")
-        if nf is not None:
-            statics = max(np.linalg.norm(np.asarray(r["legs_weight_statics"]["paper"])[:3]) for r in e["per_pose"])
-            pose = e.get("noise_free", {}).get("pose_error")
-            parts.append(
-                f"*Noise-free* (the model's systematic error alone), the paper's model leaves"
-                f" {md.fixed(nf['paper']['force'], 2)} N at {nf['paper']['force_pose']} (the legs' weight, statics:"
-                f" {md.fixed(statics, 2)} N at worst) and the extended model {md.fixed(nf['extended']['force'], 3)} N:"
-                f" force ratio {nf['force_ratio']:.3g}, torque ratio {nf['torque_ratio']:.3g}."
-            )
-            if pose is not None:
-                parts.append(
-                    "What the extended model leaves is of the size of the encoders' 0.05 mm quantisation, which the"
-                    f" noise-free run keeps: FK of the quantised lengths is off the true pose by up to"
-                    f" {md.fixed(pose['translation_max'] * 1e6, 0)} µm and {md.num(math.degrees(pose['tilt_max']), 2)}°"
-                    f" of tilt, and the weight times that tilt is {md.fixed(pose['weight_times_tilt_max'], 3)} N."
-                )
-        corners = e.get("workspace_corners_statics")
-        if corners is not None:
-            parts.append(
-                "Over the whole box the sweeps span (its 64 corners, closed-form statics of the nominal machine)"
-                f" the legs' weight leaves the paper's model up to {md.fixed(corners['paper']['force'], 2)} N and"
-                f" {md.fixed(corners['paper']['torque'] * 1e3, 0)} N·mm, more than on the one-axis sweeps (the"
-                f" extended model, whose leg terms are these statics, {md.num(corners['extended']['force'], 2)} N)."
-            )
-        k_f = _needed_factor(e, "force", t["force_ratio"])
-        consistent = rank.get("force") is not None and rank["force"] <= 0.99
-        parts.append(
-            f"*With the default noise* the extended model's worst pose reads {md.fixed(w['extended']['force'], 2)} N"
-            f" (ratio {w['force_ratio']:.3g}). An exact model would show {md.fixed(ne['worst_force_median'], 2)} N"
-            f" (median of the worst pose over these {len(e['per_pose'])} poses; 90 %:"
-            f" {md.fixed(ne['worst_force_p90'], 2)} N)"
-            + (f"; the measured worst is {_percent(rank['force'])}" if "force" in rank else "")
-            + f". Each pose mean carries ±{md.fixed(n['pose_mean_force_computed_median'], 2)} N (RMS |ΔF|, from"
-            f" the sensor figures and G; measured ±{md.fixed(n['pose_mean_force_measured_median'], 2)} N) and the"
-            f" calibration ±{md.fixed(pe[0], 2)} N (its prediction_std, worst over the workspace; one error common"
-            " to every pose). "
-            + (
-                "So the ratio reached is the noise floor over the paper model's error, not a model error"
-                if consistent
-                else "The measured worst is above what noise alone gives: part of it is model error"
-            )
-            + (
-                f"; reaching {t['force_ratio']:g} with this noise needs about {md.num(k_f, 2)}× the samples at every"
-                " pose, calibration included."
-                if k_f is not None and k_f > 1
-                else "."
-            )
-        )
-        parts.append(
-            f"Torque: worst {md.fixed(w['extended']['torque'] * 1e3, 0)} N·mm against"
-            f" {md.fixed(ne['worst_torque_median'] * 1e3, 0)} N·mm for an exact model"
-            + (f" ({_percent(rank['torque'])})" if "torque" in rank else "")
-            + f", ratio {w['torque_ratio']:.3g} (target {t['torque_ratio']:g})."
-        )
-        ho = e.get("held_out")
-        nfh = e.get("noise_free", {}).get("held_out")
-        if ho is not None:
-            hs = ho["summary"]
-            parts.append(
-                f"*Held out* ({len(ho['poses'])} random poses moving all six parameters, another seed): paper's"
-                f" model up to {md.fixed(hs['paper']['worst_force'], 2)} N, extended"
-                f" {md.fixed(hs['extended']['worst_force'], 2)} N"
-                + (
-                    f" (noise-free {md.fixed(nfh['paper']['worst_force'], 2)} N against"
-                    f" {md.fixed(nfh['extended']['worst_force'], 3)} N)"
-                    if nfh is not None
-                    else ""
-                )
-                + "."
-            )
-        if "offsets" in e:
-            o = e["offsets"]
-            true, ident, se = (np.asarray(o[k], dtype=float) for k in ("true", "identified", "standard_error"))
-            dev = true - true.mean() - (ident - ident.mean())
-            nf_text = ""
-            if o.get("identified_noise_free") is not None:
-                nf_dev = float(np.max(np.abs(np.asarray(o["identified_noise_free"]) - true)))
-                nf_text = f"; noise-free each offset to {md.num(nf_dev, 2)} N"
-            parts.append(
-                f"*Seeded load-cell offsets* [{', '.join(md.fixed(v, 2) for v in true)}] N: the extended model finds"
-                f" [{', '.join(md.fixed(v, 2) for v in ident)}] ± [{', '.join(md.fixed(v, 1) for v in se)}] N (their"
-                f" mean is nearly collinear with the weight; their differences, what the poses separate, to"
-                f" {md.num(float(np.abs(dev).max()), 2)} N{nf_text})."
-            )
-            change = o.get("change_from_nominal")
-            if change is not None:
-                parts.append(
-                    "On the same poses with the same seeds as the nominal machine, the offsets change the extended"
-                    f" model's errors by at most {md.num(change['extended']['force'], 2)} N and"
-                    f" {md.num(change['extended']['torque'] * 1e3, 2)} N·mm, the paper's (which has no term for"
-                    f" their torques) by {md.fixed(change['paper']['force'], 2)} N and"
-                    f" {md.fixed(change['paper']['torque'] * 1e3, 0)} N·mm."
-                )
-        out.append(" ".join(parts))
-    return out
+    return [
+        " ".join([f"- **{e['label'].capitalize()}.**"] + [part for explain in _EXPLAINERS for part in explain(e, t)])
+        for e in summary["cases"]
+    ]
 
 
-def markdown(summary: dict, figure_dir: str = "") -> str:
-    """The experiment's section: worst poses and ratios, what limits them, held-out errors, figures."""
-    s = summary
+#: Headers of the markdown's three tables.
+_WORST_HEADER = [
+    "case",
+    "run",
+    "paper's model, force (N)",
+    "extended, force (N)",
+    "ratio",
+    "paper's model, torque (N·mm)",
+    "extended, torque (N·mm)",
+    "ratio",
+]
+_NOISE_HEADER = [
+    "case",
+    "pose mean, computed (N)",
+    "measured (N)",
+    "calibration prediction_std",
+    "exact model, noise only",
+    "extended, measured",
+    "extended, noise-free",
+    "samples for targets",
+]
+_HELD_OUT_HEADER = [
+    "case",
+    "where",
+    "noise seed",
+    "poses",
+    "paper's worst |ΔF| (N)",
+    "extended worst |ΔF| (N)",
+    "extended max z",
+    "paper's worst torque (N·mm)",
+    "extended worst torque (N·mm)",
+]
+
+
+def _intro(s: dict) -> str:
+    """What was compared on which measurements, and the targets."""
     sc = s["scenario"]
     t = s["targets"]
     ranges = "; ".join(
@@ -297,8 +358,7 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         if key in sc["configurations"]
     )
     h = sc["held_out"]
-    lez = _load_effect_z(s)
-    text = [
+    return (
         f"Both gravity models — the paper's (w, C) and the extended one (plus the legs' weight, 2 parameters,"
         f" and six load-cell offsets) — identified from the same n = {sc['calibration']['n_poses']} calibration"
         f" ({sc['calibration']['samples_per_pose']} samples per pose) and compensating the same measurements:"
@@ -306,63 +366,35 @@ def markdown(summary: dict, figure_dir: str = "") -> str:
         f" {h['poses']} random held-out poses ({h['samples']} samples, another noise seed) and the known loads"
         f" {', '.join(h['loads']) or 'none'} at {h['load_poses']} of them ({h['load_samples']} samples each)."
         f" The issue's targets: extended / paper at most {t['force_ratio']:g} on the worst pose's force error"
-        f" and {t['torque_ratio']:g} on its torque error.",
+        f" and {t['torque_ratio']:g} on its torque error."
+    )
+
+
+def markdown(summary: dict, figure_dir: str = "") -> str:
+    """The experiment's section: worst poses and ratios, what limits them, held-out errors, figures."""
+    s = summary
+    lez = _load_effect_z(s)
+    text = [
+        _intro(s),
         "",
         "**Worst pose of the sweeps** (paper units; force error |F̄ − F_c| = A_FM unloaded; torque: largest"
         " component of M̄ − M_c)",
         "",
-        md.table(
-            [
-                "case",
-                "run",
-                "paper's model, force (N)",
-                "extended, force (N)",
-                "ratio",
-                "paper's model, torque (N·mm)",
-                "extended, torque (N·mm)",
-                "ratio",
-            ],
-            _worst_rows(s),
-        ),
+        md.table(_WORST_HEADER, _worst_rows(s)),
         "",
         "**What limits the ratio with the default noise** (pose mean: RMS |ΔF| of one pose's mean; calibration:"
         " its prediction_std over the workspace, paper / extended; exact model: worst pose over the sweeps an"
         " error-free model would show with this noise, median [90 %], Monte Carlo; last column: samples factor"
         " an exact model needs for the force / torque targets)",
         "",
-        md.table(
-            [
-                "case",
-                "pose mean, computed (N)",
-                "measured (N)",
-                "calibration prediction_std",
-                "exact model, noise only",
-                "extended, measured",
-                "extended, noise-free",
-                "samples for targets",
-            ],
-            _noise_rows(s),
-        ),
+        md.table(_NOISE_HEADER, _noise_rows(s)),
         "",
         *_explanation(s),
         "",
         "**Held out** (poses and loads not used for identification; z: |F̄ − F_c| in combined standard errors"
         " of the pose mean and the calibration's prediction_std)",
         "",
-        md.table(
-            [
-                "case",
-                "where",
-                "noise seed",
-                "poses",
-                "paper's worst |ΔF| (N)",
-                "extended worst |ΔF| (N)",
-                "extended max z",
-                "paper's worst torque (N·mm)",
-                "extended worst torque (N·mm)",
-            ],
-            _held_out_rows(s),
-        ),
+        md.table(_HELD_OUT_HEADER, _held_out_rows(s)),
         "",
         "The expected wrench of a load is its weight at its barycenter, [F; C_load × F] at o1 in P, at the"
         " estimated pose. Without any gravity model (loaded minus unloaded raw G f at the same pose, different"
