@@ -401,91 +401,108 @@ class _Case:
     held_out: bool
 
 
-def _run_case(scenario: GravityModelsScenario, case: _Case, say) -> tuple[dict, dict]:
-    """Both runs of one case; returns its summary entry and what the output files need."""
-    station = case.station
-    geometry = nominal_geometry(station)
-    n_cal, spp, N = scenario.calibration.n_poses, scenario.calibration.samples_per_pose, scenario.samples
-    targets = (scenario.force_ratio_target, scenario.torque_ratio_target)
-    cal_q = calibration_poses(geometry, n_cal)
-    sweeps = sweeps_of(geometry, scenario, case.configuration)
-    sweep_q = np.array([q for _, _, q in sweeps])
-    m = len(sweeps)
-    held_q = held_out_poses(geometry, scenario, case.configuration) if case.held_out else np.zeros((0, 6))
-    h = scenario.held_out
-    payloads = load_multibody_data().payloads
-    loads = list(h.loads) if case.held_out else []
-    seed = station.sensors.seed
-    walls, simulated = {}, {}
+class _CaseRun:
+    """What one case's runs share: its poses, loads and sensors, and the wall / simulated time of each run."""
 
-    def timed(name, fn):
+    def __init__(self, scenario: GravityModelsScenario, case: _Case, say):
+        self.scenario, self.case, self.say = scenario, case, say
+        self.geometry = geometry = nominal_geometry(case.station)
+        self.cal_q = calibration_poses(geometry, scenario.calibration.n_poses)
+        self.sweeps = sweeps_of(geometry, scenario, case.configuration)
+        self.sweep_q = np.array([q for _, _, q in self.sweeps])
+        self.held_q = held_out_poses(geometry, scenario, case.configuration) if case.held_out else np.zeros((0, 6))
+        self.payloads = load_multibody_data().payloads
+        self.loads = list(scenario.held_out.loads) if case.held_out else []
+        self.sensors = as_built_sensor_config(case.station)
+        self.walls, self.simulated = {}, {}
+
+    def measure(self, name: str, station, poses, samples, noise_seed: int, label: str):
+        """``measure_poses`` of this case's motion, its wall and simulated time kept under ``name``."""
         t0 = time.perf_counter()
-        value = fn()
-        walls[name] = time.perf_counter() - t0
-        simulated[name] = value.simulated_time
+        value = measure_poses(
+            station,
+            poses,
+            samples,
+            motion=self.scenario.motion,
+            noise_seed=noise_seed,
+            progress=self.say,
+            label=f"{self.case.label}: {label}",
+        )
+        self.walls[name] = time.perf_counter() - t0
+        self.simulated[name] = value.simulated_time
         return value
 
+    def measure_load(self, station, name: str, samples: int, noise_seed: int, idents: dict, *, timer: str, label: str):
+        """The first ``load_poses`` held-out poses with payload ``name`` hung, each compensated by each model."""
+        loaded = dataclasses.replace(station, payloads=list(station.payloads) + [name])
+        poses = self.held_q[: self.scenario.held_out.load_poses]
+        measured = self.measure(timer, loaded, poses, samples, noise_seed, label)
+        return measured, _evaluate(self.geometry, measured, idents, load=self.payloads[name])
+
+
+def _run_case(scenario: GravityModelsScenario, case: _Case, say) -> tuple[dict, dict]:
+    """Both runs of one case; returns its summary entry and what the output files need."""
+    run = _CaseRun(scenario, case, say)
+    n_cal, spp, N = scenario.calibration.n_poses, scenario.calibration.samples_per_pose, scenario.samples
     say(
-        f"  [{case.label}] calibration ({n_cal} poses x {spp} samples) + {m} sweep poses x {N} samples"
-        + (f", {len(held_q)} held-out poses, loads {', '.join(loads)}" if case.held_out else "")
+        f"  [{case.label}] calibration ({n_cal} poses x {spp} samples) + {len(run.sweeps)} sweep poses x {N} samples"
+        + (f", {len(run.held_q)} held-out poses, loads {', '.join(run.loads)}" if case.held_out else "")
     )
-    # 1-2. Calibration and sweeps in one run, the precision map's seed: both models from the same data.
-    main = timed(
+    entry, files = _calibration_and_sweeps(run)
+    idents = files["calibration"][2]
+    if case.held_out:
+        _held_out(run, idents, entry)
+    if scenario.noise_free.enabled:
+        files["noise_free_calibration"] = _noise_free(run, entry)
+    # The as-built draw the extended model should find (its offsets term).
+    true_offsets = np.asarray(run.sensors.load_cell_offset, dtype=float)
+    if np.any(true_offsets != 0.0):
+        ext = idents["extended"]
+        entry["offsets"] = {
+            "true": true_offsets,
+            "identified": ext.model.load_cell_offsets,
+            "standard_error": ext.parameter_std[6:],
+            "identified_noise_free": files["noise_free_calibration"]["extended"].model.load_cell_offsets
+            if "noise_free_calibration" in files
+            else None,
+        }
+    entry["timing"] = {"wall_time_s": run.walls, "simulated_time_s": run.simulated}
+    return entry, files
+
+
+def _calibration_and_sweeps(run: _CaseRun) -> tuple[dict, dict]:
+    """1-2. Calibration and sweeps in one run, the precision map's seed: both models from the same data."""
+    scenario, case, geometry, station = run.scenario, run.case, run.geometry, run.case.station
+    n_cal, spp, N, m = (
+        scenario.calibration.n_poses,
+        scenario.calibration.samples_per_pose,
+        scenario.samples,
+        len(run.sweeps),
+    )
+    main = run.measure(
         "calibration_and_sweeps",
-        lambda: measure_poses(
-            station,
-            np.vstack([cal_q, sweep_q]),
-            [spp] * n_cal + [N] * m,
-            motion=scenario.motion,
-            noise_seed=seed,
-            progress=say,
-            label=f"{case.label}: calibration + sweeps",
-        ),
+        station,
+        np.vstack([run.cal_q, run.sweep_q]),
+        [spp] * n_cal + [N] * m,
+        station.sensors.seed,
+        "calibration + sweeps",
     )
     cal_means = pose_means(geometry, main.subset(range(n_cal)))
     idents = _identify_both(geometry, cal_means)
     sweep_rows = _evaluate(geometry, main.subset(range(n_cal, n_cal + m)), idents)
-    statics = {kind: leg_weight_error(station, cal_q, sweep_q, model=kind) for kind in MODELS}
+    statics = {kind: leg_weight_error(station, run.cal_q, run.sweep_q, model=kind) for kind in MODELS}
     # The whole box the sweeps span, in closed form: its 64 corners move all six parameters at once.
     corners = box_corners(geometry, scenario, case.configuration)
-    corner_statics = {kind: leg_weight_error(station, cal_q, corners, model=kind) for kind in MODELS}
-    for j, (axis, value, _q) in enumerate(sweeps):
+    corner_statics = {kind: leg_weight_error(station, run.cal_q, corners, model=kind) for kind in MODELS}
+    for j, (axis, value, _q) in enumerate(run.sweeps):
         sweep_rows[j].update(axis=axis, value=value, name=pose_name(axis, value))
         sweep_rows[j]["legs_weight_statics"] = {kind: statics[kind][j] for kind in MODELS}
-
-    # Noise of each pose mean: from the sensor figures and G, and as measured.
-    sensors = as_built_sensor_config(station)
-    floor = noise.mean_noise(geometry, sensors, sweep_q, N)
-    rng = np.random.default_rng(scenario.seed)
-    expectation = {
-        kind: noise.noise_only_worst(
-            kind, geometry, sensors, cal_q, spp, sweep_q, N, draws=scenario.noise_draws, rng=rng
-        )
-        for kind in MODELS
-    }
-    for j, r in enumerate(sweep_rows):
-        r["noise_floor_force"] = float(floor["force"][j])
-        r["noise_floor_torque"] = floor["torque"][j]
-        r["noise_only_force_rms"] = {kind: float(expectation[kind]["per_pose_force_rms"][j]) for kind in MODELS}
-    measured_se = np.array([np.linalg.norm(np.asarray(r["standard_error"])[:3]) for r in sweep_rows])
-    worst_noisy = _worst(sweep_rows, targets)
-    # Where each model's measured worst falls among the worsts an exact model of its kind draws.
-    percentile = {
-        kind: {
-            what: float(
-                np.searchsorted(expectation[kind][f"worst_{what}_draws"], worst_noisy[kind][what])
-                / scenario.noise_draws
-            )
-            for what in ("force", "torque")
-        }
-        for kind in MODELS
-    }
-
+    noise_section, worst_noisy = _noise_section(run, sweep_rows, idents)
     entry = {
         "key": case.key,
         "label": case.label,
         "configuration": case.configuration,
-        "station": station_parameters(station, hung=tuple(loads)),
+        "station": station_parameters(station, hung=tuple(run.loads)),
         "noise_seeds": {"calibration_and_sweeps": main.noise_seed},
         "calibration": {kind: identification_summary(idents[kind], station) for kind in MODELS},
         "calibration_residuals": _calibration_residuals(idents),
@@ -498,161 +515,143 @@ def _run_case(scenario: GravityModelsScenario, case: _Case, say) -> tuple[dict, 
             for kind in MODELS
         },
         "worst": {"noisy": worst_noisy},
-        "noise": {
-            "pose_mean_samples": N,
-            "pose_mean_force_computed_median": float(np.median(floor["force"])),
-            "pose_mean_force_computed_max": float(np.max(floor["force"])),
-            "pose_mean_force_measured_median": float(np.median(measured_se)),
-            "pose_mean_torque_computed_max": float(np.max(floor["torque"])),
-            "prediction_std": {kind: list(idents[kind].prediction_std) for kind in MODELS},
-            "calibration_force_std_predicted_max": {
-                kind: float(np.max(expectation[kind]["calibration_force_std"])) for kind in MODELS
-            },
-            "noise_only": {
-                kind: {k: v for k, v in expectation[kind].items() if not isinstance(v, np.ndarray)} for kind in MODELS
-            },
-            "measured_worst_percentile": percentile,
+        "noise": noise_section,
+    }
+    return entry, {"calibration": (run.cal_q, cal_means, idents), "main": main}
+
+
+def _noise_section(run: _CaseRun, sweep_rows: list[dict], idents: dict) -> tuple[dict, dict]:
+    """Noise of each pose mean (from the sensor figures and G, and measured), the worst pose, and where it falls."""
+    scenario, geometry = run.scenario, run.geometry
+    N = scenario.samples
+    floor = noise.mean_noise(geometry, run.sensors, run.sweep_q, N)
+    rng = np.random.default_rng(scenario.seed)
+    spp = scenario.calibration.samples_per_pose
+    expectation = {
+        kind: noise.noise_only_worst(
+            kind, geometry, run.sensors, run.cal_q, spp, run.sweep_q, N, draws=scenario.noise_draws, rng=rng
+        )
+        for kind in MODELS
+    }
+    for j, r in enumerate(sweep_rows):
+        r["noise_floor_force"] = float(floor["force"][j])
+        r["noise_floor_torque"] = floor["torque"][j]
+        r["noise_only_force_rms"] = {kind: float(expectation[kind]["per_pose_force_rms"][j]) for kind in MODELS}
+    measured_se = np.array([np.linalg.norm(np.asarray(r["standard_error"])[:3]) for r in sweep_rows])
+    worst_noisy = _worst(sweep_rows, (scenario.force_ratio_target, scenario.torque_ratio_target))
+    # Where each model's measured worst falls among the worsts an exact model of its kind draws.
+    percentile = {
+        kind: {
+            what: float(
+                np.searchsorted(expectation[kind][f"worst_{what}_draws"], worst_noisy[kind][what])
+                / scenario.noise_draws
+            )
+            for what in ("force", "torque")
+        }
+        for kind in MODELS
+    }
+    section = {
+        "pose_mean_samples": N,
+        "pose_mean_force_computed_median": float(np.median(floor["force"])),
+        "pose_mean_force_computed_max": float(np.max(floor["force"])),
+        "pose_mean_force_measured_median": float(np.median(measured_se)),
+        "pose_mean_torque_computed_max": float(np.max(floor["torque"])),
+        "prediction_std": {kind: list(idents[kind].prediction_std) for kind in MODELS},
+        "calibration_force_std_predicted_max": {
+            kind: float(np.max(expectation[kind]["calibration_force_std"])) for kind in MODELS
+        },
+        "noise_only": {
+            kind: {k: v for k, v in expectation[kind].items() if not isinstance(v, np.ndarray)} for kind in MODELS
+        },
+        "measured_worst_percentile": percentile,
+    }
+    return section, worst_noisy
+
+
+def _add_z(rows: list[dict], idents: dict) -> None:
+    """Each row's force error in combined standard errors, per model."""
+    for r in rows:
+        for kind in MODELS:
+            r[kind]["z_force"] = _z(r, kind, idents[kind].prediction_std)
+
+
+def _held_out(run: _CaseRun, idents: dict, entry: dict) -> None:
+    """3. Held out: another noise seed, random multi-axis poses, known loads."""
+    station, h = run.case.station, run.scenario.held_out
+    seed = station.sensors.seed + h.noise_seed_offset
+    run_h = run.measure("held_out", station, run.held_q, h.samples, seed, "held-out poses")
+    held_rows = _evaluate(run.geometry, run_h, idents)
+    entry["noise_seeds"]["held_out"] = run_h.noise_seed
+    entry["held_out"] = {"poses": held_rows, "summary": _held_out_summary(held_rows, idents), "loads": []}
+    for i, name in enumerate(run.loads):
+        run_l, rows = run.measure_load(
+            station, name, h.load_samples, seed + 1 + i, idents, timer=f"load_{name}", label=name
+        )
+        for r, u in zip(rows, held_rows, strict=False):
+            # Model-free: loaded minus unloaded raw G f at the same pose (different seeds).
+            effect = np.asarray(r["raw_mean"]) - np.asarray(u["raw_mean"])
+            se = np.hypot(np.asarray(r["standard_error"]), np.asarray(u["standard_error"]))
+            r["load_effect"] = effect
+            r["load_effect_z"] = (effect - np.asarray(r["expected_wrench"])) / np.maximum(se, 1e-300)
+        _add_z(rows, idents)
+        payload = run.payloads[name]
+        entry["held_out"]["loads"].append(
+            {
+                "name": name,
+                "mass": payload.mass,
+                "point": list(payload.barycenter),
+                "noise_seed": run_l.noise_seed,
+                "poses": rows,
+                "summary": _held_out_summary(rows, idents),
+            }
+        )
+    _add_z(held_rows, idents)
+
+
+def _noise_free(run: _CaseRun, entry: dict) -> dict:
+    """4. Noise-free: the same poses and loads, the sensors' noise off; returns both models' identifications."""
+    scenario, geometry, case = run.scenario, run.geometry, run.case
+    n_cal, m, n_held = scenario.calibration.n_poses, len(run.sweeps), len(run.held_q)
+    nf_station = station_override(case.station, scenario.noise_free.station, field="noise_free.station")
+    ns, seed = scenario.noise_free.samples, case.station.sensors.seed
+    run_nf = run.measure(
+        "noise_free", nf_station, np.vstack([run.cal_q, run.sweep_q, run.held_q]), ns, seed, "noise-free"
+    )
+    nf_idents = _identify_both(geometry, pose_means(geometry, run_nf.subset(range(n_cal))))
+    nf_rows = _evaluate(geometry, run_nf.subset(range(n_cal, n_cal + m)), nf_idents)
+    sweep_rows = entry["per_pose"]
+    for r, s in zip(sweep_rows, nf_rows, strict=True):
+        r["noise_free"] = {kind: s[kind] for kind in MODELS}
+    named = [{**s, "name": r["name"]} for r, s in zip(sweep_rows, nf_rows, strict=True)]
+    entry["worst"]["noise_free"] = _worst(named, (scenario.force_ratio_target, scenario.torque_ratio_target))
+    # Without noise what remains of the pose is the encoders' quantisation: FK of the readings vs the
+    # plant's true pose, and the weight times that tilt error, the size of force error it makes.
+    d = np.array([r["pose_estimated"] for r in nf_rows]) - run_nf.true_poses[n_cal : n_cal + m]
+    tilt_max = np.max(np.linalg.norm(d[:, 4:], axis=1))
+    entry["noise_free"] = {
+        "station_overrides": scenario.noise_free.station,
+        "samples": ns,
+        "calibration": {kind: identification_summary(nf_idents[kind], nf_station) for kind in MODELS},
+        "calibration_residuals": _calibration_residuals(nf_idents),
+        "pose_error": {
+            "translation_max": float(np.max(np.linalg.norm(d[:, :3], axis=1))),
+            "tilt_max": float(tilt_max),
+            "yaw_max": float(np.max(np.abs(d[:, 3]))),
+            "weight_times_tilt_max": float(entry["calibration"]["paper"]["true_weight"] * tilt_max),
         },
     }
-    files = {"calibration": (cal_q, cal_means, idents), "main": main}
-
-    # 3. Held out: another noise seed, random multi-axis poses, known loads.
     if case.held_out:
-        run_h = timed(
-            "held_out",
-            lambda: measure_poses(
-                station,
-                held_q,
-                h.samples,
-                motion=scenario.motion,
-                noise_seed=seed + h.noise_seed_offset,
-                progress=say,
-                label=f"{case.label}: held-out poses",
-            ),
-        )
-        held_rows = _evaluate(geometry, run_h, idents)
-        entry["noise_seeds"]["held_out"] = run_h.noise_seed
-        entry["held_out"] = {
-            "poses": held_rows,
-            "summary": _held_out_summary(held_rows, idents),
-            "loads": [],
-        }
-        for i, name in enumerate(loads):
-            payload = payloads[name]
-            loaded = dataclasses.replace(station, payloads=list(station.payloads) + [name])
-            run_l = timed(
-                f"load_{name}",
-                lambda loaded=loaded, name=name, i=i: measure_poses(
-                    loaded,
-                    held_q[: h.load_poses],
-                    h.load_samples,
-                    motion=scenario.motion,
-                    noise_seed=seed + h.noise_seed_offset + 1 + i,
-                    progress=say,
-                    label=f"{case.label}: {name}",
-                ),
+        held_nf = _evaluate(geometry, run_nf.subset(range(n_cal + m, n_cal + m + n_held)), nf_idents)
+        entry["noise_free"]["held_out"] = _held_out_summary(held_nf, nf_idents, noisy=False)
+        entry["noise_free"]["loads"] = []
+        for name in run.loads:
+            _, rows = run.measure_load(
+                nf_station, name, ns, seed, nf_idents, timer=f"noise_free_load_{name}", label=f"noise-free {name}"
             )
-            rows = _evaluate(geometry, run_l, idents, load=payload)
-            for r, u in zip(rows, held_rows, strict=False):
-                # Model-free: loaded minus unloaded raw G f at the same pose (different seeds).
-                effect = np.asarray(r["raw_mean"]) - np.asarray(u["raw_mean"])
-                se = np.hypot(np.asarray(r["standard_error"]), np.asarray(u["standard_error"]))
-                r["load_effect"] = effect
-                r["load_effect_z"] = (effect - np.asarray(r["expected_wrench"])) / np.maximum(se, 1e-300)
-                for kind in MODELS:
-                    r[kind]["z_force"] = _z(r, kind, idents[kind].prediction_std)
-            entry["held_out"]["loads"].append(
-                {
-                    "name": name,
-                    "mass": payload.mass,
-                    "point": list(payload.barycenter),
-                    "noise_seed": run_l.noise_seed,
-                    "poses": rows,
-                    "summary": _held_out_summary(rows, idents),
-                }
+            entry["noise_free"]["loads"].append(
+                {"name": name, "summary": _held_out_summary(rows, nf_idents, noisy=False)}
             )
-        for r in held_rows:
-            for kind in MODELS:
-                r[kind]["z_force"] = _z(r, kind, idents[kind].prediction_std)
-
-    # 4. Noise-free: the same poses and loads, the sensors' noise off.
-    if scenario.noise_free.enabled:
-        nf_station = station_override(station, scenario.noise_free.station, field="noise_free.station")
-        ns = scenario.noise_free.samples
-        run_nf = timed(
-            "noise_free",
-            lambda: measure_poses(
-                nf_station,
-                np.vstack([cal_q, sweep_q, held_q]),
-                ns,
-                motion=scenario.motion,
-                noise_seed=seed,
-                progress=say,
-                label=f"{case.label}: noise-free",
-            ),
-        )
-        nf_idents = _identify_both(geometry, pose_means(geometry, run_nf.subset(range(n_cal))))
-        nf_rows = _evaluate(geometry, run_nf.subset(range(n_cal, n_cal + m)), nf_idents)
-        for r, s in zip(sweep_rows, nf_rows, strict=True):
-            r["noise_free"] = {kind: s[kind] for kind in MODELS}
-        named = [{**s, "name": r["name"]} for r, s in zip(sweep_rows, nf_rows, strict=True)]
-        entry["worst"]["noise_free"] = _worst(named, targets)
-        # Without noise what remains of the pose is the encoders' quantisation: FK of the readings vs the
-        # plant's true pose, and the weight times that tilt error, the size of force error it makes.
-        est = np.array([r["pose_estimated"] for r in nf_rows])
-        true = run_nf.true_poses[n_cal : n_cal + m]
-        d = est - true
-        weight = entry["calibration"]["paper"]["true_weight"]
-        entry["noise_free"] = {
-            "station_overrides": scenario.noise_free.station,
-            "samples": ns,
-            "calibration": {kind: identification_summary(nf_idents[kind], nf_station) for kind in MODELS},
-            "calibration_residuals": _calibration_residuals(nf_idents),
-            "pose_error": {
-                "translation_max": float(np.max(np.linalg.norm(d[:, :3], axis=1))),
-                "tilt_max": float(np.max(np.linalg.norm(d[:, 4:], axis=1))),
-                "yaw_max": float(np.max(np.abs(d[:, 3]))),
-                "weight_times_tilt_max": float(weight * np.max(np.linalg.norm(d[:, 4:], axis=1))),
-            },
-        }
-        if case.held_out:
-            held_nf = _evaluate(geometry, run_nf.subset(range(n_cal + m, n_cal + m + len(held_q))), nf_idents)
-            entry["noise_free"]["held_out"] = _held_out_summary(held_nf, nf_idents, noisy=False)
-            entry["noise_free"]["loads"] = []
-            for name in loads:
-                loaded = dataclasses.replace(nf_station, payloads=list(nf_station.payloads) + [name])
-                run_l = timed(
-                    f"noise_free_load_{name}",
-                    lambda loaded=loaded, name=name: measure_poses(
-                        loaded,
-                        held_q[: h.load_poses],
-                        ns,
-                        motion=scenario.motion,
-                        noise_seed=seed,
-                        progress=say,
-                        label=f"{case.label}: noise-free {name}",
-                    ),
-                )
-                rows = _evaluate(geometry, run_l, nf_idents, load=payloads[name])
-                entry["noise_free"]["loads"].append(
-                    {"name": name, "summary": _held_out_summary(rows, nf_idents, noisy=False)}
-                )
-        files["noise_free_calibration"] = nf_idents
-
-    # The as-built draw the extended model should find (its offsets term).
-    true_offsets = np.asarray(sensors.load_cell_offset, dtype=float)
-    if np.any(true_offsets != 0.0):
-        ext = idents["extended"]
-        entry["offsets"] = {
-            "true": true_offsets,
-            "identified": ext.model.load_cell_offsets,
-            "standard_error": ext.parameter_std[6:],
-            "identified_noise_free": files["noise_free_calibration"]["extended"].model.load_cell_offsets
-            if "noise_free_calibration" in files
-            else None,
-        }
-    entry["timing"] = {"wall_time_s": walls, "simulated_time_s": simulated}
-    return entry, files
+    return nf_idents
 
 
 def cases_of(scenario: GravityModelsScenario) -> list[_Case]:
