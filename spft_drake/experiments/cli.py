@@ -7,7 +7,9 @@ on stderr and exit 2 (``SpftInputError``, caught by ``spft_drake.cli``).
 Drake is imported only when a command runs.
 """
 
+import dataclasses
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 #: Default root of the experiments' output folders (``spft report`` reads it).
@@ -35,6 +37,14 @@ def _add_common(p, default_scenario: Path, folder: str | None, *, output_help: s
     )
     p.add_argument("--quick", action="store_true", help="the scenario's small 'quick' settings (what the tests run)")
     p.add_argument("--set", metavar="YAML", help="YAML overrides on top of the scenario, e.g. 'samples: 500'")
+
+
+def _check_workers(args) -> None:
+    """Raise SpftInputError unless ``--workers`` is absent or in [1, 256]."""
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        from spft_drake.errors import SpftInputError
+
+        raise SpftInputError(f"expected an integer in [1, 256], got {args.workers}", field="--workers")
 
 
 def _cmd_known_load(args) -> int:
@@ -147,10 +157,7 @@ def _cmd_tolerance(args) -> int:
     from spft_drake.experiments.scenario import load_experiment_scenario
     from spft_drake.experiments.tolerance import ToleranceScenario, run_tolerance
 
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        from spft_drake.errors import SpftInputError
-
-        raise SpftInputError(f"expected an integer in [1, 256], got {args.workers}", field="--workers")
+    _check_workers(args)
     scenario = load_experiment_scenario(ToleranceScenario, args.scenario, quick=args.quick, overrides=args.set)
     summary = run_tolerance(
         scenario,
@@ -177,10 +184,7 @@ def _cmd_docking(args) -> int:
     from spft_drake.experiments.campaign import engine_of
     from spft_drake.experiments.docking import load_docking_experiment, run_docking
 
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        from spft_drake.errors import SpftInputError
-
-        raise SpftInputError(f"expected an integer in [1, 256], got {args.workers}", field="--workers")
+    _check_workers(args)
     scenario = load_docking_experiment(args.scenario, quick=args.quick, overrides=args.set)
     summary = run_docking(
         scenario,
@@ -215,6 +219,129 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _precision_map_options(q) -> None:
+    """``precision-map``'s own options: the fixtures and the gravity model."""
+    q.add_argument(
+        "--fixtures",
+        action="store_true",
+        help="with the assembly fixtures (applies diagrams/experiment_precision_map_fixtures.yaml on top)",
+    )
+    q.add_argument(
+        "--gravity-model",
+        choices=["paper", "extended"],
+        default=None,
+        help="gravity model to identify and compensate with (default: the scenario's, paper)",
+    )
+
+
+def _campaign_options(serial_help: str):
+    """The Dask campaigns' options (--serial or --scheduler, --workers), ``--serial`` described as given."""
+
+    def add(q) -> None:
+        engine = q.add_mutually_exclusive_group()
+        engine.add_argument("--serial", action="store_true", help=serial_help)
+        engine.add_argument(
+            "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)"
+        )
+        q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
+
+    return add
+
+
+@dataclasses.dataclass(frozen=True)
+class _Experiment:
+    """One ``spft experiment`` command: its name, what it runs, its help texts and its own options.
+
+    Its scenario defaults to ``diagrams/experiment_<name>.yaml`` and its output folder to
+    ``DEFAULT_OUTPUT_ROOT / <name>``, unless ``output_help`` describes another choice.
+    """
+
+    name: str
+    command: Callable
+    help: str
+    description: str
+    output_help: str = ""  # where the output goes when -o has no default: the command picks it
+    options: Callable | None = None  # adds the command's own arguments
+
+    @property
+    def scenario_file(self) -> str:
+        return "experiment_" + self.name.replace("-", "_") + ".yaml"
+
+
+_EXPERIMENTS = (
+    _Experiment(
+        "known-load",
+        _cmd_known_load,
+        "15 kg at a known point after the n = 18 calibration (paper 4.1, Tables 2-3, Fig. 8)",
+        "Calibrate the unloaded station (n = 18), hang 15 kg at the through-hole at pose zero (g = 10),"
+        " take two sets of measurements: the first gives the paper's Tables 2 and 3, the second is"
+        " checked against the first set's bounds.",
+    ),
+    _Experiment(
+        "pose-count",
+        _cmd_pose_count,
+        "how many calibration poses the gravity model needs (paper 2.3.2, Fig. 6)",
+        "Simulate a pool of random unloaded poses once; for n = 3 ... 24 draw n of them many times,"
+        " identify the gravity model, compensate further validation poses, and report the 3-sigma"
+        " fluctuation of each component against n and the n this platform needs.",
+    ),
+    _Experiment(
+        "precision-map",
+        _cmd_precision_map,
+        "accuracy over single-degree-of-freedom sweeps of the pose (paper 4.2, Figs. 9 and 11)",
+        "After the n = 18 calibration, sweep x, y, z (±40 mm, 10 mm steps) and the three angles"
+        " (±5°, 1° steps), 500 measurements per pose, compensated: force errors and torque accuracy"
+        " per pose, and the worst pose. --fixtures: the 1912 N configuration, ±30 mm and ±3°.",
+        output_help=f"{DEFAULT_OUTPUT_ROOT / 'precision-map'}, or {DEFAULT_OUTPUT_ROOT / 'precision-map-fixtures'}"
+        " with --fixtures",
+        options=_precision_map_options,
+    ),
+    _Experiment(
+        "gravity-models",
+        _cmd_gravity_models,
+        "the paper's gravity model vs the extended one on the same measurements (issue 6)",
+        "Without and with fixtures: the n = 18 calibration identifies both gravity models from the same"
+        " data; the precision map's sweeps, held-out poses (another noise seed) and known loads are"
+        " compensated with each; worst pose and ratio extended / paper against the targets (1/10 force,"
+        " 1/5 torque), the same noise-free, what the noise limits, and an as-built case with load-cell"
+        " offsets.",
+    ),
+    _Experiment(
+        "kinematics",
+        _cmd_kinematics,
+        "calibrate an as-built machine's kinematics on the simulated station (issue 17)",
+        "Measure an as-built station at designed poses with a simulated laser tracker, identify its joint"
+        " centres and encoder offsets, write the tracker log and the calibrated platform file, and check"
+        " the FK error over the workspace, the gravity-compensated wrench on the station (each with the"
+        " drawing and with the calibrated file) and, over further machines, that the reported standard"
+        " errors are honest.",
+    ),
+    _Experiment(
+        "tolerance",
+        _cmd_tolerance,
+        "tolerance analysis across as-built machines, on Dask (issue 14)",
+        "Draw as-built machines from the scenario's tolerances; calibrate each with the paper's and the"
+        " extended gravity model and check it on held-out poses, unloaded and with a known load; write the"
+        " distribution of each machine's worst pose per model. The machines run as Dask tasks: an embedded"
+        " local cluster (one worker process per core) by default, a running scheduler with --scheduler"
+        " (or DASK_SCHEDULER_ADDRESS), or in this process with --serial; the results are the same. Exit 1"
+        " when a machine failed (the others are written).",
+        options=_campaign_options("run the machines one after the other in this process"),
+    ),
+    _Experiment(
+        "docking",
+        _cmd_docking,
+        "docking with contact over a grid of misalignments and seeds (issue 15)",
+        "Dock the component's pins in the mating fixture from each cell of a grid of lateral misalignments"
+        " and tilts, several seeded runs a cell, through the estimator, the docking law and the plant's"
+        " contact; write the success rate, the runs that jammed, the peak contact force and the time to"
+        " seat per cell (cells.csv, runs.csv, docking.png, summary.md), and the capture range. The runs are"
+        " Dask tasks as the tolerance campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed.",
+        options=_campaign_options("run one after the other in this process"),
+    ),
+)
+
+
 def add_parsers(sub) -> None:
     """Add this package's commands to ``spft``'s subparsers (``sub``)."""
     from spft_drake import DIAGRAMS_DIR
@@ -231,129 +358,18 @@ def add_parsers(sub) -> None:
     )
     p.set_defaults(func=lambda _args: _missing_experiment(p))
     exp = p.add_subparsers(dest="experiment", metavar="EXPERIMENT")
+    for e in _EXPERIMENTS:
+        q = exp.add_parser(e.name, help=e.help, description=e.description)
+        folder = None if e.output_help else e.name
+        _add_common(q, DIAGRAMS_DIR / e.scenario_file, folder, output_help=e.output_help)
+        if e.options is not None:
+            e.options(q)
+        q.set_defaults(func=e.command)
+    _add_report_parser(sub)
 
-    q = exp.add_parser(
-        "known-load",
-        help="15 kg at a known point after the n = 18 calibration (paper 4.1, Tables 2-3, Fig. 8)",
-        description=(
-            "Calibrate the unloaded station (n = 18), hang 15 kg at the through-hole at pose zero (g = 10),"
-            " take two sets of measurements: the first gives the paper's Tables 2 and 3, the second is"
-            " checked against the first set's bounds."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_known_load.yaml", "known-load")
-    q.set_defaults(func=_cmd_known_load)
 
-    q = exp.add_parser(
-        "pose-count",
-        help="how many calibration poses the gravity model needs (paper 2.3.2, Fig. 6)",
-        description=(
-            "Simulate a pool of random unloaded poses once; for n = 3 ... 24 draw n of them many times,"
-            " identify the gravity model, compensate further validation poses, and report the 3-sigma"
-            " fluctuation of each component against n and the n this platform needs."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_pose_count.yaml", "pose-count")
-    q.set_defaults(func=_cmd_pose_count)
-
-    q = exp.add_parser(
-        "precision-map",
-        help="accuracy over single-degree-of-freedom sweeps of the pose (paper 4.2, Figs. 9 and 11)",
-        description=(
-            "After the n = 18 calibration, sweep x, y, z (±40 mm, 10 mm steps) and the three angles"
-            " (±5°, 1° steps), 500 measurements per pose, compensated: force errors and torque accuracy"
-            " per pose, and the worst pose. --fixtures: the 1912 N configuration, ±30 mm and ±3°."
-        ),
-    )
-    _add_common(
-        q,
-        DIAGRAMS_DIR / "experiment_precision_map.yaml",
-        None,
-        output_help=f"{DEFAULT_OUTPUT_ROOT / 'precision-map'}, or {DEFAULT_OUTPUT_ROOT / 'precision-map-fixtures'}"
-        " with --fixtures",
-    )
-    q.add_argument(
-        "--fixtures",
-        action="store_true",
-        help="with the assembly fixtures (applies diagrams/experiment_precision_map_fixtures.yaml on top)",
-    )
-    q.add_argument(
-        "--gravity-model",
-        choices=["paper", "extended"],
-        default=None,
-        help="gravity model to identify and compensate with (default: the scenario's, paper)",
-    )
-    q.set_defaults(func=_cmd_precision_map)
-
-    q = exp.add_parser(
-        "gravity-models",
-        help="the paper's gravity model vs the extended one on the same measurements (issue 6)",
-        description=(
-            "Without and with fixtures: the n = 18 calibration identifies both gravity models from the same"
-            " data; the precision map's sweeps, held-out poses (another noise seed) and known loads are"
-            " compensated with each; worst pose and ratio extended / paper against the targets (1/10 force,"
-            " 1/5 torque), the same noise-free, what the noise limits, and an as-built case with load-cell"
-            " offsets."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_gravity_models.yaml", "gravity-models")
-    q.set_defaults(func=_cmd_gravity_models)
-
-    q = exp.add_parser(
-        "kinematics",
-        help="calibrate an as-built machine's kinematics on the simulated station (issue 17)",
-        description=(
-            "Measure an as-built station at designed poses with a simulated laser tracker, identify its joint"
-            " centres and encoder offsets, write the tracker log and the calibrated platform file, and check"
-            " the FK error over the workspace, the gravity-compensated wrench on the station (each with the"
-            " drawing and with the calibrated file) and, over further machines, that the reported standard"
-            " errors are honest."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_kinematics.yaml", "kinematics")
-    q.set_defaults(func=_cmd_kinematics)
-
-    q = exp.add_parser(
-        "tolerance",
-        help="tolerance analysis across as-built machines, on Dask (issue 14)",
-        description=(
-            "Draw as-built machines from the scenario's tolerances; calibrate each with the paper's and the"
-            " extended gravity model and check it on held-out poses, unloaded and with a known load; write the"
-            " distribution of each machine's worst pose per model. The machines run as Dask tasks: an embedded"
-            " local cluster (one worker process per core) by default, a running scheduler with --scheduler"
-            " (or DASK_SCHEDULER_ADDRESS), or in this process with --serial; the results are the same. Exit 1"
-            " when a machine failed (the others are written)."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_tolerance.yaml", "tolerance")
-    engine = q.add_mutually_exclusive_group()
-    engine.add_argument("--serial", action="store_true", help="run the machines one after the other in this process")
-    engine.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)"
-    )
-    q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
-    q.set_defaults(func=_cmd_tolerance)
-
-    q = exp.add_parser(
-        "docking",
-        help="docking with contact over a grid of misalignments and seeds (issue 15)",
-        description=(
-            "Dock the component's pins in the mating fixture from each cell of a grid of lateral misalignments"
-            " and tilts, several seeded runs a cell, through the estimator, the docking law and the plant's"
-            " contact; write the success rate, the runs that jammed, the peak contact force and the time to"
-            " seat per cell (cells.csv, runs.csv, docking.png, summary.md), and the capture range. The runs are"
-            " Dask tasks as the tolerance campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed."
-        ),
-    )
-    _add_common(q, DIAGRAMS_DIR / "experiment_docking.yaml", "docking")
-    engine = q.add_mutually_exclusive_group()
-    engine.add_argument("--serial", action="store_true", help="run one after the other in this process")
-    engine.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)"
-    )
-    q.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
-    q.set_defaults(func=_cmd_docking)
-
+def _add_report_parser(sub) -> None:
+    """``spft report``: one Markdown page from the experiments' output folders."""
     p = sub.add_parser(
         "report",
         help="one Markdown page from the experiments' output folders",
