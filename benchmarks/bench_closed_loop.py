@@ -61,7 +61,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.calibration_first import design_calibrated
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.core.fault_monitor import FAULT_STATUS_COUNT
 from spft_drake.stations import MakeStewartStation
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig

@@ -35,7 +35,7 @@ from pydrake.systems.analysis import Simulator
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.interactive import run_interactive
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.browser import headless_chromium
 from spft_drake.systems.interactive_operator import PUSH_KEYS
 

@@ -102,7 +102,7 @@ def _log_channel(args) -> str | None:
     """The status channel of an LCM log: the driver config's (``--driver``), for LCM logs only."""
     if log_format(args.log, args.format) != "lcm":
         return None
-    from spft_drake.alignment.scenario import load_driver_channels
+    from spft_drake.alignment.resolved_run import load_driver_channels
 
     return load_driver_channels(args.driver)[0]
 
@@ -185,7 +185,7 @@ def _cmd_demo(args) -> int:
 
 def _cmd_simulate(args) -> int:
     # Drake is imported only here: the offline commands stay quick to start.
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_run
     from spft_drake.alignment.simulate import simulate
 
     if args.in_process and not args.hardware:
@@ -193,19 +193,19 @@ def _cmd_simulate(args) -> int:
             "--in-process runs the fake hardware for --hardware; give --hardware too", field="--in-process"
         )
     driver = args.driver if args.hardware else None
-    scenario = load_alignment_scenario(args.scenario, overrides=args.set, driver_file=driver)
+    run = load_run(args.scenario, overrides=args.set, driver_file=driver)
     if args.interactive:
-        return _simulate_interactive(scenario, args)
+        return _simulate_interactive(run, args)
     if args.duration is not None or args.no_calibration or args.port is not None:
         given = "--duration" if args.duration is not None else "--no-calibration" if args.no_calibration else "--port"
         raise SpftInputError(f"{given} is an option of --interactive; give --interactive too", field=given)
-    if scenario.hardware:
+    if run.hardware:
         if args.meshcat:
             raise SpftInputError("--meshcat draws the simulated station; not with hardware", field="--meshcat")
         from spft_drake.alignment.hardware_run import run_on_hardware
 
         hw = run_on_hardware(
-            scenario, output_dir=args.output, in_process=args.in_process, reenable_from_stdin=sys.stdin.isatty()
+            run, output_dir=args.output, in_process=args.in_process, reenable_from_stdin=sys.stdin.isatty()
         )
         if hw.outputs:
             print(f"spft simulate: wrote {len(hw.outputs)} files to {args.output}", file=sys.stderr)
@@ -217,7 +217,7 @@ def _cmd_simulate(args) -> int:
         meshcat = StartMeshcat()
         print(f"spft simulate: Meshcat at {meshcat.web_url()} (runs at real time)", file=sys.stderr)
     result = simulate(
-        scenario,
+        run,
         output_dir=args.output,
         meshcat=meshcat,
         record=not args.no_replay,
@@ -228,13 +228,13 @@ def _cmd_simulate(args) -> int:
     return _simulate_exit(result.summary)
 
 
-def _simulate_interactive(scenario, args) -> int:
+def _simulate_interactive(run, args) -> int:
     """``spft simulate --interactive``: serve the session, print the address, write the run at the end."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
     from spft_drake.alignment.interactive import run_interactive
 
-    if scenario.hardware:
+    if run.hardware:
         raise SpftInputError(
             "--interactive pushes the simulated station; at the machine a person pushes it", field="--interactive"
         )
@@ -248,11 +248,11 @@ def _simulate_interactive(scenario, args) -> int:
     if args.no_calibration:
         from spft_drake.alignment.calibration_first import design_calibrated
 
-        scenario = design_calibrated(scenario, out)
+        run = design_calibrated(run.scenario, out)
     meshcat = Meshcat(MeshcatParams(host=args.host, port=args.port))
     print(f"spft simulate --interactive: open {meshcat.web_url()} in a browser", flush=True)
     result = run_interactive(
-        scenario, meshcat, output_dir=out, duration=args.duration, progress=lambda line: print(line, flush=True)
+        run, meshcat, output_dir=out, duration=args.duration, progress=lambda line: print(line, flush=True)
     )
     print(f"spft simulate: wrote {len(result.outputs)} files to {out}", file=sys.stderr)
     return EXIT_FAULT if result.summary.get("faults") else EXIT_OK
@@ -261,7 +261,7 @@ def _simulate_interactive(scenario, args) -> int:
 def _cmd_faults(args) -> int:
     from spft_drake.alignment.calibration_first import design_calibrated
     from spft_drake.alignment.fault_campaign import run_fault_matrix, write_fault_report
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
 
     scenario = load_alignment_scenario(args.scenario, overrides=args.set)
     if scenario.hardware:

@@ -12,7 +12,7 @@ _DEFAULT_DRIVER = _DIAGRAMS / "alignment_hardware.yaml"
 def _cmd_fake_hardware(args) -> int:
     # Drake is imported only here: the offline commands stay quick to start.
     from spft_drake.alignment.fake_hardware import run_fake_hardware
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_run
     from spft_drake.errors import SpftInputError
 
     for name, value in (("--duration", args.duration), ("--wait", args.wait)):
@@ -20,15 +20,14 @@ def _cmd_fake_hardware(args) -> int:
             raise SpftInputError(f"expected a number of seconds >= 0, got {value!r}", field=name)
     if args.duration is not None and not math.isfinite(args.duration):
         raise SpftInputError(f"expected a finite number of seconds, got {args.duration!r}", field="--duration")
-    scenario = load_alignment_scenario(args.scenario, overrides=args.set, driver_file=args.driver)
-    run = run_fake_hardware(
-        scenario,
+    played = run_fake_hardware(
+        load_run(args.scenario, overrides=args.set, driver_file=args.driver),
         duration=args.duration,
         wait=math.inf if args.wait is None else args.wait,
         with_operator=not args.no_operator,
         output_dir=args.output,
     )
-    return 0 if run.commands_seen else 1
+    return 0 if played.commands_seen else 1
 
 
 def add_parsers(sub) -> None:

@@ -53,8 +53,7 @@ def calibrate_on_station():
 @pytest.fixture(scope="session")
 def paper_calibration(tmp_path_factory):
     """The paper-model calibration a noiseless run would identify: rigid gravity plus the legs' weight."""
-    from spft_drake.alignment.builder import nominal_gravity_model
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
     from spft_drake.core.calibration_poses import calibration_poses
     from spft_drake.core.gravity import identify_gravity, save_calibration
     from spft_drake.multibody.leg_statics import leg_weight_wrench
@@ -63,7 +62,7 @@ def paper_calibration(tmp_path_factory):
     scenario = load_alignment_scenario()
     geometry = nominal_geometry(scenario.station)
     poses = calibration_poses(geometry, 18)
-    wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
+    wrenches = resolve_run(scenario).nominal_gravity_model.wrench(poses) + leg_weight_wrench(geometry, poses)
     path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
     save_calibration(path, identify_gravity(poses, wrenches))
     return path

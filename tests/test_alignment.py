@@ -7,7 +7,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.errors import SpftInputError
 from spft_drake.stations.stewart_station import nominal_geometry
 

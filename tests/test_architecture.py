@@ -16,30 +16,12 @@ PACKAGE = Path(spft_drake.__file__).parent
 
 #: Functions over the limit still to be split, with their code lines now.
 LONG = {
-    "alignment.builder.build_alignment_diagram": 253,
-    "experiments.gravity_models._run_case": 234,
-    "alignment.hardware_run.run_on_hardware": 188,
-    "alignment.simulation.run_simulation": 148,
-    "experiments.cli.add_parsers": 146,
-    "experiments.precision_map.markdown": 137,
-    "experiments.kinematics.run_kinematics": 137,
-    "experiments.pose_count.run_pose_count": 129,
-    "experiments.known_load.run_known_load": 117,
-    "stations.stewart_station.MakeStewartStation": 111,
-    "experiments.precision_map.run_precision_map": 111,
     "core.docking.docking_step": 107,
-    "experiments.gravity_models_report._explanation": 106,
     "multibody.sdf_model.platform_sdf": 105,
-    "experiments.known_load.markdown": 105,
-    "alignment.interactive.run_interactive": 103,
     "core.platform_check._failures": 96,
     "core.platform_design.platform_yaml": 95,
     "core.gravity.identify_gravity": 94,
-    "experiments.gravity_models_report.markdown": 87,
-    "systems.alignment_controller.AlignmentController.__init__": 85,
-    "experiments.precision_map._write": 85,
     "core.fault_monitor.FaultChecker.check": 85,
-    "experiments.kinematics.markdown": 84,
 }
 
 

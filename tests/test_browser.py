@@ -213,7 +213,7 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
 def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pivot(browser, tmp_path):
     """Every push key moves the handle (the operator point) along its axis of P, no turn; every twist
     key turns the component about its axis, the handle (the pivot) staying put."""
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
     from spft_drake.core.kinematics import rotation_matrix
     from spft_drake.core.operator_model import pose_error
     from spft_drake.systems.interactive_operator import PUSH_KEYS, STOP_BUTTON
@@ -278,7 +278,7 @@ def test_the_demo_replay_draws_the_model(browser, tmp_path):
     from pydrake.geometry import Meshcat
 
     from spft_drake.alignment.calibration_first import design_calibrated
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
     from spft_drake.alignment.simulate import simulate
 
     # The replay make demo writes (the same code path), of a short run.

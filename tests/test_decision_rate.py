@@ -13,7 +13,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.errors import SpftInputError
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig, ForwardKinematicsSystem
 
@@ -86,9 +86,9 @@ def test_an_offset_outside_the_period_is_refused_by_name():
 
 
 def _geometry():
-    from spft_drake.alignment.scenario import machine_of
+    from spft_drake.alignment.resolved_run import resolve_run
 
-    return machine_of(load_alignment_scenario()).nominal
+    return resolve_run(load_alignment_scenario()).machine.nominal
 
 
 SHORT_CALIBRATION = (

@@ -12,10 +12,10 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
-from spft_drake.alignment.builder import build_alignment_diagram, machine_of
+from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.docking_report import IN_BORE_GIVE, bore_play, pin_offsets
-from spft_drake.alignment.scenario import load_alignment_scenario, start_pose, target_pose
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.alignment.simulate import simulate
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
@@ -79,7 +79,7 @@ def test_docking_without_a_mating_fixture_is_refused():
 def test_the_bore_play_is_that_of_the_polygon_bore():
     """Against a brute-force search: the farthest a disc of the pin's radius can stand off the axis of
     the 12 faces and still clear every one of them, over 36,000 directions."""
-    fixture = machine_of(load_alignment_scenario(DOCKING)).mating
+    fixture = resolve_run(load_alignment_scenario(DOCKING)).machine.mating
     R, r, n = fixture.bore_radius, fixture.pin_radius, fixture.segments
     normals = 2.0 * math.pi * np.arange(n) / n
     directions = np.linspace(0.0, 2.0 * math.pi, 36000, endpoint=False)
@@ -93,7 +93,7 @@ def test_the_bore_play_is_that_of_the_polygon_bore():
 
 def test_the_start_is_the_entry_backed_off_and_misaligned_as_asked():
     scenario = load_alignment_scenario(DOCKING)
-    machine = machine_of(scenario)
+    machine = resolve_run(scenario).machine
     fixture, home = machine.mating, machine.home_pose
     config = DockingOperatorConfig(standoff=0.002, lateral_misalignment=0.003, angular_misalignment=0.005, seed=7)
     q, seat = docking_start_pose(fixture, home, config), fixture.seated_pose(home)
@@ -111,8 +111,10 @@ def test_the_start_is_the_entry_backed_off_and_misaligned_as_asked():
     half_spacing = 0.5 * np.linalg.norm(np.subtract(*fixture.pins))
     assert fixture.insertion_depth(q, home) == pytest.approx(-0.002, abs=half_spacing * 0.005 + 1e-6)
     # The scenario's start and target are the docking's.
-    np.testing.assert_allclose(start_pose(scenario), docking_start_pose(fixture, home, scenario.docking_operator))
-    np.testing.assert_allclose(target_pose(scenario), seat)
+    np.testing.assert_allclose(
+        resolve_run(scenario).start_pose, docking_start_pose(fixture, home, scenario.docking_operator)
+    )
+    np.testing.assert_allclose(resolve_run(scenario).target_pose, seat)
 
 
 def test_the_diagram_wires_the_docking_law_to_the_controller():
@@ -195,7 +197,7 @@ def test_a_pin_turned_about_its_full_radius_end_stays_on_its_axis():
     of the first pin leaves its offset zero, while the tip itself swings off by the pin's radius times
     the tilt (what the bore's faces do not hold)."""
     scenario = load_alignment_scenario(DOCKING)
-    machine = machine_of(scenario)
+    machine = resolve_run(scenario).machine
     fixture, home = machine.mating, machine.home_pose
     seat = fixture.seated_pose(home)
     R_seat = rotation_matrix(seat[3:])
@@ -218,7 +220,7 @@ def test_a_pin_turned_about_its_full_radius_end_stays_on_its_axis():
 
 def test_the_seated_pins_stand_in_their_bores(seated):
     scenario, result = seated
-    machine = machine_of(scenario)
+    machine = resolve_run(scenario).machine
     _, poses = result.logs["pose_true"]
     offsets = pin_offsets(machine.mating, machine.home_pose, poses[-1])
     assert np.all(offsets < bore_play(machine.mating) + IN_BORE_GIVE)

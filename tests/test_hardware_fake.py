@@ -7,9 +7,8 @@ import pytest
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import nominal_gravity_model
 from spft_drake.alignment.fake_hardware import MakeFakeHardware, run_fake_hardware
-from spft_drake.alignment.scenario import load_alignment_scenario, start_pose
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.core.gravity import save_calibration
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.messages import LIMB_FAULT, command_message, stewart_status
@@ -22,7 +21,7 @@ DT = 1e-3
 def scenario(tmp_path_factory):
     # No calibration run: the station starts at the start pose. The file (the nominal model) is not used here.
     path = tmp_path_factory.mktemp("cal") / "nominal.yaml"
-    save_calibration(path, nominal_gravity_model(load_alignment_scenario()))
+    save_calibration(path, resolve_run(load_alignment_scenario()).nominal_gravity_model)
     return load_alignment_scenario(overrides=f"calibration: {{run: false, file: {path}}}")
 
 
@@ -49,7 +48,7 @@ def test_follows_fresh_enabled_commands_and_holds_when_they_go_stale(scenario):
     machine = fake.GetSubsystemByName("fake_machine")
     machine_context = machine.GetMyContextFromRoot(context)
     simulator.Initialize()
-    home = inverse_kinematics(nominal_geometry(scenario.station), start_pose(scenario))
+    home = inverse_kinematics(nominal_geometry(scenario.station), resolve_run(scenario).start_pose)
     np.testing.assert_allclose(applied.Eval(context), home)
     target = home + np.array([5e-4, 0, 0, 0, 0, 0])
 

@@ -15,7 +15,8 @@ from pydrake.systems.framework import PortDataType
 
 from spft_drake import REPO_ROOT
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE, load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
+from spft_drake.alignment.scenario import DEFAULT_DRIVER_FILE
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.hardware_station import MakeHardwareStation, is_hardware_station
 from spft_drake.hardware.lcmtypes.spft_lcm import stewart_status as lcm_status

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from spft_drake.alignment.metrics import pose_errors
-from spft_drake.alignment.scenario import load_alignment_scenario, target_pose
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
 from spft_drake.core.operator_model import pose_error
@@ -52,7 +52,7 @@ def test_alignment_over_memq_reaches_the_pure_simulation_final_pose(overrides, t
     dp, dr = pose_error(q_hw, q_sim)
     assert np.linalg.norm(dp) <= scenario.position_tolerance, (q_hw, q_sim)
     assert np.linalg.norm(dr) <= scenario.orientation_tolerance, (q_hw, q_sim)
-    target = target_pose(scenario)
+    target = resolve_run(scenario).target_pose
     ep, er = pose_errors(np.vstack([q_hw, q_sim]), target)
     assert np.all(ep <= scenario.position_tolerance) and np.all(er <= scenario.orientation_tolerance)
     # The estimate the hardware diagram ends on agrees with the truth it cannot see (encoders: 0.05 mm).

@@ -16,7 +16,7 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.scenario import load_alignment_scenario, start_pose
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.hardware.messages import LIMB_FAULT, status_message, stewart_command
 from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
@@ -59,7 +59,7 @@ class Machine:
 
     def __init__(self, scenario, lcm):
         geometry = nominal_geometry(scenario.station)
-        q = start_pose(scenario)
+        q = resolve_run(scenario).start_pose
         mass, barycenter = rigid_system_mass(scenario.station)
         weight = gravity_wrench(mass, barycenter, q, geometry.gravity)
         self.lengths = inverse_kinematics(geometry, q)

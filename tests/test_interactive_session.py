@@ -14,7 +14,7 @@ from pydrake.geometry import Meshcat
 
 from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.interactive import GHOST_PATH, PACE_SLIDER, run_interactive
-from spft_drake.alignment.scenario import load_alignment_scenario, machine_of
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.cli import main
 from spft_drake.core.gravity import load_calibration
 from spft_drake.systems.interactive_operator import CALIBRATE_BUTTON, PUSH_KEYS, PUSH_SLIDERS
@@ -77,7 +77,7 @@ def test_calibrate_now_replaces_a_wrong_model_and_hands_back_where_it_stood(tmp_
     base = load_alignment_scenario(overrides=FAST + "\ncalibration: {n_poses: 8}")
     right = design_calibrated(base, tmp_path)
     # A model 30 N too light (a part of the load not in the file): a phantom push below the threshold.
-    model = load_calibration(right.calibration.file, machine_of(right).nominal)
+    model = load_calibration(right.calibration.file, resolve_run(right).machine.nominal)
     wrong = tmp_path / "wrong.yaml"
     text = (
         (tmp_path / "calibration.yaml")

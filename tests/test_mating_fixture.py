@@ -173,7 +173,7 @@ def test_a_run_with_the_fixture_reports_and_draws_its_contact_and_the_monitor_st
     from pydrake.geometry import Meshcat
 
     from spft_drake.alignment.calibration_first import design_calibrated
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
     from spft_drake.alignment.simulate import simulate
 
     fixture = load_mating_fixture()

@@ -14,7 +14,7 @@ import pytest
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.scenario import load_alignment_scenario, named_pivots, operator_point, pivot_point
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.fault_monitor import FAULT_CODES, FaultChecker, FaultMonitorConfig, monitor_limits
 from spft_drake.core.intention import Motion
@@ -225,15 +225,15 @@ def test_the_torque_limit_is_judged_at_the_operator_point(geometry):
 def test_the_scenario_names_its_points():
     scenario = load_alignment_scenario()
     handle = np.array(scenario.operator.handle_point)
-    np.testing.assert_array_equal(operator_point(scenario), handle)
-    np.testing.assert_array_equal(pivot_point(scenario), handle)
-    pivots = named_pivots(scenario)
+    np.testing.assert_array_equal(resolve_run(scenario).operator_point, handle)
+    np.testing.assert_array_equal(resolve_run(scenario).pivot, handle)
+    pivots = resolve_run(scenario).pivots
     assert list(pivots) == ["handle", "component", "o1"]
     set_apart = load_alignment_scenario(overrides="operator_point: [0.1, 0.2, 0.3]\npivot: [0.0, 0.0, 0.5]")
-    np.testing.assert_array_equal(operator_point(set_apart), [0.1, 0.2, 0.3])
-    assert list(named_pivots(set_apart)) == ["scenario", "handle", "component", "o1"]
+    np.testing.assert_array_equal(resolve_run(set_apart).operator_point, [0.1, 0.2, 0.3])
+    assert list(resolve_run(set_apart).pivots) == ["scenario", "handle", "component", "o1"]
     at_o1 = load_alignment_scenario(overrides="pivot: [0, 0, 0]")
-    assert list(named_pivots(at_o1))[0] == "o1"
+    assert list(resolve_run(at_o1).pivots)[0] == "o1"
 
 
 def test_meshcat_draws_the_operator_point_and_the_pivot_live_and_in_the_replay():

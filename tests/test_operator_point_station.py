@@ -10,7 +10,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.alignment.builder import build_alignment_diagram
-from spft_drake.alignment.scenario import load_alignment_scenario, operator_point, pivot_point
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.core.operator_model import pose_error
 
@@ -71,7 +71,7 @@ def test_on_the_station_a_push_through_the_operator_point_translates_and_a_coupl
     paper_calibration, extra
 ):
     scenario, run = _station_loop(paper_calibration, extra)
-    p, c = operator_point(scenario), pivot_point(scenario)
+    p, c = resolve_run(scenario).operator_point, resolve_run(scenario).pivot
     rng = np.random.default_rng(7 if extra else 8)
     for _ in range(3):
         F = _unit(rng.normal(size=3) * [1, 1, 0.6]) * 110.0

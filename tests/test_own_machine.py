@@ -13,7 +13,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from spft_drake import MODELS_DIR
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
 from spft_drake.core.calibration_poses import calibration_poses

@@ -20,7 +20,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.calibration_first import design_calibrated
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.stations import MakeStewartStation, load_scenario
 from spft_drake.stations.readout import LegReadout

@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
 from spft_drake.core.calibration_poses import calibration_poses
@@ -135,10 +135,10 @@ def test_offline_estimate_reproduces_the_loop_with_the_papers_model(tmp_path):
     geometry = nominal_geometry(scenario.station)
     poses = calibration_poses(geometry, 18)
     # Any paper-model calibration will do: the loop and the CLI must agree on it.
-    from spft_drake.alignment.builder import nominal_gravity_model
+    from spft_drake.alignment.resolved_run import resolve_run
 
     cal = tmp_path / "paper.yaml"
-    save_calibration(cal, identify_gravity(poses, nominal_gravity_model(scenario).wrench(poses)))
+    save_calibration(cal, identify_gravity(poses, resolve_run(scenario).nominal_gravity_model.wrench(poses)))
     scenario = load_alignment_scenario(overrides=f"calibration: {{run: false, file: {cal}}}\n" + SHORT_ALIGNMENT)
     out = tmp_path / "run"
     simulate(scenario, output_dir=out, record=False, progress=None)

@@ -16,7 +16,7 @@ import pytest
 
 from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.fault_campaign import default_cases, run_fault_matrix
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import EXIT_FAULT, main
 

@@ -15,7 +15,7 @@ import pytest
 
 from spft_drake.alignment.calibration_first import design_calibrated
 from spft_drake.alignment.hardware_run import run_on_hardware
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.cli import EXIT_FAULT, main
 
 T_FAULT = 1.0

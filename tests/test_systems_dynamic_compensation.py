@@ -17,8 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from spft_drake.alignment.builder import nominal_gravity_model
-from spft_drake.alignment.scenario import load_alignment_scenario
+from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_run
 from spft_drake.core.gravity import GravityModel
 from spft_drake.core.gravity_extended import true_leg_parameters
 from spft_drake.core.inertia import motion_wrench, setpoint_motion
@@ -64,7 +63,7 @@ def test_system_matches_the_core(geometry, rng):
     n = history_length(config, PERIOD)
     system = DynamicCompensationSystem(geometry, config, PERIOD, n)
     context = system.CreateDefaultContext()
-    model = nominal_gravity_model(load_alignment_scenario())
+    model = resolve_run(load_alignment_scenario()).nominal_gravity_model
     model_vector = gravity_model_to_vector(model)
     wrench_in = rng.normal(size=6) * 50.0
     system.GetInputPort("external_wrench").FixValue(context, wrench_in)
@@ -218,7 +217,7 @@ def test_scripted_motion_on_the_station(geometry):
     station_config.sensors.load_cell_noise_std = 0.0
     station_config.sensors.load_cell_common_noise_std = 0.0
     geometry = nominal_geometry(station_config)
-    nominal = nominal_gravity_model(scenario)
+    nominal = resolve_run(scenario).nominal_gravity_model
     exact_static = GravityModel(
         weight=nominal.weight,
         barycenter=nominal.barycenter,
@@ -326,7 +325,7 @@ def test_scripted_motion_on_the_station(geometry):
 def test_disabled_adds_nothing(geometry):
     scenario = load_alignment_scenario()
     builder = DiagramBuilder()
-    gravity = builder.AddSystem(GravityCompensationSystem(nominal_gravity_model(scenario)))
+    gravity = builder.AddSystem(GravityCompensationSystem(resolve_run(scenario).nominal_gravity_model))
     controller = builder.AddSystem(AlignmentController(geometry, scenario.controller))
     fk = builder.AddSystem(ForwardKinematicsSystem(geometry))
     before = len(builder.GetSystems())

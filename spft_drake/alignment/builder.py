@@ -8,37 +8,29 @@ operator, the loggers of truth signals and Meshcat read simulation-only ports.
 ``scenario.hardware`` picks the station: the simulated one, or the hardware
 station over LCM (``spft_drake.hardware``) with exactly the contract ports.
 Everything downstream is wired the same way on both.
+
+The build is a list of parts, in the order they are added: ``add_station``,
+``add_estimator``, ``add_controller``, ``add_compensation``, ``add_docking``,
+``connect_controller``, ``add_calibration`` (then the station's command),
+``add_fault_monitor``,
+``add_docking_window``, ``add_operator``, ``add_loggers``, ``add_limb_logs``,
+``add_markers``. Each takes the builder, the run (``ResolvedRun``) and the
+``AlignmentParts`` added so far, adds one subsystem (or a few that make one),
+wires it to those and records what it exposes in the parts.
 """
 
 import dataclasses
-from pathlib import Path
 
-import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Adder, LogVectorOutput
 
-from spft_drake import DIAGRAMS_DIR
-from spft_drake.alignment.scenario import (
-    AlignmentScenario,
-    machine_of,
-    named_pivots,
-    operator_point,
-    pivot_point,
-    start_pose,
-    target_pose,
-)
-from spft_drake.core.calibration_poses import calibration_poses, tour_duration
-from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
-from spft_drake.core.gravity import GravityModel, load_calibration
+from spft_drake.alignment.resolved_run import ResolvedRun, as_run
+from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.hardware_station import MakeHardwareStation
-from spft_drake.multibody.plant import platform_transform
 from spft_drake.stations.contract import require_station_port
-from spft_drake.stations.machine import resolve_machine
-from spft_drake.stations.stewart_station import (
-    MakeStewartStation,
-)
+from spft_drake.stations.stewart_station import MakeStewartStation
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.calibration_run import CalibrationRun
 from spft_drake.systems.command_ramp import command_ramp
@@ -82,114 +74,75 @@ LOGGED_SIGNALS = {
 OPERATOR_SYSTEMS = ("simulated_operator", "interactive_operator")
 
 
-def component_centre(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the component is at the start, in B (m): its barycenter (the moving system's without payloads)."""
-    pivots = named_pivots(scenario)
-    centre = pivots["component"] if "component" in pivots else np.asarray(machine_of(scenario).barycenter, dtype=float)
-    return platform_transform(start_pose(scenario)).multiply(centre)
+@dataclasses.dataclass
+class AlignmentParts:
+    """The systems and ports of an alignment diagram, as the ``add_*`` parts add them (None: not added)."""
+
+    station: object = None
+    fk: object = None
+    wrench: object = None
+    gravity: object = None
+    intention: object = None
+    controller: object = None
+    ramp: object = None
+    #: The controller's first command (the ramp's and the calibration run's reference).
+    ramp_start: object = None
+    #: What the intention sees: dynamic_compensation's ``external_wrench``, or gravity_compensation's.
+    external: OutputPort | None = None
+    docking: object = None
+    docking_window: int = 0
+    calibration: object = None
+    #: What drives the station's ``limb_length_command``: the ramp, or the calibration hand-over.
+    command_source: OutputPort | None = None
+    monitor: object = None
+    #: The fault monitor's sample window and its length (None, 0: no monitor).
+    window: OutputPort | None = None
+    samples: int = 0
+    operator: object = None
+
+    @property
+    def lengths(self) -> OutputPort:
+        return self.station.GetOutputPort("limb_lengths_measured")
+
+    @property
+    def forces(self) -> OutputPort:
+        return self.station.GetOutputPort("limb_forces_measured")
+
+    def named(self) -> dict:
+        """The systems added, by their names."""
+        systems = (self.station, self.fk, self.gravity, self.intention, self.controller, self.monitor, self.docking)
+        return {s.get_name(): s for s in systems if s is not None}
 
 
-def station_scenario(scenario: AlignmentScenario):
-    """The station as built: with no calibration run it starts at the start pose."""
-    if scenario.calibration.run:
-        return scenario.station
-    home = machine_of(scenario).home_pose
-    return dataclasses.replace(scenario.station, initial_pose_offset=(start_pose(scenario) - home).tolist())
-
-
-def planned_calibration_time(scenario: AlignmentScenario) -> float:
-    """How long the calibration run takes (0 without one), s."""
-    if not scenario.calibration.run:
-        return 0.0
-    geometry = machine_of(scenario).nominal
-    timing = scenario.calibration.timing
-    poses = calibration_poses(geometry, scenario.calibration.n_poses)
-    moves = tour_duration(
-        poses,
-        machine_of(scenario).initial_pose,
-        start_pose(scenario),
-        timing.max_speed,
-        timing.max_angular_speed,
-        min_duration=timing.min_move_time,
-    )
-    per_pose = timing.settle_samples * timing.period + timing.average_samples * timing.period
-    # A few samples of slack: the run waits for its first solvable measurement.
-    return moves + len(poses) * per_pose + 10 * timing.period
-
-
-def nominal_gravity_model(scenario: AlignmentScenario) -> GravityModel:
-    """The rigid system's weight and barycenter from the design data: the model in force until calibrated."""
-    machine = machine_of(scenario)
-    return GravityModel(weight=machine.weight, barycenter=np.asarray(machine.barycenter, dtype=float))
-
-
-def _calibration_file(scenario: AlignmentScenario) -> Path:
-    path = Path(scenario.calibration.file)
-    return path if path.is_absolute() else DIAGRAMS_DIR / path
-
-
-def make_simulated_operator(scenario: AlignmentScenario):
-    """The simulated operator of a scenario (simulation only: it reads ``platform_pose_true``).
+def make_simulated_operator(run: ResolvedRun | AlignmentScenario):
+    """The simulated operator of a run (simulation only: it reads ``platform_pose_true``).
 
     Docking (``docking.enabled``): the ``DockingOperator``, who leans on the handle along the
     insertion axis until the pins are seated.
     """
+    run = as_run(run)
+    scenario = run.scenario
     if scenario.docking.enabled:
-        machine = machine_of(scenario)
         return DockingOperator(
             scenario.docking_operator,
-            machine.mating,
-            machine.home_pose,
+            run.machine.mating,
+            run.machine.home_pose,
             scenario.operator.handle_point,
-            start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
+            start_time=run.t_start,
         )
     return SimulatedOperator(
         scenario.operator.behaviour,
-        target_pose(scenario),
+        run.target_pose.copy(),
         scenario.operator.handle_point,
         seed=scenario.operator.seed,
-        start_time=planned_calibration_time(scenario) + scenario.operator.start_delay,
-        operator_point_P=operator_point(scenario),
-        pivot_P=pivot_point(scenario),
-    )
-
-
-def fault_monitor_limits(
-    scenario: AlignmentScenario, check_period: float, *, calibration_on_demand: bool = False
-) -> MonitorLimits:
-    """The fault monitor's numbers for a scenario: its config, the machine's ratings, the loop's speed caps.
-
-    The torque limit is evaluated at the operator point; the controller's
-    speed caps hold at a pivot, as far from o1 as the farthest one a person
-    may pick (``named_pivots``).
-    """
-    machine = machine_of(scenario)
-    sensors = scenario.station.sensors
-    reach = max(float(np.linalg.norm(p)) for p in named_pivots(scenario).values())
-    speeds = [(scenario.controller.admittance.max_speed, scenario.controller.admittance.max_angular_speed, reach)]
-    if scenario.calibration.run or calibration_on_demand:
-        speeds.append((scenario.calibration.timing.max_speed, scenario.calibration.timing.max_angular_speed))
-    intention = scenario.estimator.intention
-    return monitor_limits(
-        scenario.fault_monitor,
-        machine.nominal,
-        sample_period=1.0 / sensors.sample_rate,
-        check_period=check_period,
-        resolution=sensors.encoder_resolution,
-        encoder_noise=sensors.encoder_noise_std,
-        speeds=speeds,
-        force_threshold=intention.force_threshold,
-        torque_threshold=intention.torque_threshold,
-        leg_stiffness=machine.multibody.leg.kp or None,
-        leg_damping=machine.multibody.leg.kd,
-        hardware=scenario.hardware,
-        load_cell_noise=sensors.load_cell_noise_std,
-        torque_point=operator_point(scenario),
+        start_time=run.t_start,
+        operator_point_P=run.operator_point.copy(),
+        pivot_P=run.pivot.copy(),
     )
 
 
 def build_alignment_diagram(
-    scenario: AlignmentScenario,
+    run: ResolvedRun | AlignmentScenario,
     *,
     meshcat: Meshcat | None = None,
     with_operator: bool | None = None,
@@ -201,7 +154,8 @@ def build_alignment_diagram(
     """Wire the alignment diagram.
 
     Args:
-        scenario: What to build; ``scenario.hardware`` picks the station.
+        run: What to build (``load_run``; a scenario is resolved first);
+            ``scenario.hardware`` picks the station.
         meshcat: Draw the platform, the true and the estimated external force
             (on hardware only the estimated one: there is no plant to draw).
         with_operator: Add the simulated operator pushing on the component's
@@ -243,8 +197,38 @@ def build_alignment_diagram(
         SpftInputError: for link faults in ``station.faults`` on the simulated station (only the fake
             hardware plays them).
     """
-    hardware = scenario.hardware
-    link = sorted({f.kind for f in scenario.station.faults if f.on_link})
+    run = as_run(run)
+    with_operator = _check_request(run, operator, with_operator)
+    on_demand = calibration_on_demand and not run.scenario.calibration.run
+    builder = DiagramBuilder()
+    parts = AlignmentParts()
+    if operator is not None:
+        parts.operator = builder.AddSystem(operator)
+    add_station(builder, run, parts, meshcat=meshcat, lcm=lcm)
+    add_estimator(builder, run, parts)
+    add_controller(builder, run, parts)
+    add_compensation(builder, run, parts)
+    add_docking(builder, run, parts)
+    connect_controller(builder, parts)
+    add_calibration(builder, run, parts, on_demand=on_demand)
+    builder.Connect(parts.command_source, parts.station.GetInputPort("limb_length_command"))
+    add_fault_monitor(builder, run, parts, calibration_on_demand=on_demand)
+    add_docking_window(builder, run, parts)
+    add_operator(builder, run, parts, with_operator=with_operator)
+    if with_loggers:
+        add_loggers(builder, run, parts, with_operator=with_operator)
+        add_limb_logs(builder, run, parts)
+    if meshcat is not None:
+        add_markers(builder, run, parts, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("alignment")
+    return diagram
+
+
+def _check_request(run: ResolvedRun, operator, with_operator: bool | None) -> bool:
+    """Whether the simulated (or given) operator pushes; the requests that cannot be built refused."""
+    hardware = run.hardware
+    link = sorted({f.kind for f in run.scenario.station.faults if f.on_link})
     if link and not hardware:
         raise SpftInputError(
             f"{', '.join(link)} are faults of the machine link: the fake hardware plays them;"
@@ -257,258 +241,299 @@ def build_alignment_diagram(
         raise ValueError("an operator system pushes the simulated station; not with hardware")
     if operator is not None and not with_operator:
         raise ValueError("with_operator=False leaves the push to the caller; give no operator system then")
-    on_demand = calibration_on_demand and not scenario.calibration.run
-    with_calibration = scenario.calibration.run or on_demand
-    # The operator's own re-enable button (the interactive session's), or the diagram's input.
-    operator_reenables = operator is not None and operator.HasOutputPort("reenable")
-    # Resolved once (scenario -> machine -> diagram): the station, estimator, controller,
-    # calibration run and operator all see the same platform.
-    machine = machine_of(scenario)
-    geometry = machine.nominal
-    builder = DiagramBuilder()
-    if operator is not None:
-        builder.AddSystem(operator)
-    station_part = station_scenario(scenario)
-    if hardware:
-        station = builder.AddSystem(MakeHardwareStation(station_part, scenario.driver, lcm=lcm))
-    else:
-        station = builder.AddSystem(
-            MakeStewartStation(station_part, machine=resolve_machine(station_part), meshcat=meshcat)
-        )
+    return with_operator
 
+
+def add_station(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, *, meshcat=None, lcm=None):
+    """The station: the simulated one, or the hardware station over LCM (``lcm``: the bus to use)."""
+    if run.hardware:
+        station = MakeHardwareStation(run.station, run.scenario.driver, lcm=lcm)
+    else:
+        station = MakeStewartStation(run.station, machine=run.station_machine, meshcat=meshcat)
+    parts.station = builder.AddSystem(station)
+    return parts.station
+
+
+def add_estimator(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts):
+    """Forward kinematics, wrench estimation, gravity compensation and the intention; the first three wired."""
+    scenario, geometry = run.scenario, run.geometry
     fk_config = scenario.estimator.forward_kinematics
-    if hardware:
+    if run.hardware:
         # On the machine the controller and the fault monitor check every command period: FK solves every
         # sample for them (the scenario's rate is the simulation's; the driver file leaves it alone).
-        fk_config = dataclasses.replace(fk_config, sample_period=1.0 / station_part.sensors.sample_rate, offset=0.0)
-    fk = builder.AddSystem(ForwardKinematicsSystem(geometry, fk_config))
-    wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
-    if scenario.calibration.run:
-        model = nominal_gravity_model(scenario)
-    else:
-        model = load_calibration(_calibration_file(scenario), geometry)
-    gravity = builder.AddSystem(
-        GravityCompensationSystem(model, scenario.estimator.gravity_compensation, geometry=geometry)
+        fk_config = dataclasses.replace(fk_config, sample_period=1.0 / run.station.sensors.sample_rate, offset=0.0)
+    fk = parts.fk = builder.AddSystem(ForwardKinematicsSystem(geometry, fk_config))
+    wrench = parts.wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
+    gravity = parts.gravity = builder.AddSystem(
+        GravityCompensationSystem(run.gravity_model, scenario.estimator.gravity_compensation, geometry=geometry)
     )
-    intention = builder.AddSystem(
-        IntentionRecognitionSystem(scenario.estimator.intention, operator_point=operator_point(scenario))
+    parts.intention = builder.AddSystem(
+        IntentionRecognitionSystem(scenario.estimator.intention, operator_point=run.operator_point.copy())
     )
+    builder.Connect(parts.lengths, fk.GetInputPort("limb_lengths_measured"))
+    builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
+    builder.Connect(parts.forces, fk.GetInputPort("limb_forces_measured"))
+    # The forces of the sample FK solved: each pose with the forces read with its lengths.
+    builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
+    builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
+    builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
+    return fk, wrench, gravity, parts.intention
+
+
+def add_controller(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts):
+    """The alignment controller and the C++ ramp that spreads its steps over the command periods."""
+    scenario = run.scenario
     # On hardware the protective stop is checked every command period (the motion law still runs every
     # controller period); the simulated station's status is constant, so checking it at the motion law's
     # rate costs no extra Python event per step.
-    controller = builder.AddSystem(
+    controller = parts.controller = builder.AddSystem(
         AlignmentController(
-            geometry,
+            run.geometry,
             scenario.controller,
-            start_pose(scenario),
-            status_period=scenario.controller.command_period if hardware else None,
+            run.start_pose.copy(),
+            status_period=scenario.controller.command_period if run.hardware else None,
             twist_acceleration=(
                 (scenario.docking.max_acceleration, scenario.docking.max_angular_acceleration)
                 if scenario.docking.enabled
                 else None
             ),
-            pivot=pivot_point(scenario),
+            pivot=run.pivot.copy(),
         )
     )
-    ramp_start = controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext())
-    ramp = builder.AddSystem(command_ramp(ramp_start, scenario.controller.command_period))
-    builder.Connect(controller.GetOutputPort("limb_length_step"), ramp.get_input_port())
+    parts.ramp_start = controller.GetOutputPort("limb_length_command").Eval(controller.CreateDefaultContext())
+    parts.ramp = builder.AddSystem(command_ramp(parts.ramp_start, scenario.controller.command_period))
+    builder.Connect(controller.GetOutputPort("limb_length_step"), parts.ramp.get_input_port())
+    parts.command_source = parts.ramp.get_output_port()
+    return controller
 
-    lengths = station.GetOutputPort("limb_lengths_measured")
-    forces = station.GetOutputPort("limb_forces_measured")
-    builder.Connect(lengths, fk.GetInputPort("limb_lengths_measured"))
-    builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
-    builder.Connect(forces, fk.GetInputPort("limb_forces_measured"))
-    # The forces of the sample FK solved: each pose with the forces read with its lengths.
-    builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
-    builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
-    builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
-    # What the intention (and the log and Meshcat) sees: gravity- and, when enabled, dynamically compensated.
-    external = add_dynamic_compensation(
-        builder, gravity, controller, fk, geometry, with_model_inertia(scenario.estimator.dynamic_compensation, machine)
+
+def add_compensation(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts) -> OutputPort:
+    """The dynamic compensation (when enabled) after the gravity's; what it gives feeds the intention."""
+    config = with_model_inertia(run.scenario.estimator.dynamic_compensation, run.machine)
+    parts.external = add_dynamic_compensation(builder, parts.gravity, parts.controller, parts.fk, run.geometry, config)
+    builder.Connect(parts.external, parts.intention.GetInputPort("external_wrench"))
+    return parts.external
+
+
+def add_docking(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts):
+    """The docking law (``docking.enabled``), which then requests the controller's twist; None otherwise."""
+    scenario = run.scenario
+    if not scenario.docking.enabled:
+        return None
+    from spft_drake.core.docking import DockingGeometry
+
+    window = round(scenario.controller.period * run.station.sensors.sample_rate)
+    parts.docking_window = window
+    docking = parts.docking = builder.AddSystem(
+        DockingSystem(
+            scenario.docking,
+            DockingGeometry.of(run.machine.mating, scenario.operator.handle_point),
+            scenario.controller.period,
+            platform=run.geometry,
+            window=window if window > 1 else 0,
+        )
     )
-    builder.Connect(external, intention.GetInputPort("external_wrench"))
-    docking = None
-    if scenario.docking.enabled:
-        from spft_drake.core.docking import DockingGeometry
+    fk = parts.fk
+    builder.Connect(parts.external, docking.GetInputPort("external_wrench"))
+    builder.Connect(fk.GetOutputPort("X_BP"), docking.GetInputPort("X_BP"))
+    builder.Connect(fk.GetOutputPort("fk_status"), docking.GetInputPort("fk_status"))
+    builder.Connect(docking.GetOutputPort("twist_request"), parts.controller.GetInputPort("twist_request"))
+    return docking
 
-        docking_window = round(scenario.controller.period * station_part.sensors.sample_rate)
-        docking = builder.AddSystem(
-            DockingSystem(
-                scenario.docking,
-                DockingGeometry.of(machine.mating, scenario.operator.handle_point),
-                scenario.controller.period,
-                platform=geometry,
-                window=docking_window if docking_window > 1 else 0,
-            )
+
+def connect_controller(builder: DiagramBuilder, parts: AlignmentParts) -> None:
+    """The controller's inputs: the intention, FK's status, the station's, and the stop buttons.
+
+    The operator's own re-enable, stop and pivot requests when it has them (the
+    interactive session's); otherwise the diagram's ``reenable`` and ``stop_request`` inputs.
+    """
+    controller, operator = parts.controller, parts.operator
+    builder.Connect(parts.intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
+    builder.Connect(parts.fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
+    builder.Connect(parts.station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
+    for name, exported in (("reenable", True), ("stop_request", True), ("pivot_request", False)):
+        if operator is not None and operator.HasOutputPort(name):
+            builder.Connect(operator.GetOutputPort(name), controller.GetInputPort(name))
+        elif exported:
+            builder.ExportInput(controller.GetInputPort(name), name)
+
+
+def add_calibration(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, *, on_demand: bool = False):
+    """The calibration run and its hand-over to the controller (``on_demand``: built done); None without one."""
+    if not (run.scenario.calibration.run or on_demand):
+        return None
+    calibration = parts.calibration = builder.AddSystem(
+        CalibrationRun(
+            run.geometry,
+            run.scenario.calibration.timing,
+            run.calibration_poses.copy(),
+            final_pose=run.start_pose.copy(),
+            initial_pose=run.machine.initial_pose,
+            gravity_model=run.scenario.calibration.gravity_model,
+            command_reference=parts.ramp_start,
+            start_done=on_demand,
         )
-        builder.Connect(external, docking.GetInputPort("external_wrench"))
-        builder.Connect(fk.GetOutputPort("X_BP"), docking.GetInputPort("X_BP"))
-        builder.Connect(fk.GetOutputPort("fk_status"), docking.GetInputPort("fk_status"))
-        builder.Connect(docking.GetOutputPort("twist_request"), controller.GetInputPort("twist_request"))
-    builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
-    builder.Connect(fk.GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
-    builder.Connect(station.GetOutputPort("station_status"), controller.GetInputPort("station_status"))
-    if operator_reenables:
-        builder.Connect(operator.GetOutputPort("reenable"), controller.GetInputPort("reenable"))
+    )
+    builder.Connect(parts.lengths, calibration.GetInputPort("limb_lengths_measured"))
+    builder.Connect(parts.forces, calibration.GetInputPort("limb_forces_measured"))
+    builder.Connect(
+        calibration.GetOutputPort("gravity_model_update"), parts.gravity.GetInputPort("gravity_model_update")
+    )
+    builder.Connect(calibration.GetOutputPort("calibration_active"), parts.controller.GetInputPort("hold"))
+    if parts.docking is not None:
+        builder.Connect(calibration.GetOutputPort("calibration_active"), parts.docking.GetInputPort("hold"))
+    # The controller holds at ramp_start while the run is active; the run's offset from there is added to
+    # the ramp (exactly zero once it is done): the station takes the run's command, then the controller's,
+    # with no Python per step.
+    handover = builder.AddNamedSystem("command_handover", Adder(2, 6))
+    builder.Connect(parts.ramp.get_output_port(), handover.get_input_port(0))
+    builder.Connect(calibration.GetOutputPort("limb_length_command_offset"), handover.get_input_port(1))
+    parts.command_source = handover.get_output_port()
+    return calibration
+
+
+def add_fault_monitor(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, **limits):
+    """The fault monitor on a window of the samples of its check period (``fault_monitor.enabled``).
+
+    ``limits``: passed to ``ResolvedRun.monitor_limits`` (``calibration_on_demand``).
+    """
+    scenario = run.scenario
+    if not scenario.fault_monitor.enabled:
+        return None
+    sample_period = 1.0 / run.station.sensors.sample_rate
+    check_period = scenario.controller.command_period if run.hardware else scenario.controller.period
+    samples = round(check_period / sample_period)
+    if samples < 1 or abs(samples * sample_period - check_period) > 1e-9 * check_period:
+        raise ValueError(
+            f"the fault monitor checks every {check_period!r} s, which must be a whole number of sensor"
+            f" samples ({sample_period!r} s)"
+        )
+    monitor = parts.monitor = builder.AddSystem(
+        FaultMonitor(run.geometry, run.monitor_limits(check_period, **limits), check_period, samples)
+    )
+    parts.samples = samples
+    parts.window = add_sample_window(builder, parts.lengths, parts.forces, parts.command_source, sample_period, samples)
+    inputs = {
+        "limb_samples": parts.window,
+        "fk_status": parts.fk.GetOutputPort("fk_status"),
+        "X_BP": parts.fk.GetOutputPort("X_BP"),
+        "external_wrench": parts.external,
+        "station_status": parts.station.GetOutputPort("station_status"),
+        "intention": parts.intention.GetOutputPort("intention"),
+        "controller_status": parts.controller.GetOutputPort("controller_status"),
+    }
+    for name, port in inputs.items():
+        builder.Connect(port, monitor.GetInputPort(name))
+    if parts.operator is not None and parts.operator.HasOutputPort("reenable"):
+        builder.Connect(parts.operator.GetOutputPort("reenable"), monitor.GetInputPort("reenable"))
     else:
-        builder.ExportInput(controller.GetInputPort("reenable"), "reenable")
-    if operator is not None and operator.HasOutputPort("stop_request"):
-        builder.Connect(operator.GetOutputPort("stop_request"), controller.GetInputPort("stop_request"))
-    else:
-        builder.ExportInput(controller.GetInputPort("stop_request"), "stop_request")
-    if operator is not None and operator.HasOutputPort("pivot_request"):
-        builder.Connect(operator.GetOutputPort("pivot_request"), controller.GetInputPort("pivot_request"))
+        builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
+    builder.Connect(monitor.GetOutputPort("fault_status"), parts.controller.GetInputPort("fault_status"))
+    return monitor
 
-    command = station.GetInputPort("limb_length_command")
-    command_source = ramp.get_output_port()
-    if with_calibration:
-        calibration = builder.AddSystem(
-            CalibrationRun(
-                geometry,
-                scenario.calibration.timing,
-                calibration_poses(geometry, scenario.calibration.n_poses),
-                final_pose=start_pose(scenario),
-                initial_pose=machine.initial_pose,
-                gravity_model=scenario.calibration.gravity_model,
-                command_reference=ramp_start,
-                start_done=on_demand,
-            )
+
+def add_docking_window(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts) -> None:
+    """The docking law's samples: the mean of its period's.
+
+    The monitor's window serves when it spans that period (the simulated
+    station); on hardware it holds one sample (the monitor checks each as it
+    comes) and without a monitor there is none: the law gets its own.
+    """
+    docking = parts.docking
+    if docking is None or not docking.HasInputPort("limb_samples"):
+        return
+    window = parts.window
+    if parts.samples != parts.docking_window:
+        sample_period = 1.0 / run.station.sensors.sample_rate
+        window = add_sample_window(
+            builder,
+            parts.lengths,
+            parts.forces,
+            parts.command_source,
+            sample_period,
+            parts.docking_window,
+            name="docking",
         )
-        builder.Connect(lengths, calibration.GetInputPort("limb_lengths_measured"))
-        builder.Connect(forces, calibration.GetInputPort("limb_forces_measured"))
-        builder.Connect(calibration.GetOutputPort("gravity_model_update"), gravity.GetInputPort("gravity_model_update"))
-        builder.Connect(calibration.GetOutputPort("calibration_active"), controller.GetInputPort("hold"))
-        if docking is not None:
-            builder.Connect(calibration.GetOutputPort("calibration_active"), docking.GetInputPort("hold"))
-        # The controller holds at ramp_start while the run is active; the run's offset from there is added to
-        # the ramp (exactly zero once it is done): the station takes the run's command, then the controller's,
-        # with no Python per step.
-        handover = builder.AddNamedSystem("command_handover", Adder(2, 6))
-        builder.Connect(ramp.get_output_port(), handover.get_input_port(0))
-        builder.Connect(calibration.GetOutputPort("limb_length_command_offset"), handover.get_input_port(1))
-        command_source = handover.get_output_port()
-    builder.Connect(command_source, command)
+    builder.Connect(window, docking.GetInputPort("limb_samples"))
+    builder.Connect(parts.fk.GetOutputPort("limb_forces_sampled"), docking.GetInputPort("limb_forces_sampled"))
 
-    sample_period = 1.0 / station_part.sensors.sample_rate
-    window, samples = None, 0
-    if scenario.fault_monitor.enabled:
-        check_period = scenario.controller.command_period if hardware else scenario.controller.period
-        samples = round(check_period / sample_period)
-        if samples < 1 or abs(samples * sample_period - check_period) > 1e-9 * check_period:
-            raise ValueError(
-                f"the fault monitor checks every {check_period!r} s, which must be a whole number of sensor"
-                f" samples ({sample_period!r} s)"
-            )
-        monitor = builder.AddSystem(
-            FaultMonitor(
-                geometry,
-                fault_monitor_limits(scenario, check_period, calibration_on_demand=on_demand),
-                check_period,
-                samples,
-            )
-        )
-        window = add_sample_window(builder, lengths, forces, command_source, sample_period, samples)
-        builder.Connect(window, monitor.GetInputPort("limb_samples"))
-        builder.Connect(fk.GetOutputPort("fk_status"), monitor.GetInputPort("fk_status"))
-        builder.Connect(fk.GetOutputPort("X_BP"), monitor.GetInputPort("X_BP"))
-        builder.Connect(external, monitor.GetInputPort("external_wrench"))
-        builder.Connect(station.GetOutputPort("station_status"), monitor.GetInputPort("station_status"))
-        builder.Connect(intention.GetOutputPort("intention"), monitor.GetInputPort("intention"))
-        builder.Connect(controller.GetOutputPort("controller_status"), monitor.GetInputPort("controller_status"))
-        if operator_reenables:
-            builder.Connect(operator.GetOutputPort("reenable"), monitor.GetInputPort("reenable"))
-        else:
-            builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
-        builder.Connect(monitor.GetOutputPort("fault_status"), controller.GetInputPort("fault_status"))
-    if docking is not None and docking.HasInputPort("limb_samples"):
-        # The docking law reads the mean of its period's samples. The monitor's window serves when it
-        # spans that period (the simulated station); on hardware it holds one sample (the monitor
-        # checks each as it comes) and without a monitor there is none: the law gets its own.
-        if samples != docking_window:
-            window = add_sample_window(
-                builder, lengths, forces, command_source, sample_period, docking_window, name="docking"
-            )
-        builder.Connect(window, docking.GetInputPort("limb_samples"))
-        builder.Connect(fk.GetOutputPort("limb_forces_sampled"), docking.GetInputPort("limb_forces_sampled"))
 
+def add_operator(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, *, with_operator: bool) -> None:
+    """The operator at the handle (the simulated one unless given); without: the station's push exported."""
+    station = parts.station
+    if not with_operator:
+        if not run.hardware:
+            builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
+        return
+    if parts.operator is None:
+        parts.operator = builder.AddSystem(make_simulated_operator(run))
+    operator = parts.operator
+    who = f"the {operator.get_name().replace('_', ' ')}"
+    builder.Connect(
+        require_station_port(station, "platform_pose_true", needed_by=who),
+        operator.GetInputPort("platform_pose_true"),
+    )
+    builder.Connect(
+        operator.GetOutputPort("external_wrench"),
+        require_station_port(station, "external_wrench", needed_by=who, output=False),
+    )
+
+
+def add_loggers(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, *, with_operator: bool) -> None:
+    """``log_<signal>`` for each of ``LOGGED_SIGNALS`` the diagram has, every ``log_period`` (no truth on hardware)."""
+    named = parts.named()
     if with_operator:
-        if operator is None:
-            operator = builder.AddSystem(make_simulated_operator(scenario))
-        who = f"the {operator.get_name().replace('_', ' ')}"
-        builder.Connect(
-            require_station_port(station, "platform_pose_true", needed_by=who),
-            operator.GetInputPort("platform_pose_true"),
-        )
-        builder.Connect(
-            operator.GetOutputPort("external_wrench"),
-            require_station_port(station, "external_wrench", needed_by=who, output=False),
-        )
-    elif not hardware:
-        builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
-
-    for name, (system_name, port_name, truth) in LOGGED_SIGNALS.items() if with_loggers else ():
-        if system_name in OPERATOR_SYSTEMS and not (with_operator and system_name == operator.get_name()):
-            continue
-        if truth and hardware:
-            continue
-        if system_name == "stewart_station" and not station.HasOutputPort(port_name):
-            continue  # contact_wrench_true: only with a mating fixture
-        if system_name == "fault_monitor" and not scenario.fault_monitor.enabled:
-            continue
-        if system_name == "docking" and docking is None:
+        named[parts.operator.get_name()] = parts.operator
+    for name, (system_name, port_name, truth) in LOGGED_SIGNALS.items():
+        system = named.get(system_name)
+        if truth and run.hardware:
             continue
         if name == "wrench_estimated":
-            port = external  # dynamic_compensation's, or gravity_compensation's when that is disabled
+            port = parts.external  # dynamic_compensation's, or gravity_compensation's when that is disabled
+        elif system is None or (system is parts.station and not system.HasOutputPort(port_name)):
+            continue  # not in this diagram (e.g. contact_wrench_true: only with a mating fixture)
         else:
-            named = (
-                station,
-                fk,
-                gravity,
-                intention,
-                controller,
-                *([monitor] if scenario.fault_monitor.enabled else []),
-                *([docking] if docking is not None else []),
-            )
-            system = {s.get_name(): s for s in named}.get(system_name)
-            port = (operator if system is None else system).GetOutputPort(port_name)
-        logger = LogVectorOutput(port, builder, scenario.log_period)
-        logger.set_name(f"log_{name}")
+            port = system.GetOutputPort(port_name)
+        LogVectorOutput(port, builder, run.scenario.log_period).set_name(f"log_{name}")
 
-    if with_loggers and not hardware:
-        # The limb log: every sensor sample as the encoders and load cells read it (what a
-        # machine's status stream carries; the hardware path records the statuses themselves).
-        period = 1.0 / station_part.sensors.sample_rate
-        LogVectorOutput(lengths, builder, period).set_name("limb_log_lengths")
-        LogVectorOutput(forces, builder, period).set_name("limb_log_forces")
-        if with_calibration:
-            progress = calibration.GetOutputPort("calibration_progress")
-            LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 
-    if meshcat is not None:
-        from spft_drake.visualization.meshcat_points import add_operator_frame_markers
-        from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
+def add_limb_logs(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts) -> None:
+    """The limb log: every sensor sample as the encoders and load cells read it (simulated station only).
 
-        add_operator_frame_markers(
-            builder,
-            meshcat,
-            fk.GetOutputPort("X_BP"),
-            controller.GetOutputPort("pivot"),
-            operator_point(scenario),
-            publish_period=scenario.station.visualization.publish_period,
-        )
+    What a machine's status stream carries; the hardware path records the statuses themselves.
+    """
+    if run.hardware:
+        return
+    period = 1.0 / run.station.sensors.sample_rate
+    LogVectorOutput(parts.lengths, builder, period).set_name("limb_log_lengths")
+    LogVectorOutput(parts.forces, builder, period).set_name("limb_log_forces")
+    if parts.calibration is not None:
+        progress = parts.calibration.GetOutputPort("calibration_progress")
+        LogVectorOutput(progress, builder, period).set_name("limb_log_calibration")
 
-        add_wrench_arrow(
-            builder,
-            meshcat,
-            external,
-            fk.GetOutputPort("X_BP"),
-            name="external_wrench_estimated",
-            rgba=(0.1, 0.4, 0.95, 1.0),
-            newtons_per_meter=scenario.station.visualization.newtons_per_meter,
-            publish_period=scenario.station.visualization.publish_period,
-        )
 
-    diagram = builder.Build()
-    diagram.set_name("alignment")
-    return diagram
+def add_markers(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentParts, meshcat: Meshcat) -> None:
+    """Meshcat: the operator point and pivot on the estimated pose, and the estimated external wrench."""
+    from spft_drake.visualization.meshcat_points import add_operator_frame_markers
+    from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
+
+    visualization = run.scenario.station.visualization
+    X_BP = parts.fk.GetOutputPort("X_BP")
+    add_operator_frame_markers(
+        builder,
+        meshcat,
+        X_BP,
+        parts.controller.GetOutputPort("pivot"),
+        run.operator_point.copy(),
+        publish_period=visualization.publish_period,
+    )
+    add_wrench_arrow(
+        builder,
+        meshcat,
+        parts.external,
+        X_BP,
+        name="external_wrench_estimated",
+        rgba=(0.1, 0.4, 0.95, 1.0),
+        newtons_per_meter=visualization.newtons_per_meter,
+        publish_period=visualization.publish_period,
+    )

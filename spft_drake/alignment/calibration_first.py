@@ -13,10 +13,9 @@ once and starts every run from it:
 import dataclasses
 from pathlib import Path
 
-from spft_drake.alignment.builder import nominal_gravity_model
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.alignment.resolved_run import resolve_run
+from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.alignment.simulation import run_simulation
-from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.gravity import identify_gravity, save_calibration
 from spft_drake.multibody.leg_statics import leg_weight_wrench
 
@@ -66,9 +65,9 @@ def design_calibrated(scenario: AlignmentScenario, folder: Path) -> AlignmentSce
     barycentre plus the legs' own weight at the scenario's calibration poses: what a
     calibration run of the nominal machine would identify without noise.
     """
-    geometry = machine_of(scenario).nominal
-    poses = calibration_poses(geometry, scenario.calibration.n_poses)
-    wrenches = nominal_gravity_model(scenario).wrench(poses) + leg_weight_wrench(geometry, poses)
+    run = resolve_run(scenario)
+    geometry, poses = run.geometry, run.calibration_poses
+    wrenches = run.nominal_gravity_model.wrench(poses) + leg_weight_wrench(geometry, poses)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "calibration.yaml"
     model = scenario.calibration.gravity_model

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from spft_drake.alignment.builder import machine_of
 from spft_drake.alignment.metrics import contact_metrics
 from spft_drake.core.docking import (
     STATUS_CONTACT_FORCE,
@@ -62,7 +61,7 @@ def _rises(flag: np.ndarray) -> int:
     return int(np.count_nonzero(flag & ~np.r_[False, flag[:-1]]))
 
 
-def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
+def docking_metrics(run, logs: dict, *, t_start: float) -> dict:
     """The ``docking`` entry of ``summary.json``.
 
     Seated: the pins reached ``seat_depth`` (less the operator's ``seat_tolerance``, where the
@@ -70,7 +69,7 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
     push once it is gone), and each pin stands in its bore at the end: off its axis (``pin_offsets``)
     by no more than the bore's play (``bore_play``) and the contact's give.
     """
-    machine = machine_of(scenario)
+    scenario, machine = run.scenario, run.machine
     fixture, home = machine.mating, machine.home_pose
     t, poses = logs["pose_true"]
     depth = insertion_depths(fixture, home, poses)
@@ -118,7 +117,7 @@ def docking_metrics(scenario, logs: dict, *, t_start: float) -> dict:
     }
 
 
-def write_docking_plot(out: Path, scenario, logs: dict, *, t_start: float) -> Path:
+def write_docking_plot(out: Path, run, logs: dict, *, t_start: float) -> Path:
     """``docking.png``: the insertion depth, and the contact force true, seen and as the law judged it."""
     import matplotlib
 
@@ -127,7 +126,7 @@ def write_docking_plot(out: Path, scenario, logs: dict, *, t_start: float) -> Pa
 
     from spft_drake.alignment.plots import _save
 
-    machine = machine_of(scenario)
+    scenario, machine = run.scenario, run.machine
     t, poses = logs["pose_true"]
     keep = t >= t_start - 0.5
     depth = insertion_depths(machine.mating, machine.home_pose, poses[keep]) * 1e3

@@ -197,7 +197,7 @@ class FakeHardwareRun:
 
 
 def MakeFakeHardware(
-    scenario,
+    run,
     *,
     lcm: DrakeLcmInterface | None = None,
     with_operator: bool = True,
@@ -206,9 +206,9 @@ def MakeFakeHardware(
     """The simulated station as a machine on the bus (see the module docstring).
 
     Args:
-        scenario: The alignment scenario (``AlignmentScenario``): its station
-            (as built for the alignment: with no calibration run it starts at
-            the start pose), its operator and its ``driver``.
+        run: The alignment run (``ResolvedRun``; a scenario is resolved first): its
+            station (as built for the alignment: with no calibration run it starts
+            at the start pose), its operator and its ``driver``.
         lcm: The bus instead of a new ``DrakeLcm(scenario.driver.lcm)``.
         with_operator: Add the simulated operator (pushing as in
             ``spft simulate``); False exports the station's ``external_wrench``.
@@ -222,19 +222,21 @@ def MakeFakeHardware(
         ``limb_faults`` (fault injection) and, without the operator,
         ``external_wrench``.
     """
-    from spft_drake.alignment.builder import make_simulated_operator, station_scenario
+    from spft_drake.alignment.builder import make_simulated_operator
+    from spft_drake.alignment.resolved_run import as_run
     from spft_drake.hardware.hardware_station import station_period
-    from spft_drake.stations.stewart_station import MakeStewartStation, nominal_geometry
+    from spft_drake.stations.stewart_station import MakeStewartStation
 
-    driver = scenario.driver
-    station_config = station_scenario(scenario)
+    run = as_run(run)
+    driver = run.scenario.driver
+    station_config = run.station
     period = station_period(station_config)
     if lcm is None:
         lcm = DrakeLcm(driver.lcm)
-    geometry = nominal_geometry(station_config)
+    geometry = run.station_machine.nominal
 
     builder = DiagramBuilder()
-    station = builder.AddSystem(MakeStewartStation(station_config, meshcat=meshcat))
+    station = builder.AddSystem(MakeStewartStation(station_config, machine=run.station_machine, meshcat=meshcat))
     interface = builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
     subscriber = builder.AddNamedSystem(
         "command_subscriber",
@@ -245,11 +247,10 @@ def MakeFakeHardware(
     # Before the first command the legs hold the pose the station starts at (as the station's own
     # PD does when its command input is the initial pose's lengths).
     from spft_drake.stations.faults import LinkFaults
-    from spft_drake.stations.stewart_station import initial_pose
 
     machine = builder.AddSystem(
         FakeMachine(
-            geometry.readings_from_lengths(inverse_kinematics(geometry, initial_pose(station_config))),
+            geometry.readings_from_lengths(inverse_kinematics(geometry, run.station_machine.initial_pose)),
             geometry.stroke,
             period,
             driver.fake_hardware,
@@ -273,7 +274,7 @@ def MakeFakeHardware(
     builder.ExportInput(machine.GetInputPort("limb_faults"), "limb_faults")
 
     if with_operator:
-        operator = builder.AddSystem(make_simulated_operator(scenario))
+        operator = builder.AddSystem(make_simulated_operator(run))
         builder.Connect(station.GetOutputPort("platform_pose_true"), operator.GetInputPort("platform_pose_true"))
         builder.Connect(operator.GetOutputPort("external_wrench"), station.GetInputPort("external_wrench"))
         builder.ExportOutput(operator.GetOutputPort("aligned"), "aligned")
@@ -298,7 +299,7 @@ def wait_for_first_command(lcm: DrakeLcmInterface, channel: str, *, timeout: flo
 
 
 def run_fake_hardware(
-    scenario,
+    run,
     *,
     duration: float | None = None,
     wait: float = math.inf,
@@ -317,7 +318,7 @@ def run_fake_hardware(
     (Ctrl-C ends it cleanly).
 
     Args:
-        scenario: The alignment scenario.
+        run: The alignment run (``ResolvedRun``; a scenario is resolved first).
         duration: Seconds to run after the first command; None: see above.
         wait: Seconds to wait for the first command (inf: for ever; 0: don't).
         lcm: The bus instead of ``DrakeLcm(scenario.driver.lcm)``.
@@ -328,22 +329,18 @@ def run_fake_hardware(
             None writes nothing.
         progress: Called with one line of text now and then (None: silent).
     """
-    from spft_drake.alignment.builder import planned_calibration_time
+    from spft_drake.alignment.resolved_run import as_run
 
+    run = as_run(run)
     say = progress or (lambda _line: None)
-    driver = scenario.driver
+    driver = run.scenario.driver
     lcm = DrakeLcm(driver.lcm) if lcm is None else lcm
-    diagram = MakeFakeHardware(scenario, lcm=lcm, with_operator=with_operator)
+    diagram = MakeFakeHardware(run, lcm=lcm, with_operator=with_operator)
     from spft_drake.alignment.status_log import BusRecorder
 
     recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel) if output_dir is not None else None
     if duration is None:
-        duration = (
-            planned_calibration_time(scenario)
-            + scenario.operator.start_delay
-            + scenario.max_alignment_time
-            + scenario.hold_after_aligned
-        )
+        duration = run.t_end + run.scenario.hold_after_aligned
     url = lcm.get_lcm_url()
     # Everything is built and initialized before the wait, so that the first status follows the
     # first command at once (the diagram's watchdog is waiting for it).

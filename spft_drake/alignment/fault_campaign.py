@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from spft_drake.alignment.calibration_first import calibrated, without_faults
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of
+from spft_drake.alignment.resolved_run import resolve_run
+from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.stations.faults import FaultSpec
 
 #: Seconds simulated after the latest onset of a case.
@@ -60,10 +61,11 @@ def default_cases(scenario: AlignmentScenario) -> list[FaultCase]:
     ``scenario`` must run from a calibration file (``calibrated``): its alignment starts at
     ``operator.start_delay``.
     """
+    from spft_drake.stations.machine import resolve_machine
     from spft_drake.stations.stewart_station import resting_truth
 
     t = scenario.operator.start_delay + STRIKE_AFTER_START
-    machine = machine_of(scenario)
+    machine = resolve_machine(scenario.station)
     _, rest_forces = resting_truth(machine)
     clip = float(0.9 * abs(rest_forces[1]))  # limb 2 clips below the force it carries at rest
     handle = list(scenario.operator.handle_point)
@@ -152,11 +154,11 @@ def _excursion(times, values, t0) -> tuple[float, float]:
     )
 
 
-def _limit_violations(scenario, result, after: float) -> list[str]:
-    """Workspace, stroke and limb-force limits the true platform broke after ``after``."""
+def _limit_violations(run, result, after: float) -> list[str]:
+    """Workspace, stroke and limb-force limits the true platform broke after ``after`` (``run``: a ``ResolvedRun``)."""
     from spft_drake.core.kinematics import inverse_kinematics
 
-    machine = machine_of(scenario)
+    scenario, machine = run.scenario, run.machine
     geometry = machine.nominal
     out = []
     t, q = result.logs["pose_true"]
@@ -180,18 +182,24 @@ def _limit_violations(scenario, result, after: float) -> list[str]:
 
 
 def run_case(scenario, case: FaultCase, *, duration: float):
-    """One run of the matrix: the scenario with the case's faults for ``duration`` s of alignment."""
+    """One run of the matrix: the scenario with the case's faults for ``duration`` s of alignment.
+
+    Returns:
+        (the run, resolved: a ``ResolvedRun``; its result).
+    """
     from spft_drake.alignment.simulate import simulate
 
     operator = scenario.operator
     if case.operator_start_delay is not None:
         operator = dataclasses.replace(operator, start_delay=case.operator_start_delay)
-    run = dataclasses.replace(
-        scenario,
-        station=dataclasses.replace(scenario.station, faults=list(case.faults)),
-        operator=operator,
-        max_alignment_time=duration,
-        hold_after_aligned=AFTER_ONSET,
+    run = resolve_run(
+        dataclasses.replace(
+            scenario,
+            station=dataclasses.replace(scenario.station, faults=list(case.faults)),
+            operator=operator,
+            max_alignment_time=duration,
+            hold_after_aligned=AFTER_ONSET,
+        )
     )
     if case.on_link:
         from spft_drake.alignment.hardware_run import run_on_hardware
@@ -202,13 +210,11 @@ def run_case(scenario, case: FaultCase, *, duration: float):
 
 def fault_row(scenario, case: FaultCase, run, result, baseline) -> dict:
     """The matrix row of one case (see the module docstring)."""
-    from spft_drake.alignment.builder import fault_monitor_limits
-
     period = scenario.controller.period
-    limits = fault_monitor_limits(run, period)
+    limits = run.monitor_limits(period)
     start = min(f.start for f in case.faults)
     onset = _observable_onset(
-        case, baseline.limb_log, result.limb_log, limits, period, run.driver.watchdog.max_clock_skew
+        case, baseline.limb_log, result.limb_log, limits, period, run.scenario.driver.watchdog.max_clock_skew
     )
     faults = result.summary.get("faults", [])
     first = faults[0] if faults else None

@@ -35,10 +35,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from spft_drake.alignment.builder import build_alignment_diagram, planned_calibration_time
+from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
+from spft_drake.alignment.resolved_run import as_run
+from spft_drake.alignment.runner import HeldFor, every, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
-from spft_drake.alignment.scenario import start_pose, target_pose
 from spft_drake.alignment.simulation import SimulationResult, logged_signals
 from spft_drake.alignment.status_log import BusRecorder
 from spft_drake.core.gravity import save_calibration
@@ -50,7 +51,6 @@ from spft_drake.stations.contract import (
     describe_station_status,
     station_ok,
 )
-from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CONTROLLER_STATUS_PROTECTIVE_STOP
 
 #: Simulated seconds between progress lines, stop checks and re-enable checks.
@@ -63,16 +63,17 @@ _ENABLE_AFTER = 0.3
 HardwareRunResult = SimulationResult
 
 
-def hardware_scenario(scenario):
-    """The same scenario with ``hardware: true``."""
-    return dataclasses.replace(scenario, hardware=True)
+def hardware_run(run):
+    """The same run (``ResolvedRun``, or a scenario, resolved) with ``hardware: true``."""
+    run = as_run(run)
+    return dataclasses.replace(run, scenario=dataclasses.replace(run.scenario, hardware=True))
 
 
-def build_lockstep_diagram(scenario, lcm, *, with_loggers: bool = True):
+def build_lockstep_diagram(run, lcm, *, with_loggers: bool = True):
     """The hardware alignment diagram and the fake hardware in one Diagram, on one bus.
 
     Args:
-        scenario: The alignment scenario (``hardware`` is set here).
+        run: The alignment run (``ResolvedRun``, or a scenario; ``hardware`` is set here).
         lcm: The shared bus, e.g. ``DrakeLcm("memq://")``.
         with_loggers: The alignment diagram's loggers, and a log of the true
             pose (``log_pose_true``, on the fake hardware's side).
@@ -83,18 +84,16 @@ def build_lockstep_diagram(scenario, lcm, *, with_loggers: bool = True):
     """
     from spft_drake.alignment.fake_hardware import MakeFakeHardware
 
+    run = hardware_run(run)
     builder = DiagramBuilder()
-    alignment = builder.AddSystem(
-        build_alignment_diagram(hardware_scenario(scenario), lcm=lcm, with_loggers=with_loggers)
-    )
-    fake = builder.AddSystem(MakeFakeHardware(scenario, lcm=lcm))
+    alignment = builder.AddSystem(build_alignment_diagram(run, lcm=lcm, with_loggers=with_loggers))
+    fake = builder.AddSystem(MakeFakeHardware(run, lcm=lcm))
     builder.ExportInput(alignment.GetInputPort("reenable"), "reenable")
     builder.ExportInput(fake.GetInputPort("limb_faults"), "limb_faults")
     if with_loggers:
-        LogVectorOutput(fake.GetOutputPort("platform_pose_true"), builder, scenario.log_period).set_name(
-            "log_pose_true"
-        )
-        LogVectorOutput(fake.GetOutputPort("aligned"), builder, scenario.log_period).set_name("log_operator_aligned")
+        log_period = run.scenario.log_period
+        LogVectorOutput(fake.GetOutputPort("platform_pose_true"), builder, log_period).set_name("log_pose_true")
+        LogVectorOutput(fake.GetOutputPort("aligned"), builder, log_period).set_name("log_operator_aligned")
     diagram = builder.Build()
     diagram.set_name("hardware_swap")
     return diagram
@@ -111,7 +110,7 @@ def _stdin_line_ready() -> bool:
 
 
 def run_on_hardware(
-    scenario,
+    run,
     *,
     output_dir: Path | str | None = None,
     lcm=None,
@@ -123,11 +122,11 @@ def run_on_hardware(
     """Calibrate and align on the machine (or the fake hardware) over LCM.
 
     Args:
-        scenario: The alignment scenario; ``hardware`` is set here.
+        run: The alignment run (``ResolvedRun``, or a scenario); ``hardware`` is set here.
         output_dir: Where to write ``summary.json``, ``diagram.dot``,
             ``calibration.yaml``, ``limb_log.csv`` (every status as received)
             and ``bus.lcm`` (both channels, lcm-logger format); None writes nothing.
-        lcm: The bus instead of ``DrakeLcm(scenario.driver.lcm)`` (with
+        lcm: The bus instead of ``DrakeLcm(driver.lcm)`` (with
             ``in_process``, default ``memq://``).
         in_process: Run the fake hardware in this process, in lockstep.
         realtime_rate: Pace to this multiple of the wall clock; default 1
@@ -144,133 +143,36 @@ def run_on_hardware(
     out = Path(output_dir) if output_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    scenario = hardware_scenario(scenario)
+    run = hardware_run(run)
+    scenario, driver = run.scenario, run.scenario.driver
     if realtime_rate is None:
         realtime_rate = 0.0 if in_process else 1.0
     if lcm is None:
-        lcm = DrakeLcm("memq://") if in_process else DrakeLcm(scenario.driver.lcm)
+        lcm = DrakeLcm("memq://") if in_process else DrakeLcm(driver.lcm)
     if in_process:
-        diagram = build_lockstep_diagram(scenario, lcm)
+        diagram = build_lockstep_diagram(run, lcm)
         alignment = diagram.GetSubsystemByName("alignment")
     else:
-        diagram = alignment = build_alignment_diagram(scenario, lcm=lcm)
+        diagram = alignment = build_alignment_diagram(run, lcm=lcm)
     # The machine's statuses (and the commands) as received: the run's limb log and bus log.
-    recorder = BusRecorder(lcm, scenario.driver.status_channel, scenario.driver.command_channel)
+    recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
-    station = alignment.GetSubsystemByName("stewart_station")
-    controller = alignment.GetSubsystemByName("alignment_controller")
-    fk = alignment.GetSubsystemByName("forward_kinematics")
-    calibration = alignment.GetSubsystemByName("calibration_run") if scenario.calibration.run else None
-    station_context = station.GetMyContextFromRoot(context)
-    controller_context = controller.GetMyContextFromRoot(context)
-    fk_context = fk.GetMyContextFromRoot(context)
-    sender = station.GetSubsystemByName("command_sender")
-    sender_context = sender.GetMyContextFromRoot(context)
-    reenable = diagram.GetInputPort("reenable")
-    reenable.FixValue(context, [0.0])
-    aligned_port = diagram.GetSubsystemByName("fake_hardware").GetOutputPort("aligned") if in_process else None
-
-    geometry = nominal_geometry(scenario.station)
-    target = target_pose(scenario)
-    t_calibration = planned_calibration_time(scenario)
-    t_start = t_calibration + scenario.operator.start_delay
-    t_end = t_start + scenario.max_alignment_time
+    diagram.GetInputPort("reenable").FixValue(context, [0.0])
+    checks = _HardwareChecks(run, diagram, alignment, context, say, in_process, reenable_from_stdin)
     url = lcm.get_lcm_url()
     say(
         f"spft simulate --hardware: {'in-process fake hardware' if in_process else 'machine'} on {url}"
-        f" (status {scenario.driver.status_channel}, commands {scenario.driver.command_channel});"
-        f" calibration ~{t_calibration:.1f} s, then alignment from"
-        f" {np.round(start_pose(scenario) - geometry.home_pose, 4).tolist()} to"
-        f" {np.round(target - geometry.home_pose, 4).tolist()} (offsets from home, m and rad)"
+        f" (status {driver.status_channel}, commands {driver.command_channel});"
+        f" calibration ~{run.calibration_time:.1f} s, then alignment from"
+        f" {np.round(run.start_pose - run.home_pose, 4).tolist()} to"
+        f" {np.round(run.target_pose - run.home_pose, 4).tolist()} (offsets from home, m and rad)"
     )
-
-    def estimated_aligned() -> bool:
-        q = fk.GetOutputPort("X_BP").Eval(fk_context)
-        ep, er = pose_errors(q[None, :], target)
-        moving = controller.GetOutputPort("controller_status").Eval(controller_context)[CONTROLLER_STATUS_MOVING]
-        return ep[0] <= scenario.position_tolerance and er[0] <= scenario.orientation_tolerance and not moving > 0.5
-
-    monitor = alignment.GetSubsystemByName("fault_monitor") if alignment.HasSubsystemNamed("fault_monitor") else None
-    faults_reported = 0
     wall0 = time.perf_counter()
     simulator.Initialize()
-    enabled_once = False
-    pressed = False
-    ok_since = None
-    trips_seen = 0.0
-    calibration_void = False
-    stopped_reported = None
-    aligned_since = None
-    first_aligned = None
-    next_report = 0.0
-    failure = None
-    t = 0.0
     try:
-        while t < t_end - 1e-9:
-            t = min(t + _CHUNK, t_end)
-            simulator.AdvanceTo(t)
-            failure = calibration.failure_reason(calibration.GetMyContextFromRoot(context)) if calibration else None
-            if failure is not None:
-                say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {failure}")
-                break
-            status = station.GetOutputPort("station_status").Eval(station_context)
-            stopped = (
-                controller.GetOutputPort("controller_status").Eval(controller_context)[
-                    CONTROLLER_STATUS_PROTECTIVE_STOP
-                ]
-                > 0.5
-            )
-            if pressed:
-                reenable.FixValue(context, [0.0])
-                pressed = False
-            latest = latched_fault(monitor, context) if monitor is not None else (0, "")
-            if stopped != stopped_reported:
-                stopped_reported = stopped
-                if stopped and enabled_once:
-                    hint = " press Enter to re-enable once it is OK" if reenable_from_stdin else ""
-                    # The cause as latched when it happened (the status now may be OK again already).
-                    cause = latest[1] if latest[0] > faults_reported else f"station {describe_station_status(status)}"
-                    faults_reported = latest[0]
-                    say(f"  t = {t:6.1f} s  PROTECTIVE STOP: {cause};{hint}")
-                elif not stopped:
-                    say(f"  t = {t:6.1f} s  enabled")
-            steady = station_ok(status) and status[STATION_STATUS_TRIPS] == trips_seen
-            trips_seen = status[STATION_STATUS_TRIPS]
-            ok_since = (t if ok_since is None else ok_since) if steady else None
-            if stopped and station_ok(status):
-                start_up = not enabled_once and ok_since is not None and t - ok_since >= _ENABLE_AFTER - 1e-9
-                if start_up or (enabled_once and reenable_from_stdin and _stdin_line_ready()):
-                    reenable.FixValue(context, [1.0])
-                    pressed = enabled_once = True
-            # The link is back but the station still holds: the source moved on (the calibration run).
-            held_for_good = sender.is_holding(sender_context) and status[STATION_STATUS_FRESH] > 0.5
-            if calibration is not None and held_for_good and t < t_calibration and not calibration_void:
-                calibration_void = True
-                say(
-                    f"  t = {t:6.1f} s  the link failed during the calibration run: the machine is held for the"
-                    " rest of this run and the calibration is void; restart"
-                )
-            if aligned_port is not None:
-                aligned = (
-                    aligned_port.Eval(diagram.GetSubsystemByName("fake_hardware").GetMyContextFromRoot(context))[0]
-                    > 0.5
-                    and t > t_start
-                )
-            else:
-                aligned = t > t_start and estimated_aligned()
-            if aligned and aligned_since is None:
-                aligned_since = t
-                first_aligned = first_aligned if first_aligned is not None else t
-                say(f"  t = {t:6.1f} s  aligned")
-            elif not aligned:
-                aligned_since = None
-            if aligned_since is not None and t - aligned_since >= scenario.hold_after_aligned:
-                break
-            if t >= next_report:
-                next_report += 2.0
-                say("  " + _progress_line(fk, fk_context, calibration, context, t, t_start, target, scenario))
+        run_chunks(simulator, chunk=_CHUNK, t_end=run.t_end, after=checks.after_chunk())
     except KeyboardInterrupt:
         say("spft simulate --hardware: interrupted")
     wall = time.perf_counter() - wall0
@@ -284,41 +186,22 @@ def run_on_hardware(
             log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
             logs[name] = (log.sample_times().copy(), log.data().T.copy())
 
-    summary = _summary(scenario, logs, fk, fk_context, station, station_context, target, t_start, in_process)
-    summary.update(run_safety_summary(scenario, logs, monitor))
+    summary = _summary(run, logs, checks, in_process)
+    summary.update(run_safety_summary(scenario, logs, checks.monitor))
     summary.update(
         {
-            "time_to_align_s": None if first_aligned is None else first_aligned - t_start,
+            "time_to_align_s": None if checks.aligned_hold.first is None else checks.aligned_hold.first - run.t_start,
             "simulated_time_s": sim_time,
             "wall_time_s": wall,
             "real_time_factor": sim_time / wall if wall > 0 else math.nan,
             "lcm_url": url,
-            "calibration_void": calibration_void,
+            "calibration_void": checks.calibration_void,
         }
     )
-    identification = None
-    if failure is not None:
-        summary["converged"] = False
-        summary["reason"] = f"calibration failed: {failure}"
-        summary["calibration"] = {"ran": True, "failed": True, "failure": failure}
-    elif calibration is not None:
-        identification = calibration.get_identification(calibration.GetMyContextFromRoot(context))
-        summary["calibration"] = {"ran": True}
-        if identification is not None:
-            summary["calibration"].update(identification.to_dict())
+    identification = _calibration_summary(summary, checks)
     result = HardwareRunResult(summary=summary, logs=logs)
     if out is not None:
-        if identification is not None:
-            result.outputs["calibration"] = out / "calibration.yaml"
-            save_calibration(result.outputs["calibration"], identification)
-        result.outputs["limb_log"] = recorder.write_limb_log(out / "limb_log.csv")
-        result.outputs["bus_log"] = recorder.write_lcm_log(out / "bus.lcm")
-        dot = out / "diagram.dot"
-        atomic_write_text(dot, diagram.GetGraphvizString(max_depth=2 if in_process else 1))
-        result.outputs["diagram_dot"] = dot
-        result.outputs["summary"] = out / "summary.json"
-        summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
-        atomic_write_json(result.outputs["summary"], summary)
+        _write(out, result, identification, recorder, diagram, in_process)
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
     which = "true" if in_process else "estimated"
     say(
@@ -329,10 +212,150 @@ def run_on_hardware(
     return result
 
 
-def _summary(scenario, logs, fk, fk_context, station, station_context, target, t_start, in_process) -> dict:
-    q_est = fk.GetOutputPort("X_BP").Eval(fk_context).copy()
+class _HardwareChecks:
+    """What ``run_on_hardware`` looks at between chunks: the calibration, the stops, the link, alignment."""
+
+    def __init__(self, run, diagram, alignment, context, say, in_process: bool, reenable_from_stdin: bool):
+        self.run, self.diagram, self.context, self.say = run, diagram, context, say
+        self.reenable_from_stdin = reenable_from_stdin
+
+        def sub(name):
+            system = alignment.GetSubsystemByName(name)
+            return system, system.GetMyContextFromRoot(context)
+
+        self.station, self.station_context = sub("stewart_station")
+        self.controller, self.controller_context = sub("alignment_controller")
+        self.fk, self.fk_context = sub("forward_kinematics")
+        self.sender = self.station.GetSubsystemByName("command_sender")
+        self.sender_context = self.sender.GetMyContextFromRoot(context)
+        self.calibration = alignment.GetSubsystemByName("calibration_run") if run.scenario.calibration.run else None
+        monitored = alignment.HasSubsystemNamed("fault_monitor")
+        self.monitor = alignment.GetSubsystemByName("fault_monitor") if monitored else None
+        self.reenable = diagram.GetInputPort("reenable")
+        self.fake = diagram.GetSubsystemByName("fake_hardware") if in_process else None
+        self.failure = None
+        self.calibration_void = False
+        self.faults_reported, self.trips_seen = 0, 0.0
+        self.enabled_once = self.pressed = False
+        self.ok_since = self.stopped_reported = None
+        self.aligned_hold = HeldFor(
+            self._aligned, run.scenario.hold_after_aligned, "aligned", on_start=self._say_aligned
+        )
+
+    def after_chunk(self) -> list:
+        return [self._calibration_failed, self._stops_and_link, self.aligned_hold, every(2.0, self._progress)]
+
+    def _calibration_failed(self, t: float) -> str | None:
+        calibration = self.calibration
+        self.failure = (
+            calibration.failure_reason(calibration.GetMyContextFromRoot(self.context)) if calibration else None
+        )
+        if self.failure is None:
+            return None
+        self.say(f"  t = {t:6.1f} s  CALIBRATION FAILED, run stopped: {self.failure}")
+        return "calibration failed"
+
+    def _stops_and_link(self, t: float) -> None:
+        """Say each protective stop and enable; re-enable at start-up (and from the terminal); the link."""
+        status = self.station.GetOutputPort("station_status").Eval(self.station_context)
+        controller_status = self.controller.GetOutputPort("controller_status").Eval(self.controller_context)
+        stopped = controller_status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
+        if self.pressed:
+            self.reenable.FixValue(self.context, [0.0])
+            self.pressed = False
+        latest = latched_fault(self.monitor, self.context) if self.monitor is not None else (0, "")
+        if stopped != self.stopped_reported:
+            self.stopped_reported = stopped
+            if stopped and self.enabled_once:
+                hint = " press Enter to re-enable once it is OK" if self.reenable_from_stdin else ""
+                # The cause as latched when it happened (the status now may be OK again already).
+                cause = latest[1] if latest[0] > self.faults_reported else f"station {describe_station_status(status)}"
+                self.faults_reported = latest[0]
+                self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP: {cause};{hint}")
+            elif not stopped:
+                self.say(f"  t = {t:6.1f} s  enabled")
+        steady = station_ok(status) and status[STATION_STATUS_TRIPS] == self.trips_seen
+        self.trips_seen = status[STATION_STATUS_TRIPS]
+        self.ok_since = (t if self.ok_since is None else self.ok_since) if steady else None
+        if stopped and station_ok(status):
+            start_up = not self.enabled_once and self.ok_since is not None and t - self.ok_since >= _ENABLE_AFTER - 1e-9
+            if start_up or (self.enabled_once and self.reenable_from_stdin and _stdin_line_ready()):
+                self.reenable.FixValue(self.context, [1.0])
+                self.pressed = self.enabled_once = True
+        # The link is back but the station still holds: the source moved on (the calibration run).
+        held_for_good = self.sender.is_holding(self.sender_context) and status[STATION_STATUS_FRESH] > 0.5
+        if (
+            self.calibration is not None
+            and held_for_good
+            and t < self.run.calibration_time
+            and not self.calibration_void
+        ):
+            self.calibration_void = True
+            self.say(
+                f"  t = {t:6.1f} s  the link failed during the calibration run: the machine is held for the"
+                " rest of this run and the calibration is void; restart"
+            )
+
+    def _aligned(self, t: float) -> bool:
+        if self.fake is not None:
+            aligned = self.fake.GetOutputPort("aligned").Eval(self.fake.GetMyContextFromRoot(self.context))
+            return aligned[0] > 0.5 and t > self.run.t_start
+        return t > self.run.t_start and self._estimated_aligned()
+
+    def _estimated_aligned(self) -> bool:
+        scenario = self.run.scenario
+        q = self.fk.GetOutputPort("X_BP").Eval(self.fk_context)
+        ep, er = pose_errors(q[None, :], self.run.target_pose)
+        moving = self.controller.GetOutputPort("controller_status").Eval(self.controller_context)[
+            CONTROLLER_STATUS_MOVING
+        ]
+        return ep[0] <= scenario.position_tolerance and er[0] <= scenario.orientation_tolerance and not moving > 0.5
+
+    def _say_aligned(self, t: float) -> None:
+        self.say(f"  t = {t:6.1f} s  aligned")
+
+    def _progress(self, t: float) -> None:
+        self.say("  " + _progress_line(self, t))
+
+
+def _calibration_summary(summary: dict, checks: _HardwareChecks):
+    """The summary's ``calibration`` entry (and ``converged`` when it failed); the identification, or None."""
+    if checks.failure is not None:
+        summary["converged"] = False
+        summary["reason"] = f"calibration failed: {checks.failure}"
+        summary["calibration"] = {"ran": True, "failed": True, "failure": checks.failure}
+        return None
+    if checks.calibration is None:
+        return None
+    calibration = checks.calibration
+    identification = calibration.get_identification(calibration.GetMyContextFromRoot(checks.context))
+    summary["calibration"] = {"ran": True}
+    if identification is not None:
+        summary["calibration"].update(identification.to_dict())
+    return identification
+
+
+def _write(out: Path, result, identification, recorder, diagram, in_process: bool) -> None:
+    """``calibration.yaml``, the limb and bus logs, ``diagram.dot`` and ``summary.json``."""
+    summary = result.summary
+    if identification is not None:
+        result.outputs["calibration"] = out / "calibration.yaml"
+        save_calibration(result.outputs["calibration"], identification)
+    result.outputs["limb_log"] = recorder.write_limb_log(out / "limb_log.csv")
+    result.outputs["bus_log"] = recorder.write_lcm_log(out / "bus.lcm")
+    dot = out / "diagram.dot"
+    atomic_write_text(dot, diagram.GetGraphvizString(max_depth=2 if in_process else 1))
+    result.outputs["diagram_dot"] = dot
+    result.outputs["summary"] = out / "summary.json"
+    summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
+    atomic_write_json(result.outputs["summary"], summary)
+
+
+def _summary(run, logs, checks: _HardwareChecks, in_process) -> dict:
+    scenario, target = run.scenario, run.target_pose
+    q_est = checks.fk.GetOutputPort("X_BP").Eval(checks.fk_context).copy()
     ep, er = pose_errors(q_est[None, :], target)
-    status = station.GetOutputPort("station_status").Eval(station_context).copy()
+    status = checks.station.GetOutputPort("station_status").Eval(checks.station_context).copy()
     _, controller_status = logs["controller_status"]
     stop = controller_status[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
     # The first stop is the start-up one (no status yet); count the stops after the first enable.
@@ -365,11 +388,12 @@ def _summary(scenario, logs, fk, fk_context, station, station_context, target, t
     return summary
 
 
-def _progress_line(fk, fk_context, calibration, context, t, t_start, target, scenario) -> str:
-    if calibration is not None and t < t_start:
+def _progress_line(checks: _HardwareChecks, t: float) -> str:
+    run, calibration, context = checks.run, checks.calibration, checks.context
+    if calibration is not None and t < run.t_start:
         p = calibration.GetOutputPort("calibration_progress").Eval(calibration.GetMyContextFromRoot(context))
-        n = scenario.calibration.n_poses
+        n = run.scenario.calibration.n_poses
         return f"t = {t:6.1f} s  calibrating: pose {int(p[0]) + 1 if p[0] < n else 'done'}/{n}"
-    q = fk.GetOutputPort("X_BP").Eval(fk_context)
-    ep, er = pose_errors(q[None, :], target)
+    q = checks.fk.GetOutputPort("X_BP").Eval(checks.fk_context)
+    ep, er = pose_errors(q[None, :], run.target_pose)
     return f"t = {t:6.1f} s  aligning: estimated error {ep[0] * 1e3:8.3f} mm, {math.degrees(er[0]):7.4f} deg"

@@ -30,11 +30,13 @@ from pydrake.geometry import Box, Cylinder, Meshcat, Rgba
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.builder import build_alignment_diagram, component_centre
+from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
+from spft_drake.alignment.resolved_run import ResolvedRun, as_run
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log, write_session_log
+from spft_drake.alignment.runner import every, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
-from spft_drake.alignment.scenario import AlignmentScenario, machine_of, named_pivots, target_pose
+from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.alignment.simulation import logged_signals
 from spft_drake.fileio import atomic_write_json
 from spft_drake.multibody.plant import platform_transform
@@ -64,11 +66,10 @@ class InteractiveResult:
     outputs: dict = field(default_factory=dict)
 
 
-def draw_target_ghost(meshcat: Meshcat, scenario: AlignmentScenario, path: str = GHOST_PATH) -> None:
-    """Draw the platform disc and the payloads, translucent, at the scenario's target pose."""
-    machine = machine_of(scenario)
-    q = target_pose(scenario)
-    meshcat.SetTransform(path, platform_transform(q))
+def draw_target_ghost(meshcat: Meshcat, run: ResolvedRun, path: str = GHOST_PATH) -> None:
+    """Draw the platform disc and the payloads, translucent, at the run's target pose."""
+    machine = run.machine
+    meshcat.SetTransform(path, platform_transform(run.target_pose))
     ghost = Rgba(0.2, 0.8, 0.3, 0.3)
     disc = machine.multibody.platform
     meshcat.SetObject(f"{path}/platform_disc", Cylinder(disc.radius, disc.thickness), ghost)
@@ -81,19 +82,22 @@ def draw_target_ghost(meshcat: Meshcat, scenario: AlignmentScenario, path: str =
         meshcat.SetTransform(f"{path}/{part.name}", RigidTransform(np.asarray(payload.barycenter, dtype=float)))
 
 
-def build_interactive_diagram(scenario: AlignmentScenario, meshcat: Meshcat):
+def build_interactive_diagram(run: ResolvedRun | AlignmentScenario, meshcat: Meshcat):
     """The alignment diagram with a person at the handle (``InteractiveOperator``), the target ghost and the camera."""
+    run = as_run(run)
+    scenario = run.scenario
+    pivots = {name: point.copy() for name, point in run.pivots.items()}
     operator = InteractiveOperator(
-        meshcat, scenario.interactive, handle_point=scenario.operator.handle_point, pivots=named_pivots(scenario)
+        meshcat, scenario.interactive, handle_point=scenario.operator.handle_point, pivots=pivots
     )
-    diagram = build_alignment_diagram(scenario, meshcat=meshcat, operator=operator, calibration_on_demand=True)
-    draw_target_ghost(meshcat, scenario)
-    frame_camera_on(meshcat, component_centre(scenario))
+    diagram = build_alignment_diagram(run, meshcat=meshcat, operator=operator, calibration_on_demand=True)
+    draw_target_ghost(meshcat, run)
+    frame_camera_on(meshcat, run.component_centre)
     return diagram
 
 
 def run_interactive(
-    scenario: AlignmentScenario,
+    run: ResolvedRun | AlignmentScenario,
     meshcat: Meshcat,
     *,
     output_dir: Path | str | None = None,
@@ -104,7 +108,8 @@ def run_interactive(
     """Serve the session until ``duration`` (simulated s), ``on_chunk`` or Ctrl-C; then write the run.
 
     Args:
-        scenario: The alignment scenario (its ``interactive`` section: the controls and the pace).
+        run: The alignment run (``ResolvedRun``, or a scenario; its ``interactive`` section: the
+            controls and the pace).
         meshcat: The live Meshcat the person opens.
         output_dir: Where to write the loop log, limb log and summary; None writes nothing.
         duration: Simulated seconds to run; None: until stopped.
@@ -115,9 +120,11 @@ def run_interactive(
     Returns:
         The summary, the logs and the files written.
     """
+    run = as_run(run)
+    scenario = run.scenario
     say = progress or (lambda _line: None)
     config = scenario.interactive
-    diagram = build_interactive_diagram(scenario, meshcat)
+    diagram = build_interactive_diagram(run, meshcat)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(config.realtime_rate)
     context = simulator.get_mutable_context()
@@ -130,59 +137,30 @@ def run_interactive(
 
     simulator.Initialize()
     wall0 = time.perf_counter()
-    t, next_report = 0.0, config.report_period
-    mark = (0.0, wall0)
-    calibrating = parts.calibration_active()
-    # The scenario's own calibration run comes first (hands off); "calibrate now" adds more.
-    calibrations: list[dict] = [{"requested_s": 0.0, "scenario": True}] if calibrating else []
-    if calibrating:
-        say(f"  calibrating first ({parts.calibration.poses.shape[0]} poses): hands off until it is done")
-    handled_requests, waiting = 0.0, False
-    faults_reported = 0
-    ended_by = "duration"
+    session = _Session(run, parts, meshcat, say, wall0)
     # Ctrl-C ends the session between two chunks, never inside a step (the logs stay whole).
     interrupted = threading.Event()
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+
+    def stopped(t: float) -> str | None:
+        return "stopped" if on_chunk is not None and on_chunk(t) else None
+
+    def interrupt(t: float) -> str | None:
+        if not interrupted.is_set():
+            return None
+        say("  stopped (Ctrl-C): writing the run")
+        return "interrupted"
+
     try:
-        while duration is None or t < duration - 1e-9:
-            if on_chunk is not None and on_chunk(t):
-                ended_by = "stopped"
-                break
-            if interrupted.is_set():
-                ended_by = "interrupted"
-                say("  stopped (Ctrl-C): writing the run")
-                break
-            t = t + _CHUNK if duration is None else min(t + _CHUNK, duration)
-            simulator.AdvanceTo(t)
-            if parts.monitor is not None:
-                count, text = latched_fault(parts.monitor, context)
-                if count > faults_reported:
-                    say(f"  t = {t:7.2f} s  PROTECTIVE STOP at {text}")
-                faults_reported = count
-            requests = parts.calibrate_requests()
-            if requests > handled_requests:
-                started, waiting = _calibrate_now(parts, calibrating, waiting, say, t)
-                if started or calibrating:
-                    handled_requests = requests
-                if started:
-                    calibrating = True
-                    calibrations.append({"requested_s": t})
-            if calibrating and not parts.calibration_active():
-                calibrating = False
-                if calibrations:
-                    calibrations[-1].update(_calibration_report(parts, t, say))
-            if t >= next_report - 1e-9:
-                now = time.perf_counter()
-                pace = (t - mark[0]) / (now - mark[1]) if now > mark[1] else math.inf
-                mark = (t, now)
-                next_report += config.report_period
-                meshcat.SetSliderValue(PACE_SLIDER, min(pace, max(2.0, 2.0 * config.realtime_rate)))
-                say("  " + _status_line(parts, scenario, t, pace, calibrating))
+        _, reason = run_chunks(
+            simulator, chunk=_CHUNK, t_end=duration, before=(stopped, interrupt), after=session.after_chunk()
+        )
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
+    ended_by = reason or "duration"
     wall = time.perf_counter() - wall0
     sim_time = context.get_time()
     say(f"  simulated {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall if wall > 0 else 0:.2f}x real time)")
@@ -194,8 +172,8 @@ def run_interactive(
         "wall_time_s": wall,
         "real_time_factor": sim_time / wall if wall > 0 else None,
         "target_realtime_rate": config.realtime_rate,
-        "final_pose_error": _pose_error_dict(parts.true_pose(), target_pose(scenario)),
-        "calibrations": calibrations,
+        "final_pose_error": _pose_error_dict(parts.true_pose(), run.target_pose),
+        "calibrations": session.calibrations,
     }
     if "operator_push" in logs:
         push = logs["operator_push"][1]
@@ -215,10 +193,61 @@ def run_interactive(
     return result
 
 
+class _Session:
+    """What ``run_interactive`` looks at between chunks: faults, "calibrate now", the status line."""
+
+    def __init__(self, run: ResolvedRun, parts: "_Parts", meshcat: Meshcat, say, wall0: float):
+        self.run, self.parts, self.meshcat, self.say = run, parts, meshcat, say
+        self.mark = (0.0, wall0)
+        self.calibrating = parts.calibration_active()
+        # The scenario's own calibration run comes first (hands off); "calibrate now" adds more.
+        self.calibrations: list[dict] = [{"requested_s": 0.0, "scenario": True}] if self.calibrating else []
+        if self.calibrating:
+            say(f"  calibrating first ({parts.calibration.poses.shape[0]} poses): hands off until it is done")
+        self.handled_requests, self.waiting = 0.0, False
+        self.faults_reported = 0
+
+    def after_chunk(self) -> list:
+        period = self.run.scenario.interactive.report_period
+        return [self._faults, self._calibrations, every(period, self._report, first=period, slack=1e-9)]
+
+    def _faults(self, t: float) -> None:
+        if self.parts.monitor is not None:
+            count, text = latched_fault(self.parts.monitor, self.parts.context)
+            if count > self.faults_reported:
+                self.say(f"  t = {t:7.2f} s  PROTECTIVE STOP at {text}")
+            self.faults_reported = count
+
+    def _calibrations(self, t: float) -> None:
+        parts = self.parts
+        requests = parts.calibrate_requests()
+        if requests > self.handled_requests:
+            started, self.waiting = _calibrate_now(parts, self.calibrating, self.waiting, self.say, t)
+            if started or self.calibrating:
+                self.handled_requests = requests
+            if started:
+                self.calibrating = True
+                self.calibrations.append({"requested_s": t})
+        if self.calibrating and not parts.calibration_active():
+            self.calibrating = False
+            if self.calibrations:
+                self.calibrations[-1].update(_calibration_report(parts, t, self.say))
+
+    def _report(self, t: float) -> None:
+        config = self.run.scenario.interactive
+        now = time.perf_counter()
+        pace = (t - self.mark[0]) / (now - self.mark[1]) if now > self.mark[1] else math.inf
+        self.mark = (t, now)
+        self.meshcat.SetSliderValue(PACE_SLIDER, min(pace, max(2.0, 2.0 * config.realtime_rate)))
+        self.say("  " + _status_line(self.parts, self.run, t, pace, self.calibrating))
+
+
 class _Parts:
     """The subsystems and contexts the session looks at between chunks."""
 
     def __init__(self, diagram, context):
+        self.context = context
+
         def sub(name):
             system = diagram.GetSubsystemByName(name)
             return system, system.GetMyContextFromRoot(context)
@@ -286,7 +315,7 @@ def _pose_error_dict(q, target) -> dict:
     return {"position_mm": float(position[0] * 1e3), "orientation_deg": math.degrees(rotation[0])}
 
 
-def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: float, calibrating: bool) -> str:
+def _status_line(parts: _Parts, run: ResolvedRun, t: float, pace: float, calibrating: bool) -> str:
     intention = parts.intention.GetOutputPort("intention").Eval(parts.intention_context)
     motion = _MOTIONS.get(int(round(intention[INTENTION_MOTION])), "?")
     if motion != "idle":
@@ -294,13 +323,13 @@ def _status_line(parts: _Parts, scenario: AlignmentScenario, t: float, pace: flo
         d = np.round(intention[INTENTION_DIRECTION], 2).tolist()
         motion = f"{motion} {intention[INTENTION_MAGNITUDE]:.0f} {unit} along {d}"
     push = parts.operator.GetOutputPort("handle_wrench").Eval(parts.operator_context)
-    error = _pose_error_dict(parts.true_pose(), target_pose(scenario))
+    error = _pose_error_dict(parts.true_pose(), run.target_pose)
     status = parts.controller_status()
     pivot = parts.operator.pivot_name(parts.controller.GetOutputPort("pivot").Eval(parts.controller_context))
     asked = parts.operator.pivot_name(parts.operator.GetOutputPort("pivot_request").Eval(parts.operator_context))
     pivot = pivot if asked == pivot else f"{pivot} (then {asked}, once at rest)"
     state = "CALIBRATING (hands off)" if calibrating else ""
-    asked = scenario.interactive.realtime_rate
+    asked = run.scenario.interactive.realtime_rate
     behind = f" (behind the {asked:g}x asked: the machine cannot keep up)" if pace < 0.95 * asked else ""
     if status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5:
         state = "PROTECTIVE STOP (re-enable: R)"

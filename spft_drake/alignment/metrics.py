@@ -4,9 +4,7 @@ import math
 
 import numpy as np
 
-from spft_drake.alignment.scenario import target_pose
 from spft_drake.core.operator_model import pose_error
-from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.alignment_controller import (
     CONTROLLER_STATUS_STROKE_LIMIT,
     CONTROLLER_STATUS_WORKSPACE_LIMIT,
@@ -64,17 +62,16 @@ def pose_errors(poses, target) -> tuple[np.ndarray, np.ndarray]:
     return np.array([np.linalg.norm(dp) for dp, _ in errs]), np.array([np.linalg.norm(dr) for _, dr in errs])
 
 
-def alignment_metrics(scenario, logs: dict, *, t_start: float, t_calibration: float) -> dict:
+def alignment_metrics(run, logs: dict, *, t_start: float, t_calibration: float) -> dict:
     """Summary of an alignment run.
 
     Args:
-        scenario: The AlignmentScenario that ran.
+        run: The run (``ResolvedRun``).
         logs: name -> (times, values) as ``simulate`` collects them.
         t_start: When the operator started pushing, s.
         t_calibration: When the calibration run ended, s.
     """
-    geometry = nominal_geometry(scenario.station)
-    target = target_pose(scenario)
+    scenario, geometry, target = run.scenario, run.geometry, run.target_pose
     t, q_true = logs["pose_true"]
     ep, er = pose_errors(q_true[-1:], target)
     final_p, final_r = float(ep[0]), float(er[0])

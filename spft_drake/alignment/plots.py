@@ -8,10 +8,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from spft_drake.alignment.scenario import (
-    operator_point,  # noqa: E402
-    target_pose,
-)
 from spft_drake.core.operator_model import pose_error  # noqa: E402
 from spft_drake.core.wrench import wrench_about_point  # noqa: E402
 from spft_drake.systems.intention_recognition import INTENTION_MAGNITUDE, INTENTION_MOTION  # noqa: E402
@@ -26,7 +22,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) -> dict:
+def write_plots(out: Path, run, logs: dict, *, t_alignment: float = 0.0) -> dict:
     """Write pose_error.png, wrench.png and intention.png into ``out``.
 
     The wrench and intention plots start at ``t_alignment`` (after the
@@ -34,7 +30,7 @@ def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) ->
     their scale); the pose-error plot shows the whole run.
     """
     files = {}
-    target = target_pose(scenario)
+    scenario, target = run.scenario, run.target_pose
     t, q = logs["pose_true"]
     errs = [pose_error(x, target) for x in q]
     dp = np.array([e[0] for e in errs]) * 1e3
@@ -59,7 +55,7 @@ def write_plots(out: Path, scenario, logs: dict, *, t_alignment: float = 0.0) ->
     keep_w, keep_e = tw >= t_alignment, te >= t_alignment
     tw, w_true, te, w_est = tw[keep_w], w_true[keep_w], te[keep_e], w_est[keep_e]
     # Where the intention judges it: the moment about the operator point.
-    p = operator_point(scenario)
+    p = run.operator_point
     w_true, w_est = wrench_about_point(w_true, p), wrench_about_point(w_est, p)
     names = ["Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)", "Mz (N·m)"]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)

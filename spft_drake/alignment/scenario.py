@@ -8,9 +8,6 @@ import dataclasses
 import math
 from pathlib import Path
 
-import numpy as np
-from pydrake.common.yaml import yaml_load_typed
-
 from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.docking import DockingConfig
 from spft_drake.core.fault_monitor import FaultMonitorConfig
@@ -24,7 +21,6 @@ from spft_drake.schema import (
     load_typed_file,
     number,
     one_line,
-    raise_first_problem,
     vector,
 )
 from spft_drake.stations.machine import load_scenario
@@ -32,7 +28,7 @@ from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCE
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.calibration_run import CalibrationRunConfig
-from spft_drake.systems.docking_operator import DockingOperatorConfig, docking_start_pose
+from spft_drake.systems.docking_operator import DockingOperatorConfig
 from spft_drake.systems.dynamic_compensation import DynamicCompensationConfig
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig
 from spft_drake.systems.gravity_compensation import GravityCompensationConfig
@@ -171,33 +167,6 @@ class AlignmentScenario:
     base: str = ""
 
 
-def load_alignment_scenario(
-    filename: Path | str | None = DEFAULT_ALIGNMENT_SCENARIO,
-    *,
-    overrides: str | None = None,
-    driver_file: Path | str | None = None,
-) -> AlignmentScenario:
-    """Load an alignment scenario: station defaults, then the file, then ``driver_file``, then ``overrides``.
-
-    ``driver_file`` is a partial scenario (e.g. ``diagrams/alignment_hardware.yaml``:
-    ``hardware: true`` and a ``driver:`` section) laid over the file, so one
-    alignment scenario serves the simulation and the machine.
-
-    Raises:
-        SpftInputError: naming the file when it cannot be read or parsed, or a
-            value is out of range.
-    """
-    chain = [] if filename is None else base_chain(filename)
-    scenario = load_cached((DEFAULT_STATION_SCENARIO, *chain, driver_file), lambda: _load_files(chain, driver_file))
-    if overrides:
-        try:
-            scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path="<overrides>")
-    validate(scenario, path=f"{filename} with overrides" if overrides else filename)
-    return scenario
-
-
 def base_chain(filename: Path | str) -> list[Path]:
     """The scenario files to lay one over the other: the ``base:`` files first, ``filename`` last.
 
@@ -229,6 +198,15 @@ def base_chain(filename: Path | str) -> list[Path]:
     return chain
 
 
+def read_scenario_files(chain, driver_file=None) -> AlignmentScenario:
+    """The station defaults, then each file of ``chain`` (``base_chain``), then ``driver_file``; not checked yet.
+
+    Raises:
+        SpftInputError: naming the file that cannot be read or parsed.
+    """
+    return load_cached((DEFAULT_STATION_SCENARIO, *chain, driver_file), lambda: _load_files(chain, driver_file))
+
+
 def _load_files(chain, driver_file) -> AlignmentScenario:
     scenario = AlignmentScenario(station=load_scenario(DEFAULT_STATION_SCENARIO))
     for filename in chain:
@@ -236,143 +214,3 @@ def _load_files(chain, driver_file) -> AlignmentScenario:
     if driver_file is not None:
         scenario = load_typed_file(AlignmentScenario, driver_file, scenario, "driver file")
     return scenario
-
-
-def validate(scenario: AlignmentScenario, *, path=None) -> None:
-    """Check a loaded scenario completely, before anything is built.
-
-    Every field against the range its dataclass declares (``spft_drake.schema``),
-    then the machine (``resolve_machine``: platform file, payloads, initial pose),
-    then what ties fields together: poses in the platform's workspace and
-    stroke, the calibration file, the driver's periods, a physical inertia.
-
-    Raises:
-        SpftInputError: naming the file, the dotted field, the value and the accepted range.
-    """
-    from spft_drake.stations.machine import check_pose
-    from spft_drake.stations.machine import validate as validate_station
-
-    raise_first_problem(scenario, path=path)
-    validate_station(scenario.station, path=path)
-    machine = machine_of(scenario)
-    geometry = machine.nominal
-    if scenario.docking.enabled:
-        if machine.mating is None:
-            raise SpftInputError(
-                "docking needs a mating fixture: give station.mating (e.g. mating_fixture.yaml)",
-                path=path,
-                field="docking.enabled",
-            )
-        try:
-            scenario.docking.validate()
-        except ValueError as e:
-            raise SpftInputError(str(e), path=path, field="docking")
-        poses = {"docking_operator": start_pose(scenario), "station.mating": target_pose(scenario)}
-    else:
-        poses = {
-            name: geometry.home_pose + np.asarray(getattr(scenario, name), dtype=float)
-            for name in ("start_pose_offset", "target_pose_offset")
-        }
-    for name, pose in poses.items():
-        check_pose(geometry, pose, field=name, offset=(pose - geometry.home_pose).tolist(), path=path)
-    if not scenario.calibration.run:
-        if not scenario.calibration.file:
-            raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
-        cal = Path(scenario.calibration.file)
-        cal = cal if cal.is_absolute() else DIAGRAMS_DIR / cal
-        if not cal.is_file():
-            raise SpftInputError(f"no such calibration file: {cal}", path=path, field="calibration.file")
-    if scenario.controller.command_period > scenario.controller.period:
-        raise SpftInputError(
-            f"{scenario.controller.command_period!r} exceeds controller.period ({scenario.controller.period!r})",
-            path=path,
-            field="controller.command_period",
-        )
-    fk = scenario.estimator.forward_kinematics
-    if not fk.offset < fk.sample_period:
-        raise SpftInputError(
-            f"{fk.offset!r} s: the first solve must come within one sample_period"
-            f" ({fk.sample_period!r} s): accepted range [0, {fk.sample_period!r})",
-            path=path,
-            field="estimator.forward_kinematics.offset",
-        )
-    if scenario.interactive.reenable_pulse < scenario.controller.period:
-        raise SpftInputError(
-            f"{scenario.interactive.reenable_pulse!r} s is shorter than the controller's period"
-            f" ({scenario.controller.period!r} s), which might miss it: accepted range"
-            f" [{scenario.controller.period!r}, 10] s",
-            path=path,
-            field="interactive.reenable_pulse",
-        )
-    for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
-        raise SpftInputError(message, path=path, field=f"driver.{field}")
-    for field, check in (
-        ("estimator.intention", scenario.estimator.intention.thresholds),
-        ("estimator.dynamic_compensation", scenario.estimator.dynamic_compensation.validate),
-        ("operator.behaviour.operator", scenario.operator.behaviour.operator.validate),
-    ):
-        try:
-            check()
-        except ValueError as e:
-            raise SpftInputError(str(e), path=path, field=field)
-
-
-def operator_point(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the push is judged, in P (m): ``scenario.operator_point``, or the handle when empty."""
-    return np.array(scenario.operator_point or scenario.operator.handle_point, dtype=float)
-
-
-def pivot_point(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the component turns, in P (m): ``scenario.pivot``, or the operator point when empty."""
-    return np.array(scenario.pivot, dtype=float) if scenario.pivot else operator_point(scenario)
-
-
-def named_pivots(scenario: AlignmentScenario) -> dict[str, np.ndarray]:
-    """The pivots a person may pick at rest, by name, in P (m), the scenario's first.
-
-    "handle" (``operator.handle_point``), "component" (the payloads' common
-    barycenter, when the scenario carries any), "o1" (the platform frame's
-    origin), and the scenario's own pivot under "scenario" when it is none of
-    these.
-    """
-    machine = machine_of(scenario)
-    points = {"handle": np.array(scenario.operator.handle_point, dtype=float)}
-    payloads = [p for p in machine.parts if p.name in machine.multibody.payloads]
-    if payloads:
-        mass = sum(p.mass for p in payloads)
-        points["component"] = sum(p.mass * np.asarray(p.barycenter, dtype=float) for p in payloads) / mass
-    points["o1"] = np.zeros(3)
-    pivot = pivot_point(scenario)
-    first = next((name for name, point in points.items() if np.array_equal(point, pivot)), None)
-    if first is None:
-        return {"scenario": pivot, **points}
-    return {first: points.pop(first), **points}
-
-
-def machine_of(scenario: AlignmentScenario):
-    """The scenario's machine (``spft_drake.stations.machine.resolve_machine``, cached)."""
-    from spft_drake.stations.machine import resolve_machine
-
-    return resolve_machine(scenario.station)
-
-
-def start_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where alignment starts (the calibration run ends there); docking: at the entry, misaligned."""
-    machine = machine_of(scenario)
-    if scenario.docking.enabled:
-        return docking_start_pose(machine.mating, machine.home_pose, scenario.docking_operator)
-    return machine.home_pose + np.asarray(scenario.start_pose_offset, dtype=float)
-
-
-def target_pose(scenario: AlignmentScenario) -> np.ndarray:
-    """Where the operator wants the component; docking: the mating fixture's seated pose."""
-    machine = machine_of(scenario)
-    if scenario.docking.enabled:
-        return machine.mating.seated_pose(machine.home_pose)
-    return machine.home_pose + np.asarray(scenario.target_pose_offset, dtype=float)
-
-
-def load_driver_channels(driver_file) -> tuple[str, str]:
-    """(status channel, command channel) of a driver file, loaded and checked as ``spft simulate --hardware`` does."""
-    driver = load_alignment_scenario(DEFAULT_ALIGNMENT_SCENARIO, driver_file=driver_file).driver
-    return driver.status_channel, driver.command_channel

@@ -10,12 +10,13 @@ import tempfile
 from pathlib import Path
 
 from spft_drake.alignment.calibration_first import identified_first
+from spft_drake.alignment.resolved_run import ResolvedRun, as_run, resolve_run
 from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.alignment.simulation import SimulationResult, run_simulation
 
 
 def simulate(
-    scenario: AlignmentScenario,
+    run: ResolvedRun | AlignmentScenario,
     *,
     output_dir: Path | str | None = None,
     meshcat=None,
@@ -26,7 +27,7 @@ def simulate(
     """Run calibration and alignment on the simulated station.
 
     Args:
-        scenario: What to run.
+        run: What to run (``load_run``; a scenario is resolved first).
         output_dir: Where to write outputs; None writes nothing.
         meshcat: A Meshcat to draw in live (``--meshcat``); with None and
             ``record`` and an ``output_dir``, a headless Meshcat records the
@@ -38,17 +39,19 @@ def simulate(
     Returns:
         The summary, the logs and the files written.
     """
+    run = as_run(run)
     identified_before, scratch = None, None
     try:
-        if scenario.docking.enabled and scenario.calibration.run:
+        if run.scenario.docking.enabled and run.scenario.calibration.run:
             say = progress or (lambda _line: None)
             say("spft simulate: docking; the calibration run first, away from the mating fixture")
             if output_dir is None:
                 # The calibration file lives until the diagram has read it.
                 scratch = Path(tempfile.mkdtemp(prefix="spft-docking-"))
-            scenario, identified_before = identified_first(scenario, Path(output_dir or scratch), say)
+            scenario, identified_before = identified_first(run.scenario, Path(output_dir or scratch), say)
+            run = resolve_run(scenario)
         return run_simulation(
-            scenario,
+            run,
             output_dir=output_dir,
             meshcat=meshcat,
             record=record,

@@ -130,7 +130,7 @@ def _scenario_path(scenario: DockingExperimentScenario) -> Path:
 
 def docking_scenario(scenario: DockingExperimentScenario):
     """The docking (alignment) scenario the runs start from; SpftInputError unless it docks."""
-    from spft_drake.alignment.scenario import load_alignment_scenario
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
 
     alignment = load_alignment_scenario(_scenario_path(scenario))
     if not alignment.docking.enabled:

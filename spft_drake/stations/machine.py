@@ -11,8 +11,9 @@ drives the plant, the estimator and every run alike.
 
 ``resolve_machine`` checks what depends on the platform (payload names, poses
 in its workspace and stroke) and raises ``SpftInputError`` naming the file and
-field; results are cached by the scenario's content and the files' times, so
-helpers that are handed only a scenario do not re-read the files.
+field. It resolves anew each time it is called (a run resolves once, in
+``alignment.resolved_run``); only the files it reads are parsed once each
+(``schema.load_cached``, by the files' times and sizes).
 
 ``load_scenario`` reads a station scenario file (and YAML overrides) and
 ``validate`` checks it, field ranges first and then ``resolve_machine``: a
@@ -35,7 +36,7 @@ from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
-from spft_drake.schema import file_stamp, load_typed_file, one_line, raise_first_problem
+from spft_drake.schema import load_cached, load_typed_file, one_line, raise_first_problem
 from spft_drake.stations.limb_sensors import LimbSensorConfig
 from spft_drake.stations.scenario import DEFAULT_SCENARIO, StationScenario
 
@@ -140,7 +141,7 @@ def drawing_path(scenario: StationScenario) -> Path:
 
 
 def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str = "station.") -> Machine:
-    """The machine of a station scenario (cached by content; see the module docstring).
+    """The machine of a station scenario (see the module docstring).
 
     Args:
         scenario: The station scenario (its ranges already checked by ``schema.check_tree``).
@@ -157,23 +158,17 @@ def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str =
     drawing = drawing_path(scenario)
     if not drawing.is_file():
         raise SpftInputError(f"no such platform file: {drawing}", path=path, field=field_prefix + "as_built.platform")
-    key = (repr(scenario), file_stamp(platform), file_stamp(drawing))
-    machine = _CACHE.get(key)
-    if machine is None:
-        try:
-            machine = _resolve(scenario)
-        except SpftInputError as e:
-            if e.path is not None:  # the platform or multibody file's own error names that file
-                raise
-            raise SpftInputError(e.detail, path=path, field=field_prefix + (e.field or "platform"))
-        if len(_CACHE) >= 32:
-            _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = machine
-    return machine
+    try:
+        return _resolve(scenario)
+    except SpftInputError as e:
+        if e.path is not None:  # the platform or multibody file's own error names that file
+            raise
+        raise SpftInputError(e.detail, path=path, field=field_prefix + (e.field or "platform"))
 
 
-#: resolve_machine's results by (scenario content, platform file time and size).
-_CACHE: dict = {}
+def _read(kind: str, path: Path, load):
+    """``load(path)``, parsed once per version of the file (a deep copy each time)."""
+    return load_cached((kind, path), lambda: load(path))
 
 
 def _resolve(scenario: StationScenario) -> Machine:
@@ -212,7 +207,7 @@ def _mating(scenario: StationScenario):
     path = path if path.is_absolute() else MODELS_DIR / path
     if not path.is_file():
         raise SpftInputError(f"no such mating fixture file: {path}", field="mating")
-    return load_mating_fixture(path)
+    return _read("mating", path, load_mating_fixture)
 
 
 def check_pose(geometry: PlatformGeometry, q, *, field: str, offset, path=None) -> None:
@@ -240,7 +235,7 @@ def check_pose(geometry: PlatformGeometry, q, *, field: str, offset, path=None) 
 
 
 def _nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
-    geometry = load_platform(platform_path(scenario))
+    geometry = _read("platform", platform_path(scenario), load_platform)
     if scenario.gravity is None:
         return geometry
     return dataclasses.replace(geometry, gravity=float(scenario.gravity))
@@ -248,7 +243,7 @@ def _nominal_geometry(scenario: StationScenario) -> PlatformGeometry:
 
 def _multibody(geometry: PlatformGeometry) -> MultibodyData:
     try:
-        return load_multibody_data(geometry.multibody)
+        return _read("multibody", Path(geometry.multibody), load_multibody_data)
     except SpftInputError:
         raise
     except (ValueError, RuntimeError, OSError) as e:
@@ -260,7 +255,7 @@ def _as_built_geometry(scenario: StationScenario, nominal: PlatformGeometry) -> 
     ab = scenario.as_built
     drawing = nominal
     if ab.platform:
-        built_to = load_platform(drawing_path(scenario))
+        built_to = _read("platform", drawing_path(scenario), load_platform)
         drawing = dataclasses.replace(nominal, A=built_to.A, B=built_to.B, encoder_offsets=built_to.encoder_offsets)
     built = draw_as_built(drawing, ab.joint_centre_std, ab.encoder_offset_std, ab.seed)
     if ab.leg_mass_std > 0:
@@ -330,8 +325,8 @@ def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: 
     return scenario
 
 
-def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") -> None:
-    """Every field against its range, then what depends on the platform (``resolve_machine``).
+def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") -> Machine:
+    """Every field against its range, then what depends on the platform (``resolve_machine``); the machine.
 
     Raises:
         SpftInputError: naming ``path``, the dotted field (``prefix`` + name), the value and the range.
@@ -345,4 +340,4 @@ def validate(scenario: StationScenario, *, path=None, prefix: str = "station.") 
                 path=path,
                 field=f"{prefix}faults[{i}].{problem[0]}",
             )
-    resolve_machine(scenario, path=path, field_prefix=prefix)
+    return resolve_machine(scenario, path=path, field_prefix=prefix)

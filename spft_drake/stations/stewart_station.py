@@ -131,11 +131,23 @@ def MakeStewartStation(
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
         raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
     machine = machine or resolve_machine(scenario)
+    builder = DiagramBuilder()
+    plant, scene_graph, model = _add_plant(builder, config, machine)
+    _add_command_input(builder, plant, model, machine.as_built)
+    io = _add_sensors(builder, scenario, machine, plant, model)
+    _export_outputs(builder, machine, plant, scene_graph, model, io)
+    if meshcat is not None:
+        _add_meshcat(builder, scenario, machine, plant, scene_graph, io, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("stewart_station")
+    return diagram
+
+
+def _add_plant(builder: DiagramBuilder, config, machine: Machine):
+    """The as-built plant (and the mating fixture), at rest at the settled pose: (plant, scene graph, model)."""
     geometry = machine.as_built
     # The plant is generated from the platform file and its multibody data, for every run.
     platform_sdf, attachments = machine.sdf_texts()
-
-    builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(config, builder)
     # The plant's gravity is the model's (the platform file's, or the scenario's override).
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -geometry.gravity])
@@ -149,8 +161,11 @@ def MakeStewartStation(
     plant.Finalize()
     check_plant_masses(plant, model, machine)
     set_default_configuration(plant, model, settled_pose(machine))
+    return plant, scene_graph, model
 
-    # limb_length_command -> PD desired state [l_cmd; 0] (actuators are in leg order).
+
+def _add_command_input(builder: DiagramBuilder, plant, model, geometry: PlatformGeometry) -> None:
+    """``limb_length_command`` -> the legs' PD desired state [l_cmd; 0] (actuators in leg order)."""
     actuators = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices(model.instance)]
     assert actuators == [j.name() for j in model.prismatic_joints], actuators
     mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([6, 6]))
@@ -168,8 +183,12 @@ def MakeStewartStation(
     else:
         builder.ExportInput(mux.get_input_port(0), "limb_length_command")
 
+
+def _add_sensors(builder: DiagramBuilder, scenario: StationScenario, machine: Machine, plant, model):
+    """The limb sensors, the truth and the external load (``StewartPlantIO``), with the scenario's faults."""
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
+    geometry = machine.as_built
     faults = None
     if scenario.faults:
         from spft_drake.stations.faults import SensorFaults
@@ -195,9 +214,13 @@ def MakeStewartStation(
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
     builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
     builder.ExportInput(io.GetInputPort("external_wrench"), "external_wrench")
+    return io
+
+
+def _export_outputs(builder: DiagramBuilder, machine: Machine, plant, scene_graph, model, io) -> None:
+    """The contract's outputs (the readings split in C++, a constant status) and the simulation-only ones."""
     split = builder.AddNamedSystem("limb_readings_split", Demultiplexer([6, 6, 1]))
     builder.Connect(io.GetOutputPort("limb_readings_measured"), split.get_input_port())
-
     builder.ExportOutput(split.get_output_port(0), "limb_lengths_measured")
     builder.ExportOutput(split.get_output_port(1), "limb_forces_measured")
     # What the hardware station's watchdog reports, here a constant: a C++ source, no cost per step.
@@ -219,34 +242,33 @@ def MakeStewartStation(
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
-    if meshcat is not None:
-        from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
 
-        params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=scenario.visualization.publish_period)
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-        if machine.mating is not None:
-            from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+def _add_meshcat(builder: DiagramBuilder, scenario: StationScenario, machine: Machine, plant, scene_graph, io, meshcat):
+    """Meshcat: the plant's illustration, the pins' contact forces (with a fixture), the true external wrench."""
+    from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
 
-            # The pins' contact forces as arrows (Drake's contact visualizer), at the wrench arrows' scale.
-            contact_params = ContactVisualizerParams(
-                publish_period=scenario.visualization.publish_period,
-                newtons_per_meter=scenario.visualization.newtons_per_meter,
-            )
-            ContactVisualizer.AddToBuilder(builder, plant, meshcat, contact_params)
-        add_wrench_arrow(
-            builder,
-            meshcat,
-            io.GetOutputPort("external_wrench_true"),
-            io.GetOutputPort("platform_pose_true"),
-            name="external_wrench_true",
-            rgba=(0.9, 0.1, 0.1, 1.0),
-            newtons_per_meter=scenario.visualization.newtons_per_meter,
-            publish_period=scenario.visualization.publish_period,
+    visualization = scenario.visualization
+    params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=visualization.publish_period)
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    if machine.mating is not None:
+        from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+
+        # The pins' contact forces as arrows (Drake's contact visualizer), at the wrench arrows' scale.
+        contact_params = ContactVisualizerParams(
+            publish_period=visualization.publish_period,
+            newtons_per_meter=visualization.newtons_per_meter,
         )
-
-    diagram = builder.Build()
-    diagram.set_name("stewart_station")
-    return diagram
+        ContactVisualizer.AddToBuilder(builder, plant, meshcat, contact_params)
+    add_wrench_arrow(
+        builder,
+        meshcat,
+        io.GetOutputPort("external_wrench_true"),
+        io.GetOutputPort("platform_pose_true"),
+        name="external_wrench_true",
+        rgba=(0.9, 0.1, 0.1, 1.0),
+        newtons_per_meter=visualization.newtons_per_meter,
+        publish_period=visualization.publish_period,
+    )
 
 
 def station_plant(station: Diagram):

@@ -99,6 +99,37 @@ class AlignmentControllerConfig:
     command_period: float = number(1e-3, gt=0.0, le=0.1, unit="s")
 
 
+def _periods(config: AlignmentControllerConfig, status_period: float | None) -> tuple[int, float, int]:
+    """(command periods per period, the status check's period, checks per period), each checked.
+
+    Raises:
+        ValueError: on a period that is not positive and finite, or not a whole number of the next.
+    """
+    if not (math.isfinite(config.period) and config.period > 0):
+        raise ValueError(f"period must be positive and finite, got {config.period!r}")
+    if not (math.isfinite(config.command_period) and config.command_period > 0):
+        raise ValueError(f"command_period must be positive and finite, got {config.command_period!r}")
+    substeps = round(config.period / config.command_period)
+    if substeps < 1 or abs(substeps * config.command_period - config.period) > 1e-9 * config.period:
+        raise ValueError(
+            f"period ({config.period!r} s) must be a whole number of command periods ({config.command_period!r} s)"
+        )
+    check = config.period if status_period is None else status_period
+    checks = round(config.period / check) if math.isfinite(check) and check > 0 else 0
+    ramp_ticks = round(check / config.command_period) if checks else 0
+    if (
+        checks < 1
+        or abs(checks * check - config.period) > 1e-9 * config.period
+        or ramp_ticks < 1
+        or abs(ramp_ticks * config.command_period - check) > 1e-9 * check
+    ):
+        raise ValueError(
+            f"status_period ({status_period!r} s) must be a whole number of command periods"
+            f" ({config.command_period!r} s) that divides period ({config.period!r} s)"
+        )
+    return substeps, check, checks
+
+
 class AlignmentController(LeafSystem):
     """Moves the pose set-point the way the operator pushes, and commands its limb lengths.
 
@@ -212,28 +243,7 @@ class AlignmentController(LeafSystem):
         """
         super().__init__()
         config = AlignmentControllerConfig() if config is None else config
-        if not (math.isfinite(config.period) and config.period > 0):
-            raise ValueError(f"period must be positive and finite, got {config.period!r}")
-        if not (math.isfinite(config.command_period) and config.command_period > 0):
-            raise ValueError(f"command_period must be positive and finite, got {config.command_period!r}")
-        substeps = round(config.period / config.command_period)
-        if substeps < 1 or abs(substeps * config.command_period - config.period) > 1e-9 * config.period:
-            raise ValueError(
-                f"period ({config.period!r} s) must be a whole number of command periods ({config.command_period!r} s)"
-            )
-        check = config.period if status_period is None else status_period
-        checks = round(config.period / check) if math.isfinite(check) and check > 0 else 0
-        ramp_ticks = round(check / config.command_period) if checks else 0
-        if (
-            checks < 1
-            or abs(checks * check - config.period) > 1e-9 * config.period
-            or ramp_ticks < 1
-            or abs(ramp_ticks * config.command_period - check) > 1e-9 * check
-        ):
-            raise ValueError(
-                f"status_period ({status_period!r} s) must be a whole number of command periods"
-                f" ({config.command_period!r} s) that divides period ({config.period!r} s)"
-            )
+        substeps, check, checks = _periods(config, status_period)
         q0 = geometry.home_pose if initial_pose is None else np.asarray(initial_pose, dtype=float)
         if q0.shape != (6,) or not np.all(np.isfinite(q0)) or not geometry.in_workspace(q0):
             raise ValueError(f"initial_pose must be a finite pose (6,) inside the workspace box, got {initial_pose!r}")
@@ -260,6 +270,11 @@ class AlignmentController(LeafSystem):
         self._checks_per_update = int(checks)
         self._command_period = float(config.command_period)
 
+        self._declare_ports_and_state(geometry, q0, pivot)
+        self.set_name("alignment_controller")
+
+    def _declare_ports_and_state(self, geometry: PlatformGeometry, q0: np.ndarray, pivot: np.ndarray) -> None:
+        """The input ports, the discrete state (set-point, command, status, stop) and the outputs it gives."""
         self._intention_port = self.DeclareVectorInputPort("intention", INTENTION_SIZE)
         self._fk_status_port = self.DeclareVectorInputPort("fk_status", FK_STATUS_SIZE)
         self._hold_port = self.DeclareVectorInputPort("hold", 1)
@@ -288,7 +303,6 @@ class AlignmentController(LeafSystem):
         self._pivot_index = self.DeclareDiscreteState(BasicVector(pivot))
         self.DeclareStateOutputPort("pivot", self._pivot_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._check_period, 0.0, self._UpdateSetpoint)
-        self.set_name("alignment_controller")
 
     @property
     def config(self) -> AlignmentControllerConfig:
