@@ -242,6 +242,98 @@ def _cap(v: np.ndarray, limit: float) -> np.ndarray:
     return v * (limit / n) if n > limit else v
 
 
+def _track_push(s, axial: float, free: bool, null: bool, started: bool, config: DockingConfig, dt: float) -> bool:
+    """Update the hand's push estimate, the free and null timers and the touched flag in ``s``; returns ``free``.
+
+    ``free`` comes in as the slow wrench's line of action says, and goes out false also when the axial
+    force falls short of the push.
+    """
+    s[STATE_NULL_TIME] = s[STATE_NULL_TIME] + dt if null else 0.0
+    # An axial force falling short of the push is a contact (the pins meeting the chamfers or a bore's
+    # end along the axis), even while its line is too near the hand's to tell by the moment. Without
+    # this the hand's estimate would follow the axial force down, and the push it misses reads as a
+    # couple about the compliance centre ((c - h) x a per newton), which turns the pins. A hand easing
+    # off by the threshold within its time constant reads as contact too: the law slows, the safe side.
+    if started and not null and s[STATE_PUSH] - axial > config.contact_threshold:
+        free = False
+    s[STATE_FREE_TIME] = s[STATE_FREE_TIME] + dt if free else 0.0
+    if not started or s[STATE_NULL_TIME] >= config.hand_free_time:
+        s[STATE_PUSH] = s[STATE_HAND_AXIAL] = axial
+        s[STATE_TOUCHED] = 0.0
+    else:
+        s[STATE_HAND_AXIAL] += (-math.expm1(-dt / config.hand_time_constant)) * (axial - s[STATE_HAND_AXIAL])
+        if s[STATE_TOUCHED] < 0.5:
+            if free and axial > s[STATE_PUSH]:
+                # More force along the axis through the handle than the push is the hand's (a contact
+                # never pulls the pins in): the estimate follows a push building up at once. Left to the
+                # slow tracking, a push gathering read as a contact pulling the pins in, with the couple
+                # (c - h) x a per newton of it, and the compliance tilted the component in free space.
+                s[STATE_PUSH] = axial
+            elif free and s[STATE_FREE_TIME] >= config.hand_free_time:
+                # A hand easing off is followed down at its own time constant, never below the axial
+                # force itself (the slow estimate still lags a push that has just built up).
+                s[STATE_PUSH] = max(s[STATE_HAND_AXIAL], axial)
+        else:
+            # Once the pins have touched, a contact may resist along the axis unseen (sliding friction
+            # has no moment about the handle but through the lever between the lines): the push is held,
+            # and raised only by evidence, since a contact never pulls the pins in (F.a <= the push).
+            s[STATE_PUSH] = max(s[STATE_PUSH], s[STATE_HAND_AXIAL])
+    s[STATE_STARTED] = 1.0
+    return free
+
+
+def _axial_speed(config: DockingConfig, force: float, in_contact: bool, pushing: bool, pulling: bool, regulated: bool):
+    """The insertion speed asked for: the push asks, the contact force regulates."""
+    # Back (at most at the contact speed) only past the relief level halfway to the limit: between the
+    # target and it the insertion holds, since a push easing off when the pins are home reads as contact
+    # too, and must not pull them out.
+    relief = 0.5 * (config.contact_force_target + config.contact_force_limit)
+    if pulling or force > config.contact_force_limit:
+        return -config.insertion_speed
+    if in_contact and force > relief:
+        return max(-config.contact_speed, config.insertion_gain * (config.contact_force_target - force))
+    if pushing and regulated:
+        # Slower as the contact force nears the target, and no further past it.
+        return max(0.0, min(config.contact_speed, config.insertion_gain * (config.contact_force_target - force)))
+    if pushing:
+        return config.insertion_speed
+    return 0.0
+
+
+def _track_jam(s, in_contact: bool, pushing: bool, pulling: bool, free: bool, config: DockingConfig, dt: float):
+    """Update the jam flag and its stall timer in ``s``: in contact and pushed without progress."""
+    if s[STATE_JAMMED] > 0.5:
+        if pulling or (free and not pushing):
+            s[STATE_JAMMED] = 0.0
+            s[STATE_STALL] = 0.0
+            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+    elif in_contact and pushing:
+        if s[STATE_TRAVEL] - s[STATE_TRAVEL_MARK] >= config.jam_progress:
+            s[STATE_STALL] = 0.0
+            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+        else:
+            s[STATE_STALL] += dt
+            if s[STATE_STALL] >= config.jam_time:
+                s[STATE_JAMMED] = 1.0
+    else:
+        s[STATE_STALL] = 0.0
+        s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+
+
+def _compliance(F_c, M_c, a, config: DockingConfig):
+    """(sideways speed of the compliance centre, angular speed) of the remote centre of compliance, in P."""
+    across = F_c - (F_c @ a) * a
+    v_lateral = _cap(config.lateral_gain * across, config.max_lateral_speed)
+    couple = float(np.linalg.norm(M_c))
+    excess = max(0.0, couple - config.couple_deadband)
+    omega = np.zeros(3)
+    if excess:
+        past = M_c * (excess / couple)
+        roll = (past @ a) * a
+        omega = _cap(config.rotation_gain * (past - roll) + config.roll_gain * roll, config.max_angular_speed)
+    return v_lateral, omega
+
+
 def docking_step(state, wrench, pose, geometry: DockingGeometry, config: DockingConfig, dt: float):
     """One period of the docking law.
 
@@ -276,37 +368,7 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
     # the hand has let go and nothing touches; the push is what is left, and a new push is tracked
     # afresh. (Not at once: a contact may balance the push for a sample or two.)
     null = free and abs(axial) < config.contact_threshold
-    s[STATE_NULL_TIME] = s[STATE_NULL_TIME] + dt if null else 0.0
-    # An axial force falling short of the push is a contact (the pins meeting the chamfers or a bore's
-    # end along the axis), even while its line is too near the hand's to tell by the moment. Without
-    # this the hand's estimate would follow the axial force down, and the push it misses reads as a
-    # couple about the compliance centre ((c - h) x a per newton), which turns the pins. A hand easing
-    # off by the threshold within its time constant reads as contact too: the law slows, the safe side.
-    if started and not null and s[STATE_PUSH] - axial > config.contact_threshold:
-        free = False
-    s[STATE_FREE_TIME] = s[STATE_FREE_TIME] + dt if free else 0.0
-    if not started or s[STATE_NULL_TIME] >= config.hand_free_time:
-        s[STATE_PUSH] = s[STATE_HAND_AXIAL] = axial
-        s[STATE_TOUCHED] = 0.0
-    else:
-        s[STATE_HAND_AXIAL] += (-math.expm1(-dt / config.hand_time_constant)) * (axial - s[STATE_HAND_AXIAL])
-        if s[STATE_TOUCHED] < 0.5:
-            if free and axial > s[STATE_PUSH]:
-                # More force along the axis through the handle than the push is the hand's (a contact
-                # never pulls the pins in): the estimate follows a push building up at once. Left to the
-                # slow tracking, a push gathering read as a contact pulling the pins in, with the couple
-                # (c - h) x a per newton of it, and the compliance tilted the component in free space.
-                s[STATE_PUSH] = axial
-            elif free and s[STATE_FREE_TIME] >= config.hand_free_time:
-                # A hand easing off is followed down at its own time constant, never below the axial
-                # force itself (the slow estimate still lags a push that has just built up).
-                s[STATE_PUSH] = max(s[STATE_HAND_AXIAL], axial)
-        else:
-            # Once the pins have touched, a contact may resist along the axis unseen (sliding friction
-            # has no moment about the handle but through the lever between the lines): the push is held,
-            # and raised only by evidence, since a contact never pulls the pins in (F.a <= the push).
-            s[STATE_PUSH] = max(s[STATE_PUSH], s[STATE_HAND_AXIAL])
-    s[STATE_STARTED] = 1.0
+    free = _track_push(s, axial, free, null, started, config, dt)
     push = float(s[STATE_PUSH])
     F_c, _ = split_wrench(fast, push, geometry)
     F_slow, M_c = split_wrench(slow, push, geometry)
@@ -339,57 +401,15 @@ def docking_step(state, wrench, pose, geometry: DockingGeometry, config: Docking
             # contact short of the old one. (A contact out-pushing the hand at the pins keeps it.)
             s[STATE_PUSH] = axial
 
-    # Along the axis: the push asks, the contact force regulates. Back (at most at the contact speed)
-    # only past the relief level halfway to the limit: between the target and it the insertion holds,
-    # since a push easing off when the pins are home reads as contact too, and must not pull them out.
-    relief = 0.5 * (config.contact_force_target + config.contact_force_limit)
-    if pulling or force > config.contact_force_limit:
-        v_axial = -config.insertion_speed
-    elif in_contact and force > relief:
-        v_axial = max(-config.contact_speed, config.insertion_gain * (config.contact_force_target - force))
-    elif pushing and regulated:
-        # Slower as the contact force nears the target, and no further past it.
-        v_axial = max(0.0, min(config.contact_speed, config.insertion_gain * (config.contact_force_target - force)))
-    elif pushing:
-        v_axial = config.insertion_speed
-    else:
-        v_axial = 0.0
-
-    # A jam: in contact and pushed without progress.
-    if s[STATE_JAMMED] > 0.5:
-        if pulling or (free and not pushing):
-            s[STATE_JAMMED] = 0.0
-            s[STATE_STALL] = 0.0
-            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
-    elif in_contact and pushing:
-        if s[STATE_TRAVEL] - s[STATE_TRAVEL_MARK] >= config.jam_progress:
-            s[STATE_STALL] = 0.0
-            s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
-        else:
-            s[STATE_STALL] += dt
-            if s[STATE_STALL] >= config.jam_time:
-                s[STATE_JAMMED] = 1.0
-    else:
-        s[STATE_STALL] = 0.0
-        s[STATE_TRAVEL_MARK] = s[STATE_TRAVEL]
+    v_axial = _axial_speed(config, force, in_contact, pushing, pulling, regulated)
+    _track_jam(s, in_contact, pushing, pulling, free, config, dt)
     if s[STATE_JAMMED] > 0.5 and not pulling:
         # Jammed: never forwards; back off until the parts are unloaded, then hold.
         v_axial = -config.contact_speed if force > config.contact_threshold else min(v_axial, 0.0)
     s[STATE_TRAVEL] += v_axial * dt
 
     # Across the axis and in rotation: a remote centre of compliance at c.
-    if in_contact:
-        across = F_c - (F_c @ a) * a
-        v_lateral = _cap(config.lateral_gain * across, config.max_lateral_speed)
-        couple = float(np.linalg.norm(M_c))
-        excess = max(0.0, couple - config.couple_deadband)
-        omega = np.zeros(3)
-        if excess:
-            past = M_c * (excess / couple)
-            roll = (past @ a) * a
-            omega = _cap(config.rotation_gain * (past - roll) + config.roll_gain * roll, config.max_angular_speed)
-    else:
-        v_lateral, omega = np.zeros(3), np.zeros(3)
+    v_lateral, omega = _compliance(F_c, M_c, a, config) if in_contact else (np.zeros(3), np.zeros(3))
     v_centre = v_axial * a + v_lateral
     R = rotation_matrix(q[3:])
     twist = np.concatenate([R @ v_centre, R @ omega])
