@@ -464,11 +464,28 @@ def _failures(geometry: PlatformGeometry, f: dict, leg_radius: float) -> list[Ch
     home names the part of the workspace (translation or rotation, whichever
     alone makes the figure worse at its corners) that takes the platform there.
     """
+    home = pose_figures(geometry, geometry.home_pose)
+    found = [
+        *_stroke_failures(geometry, f),
+        _sigma_failure(geometry, f, home),
+        _cond_failure(geometry, f, home),
+        _clearance_failure(geometry, f, home, leg_radius),
+        _u_joint_failure(geometry, f),
+    ]
+    return [failure for failure in found if failure is not None]
+
+
+def _layout_hint(at_home: bool) -> str:
+    """What to change for a conditioning criterion: the joint layout when home already fails, else the workspace."""
+    return " (spread the joints: platform_joints, base_joints)" if at_home else " (a smaller workspace)"
+
+
+def _stroke_failures(geometry: PlatformGeometry, f: dict) -> list[CheckFailure]:
+    """The stroke criteria: the longest and shortest limb lengths needed, and the travel between them."""
     out = []
     lo, hi = f["limb_range"]
     smin, smax = f["stroke"]
     leg_lo, leg_hi = f["limb_range_legs"]
-    home = pose_figures(geometry, geometry.home_pose)
     if hi > smax:
         out.append(
             CheckFailure(
@@ -497,65 +514,75 @@ def _failures(geometry: PlatformGeometry, f: dict, leg_radius: float) -> list[Ch
                 f" travel (the {part.split('.')[1].split('_')[0]} half-widths drive it), or a longer stroke",
             )
         )
-    if not f["sigma_min"] > SIGMA_MIN_FLOOR:
-        at_home = not home["sigma_min"][0] > SIGMA_MIN_FLOOR
-        field = "platform_joints" if at_home else _workspace_part(geometry, lambda pf: -float(pf["sigma_min"].min()))
-        out.append(
-            CheckFailure(
-                field,
-                f"the smallest singular value of dl/dq is {f['sigma_min']:.4f} at"
-                f" {format_pose(geometry, f['sigma_min_pose'])} ({home['sigma_min'][0]:.4f} at home): near a"
-                f" singularity; accepted: above {SIGMA_MIN_FLOOR:g} everywhere in the workspace"
-                + (" (spread the joints: platform_joints, base_joints)" if at_home else " (a smaller workspace)"),
-            )
-        )
-    if not f["cond_max"] < COND_G_CEILING:
-        at_home = not home["cond"][0] < COND_G_CEILING
-        field = "platform_joints" if at_home else _workspace_part(geometry, lambda pf: float(pf["cond"].max()))
-        out.append(
-            CheckFailure(
-                field,
-                f"cond(G) reaches {f['cond_max']:.2f} at {format_pose(geometry, f['cond_max_pose'])}"
-                f" ({home['cond'][0]:.2f} at home); accepted: below {COND_G_CEILING:g} everywhere in the"
-                " workspace"
-                + (" (spread the joints: platform_joints, base_joints)" if at_home else " (a smaller workspace)"),
-            )
-        )
-    need = LEG_CLEARANCE_DIAMETERS * 2.0 * leg_radius
-    if not f["leg_distance_min"] > need:
-        i, j = f["leg_distance_legs"]
-        end = f["leg_distance_end"]
-        home_min = float(home["leg_distance"].min())
-        at_home = not home_min > need
-        if at_home and end in ("middle", "crossing"):
-            field = "platform_joints"
-            fix = (
-                "the legs cross between their joints: check which platform joint each base joint goes to, the order"
-                " of platform_joints against base_joints"
-            )
-        elif at_home:
-            field = "platform_joints" if end == "platform" else "base_joints"
-            fix = f"spread the {end} joint pairs, or thinner legs"
-        else:
-            field = _workspace_part(geometry, lambda pf: -float(pf["leg_distance"].min()))
-            fix = "a smaller workspace, or thinner legs"
-        out.append(
-            CheckFailure(
-                field,
-                f"legs {i} and {j} come within {f['leg_distance_min'] * 1e3:.1f} mm of each other, axis to axis,"
-                f" {_where_text(end)} at {format_pose(geometry, f['leg_distance_pose'])} ({home_min * 1e3:.1f} mm at"
-                f" home), and the legs are {2e3 * leg_radius:.1f} mm thick (leg.cylinder_radius {leg_radius:g} m);"
-                f" accepted: more than {need * 1e3:.1f} mm everywhere in the workspace ({fix})",
-            )
-        )
-    if not f["u_joint_angle_max_deg"] < U_JOINT_ANGLE_LIMIT_DEG:
-        out.append(
-            CheckFailure(
-                _workspace_part(geometry, lambda pf: float(pf["u_joint"].max())),
-                f"the universal joint of leg {f['u_joint_leg']} turns {f['u_joint_angle_max_deg']:.2f} deg from its"
-                f" home direction at {format_pose(geometry, f['u_joint_pose'])}; accepted: below"
-                f" {U_JOINT_ANGLE_LIMIT_DEG:g} deg everywhere in the workspace (a smaller workspace, or a greater"
-                f" nominal_height)",
-            )
-        )
     return out
+
+
+def _sigma_failure(geometry: PlatformGeometry, f: dict, home: dict) -> CheckFailure | None:
+    """The singularity criterion: the smallest singular value of dl/dq against its floor."""
+    if f["sigma_min"] > SIGMA_MIN_FLOOR:
+        return None
+    at_home = not home["sigma_min"][0] > SIGMA_MIN_FLOOR
+    field = "platform_joints" if at_home else _workspace_part(geometry, lambda pf: -float(pf["sigma_min"].min()))
+    return CheckFailure(
+        field,
+        f"the smallest singular value of dl/dq is {f['sigma_min']:.4f} at"
+        f" {format_pose(geometry, f['sigma_min_pose'])} ({home['sigma_min'][0]:.4f} at home): near a"
+        f" singularity; accepted: above {SIGMA_MIN_FLOOR:g} everywhere in the workspace" + _layout_hint(at_home),
+    )
+
+
+def _cond_failure(geometry: PlatformGeometry, f: dict, home: dict) -> CheckFailure | None:
+    """The conditioning criterion: the largest cond(G) against its ceiling."""
+    if f["cond_max"] < COND_G_CEILING:
+        return None
+    at_home = not home["cond"][0] < COND_G_CEILING
+    field = "platform_joints" if at_home else _workspace_part(geometry, lambda pf: float(pf["cond"].max()))
+    return CheckFailure(
+        field,
+        f"cond(G) reaches {f['cond_max']:.2f} at {format_pose(geometry, f['cond_max_pose'])}"
+        f" ({home['cond'][0]:.2f} at home); accepted: below {COND_G_CEILING:g} everywhere in the"
+        " workspace" + _layout_hint(at_home),
+    )
+
+
+def _clearance_failure(geometry: PlatformGeometry, f: dict, home: dict, leg_radius: float) -> CheckFailure | None:
+    """The leg clearance criterion: the smallest axis-to-axis distance between two legs against their diameter."""
+    need = LEG_CLEARANCE_DIAMETERS * 2.0 * leg_radius
+    if f["leg_distance_min"] > need:
+        return None
+    i, j = f["leg_distance_legs"]
+    end = f["leg_distance_end"]
+    home_min = float(home["leg_distance"].min())
+    at_home = not home_min > need
+    if at_home and end in ("middle", "crossing"):
+        field = "platform_joints"
+        fix = (
+            "the legs cross between their joints: check which platform joint each base joint goes to, the order"
+            " of platform_joints against base_joints"
+        )
+    elif at_home:
+        field = "platform_joints" if end == "platform" else "base_joints"
+        fix = f"spread the {end} joint pairs, or thinner legs"
+    else:
+        field = _workspace_part(geometry, lambda pf: -float(pf["leg_distance"].min()))
+        fix = "a smaller workspace, or thinner legs"
+    return CheckFailure(
+        field,
+        f"legs {i} and {j} come within {f['leg_distance_min'] * 1e3:.1f} mm of each other, axis to axis,"
+        f" {_where_text(end)} at {format_pose(geometry, f['leg_distance_pose'])} ({home_min * 1e3:.1f} mm at"
+        f" home), and the legs are {2e3 * leg_radius:.1f} mm thick (leg.cylinder_radius {leg_radius:g} m);"
+        f" accepted: more than {need * 1e3:.1f} mm everywhere in the workspace ({fix})",
+    )
+
+
+def _u_joint_failure(geometry: PlatformGeometry, f: dict) -> CheckFailure | None:
+    """The universal-joint criterion: its largest deflection from home against its limit."""
+    if f["u_joint_angle_max_deg"] < U_JOINT_ANGLE_LIMIT_DEG:
+        return None
+    return CheckFailure(
+        _workspace_part(geometry, lambda pf: float(pf["u_joint"].max())),
+        f"the universal joint of leg {f['u_joint_leg']} turns {f['u_joint_angle_max_deg']:.2f} deg from its"
+        f" home direction at {format_pose(geometry, f['u_joint_pose'])}; accepted: below"
+        f" {U_JOINT_ANGLE_LIMIT_DEG:g} deg everywhere in the workspace (a smaller workspace, or a greater"
+        f" nominal_height)",
+    )
