@@ -294,52 +294,20 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
         ValueError: too few poses, non-finite data, or orientations that
             leave the barycenter undetermined.
     """
-    if model not in MODEL_KINDS:
-        raise ValueError(f"unknown gravity model {model!r}; accepted: {', '.join(MODEL_KINDS)}")
-    if model == "extended" and geometry is None:
-        raise ValueError("the extended gravity model needs the platform geometry")
-    poses = np.asarray(poses, dtype=float)
-    wrenches = np.asarray(wrenches, dtype=float)
-    if poses.ndim != 2 or poses.shape[1] != 6 or wrenches.shape != poses.shape:
-        raise ValueError(f"poses and wrenches must both be (n, 6), got {poses.shape} and {wrenches.shape}")
+    poses, wrenches = _checked_data(poses, wrenches, model, geometry)
     n = poses.shape[0]
     k = 4 if model == "paper" else gravity_extended.N_PARAMETERS
-    if n < 3:
-        raise ValueError(f"need at least 3 poses to identify the {model} gravity model, got {n}")
-    if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(wrenches))):
-        raise ValueError("poses and wrenches must be finite")
-    S = gravity_direction(poses)
-    # The barycenter (m = w C) is seen only through how S_G changes between
-    # poses: the component of m along a fixed S_G never shows in m x S_G. With
-    # too little spread of the gravity directions nothing determines it, and
-    # column scaling would hide that from a condition number, so test it here.
-    # (Two distinct directions suffice: tilting about one axis determines m.)
-    spread = float(np.linalg.svd(S - S.mean(axis=0), compute_uv=False)[0]) / math.sqrt(n)
-    if spread < MIN_TILT_SPREAD:
-        raise ValueError(
-            "the poses do not determine the barycenter: use poses with different tilts"
-            f" (their gravity directions spread by {spread:.2g} rad RMS, need {MIN_TILT_SPREAD:g})"
-        )
     A = _design(model, geometry, poses).reshape(-1, k)
     b = wrenches.reshape(-1)
-
-    def solve(sigma):
-        weights = np.tile(1.0 / sigma, n)
-        Aw, bw = A * weights[:, None], b * weights
-        scale = np.linalg.norm(Aw, axis=0)
-        scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
-        x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
-        return x_s / scale, Aw, bw, scale
-
     # First pass with unit weights to size the residual scatter of each of the
     # six wrench components (their noise differs: through G, Fz is noisier
     # than Fx, Fy), then the fit weighted by them. The floor keeps a
     # noiseless fit well posed.
-    x, _, _, _ = solve(np.ones(6))
+    x, _, _, _ = _weighted_lstsq(A, b, n, np.ones(6))
     r = (b - A @ x).reshape(n, 6)
     sigma = np.sqrt(np.sum(r**2, axis=0) / max(n - k / 6, 1.0))
     sigma = np.maximum(sigma, 1e-9 * max(1.0, float(np.abs(wrenches).max())))
-    x, Aw, bw, scale = solve(sigma)
+    x, Aw, bw, scale = _weighted_lstsq(A, b, n, sigma)
     _, singular, Vt = np.linalg.svd(Aw / scale, full_matrices=False)
     cond = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
     if not math.isfinite(cond) or cond > 1e8:
@@ -373,16 +341,7 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
         for s_k, v in zip(singular, Vt, strict=True)
         if s_k < COLLINEAR_RATIO * singular[0]
     )
-    check = poses
-    if geometry is not None:
-        lo, hi = geometry.pose_bounds()
-        corners = np.array([[(lo, hi)[(c >> j) & 1][j] for j in range(6)] for c in range(64)])
-        check = np.vstack([poses, corners])
-    rows = _design(model, geometry, check)  # (m, 6, k)
-    pred_cov = np.einsum("nik,kl,njl->nij", rows, cov, rows)
-    force_std = np.sqrt(np.trace(pred_cov[:, :3, :3], axis1=1, axis2=2))
-    torque_std = np.sqrt(np.diagonal(pred_cov[:, 3:, 3:], axis1=1, axis2=2))
-    prediction_std = (float(force_std.max()), float(torque_std.max()))
+    prediction_std = _prediction_std(model, geometry, poses, cov)
     residuals = wrenches - identified.wrench(poses)
     return GravityIdentification(
         model=identified,
@@ -399,6 +358,66 @@ def identify_gravity(poses, wrenches, *, model: str = "paper", geometry=None) ->
         prediction_std=prediction_std,
         collinear=collinear,
     )
+
+
+def _checked_data(poses, wrenches, model: str, geometry) -> tuple[np.ndarray, np.ndarray]:
+    """The poses and wrenches as float arrays, once they can identify the model; else ValueError saying why."""
+    if model not in MODEL_KINDS:
+        raise ValueError(f"unknown gravity model {model!r}; accepted: {', '.join(MODEL_KINDS)}")
+    if model == "extended" and geometry is None:
+        raise ValueError("the extended gravity model needs the platform geometry")
+    poses = np.asarray(poses, dtype=float)
+    wrenches = np.asarray(wrenches, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 6 or wrenches.shape != poses.shape:
+        raise ValueError(f"poses and wrenches must both be (n, 6), got {poses.shape} and {wrenches.shape}")
+    n = poses.shape[0]
+    if n < 3:
+        raise ValueError(f"need at least 3 poses to identify the {model} gravity model, got {n}")
+    if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(wrenches))):
+        raise ValueError("poses and wrenches must be finite")
+    S = gravity_direction(poses)
+    # The barycenter (m = w C) is seen only through how S_G changes between
+    # poses: the component of m along a fixed S_G never shows in m x S_G. With
+    # too little spread of the gravity directions nothing determines it, and
+    # column scaling would hide that from a condition number, so test it here.
+    # (Two distinct directions suffice: tilting about one axis determines m.)
+    spread = float(np.linalg.svd(S - S.mean(axis=0), compute_uv=False)[0]) / math.sqrt(n)
+    if spread < MIN_TILT_SPREAD:
+        raise ValueError(
+            "the poses do not determine the barycenter: use poses with different tilts"
+            f" (their gravity directions spread by {spread:.2g} rad RMS, need {MIN_TILT_SPREAD:g})"
+        )
+    return poses, wrenches
+
+
+def _weighted_lstsq(A, b, n: int, sigma):
+    """Least squares of A x = b, each pose's six rows weighted by 1 / sigma, columns scaled to unit norm.
+
+    Returns (x, the weighted A, the weighted b, the column scales).
+    """
+    weights = np.tile(1.0 / sigma, n)
+    Aw, bw = A * weights[:, None], b * weights
+    scale = np.linalg.norm(Aw, axis=0)
+    scale[scale == 0] = 1.0  # an unobservable column; caught by the condition check
+    x_s, *_ = np.linalg.lstsq(Aw / scale, bw, rcond=None)
+    return x_s / scale, Aw, bw, scale
+
+
+def _prediction_std(model: str, geometry, poses, cov) -> tuple[float, float]:
+    """Largest standard error of the predicted unloaded wrench over the poses and the workspace box's corners.
+
+    (Force magnitude, N; largest torque component, N·m); the corners only when the geometry is known.
+    """
+    check = poses
+    if geometry is not None:
+        lo, hi = geometry.pose_bounds()
+        corners = np.array([[(lo, hi)[(c >> j) & 1][j] for j in range(6)] for c in range(64)])
+        check = np.vstack([poses, corners])
+    rows = _design(model, geometry, check)  # (m, 6, k)
+    pred_cov = np.einsum("nik,kl,njl->nij", rows, cov, rows)
+    force_std = np.sqrt(np.trace(pred_cov[:, :3, :3], axis1=1, axis2=2))
+    torque_std = np.sqrt(np.diagonal(pred_cov[:, 3:, 3:], axis1=1, axis2=2))
+    return float(force_std.max()), float(torque_std.max())
 
 
 def save_calibration(path: Path, identification: GravityIdentification | GravityModel) -> None:
