@@ -385,7 +385,6 @@ class FaultChecker:
             memory is updated whatever is found, so a fault that persists is
             found again next time (its cause is "active").
         """
-        lim = self.limits
         memory = list(memory)
         finding = None
 
@@ -396,6 +395,19 @@ class FaultChecker:
 
         if station_cause:
             found(station_cause, 0, math.nan, -1)
+        self._check_samples(samples, memory, found)
+        res = self.limits.resolution
+        if not fk_valid:
+            found(5, 0, math.nan, -1)
+        elif math.isfinite(fk_residual) and res > 0.0 and fk_residual > res:
+            found(5, 0, fk_residual, -1)
+        if wrench is not None:
+            self._check_wrench(wrench, memory, pose, at_rest_idle, found)
+        return finding, memory
+
+    def _check_samples(self, samples: list[float], memory: list[float], found) -> None:
+        """The per-sample, per-limb checks of the encoders and load cells, oldest sample first; updates ``memory``."""
+        lim = self.limits
         res, rate_limit, step_limit = lim.resolution, lim.rate_limit, lim.load_cell_step_limit
         compliance = lim.leg_compliance
         sat, fmax, flat = lim.saturation_level, lim.limb_force_limit, lim.flat_samples
@@ -448,26 +460,24 @@ class FaultChecker:
             history = history[12:]
         memory[_CMDS : self._wrench_at] = history
 
-        if not fk_valid:
-            found(5, 0, math.nan, -1)
-        elif isfinite(fk_residual) and res > 0.0 and fk_residual > res:
-            found(5, 0, fk_residual, -1)
-        if wrench is not None:
-            w = [float(v) for v in wrench]
-            if all(map(isfinite, w)):
-                force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-                # The moment about the torque point: M - p x F.
-                px, py, pz = lim.torque_point
-                mx = w[3] - (py * w[2] - pz * w[1])
-                my = w[4] - (pz * w[0] - px * w[2])
-                mz = w[5] - (px * w[1] - py * w[0])
-                torque = math.sqrt(mx * mx + my * my + mz * mz)
-                if force > lim.force_limit:
-                    found(11, 0, force, -1)
-                if torque > lim.torque_limit:
-                    found(12, 0, torque, -1)
-                self._drift(w, memory, pose, at_rest_idle, found)
-        return finding, memory
+    def _check_wrench(self, wrench, memory: list[float], pose, at_rest_idle: bool, found) -> None:
+        """The compensated wrench against the force and torque limits, then the single-cell drift check."""
+        lim = self.limits
+        isfinite = math.isfinite
+        w = [float(v) for v in wrench]
+        if all(map(isfinite, w)):
+            force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+            # The moment about the torque point: M - p x F.
+            px, py, pz = lim.torque_point
+            mx = w[3] - (py * w[2] - pz * w[1])
+            my = w[4] - (pz * w[0] - px * w[2])
+            mz = w[5] - (px * w[1] - py * w[0])
+            torque = math.sqrt(mx * mx + my * my + mz * mz)
+            if force > lim.force_limit:
+                found(11, 0, force, -1)
+            if torque > lim.torque_limit:
+                found(12, 0, torque, -1)
+            self._drift(w, memory, pose, at_rest_idle, found)
 
     def _drift(self, w, memory, pose, at_rest_idle, found) -> None:
         """Low-pass the wrench; at rest and idle, does one cell's error explain it?"""
