@@ -148,103 +148,53 @@ _HEADER = """<?xml version="1.0"?>
 """
 
 
+def _link(name: str, pose: str | None, inertial: str, visual: str) -> str:
+    """A ``<link>`` element: its pose (None: at its model's frame), inertial and visual."""
+    pose_line = "" if pose is None else f"      {pose}\n"
+    return f'    <link name="{name}">\n{pose_line}{inertial}{visual}    </link>\n'
+
+
+def _cylinder_link(name: str, pose: str, mass: float, com, radius: float, length: float, visual: str, z: float, rgba):
+    """A link that is a solid cylinder along its z (``com`` its barycentre), drawn as one centred at z."""
+    return _link(
+        name,
+        pose,
+        _inertial(mass, com, cylinder_inertia(mass, radius, length), "      "),
+        _visual(visual, _pose([0, 0, z]), _cyl(radius, length), rgba, "      "),
+    )
+
+
 def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
     """The SDFormat text of the platform model (base, platform, legs, closures)."""
-    leg = data.leg
-    lm = geometry.legs
     R_BC = leg_rotations(geometry)
     s = [_HEADER, f'  <model name="{MODEL_NAME}">\n']
     # The base is welded; its inertia never enters the dynamics.
-    s.append(f'    <link name="{BASE_BODY}">\n')
-    s.append(_inertial(1.0, [0, 0, 0], [1.0, 1.0, 1.0], "      "))
+    base_disc = _cyl(data.base.radius, data.base.thickness)
     s.append(
-        _visual(
-            "base_disc",
-            _pose([0, 0, -data.base.thickness / 2]),
-            _cyl(data.base.radius, data.base.thickness),
-            [0.35, 0.35, 0.4, 1],
-            "      ",
+        _link(
+            BASE_BODY,
+            None,
+            _inertial(1.0, [0, 0, 0], [1.0, 1.0, 1.0], "      "),
+            _visual("base_disc", _pose([0, 0, -data.base.thickness / 2]), base_disc, [0.35, 0.35, 0.4, 1], "      "),
         )
     )
-    s.append("    </link>\n")
     s.append(f'    <joint name="base_weld" type="fixed"><parent>world</parent><child>{BASE_BODY}</child></joint>\n')
     p = data.platform
-    s.append(f'    <link name="{PLATFORM_BODY}">\n')
-    s.append(f"      {_pose(geometry.home_pose[:3])}\n")
     s.append(
-        _inertial(
+        _cylinder_link(
+            PLATFORM_BODY,
+            _pose(geometry.home_pose[:3]),
             geometry.platform.mass,
             geometry.platform.barycenter,
-            cylinder_inertia(geometry.platform.mass, p.radius, p.thickness),
-            "      ",
+            p.radius,
+            p.thickness,
+            "platform_disc",
+            p.thickness / 2,
+            [0.8, 0.55, 0.2, 1],
         )
     )
-    s.append(
-        _visual(
-            "platform_disc", _pose([0, 0, p.thickness / 2]), _cyl(p.radius, p.thickness), [0.8, 0.55, 0.2, 1], "      "
-        )
-    )
-    s.append("    </link>\n")
     for i in range(6):
-        c, r = cylinder_body(i), rod_body(i)
-        s.append(f'    <link name="{c}">\n')
-        s.append(f"      {_pose(geometry.B[i], R_BC[i])}\n")
-        s.append(
-            _inertial(
-                lm.cylinder_mass,
-                [0, 0, lm.cylinder_barycenter_from_base],
-                cylinder_inertia(lm.cylinder_mass, leg.cylinder_radius, leg.cylinder_length),
-                "      ",
-            )
-        )
-        s.append(
-            _visual(
-                "cylinder",
-                _pose([0, 0, leg.cylinder_length / 2]),
-                _cyl(leg.cylinder_radius, leg.cylinder_length),
-                [0.2, 0.3, 0.6, 1],
-                "      ",
-            )
-        )
-        s.append("    </link>\n")
-        # At zero prismatic position the rod tip sits on B_i: the coordinate is the limb length.
-        s.append(f'    <link name="{r}">\n')
-        s.append(f"      {_pose(geometry.B[i], R_BC[i])}\n")
-        s.append(
-            _inertial(
-                lm.rod_mass,
-                [0, 0, -lm.rod_barycenter_from_platform],
-                cylinder_inertia(lm.rod_mass, leg.rod_radius, leg.rod_length),
-                "      ",
-            )
-        )
-        s.append(
-            _visual(
-                "rod",
-                _pose([0, 0, -leg.rod_length / 2]),
-                _cyl(leg.rod_radius, leg.rod_length),
-                [0.75, 0.75, 0.78, 1],
-                "      ",
-            )
-        )
-        s.append("    </link>\n")
-        s.append(
-            f'    <joint name="{universal_joint(i)}" type="universal">\n'
-            f"      <parent>{BASE_BODY}</parent><child>{c}</child>\n"
-            f"      <axis><xyz>1 0 0</xyz><limit><effort>0</effort></limit></axis>\n"
-            f"      <axis2><xyz>0 1 0</xyz><limit><effort>0</effort></limit></axis2>\n"
-            f"    </joint>\n"
-        )
-        s.append(
-            f'    <joint name="{prismatic_joint(i)}" type="prismatic">\n'
-            f"      <parent>{c}</parent><child>{r}</child>\n"
-            f"      <axis><xyz>0 0 1</xyz>\n"
-            f"        <limit><lower>{_num(geometry.stroke.min_length)}</lower>"
-            f"<upper>{_num(geometry.stroke.max_length)}</upper><effort>{_num(leg.effort_limit)}</effort></limit>\n"
-            f"      </axis>\n"
-            f'      <drake:controller_gains p="{_num(leg.kp)}" d="{_num(leg.kd)}"/>\n'
-            f"    </joint>\n"
-        )
+        s += [_leg_links(geometry, data, i, R_BC[i]), _leg_joints(geometry, data, i)]
     for i in range(6):
         s.append(
             "    <drake:ball_constraint>\n"
@@ -258,13 +208,61 @@ def platform_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
     return "".join(s)
 
 
+def _leg_links(geometry: PlatformGeometry, data: MultibodyData, i: int, R_BC) -> str:
+    """Leg i's lower cylinder and piston rod, both framed at B_i with z along the leg at home (R_BC)."""
+    leg, lm = data.leg, geometry.legs
+    pose = _pose(geometry.B[i], R_BC)
+    cylinder = _cylinder_link(
+        cylinder_body(i),
+        pose,
+        lm.cylinder_mass,
+        [0, 0, lm.cylinder_barycenter_from_base],
+        leg.cylinder_radius,
+        leg.cylinder_length,
+        "cylinder",
+        leg.cylinder_length / 2,
+        [0.2, 0.3, 0.6, 1],
+    )
+    # At zero prismatic position the rod tip sits on B_i: the coordinate is the limb length.
+    rod = _cylinder_link(
+        rod_body(i),
+        pose,
+        lm.rod_mass,
+        [0, 0, -lm.rod_barycenter_from_platform],
+        leg.rod_radius,
+        leg.rod_length,
+        "rod",
+        -leg.rod_length / 2,
+        [0.75, 0.75, 0.78, 1],
+    )
+    return cylinder + rod
+
+
+def _leg_joints(geometry: PlatformGeometry, data: MultibodyData, i: int) -> str:
+    """Leg i's universal joint (base to cylinder) and PD-actuated prismatic joint (cylinder to rod)."""
+    leg, c, r = data.leg, cylinder_body(i), rod_body(i)
+    return (
+        f'    <joint name="{universal_joint(i)}" type="universal">\n'
+        f"      <parent>{BASE_BODY}</parent><child>{c}</child>\n"
+        f"      <axis><xyz>1 0 0</xyz><limit><effort>0</effort></limit></axis>\n"
+        f"      <axis2><xyz>0 1 0</xyz><limit><effort>0</effort></limit></axis2>\n"
+        f"    </joint>\n"
+        f'    <joint name="{prismatic_joint(i)}" type="prismatic">\n'
+        f"      <parent>{c}</parent><child>{r}</child>\n"
+        f"      <axis><xyz>0 0 1</xyz>\n"
+        f"        <limit><lower>{_num(geometry.stroke.min_length)}</lower>"
+        f"<upper>{_num(geometry.stroke.max_length)}</upper><effort>{_num(leg.effort_limit)}</effort></limit>\n"
+        f"      </axis>\n"
+        f'      <drake:controller_gains p="{_num(leg.kp)}" d="{_num(leg.kd)}"/>\n'
+        f"    </joint>\n"
+    )
+
+
 def rigid_attachment_sdf(model_name: str, mass: float, barycenter, size, rgba) -> str:
     """A one-link model whose frame is P (the station welds it to the platform)."""
-    s = [_HEADER, f'  <model name="{model_name}">\n', f'    <link name="{model_name}">\n']
-    s.append(_inertial(mass, barycenter, box_inertia(mass, size), "      "))
-    s.append(_visual(model_name, _pose(barycenter), _box(size), rgba, "      "))
-    s.append("    </link>\n  </model>\n</sdf>\n")
-    return "".join(s)
+    inertial = _inertial(mass, barycenter, box_inertia(mass, size), "      ")
+    link = _link(model_name, None, inertial, _visual(model_name, _pose(barycenter), _box(size), rgba, "      "))
+    return f'{_HEADER}  <model name="{model_name}">\n{link}  </model>\n</sdf>\n'
 
 
 def fixtures_sdf(geometry: PlatformGeometry, data: MultibodyData) -> str:
