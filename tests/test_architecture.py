@@ -1,9 +1,8 @@
-"""The package's shape: no function over 80 code lines (issue: the builder in parts, one runner).
+"""The package's shape: no function over 80 code lines.
 
 Counted from the AST: the lines a function's statements span, less its
-docstring, blank lines and comment lines. ``LONG`` lists the functions not
-split yet, with their size; the test fails when one grows, when a new one
-passes the limit, and when a listed one is split (so the list only shrinks).
+docstring, blank lines and comment lines (a nested function counts on its
+own, and in its parent's span too).
 """
 
 import ast
@@ -13,17 +12,6 @@ import spft_drake
 
 LIMIT = 80
 PACKAGE = Path(spft_drake.__file__).parent
-
-#: Functions over the limit still to be split, with their code lines now.
-LONG = {
-    "core.docking.docking_step": 107,
-    "multibody.sdf_model.platform_sdf": 105,
-    "core.platform_check._failures": 96,
-    "core.platform_design.platform_yaml": 95,
-    "core.gravity.identify_gravity": 94,
-    "core.fault_monitor.FaultChecker.check": 85,
-}
-
 
 def code_lines(function: ast.FunctionDef, source: list[str]) -> int:
     """Lines the function's statements span, less its docstring, blank and comment-only lines."""
@@ -75,12 +63,8 @@ def f(x):
     assert code_lines(tree.body[0], source.splitlines()) == 4  # def, two lines of y, return
 
 
-def test_no_function_grows_past_the_limit():
+def test_no_function_is_longer_than_the_limit():
     sizes = function_sizes()
+    assert len(sizes) > 500  # the walk found the package's functions
     over = {name: n for name, n in sizes.items() if n > LIMIT}
-    new = {name: n for name, n in over.items() if name not in LONG}
-    assert not new, f"functions over {LIMIT} code lines: {new} (split them)"
-    grown = {name: (n, LONG[name]) for name, n in over.items() if n > LONG[name]}
-    assert not grown, f"listed long functions grew (now, listed): {grown}"
-    split = sorted(name for name in LONG if sizes.get(name, 0) <= LIMIT)
-    assert not split, f"split below {LIMIT} lines or gone: remove from LONG: {split}"
+    assert not over, f"functions over {LIMIT} code lines: {over} (split them)"
