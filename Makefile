@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench experiments clean venv lcmtypes browser mutation
+.PHONY: demo test test-fast lint bench experiments clean venv lcmtypes browser mutation
 
 venv: $(STAMP)
 
@@ -36,9 +36,16 @@ browser:
 		fi; \
 	fi
 
+PYTEST := PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg $(BIN)/python -m pytest -q
+# Everything, spread over the cores (pytest-xdist; the Dask tests share one worker: --dist loadgroup);
+# then the browser tests alone, which pace a session to the wall clock and must not share the cores.
 test: $(STAMP) browser
-	PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg \
-		$(BIN)/python -m pytest -q tests
+	$(PYTEST) -n auto --dist loadgroup -m "not browser" tests
+	$(PYTEST) -m browser tests
+
+# The unit tier: no simulation studies, no Chromium, no root; about a minute on 2 cores.
+test-fast: $(STAMP)
+	$(PYTEST) -n auto -m "not sim and not browser" tests
 
 # Style, and the package's layers (import-linter: [tool.importlinter] in pyproject.toml).
 lint: $(STAMP)

@@ -11,6 +11,8 @@ from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.errors import SpftInputError
 from spft_drake.stations.stewart_station import nominal_geometry
 
+pytestmark = pytest.mark.sim
+
 
 def test_default_scenario_loads():
     scenario = load_alignment_scenario()
@@ -99,6 +101,7 @@ def controller_initial(scenario):
     return nominal_geometry(scenario.station).home_pose + np.asarray(scenario.start_pose_offset)
 
 
+@pytest.mark.slow
 def test_simulate_writes_its_outputs(tmp_path):
     from spft_drake.alignment.simulate import simulate
 

@@ -27,6 +27,9 @@ import pytest
 
 from spft_drake.browser import headless_chromium, missing_browser
 
+# Drives Chromium at real time: run on its own, after the rest (make test).
+pytestmark = [pytest.mark.sim, pytest.mark.browser]
+
 SPFT = Path(sys.executable).with_name("spft")
 
 #: The scenario's thresholds and key push (diagrams/alignment.yaml, InteractiveConfig defaults).
@@ -135,6 +138,7 @@ def _click(driver, label: str):
     print("clicked", label, time.monotonic())
 
 
+@pytest.mark.slow
 def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp_path):
     from spft_drake.systems.interactive_operator import PUSH_SLIDERS, REENABLE_BUTTON, STOP_BUTTON
 
@@ -210,6 +214,7 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
     print(f"browser session: {took:.1f} s wall, real-time factor {summary['real_time_factor']:.2f}")
 
 
+@pytest.mark.slow
 def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pivot(browser, tmp_path):
     """Every push key moves the handle (the operator point) along its axis of P, no turn; every twist
     key turns the component about its axis, the handle (the pivot) staying put."""
@@ -274,6 +279,7 @@ def _screenshot(driver, url: str, wait: float = 4.0) -> np.ndarray:
     return np.asarray(Image.open(BytesIO(driver.get_screenshot_as_png())).convert("RGB"), dtype=int)
 
 
+@pytest.mark.slow
 def test_the_demo_replay_draws_the_model(browser, tmp_path):
     from pydrake.geometry import Meshcat
 

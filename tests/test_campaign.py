@@ -23,6 +23,9 @@ from spft_drake.experiments.campaign import run_campaign
 from spft_drake.experiments.scenario import load_experiment_scenario
 from spft_drake.experiments.tolerance import ToleranceScenario, machine_rows, measure_machine, task_arguments
 
+# Starts Dask clusters: one worker runs them all (pytest-xdist's loadgroup).
+pytestmark = [pytest.mark.sim, pytest.mark.xdist_group("dask")]
+
 SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "experiment_tolerance.yaml"
 DASK = Path(sys.executable).with_name("dask")
 
@@ -103,6 +106,7 @@ def _same(a: list, b: list) -> None:
             assert x[kind] == y[kind]
 
 
+@pytest.mark.slow
 def test_serial_local_cluster_and_a_running_cluster_give_the_same_results(serial_results, cluster):
     scenario, serial = serial_results
     arguments, labels = _arguments(scenario)

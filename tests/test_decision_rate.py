@@ -17,6 +17,8 @@ from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.errors import SpftInputError
 from spft_drake.systems.forward_kinematics import ForwardKinematicsConfig, ForwardKinematicsSystem
 
+pytestmark = pytest.mark.sim
+
 PUSH = np.array([110.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 

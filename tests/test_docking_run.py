@@ -21,6 +21,8 @@ from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
 from spft_drake.systems.docking_operator import DockingOperatorConfig, docking_start_pose
 
+pytestmark = pytest.mark.sim
+
 DOCKING = DIAGRAMS_DIR / "docking.yaml"
 
 

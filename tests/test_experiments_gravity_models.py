@@ -10,6 +10,8 @@ import pytest
 from spft_drake.cli import main
 from spft_drake.experiments.report import REPORT_MD
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):

@@ -14,6 +14,8 @@ from spft_drake.stations import load_scenario
 from spft_drake.stations.noise_budget import LoadCellNoise, wrench_std
 from spft_drake.stations.stewart_station import nominal_geometry
 
+pytestmark = pytest.mark.sim
+
 # The paper's known load (4.1): 15 kg at this point in P, g = 10.
 MASS, POINT, G = 15.0, np.array([0.302874, -0.175192, 0.08964]), 10.0
 

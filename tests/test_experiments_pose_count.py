@@ -11,6 +11,8 @@ from spft_drake.experiments.pose_count import needed_pose_count, tour_order
 from spft_drake.stations import load_scenario
 from spft_drake.stations.stewart_station import nominal_geometry
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):

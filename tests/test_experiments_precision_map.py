@@ -9,6 +9,8 @@ import pytest
 from spft_drake.cli import main
 from spft_drake.core.gravity import MODEL_KINDS
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
@@ -65,6 +67,7 @@ def test_error_is_the_legs_weight(result):
     assert s["headline"]["worst_A_FM_pose"] == worst["name"]
 
 
+@pytest.mark.slow
 def test_fixtures(tmp_path):
     out = tmp_path / "precision-map-fixtures"
     code = main(["experiment", "precision-map", "--fixtures", "--quick", "--set", "axes: [y]", "-o", str(out)])
@@ -88,6 +91,7 @@ def test_unavailable_gravity_model_is_an_input_error(tmp_path, capsys, monkeypat
     assert not out.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif("extended" not in MODEL_KINDS, reason="no extended gravity model in the core yet")
 def test_extended_model_is_recorded(tmp_path):
     out = tmp_path / "pm"

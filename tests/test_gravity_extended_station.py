@@ -10,6 +10,7 @@ leaves tens of newtons.
 """
 
 import numpy as np
+import pytest
 
 from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.gravity import identify_gravity
@@ -21,6 +22,8 @@ from spft_drake.stations.stewart_station import (
     rigid_system_mass,
 )
 from spft_drake.systems.calibration_run import CalibrationRunConfig
+
+pytestmark = pytest.mark.sim
 
 
 def test_extended_identification_on_the_station_recovers_legs_offsets_weight_and_barycenter(calibrate_on_station):

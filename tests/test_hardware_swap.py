@@ -19,6 +19,8 @@ from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import main
 from spft_drake.core.operator_model import pose_error
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.fixture(scope="module")
 def overrides(paper_calibration):
@@ -32,6 +34,7 @@ hold_after_aligned: 0.3
 """
 
 
+@pytest.mark.slow
 def test_alignment_over_memq_reaches_the_pure_simulation_final_pose(overrides, tmp_path, capsys):
     scenario = load_alignment_scenario(overrides=overrides)
     reference = simulate(scenario, output_dir=None, record=False, progress=None)

@@ -19,6 +19,8 @@ from spft_drake.cli import main
 from spft_drake.core.gravity import load_calibration
 from spft_drake.systems.interactive_operator import CALIBRATE_BUTTON, PUSH_KEYS, PUSH_SLIDERS
 
+pytestmark = pytest.mark.sim
+
 # As fast as the machine goes: the tests need no wall clock.
 FAST = "interactive: {realtime_rate: 100.0}"
 
@@ -73,6 +75,7 @@ def test_a_slider_push_goes_through_the_station_and_the_estimator_and_moves_the_
     assert {"limb_log", "loop_log", "session_log", "summary"} <= set(result.outputs)
 
 
+@pytest.mark.slow
 def test_calibrate_now_replaces_a_wrong_model_and_hands_back_where_it_stood(tmp_path):
     base = load_alignment_scenario(overrides=FAST + "\ncalibration: {n_poses: 8}")
     right = design_calibrated(base, tmp_path)

@@ -28,6 +28,8 @@ from spft_drake.stations import MakeStewartStation, load_scenario
 from spft_drake.stations.machine import resolve_machine
 from spft_drake.systems.calibration_run import CalibrationRunConfig
 
+pytestmark = pytest.mark.sim
+
 AS_BUILT = "as_built: {joint_centre_std: 3.0e-4, encoder_offset_std: 3.0e-4, seed: 17}"
 EXACT = "sensors: {encoder_resolution: 0.0, load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0}"
 FAST = MotionConfig(max_speed=0.15, max_angular_speed=0.5, settle_time=0.2)
@@ -108,6 +110,7 @@ def test_calibrate_kinematics_turns_the_log_into_the_same_platform_file(quick_ru
     assert mine.multibody == theirs.multibody  # the same multibody data, wherever the file is written
 
 
+@pytest.mark.slow
 def test_the_gravity_calibration_and_the_experiments_run_on_the_calibrated_file(
     quick_run, tmp_path, calibrate_on_station
 ):

@@ -14,6 +14,8 @@ from spft_drake.alignment.resolved_run import load_alignment_scenario, resolve_r
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.core.operator_model import pose_error
 
+pytestmark = pytest.mark.sim
+
 
 def _unit(v):
     v = np.asarray(v, dtype=float)

@@ -27,6 +27,8 @@ from spft_drake.stations.machine import resolve_machine
 from spft_drake.stations.stewart_station import set_station_pose
 from spft_drake.systems.calibration_run import CalibrationRunConfig
 
+pytestmark = pytest.mark.sim
+
 COMPACT = MODELS_DIR / "examples" / "compact_hexapod.yaml"
 QUIET = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0, encoder_resolution: 0.0}"
 
@@ -145,6 +147,7 @@ def test_calibration_identifies_the_files_weight(platform, calibrate_on_station)
     np.testing.assert_allclose(ident.model.barycenter, machine.barycenter, atol=5e-4)
 
 
+@pytest.mark.slow
 def test_closed_loop_demo_aligns_on_the_second_platform(tmp_path):
     # The demo scenario on the compact hexapod, with a shorter calibration (8 poses, quicker settling).
     scenario = load_alignment_scenario(

@@ -24,6 +24,8 @@ from spft_drake.logs import POSE_COLUMNS, WRENCH_COLUMNS
 from spft_drake.stations.stewart_station import nominal_geometry
 from spft_drake.systems.calibration_run import PHASE_NAMES
 
+pytestmark = pytest.mark.sim
+
 SHORT_CALIBRATION = (
     "calibration: {n_poses: 6, timing: {settle_time: 0.05, average_time: 0.05, max_speed: 0.08,"
     " max_angular_speed: 0.2}}\n"

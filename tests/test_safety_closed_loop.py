@@ -20,6 +20,8 @@ from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.alignment.simulate import simulate
 from spft_drake.cli import EXIT_FAULT, main
 
+pytestmark = pytest.mark.sim
+
 #: The check each class must be caught by.
 EXPECTED = {
     "nan_encoder": "encoder_nonfinite",
@@ -112,6 +114,7 @@ def test_ten_operator_and_noise_seeds_raise_no_fault(calibration_file, seed):
     assert q[-1, 0] - q[0, 0] > 1e-3  # it moved
 
 
+@pytest.mark.slow
 def test_the_fixtures_on_an_as_built_machine_raise_no_fault():
     # The fixtures mounted (1912 N moving) on an as-built machine (joint centres 0.2 mm off, load cells
     # with offsets and gain errors), calibrated in the loop by the extended model, then pushed.

@@ -18,6 +18,8 @@ from spft_drake.alignment.hardware_run import run_on_hardware
 from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.cli import EXIT_FAULT, main
 
+pytestmark = pytest.mark.sim
+
 T_FAULT = 1.0
 SKEW_RATE = 0.1  # s per s: a clock running 10 % fast
 

@@ -38,6 +38,8 @@ from spft_drake.stations.stewart_station import (
     station_plant,
 )
 
+pytestmark = pytest.mark.sim
+
 QUIET = "sensors: {load_cell_noise_std: 0.0, load_cell_common_noise_std: 0.0}\n"
 # Paper 4.1: 15 kg hung at this point of P, g = 10 m/s^2.
 KNOWN_LOAD_POINT = np.array([0.302874, -0.175192, 0.08964])

@@ -28,6 +28,8 @@ from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.forward_kinematics import FK_STATUS_SIZE, FK_STATUS_VALID
 from spft_drake.systems.intention_recognition import intention_to_vector
 
+pytestmark = pytest.mark.sim
+
 DT = 1e-3
 ADMITTANCE = AdmittanceConfig()
 FK_VALID = np.array([1.0, 0.0, 2.0, 1e-12, 0.0])

@@ -39,6 +39,8 @@ from spft_drake.systems.gravity_compensation import (
     gravity_model_update_vector,
 )
 
+pytestmark = pytest.mark.sim
+
 MODEL = GravityModel(weight=1912.09, barycenter=np.array([0.021, -0.012, 0.197]))
 # Short windows and fast moves: the sequence, not the physics, is under test.
 FAST = CalibrationRunConfig(settle_time=0.01, average_time=0.02, max_speed=0.2, max_angular_speed=0.8)

@@ -37,6 +37,8 @@ from spft_drake.systems.simulated_operator import (
     wrench_at_point,
 )
 
+pytestmark = pytest.mark.sim
+
 HANDLE = np.array([0.35, -0.1, 0.25])
 STEADY = OperatorConfig(tremor_force=0.0, tremor_torque=0.0, reaction_delay=0.0)
 PERIOD = 5e-3
