@@ -55,7 +55,7 @@ from spft_drake.core.kinematics import inverse_kinematics
 DEFAULT_POSE_COUNT = 18
 #: Peak of ds/du of the minimum-jerk profile, at u = 1/2.
 MIN_JERK_PEAK_RATE = 15.0 / 8.0
-#: Peak of |d2s/du2| of the minimum-jerk profile, at u = 1/2 -+ sqrt(3)/6.
+#: Peak of ``|d2s/du2|`` of the minimum-jerk profile, at u = 1/2 -+ sqrt(3)/6.
 MIN_JERK_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
 
 

@@ -128,7 +128,7 @@ class FaultMonitorConfig:
             two samples, N. The cells' noise changes a reading by ~7 N rms
             per sample and an operator's grip by ~60 N at once; 1 kN is a
             spike no load on these legs makes.
-        limb_force_limit: Largest |limb force|, N; None: the platform file's
+        limb_force_limit: Largest ``|limb force|``, N; None: the platform file's
             ``ratings.limb_force``.
         force_limit_factor: The compensated external force may reach this
             many times the intention's force threshold (4 x 60 N = 240 N by
@@ -159,7 +159,7 @@ class FaultMonitorConfig:
             cell never repeats a reading twice. 5 (5 ms) keeps the latency
             within two 5 ms control periods wherever the checks fall.
         leg_stiffness: Servo stiffness of a leg, N/m (for the static sag
-            |f|/kp); None: the multibody data's ``leg.kp``.
+            ``|f|/kp``); None: the multibody data's ``leg.kp``.
     """
 
     enabled: bool = True
@@ -192,11 +192,11 @@ class MonitorLimits:
         leg_compliance: 1/kp, m/N (0: not modelled).
         command_lag: Samples the legs may lag their command by.
         tracking_margin: Added to the encoder tolerances, m.
-        saturation_level: |f| at which a load cell counts as saturated, N.
+        saturation_level: ``|f|`` at which a load cell counts as saturated, N.
         load_cell_step_limit: Largest per-sample change of a force, N.
-        limb_force_limit: Largest |f|, N.
-        force_limit: Largest compensated |F|, N.
-        torque_limit: Largest compensated |M| about ``torque_point``, N·m.
+        limb_force_limit: Largest ``|f|``, N.
+        force_limit: Largest compensated ``|F|``, N.
+        torque_limit: Largest compensated ``|M|`` about ``torque_point``, N·m.
         drift_limit, drift_residual, drift_lever: The at-rest single-cell check.
         drift_alpha: Weight of a new batch in its low-pass (check period / time constant).
         flat_samples: Repeats of a load-cell reading that are a fault (0: not checked).

@@ -59,7 +59,7 @@ class FkResult:
         pose: The pose found; NaN unless ``status`` is OK or OUTSIDE_WORKSPACE.
         status: What happened; check it (or ``ok``) before using ``pose``.
         iterations: Newton iterations taken.
-        residual: max |l(pose) - l_measured| (m); NaN when not evaluated.
+        residual: max ``|l(pose) - l_measured|`` (m); NaN when not evaluated.
     """
 
     pose: np.ndarray

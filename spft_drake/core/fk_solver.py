@@ -412,7 +412,7 @@ class FkSolver:
             q0: The start (6,).
             evaluation: q0's evaluation (``WARM_EVALUATION_SIZE``,), or None
                 (cold: evaluate here, a fresh Jacobian).
-            tolerance: Accepted max |l(q) - lengths|, m.
+            tolerance: Accepted max ``|l(q) - lengths|``, m.
             max_iterations: Newton iteration limit.
 
         Returns:
@@ -462,7 +462,7 @@ class FkSolver:
             lengths: Measured limb lengths (6,), m.
             track: What the previous successful call returned; None for a
                 cold start.
-            tolerance: Accepted max |l(q) - lengths|, m.
+            tolerance: Accepted max ``|l(q) - lengths|``, m.
             max_iterations: Newton iteration limit.
 
         Returns:

@@ -64,7 +64,7 @@ class Intention:
         motion: IDLE, TRANSLATE or ROTATE.
         direction: Unit vector in P along F (translate) or M (rotate); zeros
             when idle.
-        magnitude: |F| in N (translate) or |M| in N·m (rotate); 0 when idle.
+        magnitude: ``|F|`` in N (translate) or ``|M|`` in N·m (rotate); 0 when idle.
         excess: How far the magnitude is beyond the start threshold (>= 0),
             the quantity an admittance law turns into speed; 0 in the
             hysteresis band, so a fading push slows the platform to a stop.

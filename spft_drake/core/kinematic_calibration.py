@@ -555,7 +555,7 @@ def perturb_poses(poses, noise: MeasurementNoise, rng: np.random.Generator) -> n
 
 
 def pose_error_norms(estimated, true) -> tuple[np.ndarray, np.ndarray]:
-    """(|p_est - p| (n,), m; angle of R_est R^T (n,), rad) of pose pairs; NaN where an estimate is not finite."""
+    """(``|p_est - p|`` (n,), m; angle of R_est R^T (n,), rad) of pose pairs; NaN where an estimate is not finite."""
     estimated, true = np.atleast_2d(estimated), np.atleast_2d(true)
     translation = np.linalg.norm(estimated[:, :3] - true[:, :3], axis=1)
     bad = ~np.all(np.isfinite(estimated), axis=1)
@@ -579,7 +579,7 @@ def fk_model_error(truth: PlatformGeometry, model: PlatformGeometry, poses) -> t
     is the model's own error, what a kinematic calibration can remove.
 
     Returns:
-        (translation error |p_fk - p| (n,), m; rotation error angle of
+        (translation error ``|p_fk - p|`` (n,), m; rotation error angle of
         R_fk R^T (n,), rad). NaN where FK found no pose.
     """
     poses = np.atleast_2d(np.asarray(poses, dtype=float))

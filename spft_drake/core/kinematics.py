@@ -170,7 +170,7 @@ def forward_kinematics(
             pose) starts from a polynomial fit of the inverse map over the
             workspace (better than the linearised guess about the home pose,
             which it falls back to).
-        tolerance: Accepted max |l(q) - lengths|, m.
+        tolerance: Accepted max ``|l(q) - lengths|``, m.
         max_iterations: Newton iteration limit.
 
     Returns:
@@ -195,7 +195,7 @@ def forward_kinematics_batch(
         q0: Starts, shape (n, 6) or (6,); None (or a non-finite or absurd row)
             uses the polynomial start per sample (good to ~1e-5 over the workspace, so
             1-2 iterations).
-        tolerance: Accepted max |l(q) - lengths| per sample, m.
+        tolerance: Accepted max ``|l(q) - lengths|`` per sample, m.
         max_iterations: Newton iteration limit.
 
     Returns:

@@ -35,7 +35,7 @@ from spft_drake.core.wrench import screw_matrix
 
 #: Floor on the smallest singular value of dl/dq (m per m and m per rad, the
 #: columns as they are). Forward kinematics turns a length error r into a pose
-#: error of at most sqrt(6) |r|_inf / sigma_min (spft_drake.core.kinematics),
+#: error of at most sqrt(6) ``|r|_inf`` / sigma_min (spft_drake.core.kinematics),
 #: so at 0.05 the 0.05 mm encoder resolution becomes up to 2.4 mm (or mrad) of
 #: pose error, 50 times the resolution: near a singularity. The reference
 #: platform has 0.52 (ten times the floor).

@@ -6,12 +6,12 @@ From n repeated measurements ``W_j = [F_j; M_j]`` of one expected wrench
 - A_FD: angle between the mean force F̄ and F_c (rad). Eq. 17 writes it as
   the distance between the two unit directions, which is this angle's chord
   (they agree to theta^3/24).
-- A_FM = |F̄| - |F_c| (eq. 18).
+- A_FM = ``|F̄|`` - ``|F_c|`` (eq. 18).
 - A_MX, A_MY, A_MZ = M̄ - M_c (eq. 20).
 - theta_dj: angle between F_j and F̄; R_FD = mean(theta_d) + 3 S_FD (eq. 22),
   reported as its two parts and their sum. The paper's section 3 defines it
   in words as the cone's half apex angle, which is what this measures.
-- R_FM = ±3 S_FM with S_FM the deviation of |F_j| about |F̄| (eq. 23-24).
+- R_FM = ±3 S_FM with S_FM the deviation of ``|F_j|`` about ``|F̄|`` (eq. 23-24).
 - R_MX.. = ±3 S_M.. (eq. 25). All standard deviations use n - 1.
 """
 

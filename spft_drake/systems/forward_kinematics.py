@@ -58,7 +58,7 @@ class ForwardKinematicsConfig:
             those ticks the pose is that of the sample before last, the
             same sample a 1 kHz solve would show there, for a fifth of the
             Python calls.
-        tolerance: Accepted max |l(q) - l_measured|, m. 0.1 nm is 5e5 times
+        tolerance: Accepted max ``|l(q) - l_measured|``, m. 0.1 nm is 5e5 times
             below the encoder resolution (0.05 mm) and keeps the pose within
             1e-9 m and rad, and so the wrench within ~2e-7 N of an exact
             solve: ``spft estimate`` on the run's limb log (which solves to
