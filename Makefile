@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench experiments clean venv lcmtypes browser mutation
+.PHONY: demo test lint bench experiments clean venv lcmtypes browser mutation docs
 
 venv: $(STAMP)
 
@@ -75,6 +75,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_station.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_offline_io.py
+
+# The documentation site (Sphinx + MyST, docs/), warnings as errors: docs/_build/html/index.html.
+docs: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 
 # Regenerate the Python classes of the machine's LCM messages (committed) from lcmtypes/*.lcm.
 lcmtypes: $(STAMP)
