@@ -14,7 +14,7 @@ leg:
   cylinder_radius: 0.045
   rod_length: 0.50
   rod_radius: 0.02
-  # In-plant PD on each prismatic joint (implicit in SAP; DESIGN.md 4).
+  # In-plant PD on each prismatic joint (implicit in SAP; docs/drake.md, section The plant).
   # Static sag per leg: |actuator force| / kp, about 16 um at 330 N.
   kp: 2.0e+7
   kd: 4.0e+4

@@ -2,7 +2,7 @@
 # masses. The numeric core (spft_drake.core.geometry) and the multibody model
 # read this file. SI units unless a key says otherwise (`_deg`).
 #
-# Frames (DESIGN.md section 1): base frame B at the centre of the base's top
+# Frames (docs/method.md, section Frames and pose): base frame B at the centre of the base's top
 # surface, z up; platform frame P at the centre of the moving platform's
 # bottom surface. The pose q = [x, y, z, alpha, beta, gamma] is that of P in B,
 # R = Rz(alpha) Ry(beta) Rx(gamma). The paper's pose {0, 0, 0, 0, 0, 0} is the

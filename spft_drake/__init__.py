@@ -1,6 +1,6 @@
 """spft_drake: a Stewart platform as a six-dimensional force/torque sensor.
 
-Layers (DESIGN.md section 3): ``spft_drake.core`` is the numeric core (plain
+Layers (docs/architecture.md, section Layers): ``spft_drake.core`` is the numeric core (plain
 numpy/scipy), ``spft_drake.systems`` wraps it in Drake LeafSystems, and the
 stations and diagram builders wire those to a plant or a machine.
 """

@@ -221,7 +221,7 @@ def _foreign_specs() -> dict:
 
     return {
         MultibodyPlantConfig: {
-            # The station's ball constraints need a discrete SAP plant (DESIGN.md 4);
+            # The station's ball constraints need a discrete SAP plant (docs/drake.md);
             # it is stable at 1-5 ms, and the sensors sample at 1 ms.
             "time_step": Spec(lo=0.0, lo_open=True, hi=0.01, unit="s"),
             "penetration_allowance": Spec(lo=0.0, lo_open=True, hi=1.0, unit="m"),

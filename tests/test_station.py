@@ -180,7 +180,7 @@ def test_actuator_force_would_be_further_off(quiet_scenario, quiet_station):
     context = _hold(quiet_station, quiet_scenario, geometry.home_pose)
     f_act = quiet_station.GetOutputPort("actuator_forces_true").Eval(context)
     W = gravity_wrench(*rigid_system_mass(quiet_scenario), geometry.home_pose, geometry.gravity)
-    # Six rods' axial weight on top of the lateral leg term: about 264 N (DESIGN.md 4 saw 258 N).
+    # Six rods' axial weight on top of the lateral leg term: about 264 N (docs/drake.md, section The plant, says 258 N).
     assert 250.0 < -(leg_wrench(geometry, geometry.home_pose, f_act) - W)[2] < 275.0
 
 

@@ -12,7 +12,7 @@
 # spft_drake.core.geometry.load_platform). SI units unless a key says
 # otherwise (`_deg`). Check it with `spft platform check FILE`.
 #
-# Frames (DESIGN.md section 1): base frame B at the centre of the base's top
+# Frames (docs/method.md, section Frames and pose): base frame B at the centre of the base's top
 # surface, z up; platform frame P at the centre of the moving platform's
 # bottom surface. The pose q = [x, y, z, alpha, beta, gamma] is that of P in
 # B, R = Rz(alpha) Ry(beta) Rx(gamma); home = [0, 0, nominal_height, 0, 0, 0].

@@ -17,7 +17,7 @@ leg:
   cylinder_radius: 0.025
   rod_length: 0.34
   rod_radius: 0.011
-  # In-plant PD on each prismatic joint, as the reference platform's (DESIGN.md 4).
+  # In-plant PD on each prismatic joint, as the reference platform's (docs/drake.md, section The plant).
   kp: 2.0e+7
   kd: 4.0e+4
   # Actuator force limit (N), as the reference platform's.

@@ -1,4 +1,4 @@
-"""Numeric core: plain numpy/scipy, no Drake import (DESIGN.md section 3, layer 1).
+"""Numeric core: plain numpy/scipy, no Drake import (docs/architecture.md, layer 1).
 
 - ``geometry``: the platform as data (``load_platform``).
 - ``kinematics``: inverse and forward kinematics, single and batch.

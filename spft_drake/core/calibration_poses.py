@@ -20,7 +20,7 @@ translation do not change ``S_G`` at all. So the design
   compare with random designs);
 - spreads translation and yaw over the workspace, so that the calibration
   averages over pose-dependent errors the paper's model leaves (the legs'
-  weight, DESIGN.md 4), as harmonics 2 and 3 of the same angle:
+  weight, docs/drake.md, section The plant), as harmonics 2 and 3 of the same angle:
   ``x, y = a_t (cos 2 psi_k, sin 2 psi_k)``, ``z = a_t cos 3 psi_k``,
   ``alpha = a_r sin 3 psi_k`` with ``psi_k = 2 pi k / n``. Being other
   harmonics than the tilt's, they are uncorrelated with the tilt direction

@@ -1,6 +1,6 @@
 """The extended gravity model: the paper's eq. 13-16 plus the legs' weight and the load-cell offsets.
 
-What the paper's model leaves (DESIGN.md 4, issue 6). Each leg (cylinder +
+What the paper's model leaves (docs/method.md, section The extended model). Each leg (cylinder +
 rod) hangs on its base joint B_i and leans on the platform through A_i; at
 rest, its moment balance about B_i fixes the lateral force on the platform,
 

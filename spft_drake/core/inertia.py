@@ -4,7 +4,7 @@ Newton-Euler for the rigid system (platform + fixtures + component) of mass
 ``m``, barycenter ``C`` (in P) and rotational inertia ``I_C`` (about C, in
 P): the legs, gravity and the external load together give it the rate of
 change of its momentum. With this project's sign convention (``G f`` is the
-load on the platform, DESIGN.md 1) that reads
+load on the platform, docs/method.md) that reads
 
     G f = F_ext + w [S_G; C x S_G] + W_in,
 

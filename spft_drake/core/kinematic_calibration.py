@@ -13,7 +13,7 @@ d1 .. d6), all in metres.
 
 What is not a parameter: the frame definitions. B and P are the frames the
 instrument reports, fixed by its registration to the base's and the
-platform's datums, as the platform file's frames are (DESIGN.md 1). Were
+platform's datums, as the platform file's frames are (docs/method.md, section Frames and pose). Were
 they free, they would add 12 numbers that no reading can tell apart from a
 rigid motion of all B_i (6) or of all A_i (6): so they are fixed, not fitted,
 and the fit names them in ``KinematicFit.fixed``. Given the frames every leg's

@@ -1,4 +1,4 @@
-"""Inverse and forward kinematics of the 6-6 Stewart platform (DESIGN.md 1).
+"""Inverse and forward kinematics of the 6-6 Stewart platform (docs/method.md, section Kinematics).
 
 Pose ``q = [x, y, z, alpha, beta, gamma]`` of P in B (m, rad), with
 ``R = Rz(alpha) Ry(beta) Rx(gamma)`` (the paper's eq. 7; Drake's

@@ -6,7 +6,7 @@ pair, the home height, the workspace, the stroke and the masses.
 ``platform_yaml`` writes them as a commented file in the format of
 ``models/reference_platform.yaml`` (what ``load_platform`` reads).
 
-Joint layout (DESIGN.md section 1 frames, angles about z from x). Base joints
+Joint layout (docs/method.md, section Frames and pose; angles about z from x). Base joints
 lie on a circle of ``base_radius`` in B, in three pairs centred at 0, 120 and
 240 deg, each pair's joints at its centre -+ ``base_half_spacing_deg``;
 platform joints lie on a circle of ``platform_radius`` in P, in pairs
@@ -374,7 +374,7 @@ def _header_lines(d: PlatformDesign, stroke_why: str) -> list[str]:
         "# spft_drake.core.geometry.load_platform). SI units unless a key says",
         "# otherwise (`_deg`). Check it with `spft platform check FILE`.",
         "#",
-        "# Frames (DESIGN.md section 1): base frame B at the centre of the base's top",
+        "# Frames (docs/method.md, section Frames and pose): base frame B at the centre of the base's top",
         "# surface, z up; platform frame P at the centre of the moving platform's",
         "# bottom surface. The pose q = [x, y, z, alpha, beta, gamma] is that of P in",
         "# B, R = Rz(alpha) Ry(beta) Rx(gamma); home = [0, 0, nominal_height, 0, 0, 0].",

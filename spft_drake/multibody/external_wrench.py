@@ -66,7 +66,7 @@ class ExternalWrenchApplier(LeafSystem):
         - external_wrench_true
 
     ``external_wrench_true`` is the same load as the wrench [F; M] at o1,
-    expressed in P (the convention of ``G f``, DESIGN.md 1). The simulated
+    expressed in P (the convention of ``G f``, docs/method.md). The simulated
     station folds this into ``readout.StewartPlantIO`` (one Python system
     instead of three); this one serves any other plant.
     """

@@ -10,7 +10,7 @@ leg puts on the platform:
 with ``g_perp_i`` the component of gravity perpendicular to leg i, ``s_c`` the
 cylinder barycenter's distance from B_i and ``s_r`` the rod barycenter's
 distance from A_i. An axial load cell at the rod tip does not see F_lat_i, so
-(DESIGN.md 1 convention, G f = load on the platform)
+(docs/method.md, section The wrench and the force transformation G: G f = load on the platform)
 
     G f_tip = W_gravity + W_ext + sum_i [F_lat_i; A_i x F_lat_i]     (in P, at o1).
 

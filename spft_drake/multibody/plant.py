@@ -2,7 +2,7 @@
 
 The plant must be discrete with SAP (``MultibodyPlantConfig(time_step=1e-3,
 discrete_contact_approximation="sap")``): the ball constraints closing the legs
-are ignored by a continuous plant and refused by TAMSI (DESIGN.md 4).
+are ignored by a continuous plant and refused by TAMSI (docs/drake.md, section The plant).
 """
 
 from __future__ import annotations

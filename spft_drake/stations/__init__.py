@@ -1,4 +1,4 @@
-"""Stations: the plant side of a diagram (DESIGN.md 3), simulated or hardware.
+"""Stations: the plant side of a diagram (docs/architecture.md), simulated or hardware.
 
 ``MakeStewartStation(scenario, *, meshcat=None)`` builds the simulated one from
 a ``StationScenario`` (``load_scenario("diagrams/station.yaml")``);

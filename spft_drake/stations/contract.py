@@ -1,7 +1,7 @@
 """The station port contract: what every station, simulated or hardware, offers a diagram.
 
 One module for both stations and for the systems that read them
-(DESIGN.md 3): the ports, the layout of ``station_status``, the limb flags a
+(docs/station-contract.md): the ports, the layout of ``station_status``, the limb flags a
 machine reports, and which ports exist only in simulation.
 
 =========================  ====  ====  ============================================

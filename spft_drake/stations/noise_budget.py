@@ -1,4 +1,4 @@
-"""Default load-cell noise, derived from the paper's repeatability (DESIGN.md 2).
+"""Default load-cell noise, derived from the paper's repeatability (docs/method.md, section What the paper measured).
 
 Known-load experiment (paper 4.1), home pose, 1000 repeats: R_FM = +-3 x 13.668 N
 on the force magnitude and R_M = +-3 x (3.2556, 3.305, 3.7427) N·m on the

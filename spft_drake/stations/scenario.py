@@ -77,8 +77,9 @@ class StationScenario:
             mass and barycentre) to the platform.
         payloads: Names of ``models/multibody.yaml`` payloads to weld to P.
         initial_pose_offset: Initial pose minus the home pose (m, rad).
-        plant_config: Discrete SAP plant, 1 ms by default (DESIGN.md 4), its
-            output ports unsampled (README "Speed": the sensors read the same).
+        plant_config: Discrete SAP plant, 1 ms by default (docs/drake.md, section
+            The plant), its output ports unsampled (docs/drake.md, section
+            Unsampled output ports: the sensors read the same).
         sensors: Encoder and load-cell figures.
         as_built: Manufacturing errors of the simulated machine.
         visualization: Meshcat drawing.

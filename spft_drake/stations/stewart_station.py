@@ -1,6 +1,6 @@
 """``MakeStewartStation``: the simulated Stewart platform with its limb sensors.
 
-The station is the plant side of DESIGN.md section 3. Its ports are the
+The station is the plant side of a diagram (docs/architecture.md). Its ports are the
 station contract (``spft_drake.stations.contract``: the limb-length command
 in; encoder readings, load-cell readings and ``station_status`` out), which
 the hardware station (``spft_drake.hardware.hardware_station``) has too; here
@@ -129,7 +129,7 @@ def MakeStewartStation(
     """
     config = scenario.plant_config
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
-        raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
+        raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): see docs/drake.md")
     machine = machine or resolve_machine(scenario)
     builder = DiagramBuilder()
     plant, scene_graph, model = _add_plant(builder, config, machine)

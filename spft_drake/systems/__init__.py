@@ -1,4 +1,4 @@
-"""Drake LeafSystems, each a thin wrapper over ``spft_drake.core`` (DESIGN.md section 3, layer 2).
+"""Drake LeafSystems, each a thin wrapper over ``spft_drake.core`` (docs/architecture.md, layer 2).
 
 The estimator chain, reading only the station port contract
 (``limb_lengths_measured``, ``limb_forces_measured``):

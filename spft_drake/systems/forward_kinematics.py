@@ -1,4 +1,4 @@
-"""Forward kinematics as a LeafSystem: limb lengths -> platform pose (DESIGN.md 1).
+"""Forward kinematics as a LeafSystem: limb lengths -> platform pose (docs/method.md, section Kinematics).
 
 A thin wrapper over the core's FK solver (``spft_drake.core.fk_solver``,
 ``FkSolver.solve_tracked``: ``forward_kinematics`` warm-started from the last

@@ -1,7 +1,7 @@
 """Wrench arrows in Meshcat, and saving a Meshcat recording as one HTML file.
 
 Meshcat in Drake 1.51 has no arrow object: an arrow is a unit ``Cylinder``
-shaft scaled to length plus a ``MeshcatCone`` head (DESIGN.md 4).
+shaft scaled to length plus a ``MeshcatCone`` head (docs/drake.md, section Meshcat).
 """
 
 from __future__ import annotations
