@@ -150,7 +150,7 @@ def main(argv=None) -> int:
         print(f"{case}: +{(best[case] - station) / steps * 1e6:.1f} us/step over the station (point contact, issue 15)")
     sample = station - best["station, sensors at 1 Hz"]
     print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
-    print("of the bare plant's speed (issue 19's target: 0.9; README \"Speed\")")
+    print("of the bare plant's speed (docs/performance.md)")
     idle, sampled_bare, sampled_idle = best[IDLE], best[SAMPLED_BARE], best[SAMPLED_IDLE]
     print(
         f"an idle Python system beside the plant: {bare / idle:.2f} of the bare plant"

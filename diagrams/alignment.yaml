@@ -70,7 +70,7 @@ controller:
     stop_deceleration: 2.0            # m/s^2 (40 x max_acceleration)
     stop_angular_deceleration: 4.0    # rad/s^2
 
-# The safety layer (spft_drake.core.fault_monitor.FaultMonitorConfig; README "Safety layer").
+# The safety layer (spft_drake.core.fault_monitor.FaultMonitorConfig; docs/safety.md).
 # Its rated limits come from the platform file's `ratings:`; what is left here are the
 # monitor's own numbers, at their defaults.
 fault_monitor:

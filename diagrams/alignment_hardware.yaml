@@ -6,7 +6,7 @@
 #
 # `--hardware` (and `spft fake-hardware`) apply this file; `--driver FILE`
 # applies another (your machine's). Everything else comes from the alignment
-# scenario, unchanged. SI units: s, m, N. README "Running on your machine".
+# scenario, unchanged. SI units: s, m, N. docs/hardware.md.
 
 hardware: true
 

@@ -23,7 +23,7 @@ docking_operator:
   seed: 1
   seat_tolerance: 2.0e-4
 
-# The docking law (spft_drake.core.docking; README "Docking"). Its other
+# The docking law (spft_drake.core.docking; docs/docking.md). Its other
 # numbers (speeds, gains, thresholds, the jam's) are the dataclass's
 # defaults, measured on this station and fixture.
 docking:

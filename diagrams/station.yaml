@@ -10,8 +10,8 @@ initial_pose_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 # (continuous plants ignore them, TAMSI refuses them).
 # Unsampled output ports: the plant steps in a discrete update, so Drake does
 # not ask every Python system for witness functions after each step (an
-# unrestricted update would); the sensors read the same either way (README
-# "Speed", tests/test_plant_output_sampling.py).
+# unrestricted update would); the sensors read the same either way (docs/drake.md,
+# section Unsampled output ports; tests/test_plant_output_sampling.py).
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: sap

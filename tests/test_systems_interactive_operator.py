@@ -120,7 +120,7 @@ def test_sliders_push_in_the_platform_frame_at_the_handle(meshcat):
     np.testing.assert_array_equal(rig.out("handle_wrench"), np.zeros(6))
 
 
-#: The documented keys (README, ``controls_help``), written out here, not read from the key table:
+#: The documented keys (docs/alignment.md, ``controls_help``), written out here, not read from the key table:
 #: key -> (component of [Fx, Fy, Fz, Mx, My, Mz] at the handle, in P; sign).
 DOCUMENTED_KEYS = {
     "D": (0, 1.0),

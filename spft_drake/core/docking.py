@@ -102,8 +102,8 @@ STATUS_SIZE = 8
 class DockingConfig:
     """Numbers of the docking law (see the module docstring for what each does).
 
-    The defaults are those measured on the reference station with its mating fixture (README
-    "Docking"): the gains against the contact's stiffness with the legs in series (1.8 MN/m) at the
+    The defaults are those measured on the reference station with its mating fixture (docs/docking.md):
+    the gains against the contact's stiffness with the legs in series (1.8 MN/m) at the
     200 Hz law; a stiffer fixture or a faster loop needs them measured again.
 
     Attributes:

@@ -29,7 +29,7 @@ external wrench is converted only when its input changes.
 The plant's output ports are unsampled by default (``plant_config:
 use_sampled_output_ports: false`` in ``diagrams/station.yaml``): it steps in
 a discrete update, after which Drake asks no Python system for witness
-functions (README "Speed"); the sensors read the same either way. With it,
+functions (docs/drake.md, section Unsampled output ports); the sensors read the same either way. With it,
 ``contact_wrench_true`` (the plant's contact results, which no C++ hold
 keeps) is the contact of the step the plant takes from the state it is read
 at, one step after a sampled plant's.
