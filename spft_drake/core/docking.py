@@ -1,4 +1,4 @@
-"""Docking: the last millimetres, where the component's locating pins enter their bushings (issue 15).
+"""Docking: the last millimetres, where the component's locating pins enter their bushings (docs/docking.md).
 
 Pure functions; ``spft_drake.systems.docking`` samples them in the diagram.
 

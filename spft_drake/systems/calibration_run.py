@@ -1,4 +1,4 @@
-"""The gravity calibration run as a LeafSystem (issue 4; the paper's eq. 15 procedure).
+"""The gravity calibration run as a LeafSystem (the paper's eq. 15 procedure).
 
 Before alignment the unloaded platform is driven through n poses
 (``spft_drake.core.calibration_poses``); at each it waits to settle, averages
