@@ -20,7 +20,7 @@ translation do not change ``S_G`` at all. So the design
   compare with random designs);
 - spreads translation and yaw over the workspace, so that the calibration
   averages over pose-dependent errors the paper's model leaves (the legs'
-  weight, DESIGN.md 4), as harmonics 2 and 3 of the same angle:
+  weight, docs/drake.md, section The plant), as harmonics 2 and 3 of the same angle:
   ``x, y = a_t (cos 2 psi_k, sin 2 psi_k)``, ``z = a_t cos 3 psi_k``,
   ``alpha = a_r sin 3 psi_k`` with ``psi_k = 2 pi k / n``. Being other
   harmonics than the tilt's, they are uncorrelated with the tilt direction
@@ -55,7 +55,7 @@ from spft_drake.core.kinematics import inverse_kinematics
 DEFAULT_POSE_COUNT = 18
 #: Peak of ds/du of the minimum-jerk profile, at u = 1/2.
 MIN_JERK_PEAK_RATE = 15.0 / 8.0
-#: Peak of |d2s/du2| of the minimum-jerk profile, at u = 1/2 -+ sqrt(3)/6.
+#: Peak of ``|d2s/du2|`` of the minimum-jerk profile, at u = 1/2 -+ sqrt(3)/6.
 MIN_JERK_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
 
 

@@ -13,7 +13,7 @@ d1 .. d6), all in metres.
 
 What is not a parameter: the frame definitions. B and P are the frames the
 instrument reports, fixed by its registration to the base's and the
-platform's datums, as the platform file's frames are (DESIGN.md 1). Were
+platform's datums, as the platform file's frames are (docs/method.md, section Frames and pose). Were
 they free, they would add 12 numbers that no reading can tell apart from a
 rigid motion of all B_i (6) or of all A_i (6): so they are fixed, not fitted,
 and the fit names them in ``KinematicFit.fixed``. Given the frames every leg's
@@ -555,7 +555,7 @@ def perturb_poses(poses, noise: MeasurementNoise, rng: np.random.Generator) -> n
 
 
 def pose_error_norms(estimated, true) -> tuple[np.ndarray, np.ndarray]:
-    """(|p_est - p| (n,), m; angle of R_est R^T (n,), rad) of pose pairs; NaN where an estimate is not finite."""
+    """(``|p_est - p|`` (n,), m; angle of R_est R^T (n,), rad) of pose pairs; NaN where an estimate is not finite."""
     estimated, true = np.atleast_2d(estimated), np.atleast_2d(true)
     translation = np.linalg.norm(estimated[:, :3] - true[:, :3], axis=1)
     bad = ~np.all(np.isfinite(estimated), axis=1)
@@ -579,7 +579,7 @@ def fk_model_error(truth: PlatformGeometry, model: PlatformGeometry, poses) -> t
     is the model's own error, what a kinematic calibration can remove.
 
     Returns:
-        (translation error |p_fk - p| (n,), m; rotation error angle of
+        (translation error ``|p_fk - p|`` (n,), m; rotation error angle of
         R_fk R^T (n,), rad). NaN where FK found no pose.
     """
     poses = np.atleast_2d(np.asarray(poses, dtype=float))

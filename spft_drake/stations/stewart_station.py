@@ -1,6 +1,6 @@
 """``MakeStewartStation``: the simulated Stewart platform with its limb sensors.
 
-The station is the plant side of DESIGN.md section 3. Its ports are the
+The station is the plant side of a diagram (docs/architecture.md). Its ports are the
 station contract (``spft_drake.stations.contract``: the limb-length command
 in; encoder readings, load-cell readings and ``station_status`` out), which
 the hardware station (``spft_drake.hardware.hardware_station``) has too; here
@@ -29,7 +29,7 @@ external wrench is converted only when its input changes.
 The plant's output ports are unsampled by default (``plant_config:
 use_sampled_output_ports: false`` in ``diagrams/station.yaml``): it steps in
 a discrete update, after which Drake asks no Python system for witness
-functions (README "Speed"); the sensors read the same either way. With it,
+functions (docs/drake.md, section Unsampled output ports); the sensors read the same either way. With it,
 ``contact_wrench_true`` (the plant's contact results, which no C++ hold
 keeps) is the contact of the step the plant takes from the state it is read
 at, one step after a sampled plant's.
@@ -129,7 +129,7 @@ def MakeStewartStation(
     """
     config = scenario.plant_config
     if not config.time_step > 0 or config.discrete_contact_approximation != "sap":
-        raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): DESIGN.md 4")
+        raise ValueError("the station needs a discrete SAP plant (plant_config: time_step > 0, sap): see docs/drake.md")
     machine = machine or resolve_machine(scenario)
     builder = DiagramBuilder()
     plant, scene_graph, model = _add_plant(builder, config, machine)
