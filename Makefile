@@ -38,10 +38,10 @@ browser:
 
 PYTEST := PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg $(BIN)/python -m pytest -q
 # Everything, spread over the cores (pytest-xdist; the Dask tests share one worker: --dist loadgroup);
-# then the browser tests alone, which pace a session to the wall clock and must not share the cores.
+# then the realtime tests alone (browser sessions paced to the wall clock must not share the cores).
 test: $(STAMP) browser
-	$(PYTEST) -n auto --dist loadgroup -m "not browser" tests
-	$(PYTEST) -m browser tests
+	$(PYTEST) -n auto --dist loadgroup -m "not realtime" tests
+	$(PYTEST) -m realtime tests
 
 # The unit tier: no simulation studies, no Chromium, no root; about a minute on 2 cores.
 test-fast: $(STAMP)

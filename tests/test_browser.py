@@ -27,7 +27,8 @@ import pytest
 
 from spft_drake.browser import headless_chromium, missing_browser
 
-# Drives Chromium at real time: run on its own, after the rest (make test).
+# Drives Chromium; the interactive sessions pace to the wall clock (realtime): make test runs those on
+# their own, after the rest.
 pytestmark = [pytest.mark.sim, pytest.mark.browser]
 
 SPFT = Path(sys.executable).with_name("spft")
@@ -139,6 +140,7 @@ def _click(driver, label: str):
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp_path):
     from spft_drake.systems.interactive_operator import PUSH_SLIDERS, REENABLE_BUTTON, STOP_BUTTON
 
@@ -215,6 +217,7 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pivot(browser, tmp_path):
     """Every push key moves the handle (the operator point) along its axis of P, no turn; every twist
     key turns the component about its axis, the handle (the pivot) staying put."""
