@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spft_drake import __version__
+from spft_drake import DIAGRAMS_DIR, __version__
 from spft_drake.core.geometry import REFERENCE_PLATFORM, load_platform
 from spft_drake.core.gravity import MODEL_KINDS, load_calibration, save_calibration
 from spft_drake.core.precision import precision
@@ -578,9 +578,9 @@ EXIT_NOT_CONVERGED = 1
 #: Exit status of ``spft simulate`` when the fault monitor latched a fault (the summary names it).
 EXIT_FAULT = 3
 #: Written here to keep Drake out of the offline commands' import time.
-DEFAULT_ALIGNMENT_SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "alignment.yaml"
+DEFAULT_ALIGNMENT_SCENARIO = DIAGRAMS_DIR / "alignment.yaml"
 #: The machine link ``--hardware`` applies (``spft_drake.alignment.scenario.DEFAULT_DRIVER_FILE``).
-DEFAULT_DRIVER_FILE = Path(__file__).resolve().parents[1] / "diagrams" / "alignment_hardware.yaml"
+DEFAULT_DRIVER_FILE = DIAGRAMS_DIR / "alignment_hardware.yaml"
 
 
 def main(argv=None) -> int:

@@ -1,9 +1,9 @@
 """``spft fake-hardware``: its argument parser and command."""
 
 import math
-from pathlib import Path
 
-_DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
+from spft_drake import DIAGRAMS_DIR as _DIAGRAMS
+
 #: Written here to keep Drake out of ``spft``'s start-up (``alignment.scenario`` has the same paths).
 _DEFAULT_SCENARIO = _DIAGRAMS / "alignment.yaml"
 _DEFAULT_DRIVER = _DIAGRAMS / "alignment_hardware.yaml"

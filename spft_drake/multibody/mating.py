@@ -20,12 +20,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.systems.framework import LeafSystem
 
+from spft_drake import MODELS_DIR
 from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
 from spft_drake.schema import integer, load_typed_file, number, raise_first_problem, vector
 
 #: The default mating fixture.
-MATING_FIXTURE = Path(__file__).resolve().parents[2] / "models" / "mating_fixture.yaml"
+MATING_FIXTURE = MODELS_DIR / "mating_fixture.yaml"
 
 
 @dataclasses.dataclass

@@ -1,0 +1,1 @@
+"""Model data shipped with spft_drake (found through ``spft_drake.data_dir("models")``)."""
