@@ -25,10 +25,11 @@ from spft_drake.alignment.scenario import (
 from spft_drake.core.calibration_poses import calibration_poses, tour_duration
 from spft_drake.core.fault_monitor import MonitorLimits, monitor_limits
 from spft_drake.core.gravity import GravityModel, load_calibration
+from spft_drake.datafiles import beside, find_data_file
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.plant import platform_transform
 from spft_drake.schema import one_line, raise_first_problem
-from spft_drake.stations.machine import Machine, check_pose
+from spft_drake.stations.machine import Machine, check_pose, localize_station
 from spft_drake.stations.machine import validate as validate_station
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.docking_operator import docking_start_pose
@@ -155,7 +156,33 @@ def load_run(
             scenario = yaml_load_typed(schema=AlignmentScenario, data=overrides, defaults=scenario)
         except Exception as e:
             raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path="<overrides>")
-    return resolve_run(scenario, path=f"{filename} with overrides" if overrides else filename)
+    where = f"{filename} with overrides" if overrides else filename
+    return resolve_run(localize(scenario, chain, path=where), path=where)
+
+
+def localize(scenario: AlignmentScenario, chain, *, path=None) -> AlignmentScenario:
+    """The scenario's relative file names looked up beside the files of ``chain`` first, then the shipped ones.
+
+    The folders are the named file's, then those of its bases (``base_chain``);
+    the station's files (``stations.machine.localize_station``) fall back to
+    ``models/``, the calibration file to ``diagrams/``.
+
+    Raises:
+        SpftInputError: naming ``path``, the field and where it looked, when a file is nowhere.
+    """
+    folders = [Path(p).resolve().parent for p in reversed(chain)]
+    station = localize_station(scenario.station, folders, path=path)
+    calibration = scenario.calibration
+    file = beside(
+        calibration.file,
+        folders,
+        DIAGRAMS_DIR,
+        what="calibration file",
+        path=path,
+        field="calibration.file",
+        required=not calibration.run,
+    )
+    return dataclasses.replace(scenario, station=station, calibration=dataclasses.replace(calibration, file=file))
 
 
 def load_alignment_scenario(
@@ -256,11 +283,8 @@ def _check_poses(scenario: AlignmentScenario, machine: Machine, path) -> tuple[n
 def _calibration_file(scenario: AlignmentScenario, path) -> Path:
     if not scenario.calibration.file:
         raise SpftInputError("give a calibration file when run is false", path=path, field="calibration.file")
-    cal = Path(scenario.calibration.file)
-    cal = cal if cal.is_absolute() else DIAGRAMS_DIR / cal
-    if not cal.is_file():
-        raise SpftInputError(f"no such calibration file: {cal}", path=path, field="calibration.file")
-    return cal
+    what = "calibration file"
+    return find_data_file(scenario.calibration.file, (), DIAGRAMS_DIR, what=what, path=path, field="calibration.file")
 
 
 def _check_links(scenario: AlignmentScenario, path) -> None:

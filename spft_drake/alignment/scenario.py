@@ -12,6 +12,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.docking import DockingConfig
 from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.gravity import MODEL_KINDS
+from spft_drake.datafiles import find_data_file
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.schema import (
@@ -61,8 +62,9 @@ class CalibrationConfig:
             load ``file`` instead (False).
         n_poses: Number of calibration poses (``core.calibration_poses``).
         timing: Settle and averaging times, move speed bounds.
-        file: Calibration YAML to use when ``run`` is False (relative to
-            ``diagrams/`` or absolute).
+        file: Calibration YAML to use when ``run`` is False: absolute, or
+            looked up beside the scenario file, then in the shipped
+            ``diagrams/``.
         gravity_model: Which model the run identifies: "paper" (w, C; eq.
             13-16) or "extended" (also the legs' weight and the load-cell
             offsets, ``core.gravity_extended``).
@@ -138,10 +140,12 @@ class AlignmentScenario:
         pivot: The point the component turns about, m, in P; a translation
             moves it along the push, and the speed limits hold there. Empty:
             the operator point; ``[0, 0, 0]``: o1, as the paper does.
-        base: Another scenario file (relative to this one) that this file is
-            laid over: its keys first, then this file's (e.g.
-            ``diagrams/docking.yaml`` names only what docking changes in
-            ``alignment.yaml``).
+        base: Another scenario file that this file is laid over: its keys
+            first, then this file's (e.g. ``diagrams/docking.yaml`` names
+            only what docking changes in ``alignment.yaml``). A relative name
+            is looked up beside this file, then among the shipped scenarios
+            (``spft scenario list``), so a scenario of one's own can start
+            from a shipped one.
     """
 
     station: StationScenario = dataclasses.field(default_factory=StationScenario)
@@ -170,6 +174,9 @@ class AlignmentScenario:
 def base_chain(filename: Path | str) -> list[Path]:
     """The scenario files to lay one over the other: the ``base:`` files first, ``filename`` last.
 
+    Each ``base`` is looked up beside the file that names it, then among the
+    shipped scenarios (``datafiles.find_data_file``).
+
     Raises:
         SpftInputError: naming the file, when a base cannot be read or the chain loops.
     """
@@ -188,10 +195,11 @@ def base_chain(filename: Path | str) -> list[Path]:
         if not base:
             break
         if not isinstance(base, str):
-            raise SpftInputError("base is a scenario file name (relative to this file)", path=path, field="base")
-        parent = (path.parent / base).resolve()
-        if not parent.is_file():
-            raise SpftInputError(f"no such base scenario: {parent}", path=path, field="base")
+            raise SpftInputError(
+                "base is a scenario file name (beside this file, else a shipped one)", path=path, field="base"
+            )
+        parent = find_data_file(base, [path.parent], DIAGRAMS_DIR, what="base scenario", path=path, field="base")
+        parent = parent.resolve()
         if parent in [p.resolve() for p in chain]:
             raise SpftInputError(f"{parent} is already in the chain of bases", path=path, field="base")
         chain.insert(0, parent)

@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from spft_drake import MODELS_DIR
+from spft_drake.datafiles import find_data_file
 from spft_drake.errors import SpftInputError
 
 #: The reference platform shipped with the project.
@@ -341,16 +342,16 @@ def _encoder_offsets(r: _Reader) -> np.ndarray:
 
 
 def _multibody_file(r: _Reader, path: Path) -> str:
-    """The optional ``multibody`` key: a file beside the platform file (default ``models/multibody.yaml``)."""
+    """The optional ``multibody`` key: a file beside the platform file, else a shipped one (default
+    ``models/multibody.yaml``)."""
     if "multibody" not in r.data:
         return str(MODELS_DIR / "multibody.yaml")
     name = r.data["multibody"]
     if not isinstance(name, str) or not name:
         raise SpftInputError("expected a file name (relative to this file)", path=path, field="multibody")
-    target = Path(name) if Path(name).is_absolute() else path.resolve().parent / name
-    if not target.is_file():
-        raise SpftInputError(f"no such file: {target}", path=path, field="multibody")
-    return str(target)
+    # The shipped ones: those of the reference platform and of the examples (a copied-out example finds its own).
+    shipped = (MODELS_DIR, MODELS_DIR / "examples")
+    return str(find_data_file(name, [path.resolve().parent], shipped, what="file", path=path, field="multibody"))
 
 
 def _check_home_pose(geometry: PlatformGeometry, path: Path) -> None:

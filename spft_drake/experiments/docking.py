@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from spft_drake import DIAGRAMS_DIR
+from spft_drake.datafiles import beside
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.campaign import check_engine, run_campaign
@@ -73,7 +74,8 @@ class DockingExperimentScenario:
     """``spft experiment docking``: see the module docstring.
 
     Attributes:
-        scenario: The docking scenario (an alignment scenario file; relative to ``diagrams/``).
+        scenario: The docking scenario (an alignment scenario file: absolute, or looked up beside this
+            file, then among the shipped ``diagrams/``).
         lateral: The grid's lateral misalignments, m.
         angular: The grid's tilts, rad.
         seeds: Runs per cell.
@@ -115,6 +117,9 @@ def load_docking_experiment(filename, *, quick: bool = False, overrides: str | N
                 message = " ".join(str(e).split()) or type(e).__name__
                 raise SpftInputError(f"not a valid docking experiment: {message}", path=where, field=field or None)
     where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+    folders = [] if filename is None else [Path(filename).resolve().parent]
+    name = beside(scenario.scenario, folders, DIAGRAMS_DIR, what="docking scenario", path=where, field="scenario")
+    scenario = dataclasses.replace(scenario, scenario=name)
     raise_first_problem(scenario, path=where)
     for name, values, hi in (("lateral", scenario.lateral, 0.05), ("angular", scenario.angular, 0.2)):
         if not values or not all(isinstance(v, (int, float)) and 0.0 <= v <= hi for v in values):

@@ -22,7 +22,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
 from spft_drake.schema import choice, integer, load_cached, load_typed_file, number, one_line, vector
-from spft_drake.stations.machine import load_scenario
+from spft_drake.stations.machine import load_scenario, localize_station
 from spft_drake.stations.scenario import DEFAULT_SCENARIO as DEFAULT_STATION_SCENARIO
 from spft_drake.stations.scenario import StationScenario
 
@@ -205,6 +205,9 @@ def load_experiment_scenario(
         except Exception as e:
             raise SpftInputError(f"not a valid {schema.__name__}: {one_line(e)}", path="<--set>")
     where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+    # The station's files beside the scenario files first (the last applied first), then the shipped models.
+    folders = [Path(f).resolve().parent for f in reversed(files)]
+    scenario = dataclasses.replace(scenario, station=localize_station(scenario.station, folders, path=where))
     validate(scenario, path=where)
     return scenario
 

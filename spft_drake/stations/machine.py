@@ -33,6 +33,7 @@ from spft_drake import MODELS_DIR
 from spft_drake.core.geometry import PlatformGeometry, load_platform
 from spft_drake.core.kinematic_calibration import draw_as_built
 from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.datafiles import beside, find_data_file
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.multibody.model_data import MultibodyData, PayloadData, load_multibody_data
@@ -126,8 +127,34 @@ class Machine:
         return sdf_model.platform_sdf(self.as_built, self.multibody), tuple(attachments)
 
 
+def localize_station(scenario: StationScenario, folders, *, path=None, prefix: str = "station.") -> StationScenario:
+    """The scenario with its relative file names looked up in ``folders`` first, then in ``models/``.
+
+    ``folders`` are those of the scenario file(s) the names come from (the
+    file named first): a name found there becomes that file's absolute path,
+    one found only among the shipped models stays as written
+    (``datafiles.beside``).
+
+    Raises:
+        SpftInputError: naming ``path``, the field and the folders looked in, when a file is nowhere.
+    """
+
+    def find(name: str, field: str, what: str) -> str:
+        return beside(name, folders, MODELS_DIR, what=what, path=path, field=prefix + field)
+
+    as_built = dataclasses.replace(
+        scenario.as_built, platform=find(scenario.as_built.platform, "as_built.platform", "platform file")
+    )
+    return dataclasses.replace(
+        scenario,
+        platform=find(scenario.platform, "platform", "platform file"),
+        mating=find(scenario.mating, "mating", "mating fixture file"),
+        as_built=as_built,
+    )
+
+
 def platform_path(scenario: StationScenario) -> Path:
-    """The scenario's platform file (relative to ``models/`` or absolute)."""
+    """The scenario's platform file (relative to ``models/`` or absolute; see ``localize_station``)."""
     path = Path(scenario.platform)
     return path if path.is_absolute() else MODELS_DIR / path
 
@@ -152,12 +179,9 @@ def resolve_machine(scenario: StationScenario, *, path=None, field_prefix: str =
     Raises:
         SpftInputError: naming the file and field (the platform file's, or the scenario's).
     """
-    platform = platform_path(scenario)
-    if not platform.is_file():
-        raise SpftInputError(f"no such platform file: {platform}", path=path, field=field_prefix + "platform")
-    drawing = drawing_path(scenario)
-    if not drawing.is_file():
-        raise SpftInputError(f"no such platform file: {drawing}", path=path, field=field_prefix + "as_built.platform")
+    for field in ("platform", "as_built.platform"):
+        name = scenario.platform if field == "platform" else scenario.as_built.platform or scenario.platform
+        find_data_file(name, (), MODELS_DIR, what="platform file", path=path, field=field_prefix + field)
     try:
         return _resolve(scenario)
     except SpftInputError as e:
@@ -203,10 +227,7 @@ def _mating(scenario: StationScenario):
         return None
     from spft_drake.multibody.mating import load_mating_fixture
 
-    path = Path(scenario.mating)
-    path = path if path.is_absolute() else MODELS_DIR / path
-    if not path.is_file():
-        raise SpftInputError(f"no such mating fixture file: {path}", field="mating")
+    path = find_data_file(scenario.mating, (), MODELS_DIR, what="mating fixture file", field="mating")
     return _read("mating", path, load_mating_fixture)
 
 
@@ -321,7 +342,10 @@ def load_scenario(filename: Path | str | None = DEFAULT_SCENARIO, *, overrides: 
             scenario = yaml_load_typed(schema=StationScenario, data=overrides, defaults=scenario)
         except Exception as e:
             raise SpftInputError(f"not a valid station scenario: {one_line(e)}", path="<overrides>")
-    validate(scenario, path=f"{filename} with overrides" if overrides else filename, prefix="")
+    where = f"{filename} with overrides" if overrides else filename
+    folders = [] if filename is None else [Path(filename).resolve().parent]
+    scenario = localize_station(scenario, folders, path=where, prefix="")
+    validate(scenario, path=where, prefix="")
     return scenario
 
 
