@@ -1,4 +1,4 @@
-"""The station scenario: what to build, loaded from YAML in ``diagrams/``."""
+"""The station scenario: what to build, loaded from YAML (the shipped ones in ``diagrams/``)."""
 
 import dataclasses
 
@@ -36,8 +36,8 @@ class AsBuiltConfig:
             cylinders' and the rods' masses are the platform file's times
             (1 + draw), one draw each, the same for all six legs.
         platform: The drawing the machine was built to, when it is not the
-            station's ``platform`` (relative to ``models/`` or absolute;
-            empty: the same file). The draws apply to this file, while the
+            station's ``platform`` (looked up as ``platform`` is; empty: the
+            same file). The draws apply to this file, while the
             estimator reads ``platform``: e.g. the drawing here and its
             kinematic calibration (``spft calibrate-kinematics``) there.
         seed: Seed of these draws (made once, when the station is built).
@@ -72,7 +72,8 @@ class StationScenario:
     """Everything ``MakeStewartStation`` needs.
 
     Attributes:
-        platform: Geometry file, relative to ``models/`` (or absolute).
+        platform: Geometry file: absolute, or looked up beside the scenario
+            file, then among the shipped ``models/`` (``spft_drake.datafiles``).
         fixtures: Weld the assembly fixtures (the platform file's ``fixtures``
             mass and barycentre) to the platform.
         payloads: Names of ``models/multibody.yaml`` payloads to weld to P.
@@ -89,7 +90,7 @@ class StationScenario:
             time (``spft_drake.stations.faults``); none by default.
         mating: A mating fixture to mount (``models/mating_fixture.yaml``:
             pins on the component, bushings beside the platform, point
-            contact), relative to ``models/`` or absolute; empty: none.
+            contact), looked up as ``platform`` is; empty: none.
     """
 
     platform: str = "reference_platform.yaml"
