@@ -305,11 +305,13 @@ def build_parser() -> argparse.ArgumentParser:
     from spft_drake.hardware_cli import add_parsers as add_hardware_parsers
     from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
     from spft_drake.platform_cli import add_parsers as add_platform_parsers
+    from spft_drake.scenario_cli import add_parsers as add_scenario_parsers
 
     add_experiment_parsers(sub)
     add_hardware_parsers(sub)
     add_platform_parsers(sub)
     add_kinematics_parsers(sub)
+    add_scenario_parsers(sub)
     return parser
 
 
