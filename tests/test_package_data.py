@@ -142,3 +142,14 @@ def test_a_copied_scenario_runs_from_its_own_folder(tmp_path):
     assert main(["scenario", "show", "docking.yaml", "-o", str(mine)]) == 0
     scenario = load_alignment_scenario(mine)
     assert scenario.docking.enabled and scenario.station.mating == "mating_fixture.yaml"
+
+
+def test_the_version_is_stated_once_and_copied_faithfully(capsys):
+    project = PYPROJECT["project"]
+    assert "version" not in project and project["dynamic"] == ["version"]
+    assert PYPROJECT["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "spft_drake.__version__"}
+    assert project["license"] == "BSD-3-Clause" and (REPO_ROOT / "LICENSE").is_file()
+    assert yaml.safe_load((REPO_ROOT / "CITATION.cff").read_text())["version"] == spft_drake.__version__
+    assert f"## [{spft_drake.__version__}]" in (REPO_ROOT / "CHANGELOG.md").read_text()
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"spft {spft_drake.__version__}"
