@@ -76,6 +76,13 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_offline_io.py
 
+# The wheel, built from a clean checkout of HEAD (git archive) and installed in a fresh environment outside
+# the repository, runs spft model, estimate, simulate, platform, scenario and the public API from an
+# unrelated folder: each exits 0 with no traceback, and nothing is written into site-packages.
+.PHONY: wheel-test
+wheel-test:
+	PYTHON=$(PYTHON) bash .ci/wheel_test.sh
+
 # Regenerate the Python classes of the machine's LCM messages (committed) from lcmtypes/*.lcm.
 lcmtypes: $(STAMP)
 	rm -rf spft_drake/hardware/lcmtypes/spft_lcm
