@@ -58,10 +58,11 @@ run() {
     "$@" >"$WORK/$name.out" 2>"$WORK/$name.err" || rc=$?
     if ((rc != 0)) || grep -q Traceback "$WORK/$name.err"; then
         FAILED=$((FAILED + 1))
-        say "FAIL (exit $rc) $*"
+        say "FAIL (exit $rc) $name: $(head -n 1 <<<"$*")"
         tail -n 20 "$WORK/$name.err" | sed 's/^/    /'
     else
-        say "ok   (exit $rc) $*"
+        say "ok   (exit $rc) $name: $(head -n 1 <<<"$*")"
+        if [[ $1 == python ]]; then head -n 3 "$WORK/$name.out" | sed 's/^/    /'; fi
     fi
 }
 
@@ -135,11 +136,15 @@ run resolved-beside python -c '
 from pathlib import Path
 from spft_drake.alignment.resolved_run import load_alignment_scenario
 from spft_drake.alignment.scenario import base_chain
-chain = base_chain("fast.yaml")
-assert chain[0].parent.name == "diagrams" and chain[1] == Path("mine.yaml").resolve(), chain
+import spft_drake
+here = lambda *names: [Path(n).resolve() for n in names]
+short = [p.resolve() for p in base_chain("short.yaml")]
+assert short == [(spft_drake.DIAGRAMS_DIR / "alignment.yaml").resolve(), *here("short.yaml")], short
+fast = [p.resolve() for p in base_chain("fast.yaml")]
+assert fast == here("mine.yaml", "fast.yaml"), fast
 s = load_alignment_scenario("fast.yaml")
-assert s.calibration.file == str(Path("cal.yaml").resolve()), s.calibration.file
-print([str(p) for p in chain], s.calibration.file)
+assert s.calibration.file == str(*here("cal.yaml")), s.calibration.file
+print("short.yaml:", *short, "fast.yaml:", *fast, "calibration:", s.calibration.file)
 '
 
 # The public API: the simulated station and one system.
