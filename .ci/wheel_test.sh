@@ -36,6 +36,7 @@ say "built $(basename "$WHEEL")"
 say "fresh environment $WORK/venv; installing the wheel and its dependencies"
 "$PYTHON" -m venv "$WORK/venv"
 VPY="$WORK/venv/bin/python"
+"$VPY" -m pip install --quiet --upgrade pip # a pip that shows the license expression (pip show)
 "$VPY" -m pip install --quiet "$WHEEL"
 SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 export PATH="$WORK/venv/bin:$PATH"
@@ -82,6 +83,7 @@ m = metadata("spft_drake")
 assert m["License-Expression"] == "BSD-3-Clause", m["License-Expression"]
 print(m["Name"], m["Version"], m["License-Expression"])
 '
+run pip-show bash -c 'pip show spft_drake | tee /dev/stderr | grep -qx "License-Expression: BSD-3-Clause"'
 run model spft model
 run model-json spft model --json --model "$SITE/spft_drake/models/examples/compact_hexapod.yaml"
 
