@@ -13,6 +13,7 @@ import spft_drake
 LIMIT = 80
 PACKAGE = Path(spft_drake.__file__).parent
 
+
 def code_lines(function: ast.FunctionDef, source: list[str]) -> int:
     """Lines the function's statements span, less its docstring, blank and comment-only lines."""
     lines = set()
