@@ -27,7 +27,14 @@ from spft_drake.demo import DEMO_SEED, print_demo, run_demo
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text, json_text
 from spft_drake.logio import LOG_FORMATS, iter_log, log_format
-from spft_drake.logs import DEFAULT_GROUP_TOLERANCE, calibrate_log, estimate_file, read_estimate_wrenches
+from spft_drake.logs import (
+    DEFAULT_GROUP_TOLERANCE,
+    calibrate_log,
+    estimate_file,
+    log_ok_wrenches,
+    read_estimate_wrenches,
+)
+from spft_drake.rosbag import ESTIMATE_WRENCH_TOPIC, LIMB_TOPIC, has_topic, is_bag
 
 EXIT_OK = 0
 EXIT_INPUT_ERROR = 2
@@ -37,8 +44,11 @@ _LOG_FORMAT = (
     " N, tension positive), in any order, other columns carried through as text; or a Parquet file (.parquet,"
     " .pq) with those columns; or an lcm-logger file (.lcm, .lcmlog, lcmlog-*) of the machine link, whose"
     " spft_lcm.stewart_status events on the status channel of --driver are the rows (t is the machine's"
-    " utime; an event that does not decode is a row with no readings). --format overrides the guess from the"
-    " name. Logs are streamed: memory does not grow with their length."
+    " utime; an event that does not decode is a row with no readings); or a ROS 2 bag (a rosbag2 folder, MCAP"
+    " or sqlite3 storage, or one .mcap file) whose sensor_msgs/msg/JointState messages on --topic are the rows"
+    " (t: the header stamp; l: position, f: effort of the six joints, leg_1..leg_6 by name, else in message"
+    " order). --format overrides the guess from the name. Logs are streamed: memory does not grow with their"
+    " length."
 )
 
 
@@ -111,7 +121,14 @@ def _cmd_estimate(args) -> int:
     geometry = load_platform(args.model)
     gravity = load_calibration(Path(args.calibration), geometry) if args.calibration else None
     run = estimate_file(
-        geometry, args.log, args.output, gravity, fmt=args.format, channel=_log_channel(args), progress=True
+        geometry,
+        args.log,
+        args.output,
+        gravity,
+        fmt=args.format,
+        channel=_log_channel(args),
+        topic=args.topic,
+        progress=True,
     )
     for name, renamed in run.renamed.items():
         print(
@@ -131,7 +148,7 @@ def _cmd_calibrate(args) -> int:
         raise SpftInputError(f"expected an integer >= 1, got {args.min_rows_per_pose}", field="--min-rows-per-pose")
     cal = calibrate_log(
         geometry,
-        iter_log(args.log, fmt=args.format, channel=_log_channel(args)),
+        iter_log(args.log, fmt=args.format, channel=_log_channel(args), topic=args.topic),
         group_tolerance=(mm * 1e-3, math.radians(deg)),
         min_rows_per_pose=args.min_rows_per_pose,
         gravity_model=args.gravity_model,
@@ -155,7 +172,7 @@ def _cmd_precision(args) -> int:
         if not sep or not column.strip():
             raise SpftInputError(f"expected COLUMN=VALUE, got {args.where!r}", field="--where")
         where = (column.strip(), value)
-    data = read_estimate_wrenches(args.estimate, where)
+    data = _precision_data(args, where)
     n = data.wrenches.shape[0]
     if n < 2:
         raise SpftInputError(f"{n} rows with status ok; the precision figures need at least 2", path=data.path)
@@ -170,6 +187,17 @@ def _cmd_precision(args) -> int:
         print(f"precision of {n} measurements ({unit})")
         print("\n".join(report.table_lines(paper_units=args.paper_units)))
     return EXIT_OK
+
+
+def _precision_data(args, where):
+    """The ok wrenches: of an estimate (CSV, Parquet, or an estimate bag), or estimated here from a limb bag."""
+    if args.topic is None and not (is_bag(args.estimate) and not has_topic(args.estimate, ESTIMATE_WRENCH_TOPIC)):
+        return read_estimate_wrenches(args.estimate, where)
+    if where is not None:
+        raise SpftInputError("--where selects rows of an estimate table; not with a bag's limbs", field="--where")
+    geometry = load_platform(args.model)
+    gravity = load_calibration(Path(args.calibration), geometry) if args.calibration else None
+    return log_ok_wrenches(geometry, iter_log(args.estimate, fmt="rosbag", topic=args.topic), gravity)
 
 
 def _cmd_demo(args) -> int:
@@ -342,6 +370,14 @@ def _add_log_source(p) -> None:
     """``--format`` and ``--driver``: how to read a log."""
     p.add_argument("--format", choices=LOG_FORMATS, help="the log's format (default: from its name; else csv)")
     _add_driver_option(p, "for LCM logs: the machine link whose status channel to read")
+    _add_topic_option(p)
+
+
+def _add_topic_option(p) -> None:
+    """``--topic``: the JointState topic of a ROS 2 bag."""
+    p.add_argument(
+        "--topic", metavar="TOPIC", help=f"for ROS 2 bags: the sensor_msgs/msg/JointState topic (default: {LIMB_TOPIC})"
+    )
 
 
 def _add_scenario_options(p, output: str, set_help: str) -> None:
@@ -384,10 +420,14 @@ def _add_estimate(sub) -> None:
             " a missing column or a malformed file is an error (exit 2, nothing written).",
         ),
     )
-    p.add_argument("log", metavar="LOG", help="the log (CSV, Parquet or LCM log)")
+    p.add_argument("log", metavar="LOG", help="the log (CSV, Parquet, LCM log or ROS 2 bag)")
     p.add_argument("--calibration", metavar="CAL.yaml", help="gravity calibration from 'spft calibrate'")
     p.add_argument(
-        "-o", "--output", metavar="OUT.csv", help="output file, Parquet if it ends in .parquet (default: CSV on stdout)"
+        "-o",
+        "--output",
+        metavar="OUT.csv",
+        help="output file, Parquet if it ends in .parquet, a ROS 2 bag (one MCAP file: WrenchStamped on"
+        f" {ESTIMATE_WRENCH_TOPIC}, PoseStamped, FK status) if it ends in .mcap (default: CSV on stdout)",
     )
     _add_log_source(p)
     _add_model_option(p)
@@ -412,7 +452,7 @@ def _add_calibrate(sub) -> None:
             " different tilts are needed.",
         ),
     )
-    p.add_argument("log", metavar="LOG", help="the unloaded log (CSV, Parquet or LCM log)")
+    p.add_argument("log", metavar="LOG", help="the unloaded log (CSV, Parquet, LCM log or ROS 2 bag)")
     _add_log_source(p)
     p.add_argument("-o", "--output", metavar="CAL.yaml", required=True, help="calibration file to write")
     p.add_argument(
@@ -448,10 +488,12 @@ def _add_precision(sub) -> None:
         help="accuracy and repeatability of an estimate (paper section 3)",
         description=(
             "Accuracy and repeatability (the paper's section 3) of the rows of an 'spft estimate' output whose"
-            " status is ok, as repeated measurements of one expected wrench."
+            " status is ok, as repeated measurements of one expected wrench. The estimate is a CSV or Parquet"
+            " file or an .mcap bag written by 'spft estimate'; or a ROS 2 bag of limb readings (a JointState"
+            " topic, --topic), estimated here with --model and --calibration."
         ),
     )
-    p.add_argument("estimate", metavar="OUT.csv", help="output of 'spft estimate'")
+    p.add_argument("estimate", metavar="OUT.csv", help="output of 'spft estimate', or a ROS 2 bag of limb readings")
     p.add_argument(
         "--expected",
         nargs=6,
@@ -465,6 +507,9 @@ def _add_precision(sub) -> None:
         metavar="COLUMN=VALUE",
         help="only the rows whose COLUMN reads VALUE, e.g. set=1 (a known-load experiment's first set)",
     )
+    _add_topic_option(p)
+    p.add_argument("--calibration", metavar="CAL.yaml", help="with a bag of limb readings: the gravity calibration")
+    _add_model_option(p)
     _add_json_option(p, "the report")
     p.add_argument("--paper-units", action="store_true", help="torques in N*mm, as in the paper's tables")
     p.set_defaults(func=_cmd_precision)

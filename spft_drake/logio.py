@@ -1,4 +1,4 @@
-"""Limb logs on disk: CSV, Parquet and LCM logs in, CSV and Parquet out, streamed in chunks.
+"""Limb logs on disk: CSV, Parquet, LCM logs and ROS 2 bags in, CSV and Parquet out, streamed in chunks.
 
 The formats (``log_format`` picks one from the file name, or ``--format``):
 
@@ -21,6 +21,13 @@ The formats (``log_format`` picks one from the file name, or ``--format``):
   and ``status_flag1..6`` come along. An event that does not decode is a row
   with no readings (a missing reading: ``nonfinite`` in an estimate, an error
   naming its row in a calibration), timed by the logger's clock.
+- **ROS 2 bag** (rosbag2: a folder with ``metadata.yaml`` and MCAP or sqlite3
+  storage, or one ``.mcap`` file): the ``sensor_msgs/msg/JointState``
+  messages on a topic (``--topic``, default ``rosbag.LIMB_TOPIC``) are the
+  rows: ``t`` is the header stamp, ``l``/``f`` the six joints' ``position``
+  and ``effort`` (``spft_drake.rosbag``); row N is the topic's message N. A
+  NaN or inf reading is a missing reading as in the other formats; a stamp
+  that goes back, or not six named joints, is an error.
 
 Rows are numbered from 1 (header excluded) in ``SpftInputError``. Memory is
 bounded by the chunk size whatever the log's length; ``read_log`` gathers all
@@ -45,12 +52,13 @@ import pyarrow.parquet as pq
 
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_output
+from spft_drake.rosbag import LIMB_TOPIC, is_bag, iter_joint_states
 
 TIME_COLUMN = "t"
 LENGTH_COLUMNS = tuple(f"l{i}" for i in range(1, 7))
 FORCE_COLUMNS = tuple(f"f{i}" for i in range(1, 7))
 LOG_COLUMNS = (TIME_COLUMN, *LENGTH_COLUMNS, *FORCE_COLUMNS)
-LOG_FORMATS = ("csv", "parquet", "lcm")
+LOG_FORMATS = ("csv", "parquet", "lcm", "rosbag")
 #: Rows per chunk (about 10 MB of CSV, 3 MB of readings in memory).
 CHUNK_ROWS = 65536
 _CSV_BLOCK = 1 << 23
@@ -73,6 +81,8 @@ def log_format(path, fmt: str | None = None) -> str:
             raise SpftInputError(f"unknown format {fmt!r}; accepted: {', '.join(LOG_FORMATS)}", field="--format")
         return fmt
     name = Path(path).name.lower()
+    if is_bag(path):
+        return "rosbag"
     if name.endswith((".parquet", ".pq")):
         return "parquet"
     if name.endswith((".lcm", ".lcmlog")) or name.startswith("lcmlog"):
@@ -491,6 +501,16 @@ class StatusRows:
         return log
 
 
+# --------------------------------------------------------------------------- ROS 2 bags
+
+
+def _iter_rosbag(path: Path, *, allow_nonfinite: bool, chunk_rows: int, topic: str) -> Iterator[LimbLog]:
+    for t, lengths, forces, index in iter_joint_states(
+        path, topic=topic, allow_nonfinite=allow_nonfinite, chunk_rows=chunk_rows
+    ):
+        yield LimbLog(str(path), t, lengths, forces, {}, index)
+
+
 # --------------------------------------------------------------------------- reading
 
 
@@ -501,6 +521,7 @@ def iter_log(
     allow_nonfinite: bool = False,
     chunk_rows: int = CHUNK_ROWS,
     channel: str | None = None,
+    topic: str | None = None,
 ) -> Iterator[LimbLog]:
     """Stream a limb log in chunks (see the module docstring for the formats).
 
@@ -512,6 +533,7 @@ def iter_log(
         chunk_rows: Rows per chunk (at most).
         channel: The status channel of an LCM log (default: the driver
             config's default, ``SPFT_STATUS``).
+        topic: The JointState topic of a ROS 2 bag (default ``LIMB_TOPIC``).
 
     Raises:
         SpftInputError: naming file, row and column of the first bad cell.
@@ -526,6 +548,8 @@ def iter_log(
 
             channel = StewartDriverConfig().status_channel
         return _iter_lcm(path, allow_nonfinite=allow_nonfinite, chunk_rows=chunk_rows, channel=channel)
+    if kind == "rosbag":
+        return _iter_rosbag(path, allow_nonfinite=allow_nonfinite, chunk_rows=chunk_rows, topic=topic or LIMB_TOPIC)
     return _iter_csv(path, allow_nonfinite=allow_nonfinite, chunk_rows=chunk_rows)
 
 
@@ -589,9 +613,11 @@ def concat_logs(chunks, path: str = "") -> LimbLog:
     )
 
 
-def read_log(path, *, allow_nonfinite: bool = False, fmt: str | None = None, channel: str | None = None) -> LimbLog:
+def read_log(
+    path, *, allow_nonfinite: bool = False, fmt: str | None = None, channel: str | None = None, topic: str | None = None
+) -> LimbLog:
     """A whole limb log in memory (``iter_log`` gathered); extra columns as lists of text."""
-    return concat_logs(iter_log(path, fmt=fmt, allow_nonfinite=allow_nonfinite, channel=channel))
+    return concat_logs(iter_log(path, fmt=fmt, allow_nonfinite=allow_nonfinite, channel=channel, topic=topic))
 
 
 # --------------------------------------------------------------------------- writing

@@ -51,6 +51,14 @@ from spft_drake.logio import (
     read_log,
     read_table,
 )
+from spft_drake.rosbag import (
+    ESTIMATE_POSE_TOPIC,
+    ESTIMATE_STATUS_TOPIC,
+    ESTIMATE_WRENCH_TOPIC,
+    BagWriter,
+    is_bag,
+    topic_messages,
+)
 
 __all__ = [
     "DEFAULT_GROUP_TOLERANCE",
@@ -222,6 +230,7 @@ def estimate_file(
     *,
     fmt: str | None = None,
     channel: str | None = None,
+    topic: str | None = None,
     output_format: str | None = None,
     chunk_rows: int | None = None,
     progress: bool = True,
@@ -235,7 +244,9 @@ def estimate_file(
         gravity: Compensate with this model; None: the raw G f.
         fmt: The log's format; None: from its name.
         channel: The status channel of an LCM log.
-        output_format: "csv" or "parquet"; None: from the output's name.
+        topic: The JointState topic of a ROS 2 bag.
+        output_format: "csv" or "parquet"; None: from the output's name (an
+            ``.mcap`` output is a ROS 2 bag: ``EstimateBagWriter``).
         chunk_rows: Rows per chunk (default ``logio.CHUNK_ROWS``).
         progress: Show a progress bar on stderr when it is a terminal.
 
@@ -251,8 +262,10 @@ def estimate_file(
     # GIL) while the chain runs on this one.
     writing = None
     try:
-        with TableWriter(output, output_format) as writer, ThreadPoolExecutor(1) as behind:
-            for chunk in prefetch(iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, **options)):
+        sink = EstimateBagWriter(output) if is_bag_output(output) else TableWriter(output, output_format)
+        log = iter_log(path, fmt=kind, allow_nonfinite=True, channel=channel, topic=topic, **options)
+        with sink as writer, ThreadPoolExecutor(1) as behind:
+            for chunk in prefetch(log):
                 est = estimate_log(geometry, chunk, gravity)
                 columns = estimate_columns(est)
                 if writing is None:  # the first chunk: every chunk has the same columns
@@ -271,6 +284,47 @@ def estimate_file(
         if bar is not None:
             bar.close()
     return EstimateRun(str(path), _ordered_counts(counts), gravity is not None, renamed)
+
+
+def is_bag_output(path) -> bool:
+    """An output named ``*.mcap`` is a ROS 2 bag."""
+    return path is not None and Path(path).suffix.lower() == ".mcap"
+
+
+#: DiagnosticStatus level of each FK status on ``ESTIMATE_STATUS_TOPIC``: ok OK, outside the box WARN, else ERROR.
+_STATUS_LEVEL = {FkStatus.OK.value: 0, FkStatus.OUTSIDE_WORKSPACE.value: 1}
+#: The status's name in the DiagnosticArray of ``ESTIMATE_STATUS_TOPIC``.
+FK_DIAGNOSTIC = "spft/forward_kinematics"
+
+
+class EstimateBagWriter:
+    """``estimate_columns`` chunks as a ROS 2 bag (one MCAP file), one message per row on each topic.
+
+    ``ESTIMATE_WRENCH_TOPIC``: WrenchStamped, the wrench at o1 in P (frame
+    ``platform``); ``ESTIMATE_POSE_TOPIC``: PoseStamped, P in B (frame
+    ``base``); ``ESTIMATE_STATUS_TOPIC``: DiagnosticArray whose status
+    ``spft/forward_kinematics`` has the row's status as its message. A row
+    with no pose or wrench has NaN there. The log's other columns are not
+    written. Whole or not at all, as ``TableWriter``.
+    """
+
+    def __init__(self, path):
+        self._bag = BagWriter(path)
+
+    def write(self, columns: dict) -> None:
+        t = columns[TIME_COLUMN]
+        status = columns[STATUS_COLUMN].to_pylist()
+        self._bag.wrenches(ESTIMATE_WRENCH_TOPIC, t, np.column_stack([columns[c] for c in WRENCH_COLUMNS]))
+        self._bag.poses(ESTIMATE_POSE_TOPIC, t, np.column_stack([columns[c] for c in POSE_COLUMNS]))
+        levels = [_STATUS_LEVEL.get(s, 2) for s in status]
+        self._bag.diagnostics(ESTIMATE_STATUS_TOPIC, t, FK_DIAGNOSTIC, levels, status, {})
+        self._bag.flush()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, tb):
+        return self._bag.__exit__(kind, value, tb)
 
 
 @dataclass(frozen=True)
@@ -302,6 +356,10 @@ def read_estimate_wrenches(path: Path | str, where: tuple[str, str] | None = Non
     """
     what = "an 'spft estimate' output with columns Fx..Mz and status"
     wanted = (*WRENCH_COLUMNS, STATUS_COLUMN)
+    if is_bag(path):
+        if where is not None:
+            raise SpftInputError("--where selects rows of a table; not with a bag", path=path, field="--where")
+        return read_bag_estimate_wrenches(path)
     if where is not None:
         return _select(_estimate_table(path, (*wanted, where[0]), what), where, what)
     if log_format(path) == "parquet":
@@ -331,6 +389,50 @@ def read_estimate_wrenches(path: Path | str, where: tuple[str, str] | None = Non
         return result
     # The plain reader names the file, row and field of whatever the fast one could not take.
     return _estimate_wrenches_plain(read_table(path, wanted, what=what), what)
+
+
+def read_bag_estimate_wrenches(path) -> EstimateWrenches:
+    """The ok rows' wrenches of an ``spft estimate -o OUT.mcap`` bag: the status and wrench topics, row by row."""
+    status = []
+    for k, _, msg in topic_messages(path, ESTIMATE_STATUS_TOPIC, ("diagnostic_msgs/msg/DiagnosticArray",)):
+        texts = [s.message.strip() for s in msg.status if s.name == FK_DIAGNOSTIC]
+        if len(texts) != 1 or texts[0] not in _STATUS_VALUES:
+            raise SpftInputError(
+                f"topic {ESTIMATE_STATUS_TOPIC!r}, message {k}: no {FK_DIAGNOSTIC} status of"
+                f" {', '.join(s.value for s in FkStatus)}",
+                path=path,
+            )
+        status.append(texts[0])
+    ok, wrenches, n_wrenches = [s == FkStatus.OK.value for s in status], [], 0
+    for k, _, msg in topic_messages(path, ESTIMATE_WRENCH_TOPIC, ("geometry_msgs/msg/WrenchStamped",)):
+        if k <= len(ok) and ok[k - 1]:
+            f, m = msg.wrench.force, msg.wrench.torque
+            w = [f.x, f.y, f.z, m.x, m.y, m.z]
+            if not all(math.isfinite(v) for v in w):
+                raise SpftInputError(f"topic {ESTIMATE_WRENCH_TOPIC!r}, message {k}: an ok row's wrench {w}", path=path)
+            wrenches.append(w)
+        n_wrenches = k
+    if status and n_wrenches != len(status):
+        raise SpftInputError(
+            f"{n_wrenches} messages on {ESTIMATE_WRENCH_TOPIC!r}, {len(status)} on {ESTIMATE_STATUS_TOPIC!r};"
+            " expected one of each per row",
+            path=path,
+        )
+    W = np.array(wrenches, dtype=float).reshape(-1, 6)
+    return EstimateWrenches(path=str(path), wrenches=W, status_counts=_ordered_counts(Counter(status)))
+
+
+def log_ok_wrenches(geometry: PlatformGeometry, chunks, gravity: GravityModel | None = None) -> EstimateWrenches:
+    """``read_estimate_wrenches`` of a limb log's estimate, computed chunk by chunk, not written."""
+    counts: Counter = Counter()
+    ok, path = [], ""
+    for chunk in chunks:
+        est = estimate_log(geometry, chunk, gravity)
+        path = chunk.path
+        counts.update(s.value for s in est.status)
+        ok.append(est.wrenches[np.array([s is FkStatus.OK for s in est.status], dtype=bool)])
+    W = np.vstack(ok) if ok else np.empty((0, 6))
+    return EstimateWrenches(path=path, wrenches=W, status_counts=_ordered_counts(counts))
 
 
 def _estimate_table(path, wanted, what: str):

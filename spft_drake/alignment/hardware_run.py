@@ -38,6 +38,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.resolved_run import as_run
+from spft_drake.alignment.run_bag import RUN_BAG, write_run_bag
 from spft_drake.alignment.runner import HeldFor, every, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulation import SimulationResult, logged_signals
@@ -201,7 +202,7 @@ def run_on_hardware(
     identification = _calibration_summary(summary, checks)
     result = HardwareRunResult(summary=summary, logs=logs)
     if out is not None:
-        _write(out, result, identification, recorder, diagram, in_process)
+        _write(out, result, identification, recorder, diagram, in_process, run.operator_point)
     verdict = "ALIGNED" if summary["converged"] else "NOT ALIGNED"
     which = "true" if in_process else "estimated"
     say(
@@ -335,14 +336,15 @@ def _calibration_summary(summary: dict, checks: _HardwareChecks):
     return identification
 
 
-def _write(out: Path, result, identification, recorder, diagram, in_process: bool) -> None:
-    """``calibration.yaml``, the limb and bus logs, ``diagram.dot`` and ``summary.json``."""
+def _write(out: Path, result, identification, recorder, diagram, in_process: bool, operator_point) -> None:
+    """``calibration.yaml``, the limb and bus logs, the ROS 2 bag, ``diagram.dot`` and ``summary.json``."""
     summary = result.summary
     if identification is not None:
         result.outputs["calibration"] = out / "calibration.yaml"
         save_calibration(result.outputs["calibration"], identification)
     result.outputs["limb_log"] = recorder.write_limb_log(out / "limb_log.csv")
     result.outputs["bus_log"] = recorder.write_lcm_log(out / "bus.lcm")
+    result.outputs["ros2_bag"] = write_run_bag(out / RUN_BAG, recorder.limb_log(), result.logs, operator_point)
     dot = out / "diagram.dot"
     atomic_write_text(dot, diagram.GetGraphvizString(max_depth=2 if in_process else 1))
     result.outputs["diagram_dot"] = dot

@@ -33,6 +33,7 @@ from pydrake.systems.analysis import Simulator
 from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.resolved_run import ResolvedRun, as_run
+from spft_drake.alignment.run_bag import RUN_BAG, write_run_bag
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log, write_session_log
 from spft_drake.alignment.runner import every, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
@@ -184,8 +185,10 @@ def run_interactive(
     if output_dir is not None:
         out = Path(output_dir)
         out.mkdir(parents=True, exist_ok=True)
-        result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log_columns(diagram, context))
+        limb_log = limb_log_columns(diagram, context)
+        result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
         result.outputs["loop_log"] = write_loop_log(out / "loop_log.csv", logs)
+        result.outputs["ros2_bag"] = write_run_bag(out / RUN_BAG, limb_log, logs, run.operator_point)
         result.outputs["session_log"] = write_session_log(out / "session_log.csv", logs)
         summary["outputs"] = {k: str(v) for k, v in result.outputs.items()}
         result.outputs["summary"] = out / "summary.json"

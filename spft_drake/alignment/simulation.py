@@ -21,6 +21,7 @@ from spft_drake.alignment.docking_report import docking_metrics, write_docking_p
 from spft_drake.alignment.metrics import MODEL_SETTLE, alignment_metrics, contact_metrics
 from spft_drake.alignment.plots import write_plots
 from spft_drake.alignment.resolved_run import ResolvedRun, as_run
+from spft_drake.alignment.run_bag import RUN_BAG, write_run_bag
 from spft_drake.alignment.run_logs import limb_log_columns, write_limb_log, write_loop_log
 from spft_drake.alignment.runner import HeldFor, every, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
@@ -143,6 +144,7 @@ def run_simulation(
     if out is not None:
         result.outputs["limb_log"] = write_limb_log(out / "limb_log.csv", limb_log)
         result.outputs["loop_log"] = write_loop_log(out / "loop_log.csv", logs)
+        result.outputs["ros2_bag"] = write_run_bag(out / RUN_BAG, limb_log, logs, run.operator_point)
         result.outputs.update(
             _write_outputs(out, run, diagram, logs, summary, identification, meshcat, recording, result.outputs)
         )

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from spft_drake.fileio import atomic_output
 from spft_drake.hardware.lcmtypes.spft_lcm import stewart_status
-from spft_drake.logio import StatusRows, write_log
+from spft_drake.logio import LimbLog, StatusRows, write_log
 
 
 class BusRecorder:
@@ -44,8 +44,8 @@ class BusRecorder:
         """Status messages received so far."""
         return sum(1 for _, channel, _ in self._events if channel == self.status_channel)
 
-    def write_limb_log(self, path: Path) -> Path:
-        """The statuses as a limb log (CSV or Parquet by the name)."""
+    def limb_log(self, path: str = "") -> LimbLog:
+        """The statuses as a limb log, as ``write_limb_log`` writes it (a status that does not decode: NaN)."""
         rows = StatusRows(str(path))
         for number, (utime, channel, data) in enumerate(self._events):
             if channel != self.status_channel:
@@ -55,7 +55,11 @@ class BusRecorder:
             except Exception:  # lcm-gen raises ValueError (fingerprint), struct.error (short), ...
                 msg = None
             rows.add(msg, event_number=number, logger_utime=utime)
-        log = rows.take(True, self.status_channel)
+        return rows.take(True, self.status_channel)
+
+    def write_limb_log(self, path: Path) -> Path:
+        """The statuses as a limb log (CSV or Parquet by the name)."""
+        log = self.limb_log(str(path))
         write_log(path, log.t, log.lengths, log.forces, log.extra)
         return path
 
