@@ -416,7 +416,7 @@ class JointStates:
             bad = np.flatnonzero(~np.isfinite(values))
             if bad.size and not self.allow_nonfinite:
                 j = int(bad[0])
-                self._fail(k, f"{values[j]!r} ({self._names[j]}) is not a finite number", f"{field}[{j}]")
+                self._fail(k, f"{float(values[j])!r} ({self._names[j]}) is not a finite number", f"{field}[{j}]")
         ns = stamp_of(msg)
         if self._last is not None and ns < self._last:
             self._fail(k, f"stamp {ns} ns goes back from the previous message's {self._last} ns", "header.stamp")

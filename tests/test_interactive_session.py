@@ -72,7 +72,12 @@ def test_a_slider_push_goes_through_the_station_and_the_estimator_and_moves_the_
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["push_peak_force_N"] == pytest.approx(100.0)
     assert summary["interactive"] and summary["ended_by"] == "duration" and summary["faults"] == []
-    assert {"limb_log", "loop_log", "session_log", "summary"} <= set(result.outputs)
+    assert {"limb_log", "loop_log", "session_log", "ros2_bag", "summary"} <= set(result.outputs)
+    from spft_drake.logio import read_log
+
+    limb, bag = read_log(result.outputs["limb_log"]), read_log(result.outputs["ros2_bag"])
+    np.testing.assert_array_equal(bag.lengths, limb.lengths)
+    np.testing.assert_array_equal(bag.forces, limb.forces)
 
 
 @pytest.mark.slow

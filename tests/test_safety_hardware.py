@@ -96,3 +96,26 @@ def test_the_hardware_path_reports_the_fault_in_its_summary_log_and_exit_status(
     assert stops[0]["cause"] == first["description"] and stops[0]["rest_after_s"] <= 0.015 + 1e-9
     # The line names the cause as latched (not the status at the next progress check).
     assert "PROTECTIVE STOP: t = 1.000 s: station_clock" in out
+    _check_bag(tmp_path, capsys)
+
+
+def _check_bag(out, capsys):
+    """The run's bag holds the statuses as received, the machine's clock going back included, which estimate refuses."""
+    import numpy as np
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from spft_drake.logio import read_log
+    from spft_drake.rosbag import stamp_ns
+
+    limb = read_log(out / "limb_log.csv", allow_nonfinite=True)
+    with open(out / "ros2_bag" / "ros2_bag.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        msgs = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/spft/limbs"])]
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs]
+    assert stamps == stamp_ns(limb.t).tolist()
+    np.testing.assert_array_equal([m.position for m in msgs], limb.lengths)
+    back = int(np.flatnonzero(np.diff(stamps) < 0)[0]) + 2  # the first message stamped before the one before it
+    assert main(["estimate", str(out / "ros2_bag"), "-o", str(out / "est.csv")]) == 2
+    assert f"topic '/spft/limbs', message {back}: stamp" in capsys.readouterr().err
+    assert not (out / "est.csv").exists()
