@@ -75,6 +75,7 @@ experiments: $(STAMP)
 	$(BIN)/spft experiment gravity-models -o $(OUT)/experiments/gravity-models
 	$(BIN)/spft experiment kinematics -o $(OUT)/experiments/kinematics
 	$(BIN)/spft experiment tolerance -o $(OUT)/experiments/tolerance
+	$(BIN)/spft experiment bandwidth -o $(OUT)/experiments/bandwidth
 	$(BIN)/spft report $(OUT)/experiments
 
 bench: $(STAMP)

@@ -68,7 +68,7 @@ def test_report_gathers_sections(outdir, capsys):
         assert needle in text, needle
     assert (
         "Not run (no output folder here): pose-count, precision-map-fixtures, gravity-models, kinematics, tolerance,"
-        " docking." in text
+        " docking, bandwidth." in text
     )
 
 

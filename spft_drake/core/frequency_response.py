@@ -65,18 +65,21 @@ def phasor_noise(residual_std, samples: int, amplitude) -> np.ndarray:
     return np.sqrt(2.0 / max(int(samples), 1)) * np.asarray(residual_std, dtype=float) / np.asarray(amplitude)
 
 
-def first_crossing(frequencies, gains, *, below: float | None = None, band: float | None = None) -> float | None:
+def first_crossing(
+    frequencies, gains, *, below: float | None = None, band: float | None = None, margin=0.0
+) -> float | None:
     """The first frequency where a gain falls below ``below``, or leaves ``1 +- band``; None if it never does.
 
-    Interpolated between the last sweep point inside and the first outside,
-    linearly in the gain against log-frequency. A first point already
-    outside gives that point's frequency.
+    ``margin`` (a number or one per point, e.g. twice the gain's noise spread): the gain must pass the
+    level by more than this, so that noise alone does not make a crossing. Interpolated between the
+    last sweep point inside and the first outside, linearly in the gain against log-frequency. A
+    first point already outside gives that point's frequency.
     """
     f = np.asarray(frequencies, dtype=float)
     g = np.asarray(gains, dtype=float)
     if (below is None) == (band is None):
         raise ValueError("give one of below, band")
-    excess = (below - g) if below is not None else (np.abs(g - 1.0) - band)
+    excess = ((below - g) if below is not None else (np.abs(g - 1.0) - band)) - np.asarray(margin, dtype=float)
     outside = np.flatnonzero(excess > 0)
     if outside.size == 0:
         return None

@@ -211,6 +211,38 @@ def _cmd_docking(args) -> int:
     return 0
 
 
+def _cmd_bandwidth(args) -> int:
+    from spft_drake.experiments.bandwidth import load_bandwidth_experiment
+    from spft_drake.experiments.bandwidth_report import run_bandwidth
+    from spft_drake.experiments.campaign import engine_of
+
+    _check_workers(args)
+    scenario = load_bandwidth_experiment(args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_bandwidth(
+        scenario,
+        output_dir=args.output,
+        source=args.scenario,
+        engine=engine_of(args.serial, args.scheduler),
+        workers=args.workers,
+        progress=_progress,
+    )
+    h = summary["headline"]
+
+    def hz(v):
+        return "beyond the sweep" if v is None else f"{v:.3g} Hz"
+
+    print(
+        f"bandwidth: {summary['completed']} runs; held: low-frequency gain within {h['held_low_gain_error_max']:.4f}"
+        f" of 1 (noise {h['held_low_gain_std_max']:.4f}), 10 % error from {hz(h['held_error_10pct_hz_min'])},"
+        f" -3 dB from {hz(h['held_minus_3db_hz_min'])}; first natural frequency"
+        f" {h['first_natural_frequency_hz']:.3g} Hz; wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
+    )
+    if summary["failed"]:
+        print(f"bandwidth: {len(summary['failed'])} runs FAILED (listed in summary.json)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _cmd_report(args) -> int:
     from spft_drake.experiments.report import write_report
 
@@ -337,6 +369,19 @@ _EXPERIMENTS = (
         " contact; write the success rate, the runs that jammed, the peak contact force and the time to"
         " seat per cell (cells.csv, runs.csv, docking.png, summary.md), and the capture range. The runs are"
         " Dask tasks as the tolerance campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed.",
+        options=_campaign_options("run one after the other in this process"),
+    ),
+    _Experiment(
+        "bandwidth",
+        _cmd_bandwidth,
+        "the frequency response of the estimated wrench: gain, phase, bandwidth, resonances (issue 31)",
+        "A sinusoidal wrench at the operator point, one axis at a time, over a logarithmic sweep, the"
+        " platform held by its servos and moving at a steady speed under a push: gain and phase of the"
+        " estimated wrench (with and without the inertial compensation) against the true one, the frequency"
+        " where the error first exceeds 10 % and the -3 dB frequency per axis, and the natural frequencies"
+        " of a model of the platform on its legs' servo stiffness beside the resonances the sweep shows"
+        " (bode.png, response.csv, summary.json, summary.md). The runs are Dask tasks as the tolerance"
+        " campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed.",
         options=_campaign_options("run one after the other in this process"),
     ),
 )

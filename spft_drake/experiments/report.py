@@ -17,6 +17,7 @@ from pathlib import Path
 
 from spft_drake.errors import SpftInputError
 from spft_drake.experiments import (
+    bandwidth_markdown,
     docking,
     gravity_models_report,
     kinematics,
@@ -66,6 +67,7 @@ register(
 register(kinematics.EXPERIMENT, Section(kinematics.markdown, kinematics.headline_rows, 50))
 register(tolerance.EXPERIMENT, Section(tolerance.markdown, tolerance.headline_rows, 60))
 register(docking.EXPERIMENT, Section(docking.markdown, docking.headline_rows, 70))
+register(bandwidth_markdown.EXPERIMENT, Section(bandwidth_markdown.markdown, bandwidth_markdown.headline_rows, 80))
 
 #: The folders ``spft experiment ...`` writes by default, for the "not run" note.
 EXPECTED_FOLDERS = (
@@ -77,6 +79,7 @@ EXPECTED_FOLDERS = (
     "kinematics",
     "tolerance",
     "docking",
+    "bandwidth",
 )
 
 
