@@ -37,11 +37,10 @@ browser:
 	fi
 
 PYTEST := PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg $(BIN)/python -m pytest -q
-# Everything, spread over the cores (pytest-xdist; the Dask tests share one worker: --dist loadgroup);
-# then the realtime tests alone (browser sessions paced to the wall clock must not share the cores).
+# Everything, spread over the cores with pytest-xdist. Tests that cannot share what they start run on one
+# worker each (--dist loadgroup): the Dask campaigns, and the browser tests (one Chromium, one session).
 test: $(STAMP) browser
-	$(PYTEST) -n auto --dist loadgroup -m "not realtime" tests
-	$(PYTEST) -m realtime tests
+	$(PYTEST) -n auto --dist loadgroup tests
 
 # The unit tier: no simulation studies, no Chromium, no root; about a minute on 2 cores.
 test-fast: $(STAMP)

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import queue
+import re
 import signal
 import subprocess
 import sys
@@ -27,9 +28,10 @@ import pytest
 
 from spft_drake.browser import headless_chromium, missing_browser
 
-# Drives Chromium; the interactive sessions pace to the wall clock (realtime): make test runs those on
-# their own, after the rest.
-pytestmark = [pytest.mark.sim, pytest.mark.browser]
+# Drives Chromium. The interactive sessions pace to the wall clock (realtime) and time their presses by the
+# session's own simulated clock, so a loaded machine slows them without changing what they check; one
+# pytest-xdist worker runs them one after the other (one Chromium and one session at a time).
+pytestmark = [pytest.mark.sim, pytest.mark.browser, pytest.mark.xdist_group("browser")]
 
 SPFT = Path(sys.executable).with_name("spft")
 
@@ -57,7 +59,9 @@ class _Session:
     def __init__(self, out: Path):
         env = dict(os.environ, PYTHONWARNINGS="error")
         self.process = subprocess.Popen(
-            [str(SPFT), "simulate", "--interactive", "--no-calibration", "--duration", "120", "-o", str(out)],
+            # A status line every 0.1 simulated s: the test paces itself by the session's own clock.
+            [str(SPFT), "simulate", "--interactive", "--no-calibration", "--duration", "120", "-o", str(out)]
+            + ["--set", "interactive: {report_period: 0.1}"],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -65,12 +69,24 @@ class _Session:
         )
         self.lines: queue.Queue[str] = queue.Queue()
         self.text: list[str] = []
+        #: The simulated time of the latest line that gave one, s.
+        self.simulated = 0.0
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self):
         for line in self.process.stdout:
             self.text.append(line)
             self.lines.put(line)
+            clock = re.match(r"\s*t =\s*([0-9.]+) s", line)
+            if clock:
+                self.simulated = float(clock.group(1))
+
+    def wait_simulated(self, seconds: float, timeout: float = 120.0) -> None:
+        """Wait until the session has simulated ``seconds`` more (a loaded machine runs it slower than real time)."""
+        until, deadline = self.simulated + seconds, time.monotonic() + timeout
+        while self.simulated < until - 1e-9:
+            assert self.process.poll() is None and time.monotonic() < deadline, "".join(self.text)
+            time.sleep(0.05)
 
     def address(self, timeout: float = 60.0) -> str:
         deadline = time.monotonic() + timeout
@@ -125,11 +141,13 @@ def _set_slider(driver, label: str, value: float):
     assert driver.execute_script(_TYPE_INTO_SLIDER, label, f"{value:g}"), f"no slider {label!r} in the page"
 
 
-def _press_for(driver, key: str, seconds: float, every: float = 0.15):
+def _press_for(driver, session: _Session, key: str, seconds: float, every: float = 0.15):
+    """Hold ``key`` (its repeats, every ``every`` s) for ``seconds`` of the session's simulated time."""
     from selenium.webdriver.common.action_chains import ActionChains
 
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    until = session.simulated + seconds
+    while session.simulated < until:
+        assert session.process.poll() is None, "".join(session.text)
         ActionChains(driver).send_keys(key).perform()
         time.sleep(every)
 
@@ -152,20 +170,20 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
         browser.execute_script("document.querySelector('.close-button').click()")  # "Open Controls"
         # 1. A steady push below the threshold, from the slider.
         _set_slider(browser, PUSH_SLIDERS[0], BELOW_THRESHOLD)
-        time.sleep(2.0)
+        session.wait_simulated(2.0)
         _set_slider(browser, PUSH_SLIDERS[0], 0.0)
-        time.sleep(0.5)
+        session.wait_simulated(0.5)
         # 2. Key D: push +x.
-        _press_for(browser, "d", 2.0)
-        time.sleep(1.0)
+        _press_for(browser, session, "d", 2.0)
+        session.wait_simulated(1.0)
         # 3. The stop button, then D again: nothing may move.
         _click(browser, STOP_BUTTON[0])
-        _press_for(browser, "d", 1.5)
-        time.sleep(0.8)
+        _press_for(browser, session, "d", 1.5)
+        session.wait_simulated(0.8)
         # 4. Re-enable, then key A: push -x.
         _click(browser, REENABLE_BUTTON[0])
-        _press_for(browser, "a", 1.5)
-        time.sleep(1.0)
+        _press_for(browser, session, "a", 1.5)
+        session.wait_simulated(1.0)
     finally:
         code = session.end()
     took = time.monotonic() - started
@@ -232,10 +250,10 @@ def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pi
         browser.get(session.address())
         _wait_for_control(browser, STOP_BUTTON[0])
         browser.execute_script("document.querySelector('.close-button').click()")  # "Open Controls"
-        time.sleep(1.0)
+        session.wait_simulated(1.0)
         for _, code, _, _ in PUSH_KEYS:
-            _press_for(browser, code.removeprefix("Key").lower(), 1.0)
-            time.sleep(1.3)  # let go: the platform comes to rest before the next key
+            _press_for(browser, session, code.removeprefix("Key").lower(), 1.0)
+            session.wait_simulated(1.3)  # let go: the platform comes to rest before the next key
     finally:
         code = session.end()
     output = "".join(session.text)
