@@ -37,14 +37,15 @@ browser:
 	fi
 
 PYTEST := PYTHONWARNINGS=error DRAKE_DEPRECATION_RUNTIME_SEVERITY=error MPLBACKEND=Agg $(BIN)/python -m pytest -q
-# Everything, spread over the cores with pytest-xdist. Tests that cannot share what they start run on one
-# worker each (--dist loadgroup): the Dask campaigns, and the browser tests (one Chromium, one session).
+# Everything, spread over the cores with pytest-xdist, one test file per worker at a time (--dist loadfile):
+# a module's fixtures are built once, and what cannot share (the Dask clusters, the browser sessions) is
+# in one file each.
 test: $(STAMP) browser
-	$(PYTEST) -n auto --dist loadgroup tests
+	$(PYTEST) -n auto --dist loadfile tests
 
 # The unit tier: no simulation studies, no Chromium, no root; about a minute on 2 cores.
 test-fast: $(STAMP)
-	$(PYTEST) -n auto -m "not sim and not browser" tests
+	$(PYTEST) -n auto --dist loadfile -m "not sim and not browser" tests
 
 # Style, and the package's layers (import-linter: [tool.importlinter] in pyproject.toml).
 lint: $(STAMP)

@@ -10,6 +10,7 @@ output file is left untouched, since outputs are written whole by a rename).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import sys
@@ -316,8 +317,9 @@ def _simulate_exit(summary: dict) -> int:
 # --------------------------------------------------------------------------- parser
 
 
+@functools.cache
 def build_parser() -> argparse.ArgumentParser:
-    """The ``spft`` argument parser."""
+    """The ``spft`` argument parser, built once per process (parsing a command line does not change it)."""
     parser = argparse.ArgumentParser(
         prog="spft",
         description="Offline tools of spft_drake: a Stewart platform as a six-axis force/torque sensor.",

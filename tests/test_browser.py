@@ -29,9 +29,9 @@ import pytest
 from spft_drake.browser import headless_chromium, missing_browser
 
 # Drives Chromium. The interactive sessions pace to the wall clock (realtime) and time their presses by the
-# session's own simulated clock, so a loaded machine slows them without changing what they check; one
-# pytest-xdist worker runs them one after the other (one Chromium and one session at a time).
-pytestmark = [pytest.mark.sim, pytest.mark.browser, pytest.mark.xdist_group("browser")]
+# session's own simulated clock, so a loaded machine slows them without changing what they check. make test
+# runs each file on one pytest-xdist worker (--dist loadfile): one Chromium and one session at a time.
+pytestmark = [pytest.mark.sim, pytest.mark.browser]
 
 SPFT = Path(sys.executable).with_name("spft")
 

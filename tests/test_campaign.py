@@ -23,8 +23,9 @@ from spft_drake.experiments.campaign import run_campaign
 from spft_drake.experiments.scenario import load_experiment_scenario
 from spft_drake.experiments.tolerance import ToleranceScenario, machine_rows, measure_machine, task_arguments
 
-# Starts Dask clusters: one worker runs them all (pytest-xdist's loadgroup).
-pytestmark = [pytest.mark.sim, pytest.mark.xdist_group("dask")]
+# Starts Dask clusters (a scheduler and workers on loopback ports): make test runs each file on one
+# pytest-xdist worker (--dist loadfile), so one cluster at a time.
+pytestmark = pytest.mark.sim
 
 SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "experiment_tolerance.yaml"
 DASK = Path(sys.executable).with_name("dask")

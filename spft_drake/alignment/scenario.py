@@ -180,18 +180,12 @@ def base_chain(filename: Path | str) -> list[Path]:
     Raises:
         SpftInputError: naming the file, when a base cannot be read or the chain loops.
     """
-    import yaml
-
     chain = [Path(filename)]
     while True:
         path = chain[0]
         if not path.is_file():
             break  # load_typed_file says so
-        try:
-            data = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as e:
-            raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path=path)
-        base = data.get("base") if isinstance(data, dict) else None
+        base = load_cached(("base of", path), lambda path=path: _base_of(path))
         if not base:
             break
         if not isinstance(base, str):
@@ -204,6 +198,17 @@ def base_chain(filename: Path | str) -> list[Path]:
             raise SpftInputError(f"{parent} is already in the chain of bases", path=path, field="base")
         chain.insert(0, parent)
     return chain
+
+
+def _base_of(path: Path):
+    """The ``base:`` a scenario file names (None when it names none), parsed once per version of the file."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise SpftInputError(f"not a valid alignment scenario: {one_line(e)}", path=path)
+    return data.get("base") if isinstance(data, dict) else None
 
 
 def read_scenario_files(chain, driver_file=None) -> AlignmentScenario:
