@@ -59,9 +59,10 @@ class _Session:
     def __init__(self, out: Path):
         env = dict(os.environ, PYTHONWARNINGS="error")
         self.process = subprocess.Popen(
-            # A status line every 0.1 simulated s: the test paces itself by the session's own clock.
+            # A status line every 0.1 simulated s: the test paces itself by the session's own clock, so the
+            # session may run as fast as the machine lets it (up to 3x real time) and check the same.
             [str(SPFT), "simulate", "--interactive", "--no-calibration", "--duration", "120", "-o", str(out)]
-            + ["--set", "interactive: {report_period: 0.1}"],
+            + ["--set", "interactive: {report_period: 0.1, realtime_rate: 3.0}"],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -141,8 +142,8 @@ def _set_slider(driver, label: str, value: float):
     assert driver.execute_script(_TYPE_INTO_SLIDER, label, f"{value:g}"), f"no slider {label!r} in the page"
 
 
-def _press_for(driver, session: _Session, key: str, seconds: float, every: float = 0.15):
-    """Hold ``key`` (its repeats, every ``every`` s) for ``seconds`` of the session's simulated time."""
+def _press_for(driver, session: _Session, key: str, seconds: float, every: float = 0.1):
+    """Hold ``key`` (its repeats, every ``every`` s: well within ``key_hold`` at 3x) for ``seconds`` simulated."""
     from selenium.webdriver.common.action_chains import ActionChains
 
     until = session.simulated + seconds
