@@ -70,9 +70,6 @@ LOGGED_SIGNALS = {
     "docking_status": ("docking", "docking_status", False),
 }
 
-#: The operators a diagram may have (the logged signals of the others are left out).
-OPERATOR_SYSTEMS = ("simulated_operator", "interactive_operator")
-
 
 @dataclasses.dataclass
 class AlignmentParts:
