@@ -10,7 +10,8 @@ import pytest
 from spft_drake.cli import main
 from spft_drake.experiments.report import REPORT_MD
 
-pytestmark = pytest.mark.sim
+# Whole studies in module fixtures: slow as a file.
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
