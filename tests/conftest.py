@@ -66,21 +66,3 @@ def paper_calibration(tmp_path_factory):
     path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
     save_calibration(path, identify_gravity(poses, wrenches))
     return path
-
-
-def pytest_collection_modifyitems(config, items):
-    """Files with slow tests first, then the other simulation files, then the unit tests.
-
-    pytest-xdist hands the files out in this order (``make test``: ``--dist
-    loadfile``), so a long file does not start last and end the run on one
-    worker while the other waits. The order within a file is kept.
-    """
-
-    def rank(item) -> int:
-        return 0 if item.get_closest_marker("slow") else 1 if item.get_closest_marker("sim") else 2
-
-    files: dict[str, int] = {}
-    for item in items:
-        files[item.fspath] = min(files.get(item.fspath, 2), rank(item))
-    first_seen = {path: k for k, path in enumerate(dict.fromkeys(item.fspath for item in items))}
-    items.sort(key=lambda item: (files[item.fspath], first_seen[item.fspath]))

@@ -21,8 +21,7 @@ from spft_drake.core.kinematics import rotation_matrix
 from spft_drake.errors import SpftInputError
 from spft_drake.systems.docking_operator import DockingOperatorConfig, docking_start_pose
 
-# Whole studies in module fixtures: slow as a file.
-pytestmark = [pytest.mark.sim, pytest.mark.slow]
+pytestmark = pytest.mark.sim
 
 DOCKING = DIAGRAMS_DIR / "docking.yaml"
 

@@ -9,8 +9,7 @@ import pytest
 from spft_drake.cli import main
 from spft_drake.experiments.docking import _summary, load_docking_experiment
 
-# Whole studies in module fixtures: slow as a file.
-pytestmark = [pytest.mark.sim, pytest.mark.slow]
+pytestmark = pytest.mark.sim
 
 SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "experiment_docking.yaml"
 

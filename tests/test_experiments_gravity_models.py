@@ -10,8 +10,7 @@ import pytest
 from spft_drake.cli import main
 from spft_drake.experiments.report import REPORT_MD
 
-# Whole studies in module fixtures: slow as a file.
-pytestmark = [pytest.mark.sim, pytest.mark.slow]
+pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")
