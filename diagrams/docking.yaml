@@ -1,4 +1,4 @@
-# Docking (issue 15): the component's two locating pins enter the chamfered
+# Docking: the component's two locating pins enter the chamfered
 # bushings of the mating fixture, and the platform feels it.
 # `spft simulate diagrams/docking.yaml`; `spft experiment docking` runs a grid
 # of misalignments over it. Laid over alignment.yaml (`base:`): only what

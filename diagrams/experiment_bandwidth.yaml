@@ -1,4 +1,4 @@
-# Dynamic accuracy (issue 31): `spft experiment bandwidth`
+# Dynamic accuracy: `spft experiment bandwidth`
 # (spft_drake.experiments.bandwidth). A sine at the operator point, one axis
 # of P at a time, over a logarithmic sweep; the estimated wrench (with and
 # without the inertial compensation) against the true one. The estimator

@@ -1,4 +1,4 @@
-# Docking over a grid of misalignments (issue 15): `spft experiment docking`
+# Docking over a grid of misalignments: `spft experiment docking`
 # (spft_drake.experiments.docking). Each cell is a lateral misalignment and a
 # tilt the operator brings the component to the bushings' entry with; each
 # runs `seeds` docking runs (seed + k draws the directions and the tremor).

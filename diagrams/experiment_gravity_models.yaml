@@ -66,7 +66,7 @@ as_built_case:
   configuration: without_fixtures
   station: "as_built: {load_cell_offset_std: 3.0}"
 
-# Issue 6: the extended model's worst-pose error at most 1/10 of the paper
+# The aim: the extended model's worst-pose error at most 1/10 of the paper
 # model's on the force, 1/5 on the torque.
 force_ratio_target: 0.1
 torque_ratio_target: 0.2

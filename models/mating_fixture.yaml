@@ -1,4 +1,4 @@
-# A mating fixture for docking (issue 15): two locating pins on the component,
+# A mating fixture for docking: two locating pins on the component,
 # two chamfered bushings in a fixed structure beside the platform. SI units.
 # The pins are given in the platform frame P; the bushings are placed where
 # the pins are when P is at the seated pose (home + seated_pose_offset),

@@ -9,8 +9,8 @@ Modules:
   (``run_*`` writes an output folder; ``markdown`` and ``headline_rows``
   write its report section).
 - ``gravity_models`` (with ``gravity_models_noise``, ``_plots``, ``_report``): the
-  paper's and the extended gravity model side by side on the same measurements
-  (issue 6), with what the noise limits.
+  paper's and the extended gravity model side by side on the same measurements,
+  with what the noise limits.
 - ``report``: ``spft report OUTDIR``, with the registry of section writers.
 - ``scenario``: the scenario dataclasses and their loading and checks.
 - ``statics``: what the legs' weight alone predicts (closed form).

@@ -1,4 +1,4 @@
-"""``spft experiment bandwidth``: the frequency response of the estimated wrench (issue 31).
+"""``spft experiment bandwidth``: the frequency response of the estimated wrench.
 
 On the simulated station (the alignment scenario ``scenario``, its gravity
 model the design data's: no calibration run), a sinusoidal wrench

@@ -331,7 +331,7 @@ _EXPERIMENTS = (
     _Experiment(
         "gravity-models",
         _cmd_gravity_models,
-        "the paper's gravity model vs the extended one on the same measurements (issue 6)",
+        "the paper's gravity model vs the extended one on the same measurements",
         "Without and with fixtures: the n = 18 calibration identifies both gravity models from the same"
         " data; the precision map's sweeps, held-out poses (another noise seed) and known loads are"
         " compensated with each; worst pose and ratio extended / paper against the targets (1/10 force,"
@@ -341,7 +341,7 @@ _EXPERIMENTS = (
     _Experiment(
         "kinematics",
         _cmd_kinematics,
-        "calibrate an as-built machine's kinematics on the simulated station (issue 17)",
+        "calibrate an as-built machine's kinematics on the simulated station",
         "Measure an as-built station at designed poses with a simulated laser tracker, identify its joint"
         " centres and encoder offsets, write the tracker log and the calibrated platform file, and check"
         " the FK error over the workspace, the gravity-compensated wrench on the station (each with the"
@@ -351,7 +351,7 @@ _EXPERIMENTS = (
     _Experiment(
         "tolerance",
         _cmd_tolerance,
-        "tolerance analysis across as-built machines, on Dask (issue 14)",
+        "tolerance analysis across as-built machines, on Dask",
         "Draw as-built machines from the scenario's tolerances; calibrate each with the paper's and the"
         " extended gravity model and check it on held-out poses, unloaded and with a known load; write the"
         " distribution of each machine's worst pose per model. The machines run as Dask tasks: an embedded"
@@ -363,7 +363,7 @@ _EXPERIMENTS = (
     _Experiment(
         "docking",
         _cmd_docking,
-        "docking with contact over a grid of misalignments and seeds (issue 15)",
+        "docking with contact over a grid of misalignments and seeds",
         "Dock the component's pins in the mating fixture from each cell of a grid of lateral misalignments"
         " and tilts, several seeded runs a cell, through the estimator, the docking law and the plant's"
         " contact; write the success rate, the runs that jammed, the peak contact force and the time to"
@@ -374,7 +374,7 @@ _EXPERIMENTS = (
     _Experiment(
         "bandwidth",
         _cmd_bandwidth,
-        "the frequency response of the estimated wrench: gain, phase, bandwidth, resonances (issue 31)",
+        "the frequency response of the estimated wrench: gain, phase, bandwidth, resonances",
         "A sinusoidal wrench at the operator point, one axis at a time, over a logarithmic sweep, the"
         " platform held by its servos and moving at a steady speed under a push: gain and phase of the"
         " estimated wrench (with and without the inertial compensation) against the true one, the frequency"
@@ -395,7 +395,7 @@ def add_parsers(sub) -> None:
         "experiment",
         help="the paper's experiments on the simulated station",
         description=(
-            "The paper's experiments (sections 2.3.2, 4.1, 4.2) and the gravity-model comparison (issue 6) on"
+            "The paper's experiments (sections 2.3.2, 4.1, 4.2) and the gravity-model comparison on"
             " the simulated Drake station. Each writes"
             " PNG figures, the raw data (CSV), summary.json and summary.md into its output folder, and"
             " prints progress on stderr."

@@ -1,4 +1,4 @@
-"""``spft experiment docking``: docking over a grid of misalignments and seeds (issue 15).
+"""``spft experiment docking``: docking over a grid of misalignments and seeds.
 
 Each cell of the grid is a lateral misalignment (across the insertion axis)
 and a tilt (about an axis across it) the operator brings the component to

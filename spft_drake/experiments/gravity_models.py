@@ -1,4 +1,4 @@
-"""``spft experiment gravity-models``: the paper's gravity model and the extended one, side by side (issue 6).
+"""``spft experiment gravity-models``: the paper's gravity model and the extended one, side by side.
 
 Per configuration (without fixtures, with fixtures = 1912 N), on the Drake
 station, the same measurements for both models:
@@ -774,7 +774,7 @@ def _summary(scenario: GravityModelsScenario, source: str, entries: list[dict], 
     s = scenario
     return {
         "experiment": EXPERIMENT,
-        "title": "Gravity models side by side: the paper's and the extended (issue 6, static and held out)",
+        "title": "Gravity models side by side: the paper's and the extended (static and held out)",
         "units": "SI (m, rad, N, N*m); paper units only in the Markdown",
         "models": list(MODELS),
         "scenario": {

@@ -1,4 +1,4 @@
-"""The mating fixture of a docking (issue 15): locating pins on the component, chamfered bushings beside it.
+"""The mating fixture of a docking: locating pins on the component, chamfered bushings beside it.
 
 Data in ``models/mating_fixture.yaml``, read into ``MatingFixture``. The
 shapes are primitives (Drake has no hole): each pin a ``Capsule``, each bore
