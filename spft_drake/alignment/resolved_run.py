@@ -94,7 +94,7 @@ class ResolvedRun:
     @property
     def nominal_gravity_model(self) -> GravityModel:
         """The rigid system's weight and barycenter from the design data: the model in force until calibrated."""
-        return GravityModel(weight=self.machine.weight, barycenter=np.asarray(self.machine.barycenter, dtype=float))
+        return _design_model(self.machine)
 
     @property
     def component_centre(self) -> np.ndarray:
@@ -223,7 +223,7 @@ def resolve_run(scenario: AlignmentScenario, *, path=None) -> ResolvedRun:
     _check_links(scenario, path)
     if scenario.calibration.run:
         station, station_machine = scenario.station, machine
-        model = GravityModel(weight=machine.weight, barycenter=np.asarray(machine.barycenter, dtype=float))
+        model = _design_model(machine)
     else:
         offset = (start - machine.home_pose).tolist()
         station = dataclasses.replace(scenario.station, initial_pose_offset=offset)
@@ -246,6 +246,11 @@ def resolve_run(scenario: AlignmentScenario, *, path=None) -> ResolvedRun:
         calibration_time=_calibration_time(scenario, machine, poses, start),
         gravity_model=model,
     )
+
+
+def _design_model(machine: Machine) -> GravityModel:
+    """The rigid system's weight and barycenter from the design data."""
+    return GravityModel(weight=machine.weight, barycenter=np.asarray(machine.barycenter, dtype=float))
 
 
 def _frozen(a) -> np.ndarray:

@@ -45,7 +45,7 @@ from spft_drake import DIAGRAMS_DIR
 from spft_drake.core.frequency_response import phasor_noise, sine_phasor, sweep_frequencies, window_periods
 from spft_drake.core.wrench import wrench_about_point
 from spft_drake.errors import SpftInputError
-from spft_drake.schema import choice, integer, load_typed_file, number, raise_first_problem, vector
+from spft_drake.schema import choice, integer, number, raise_first_problem, vector
 
 EXPERIMENT = "bandwidth"
 #: The six axes at the operator point, in P, in wrench order.
@@ -156,20 +156,11 @@ def load_bandwidth_experiment(filename, *, quick: bool = False, overrides: str |
     Raises:
         SpftInputError: naming the file and field.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from spft_drake.experiments.scenario import load_laid_over
 
-    scenario = BandwidthScenario()
-    source = "<defaults>" if filename is None else str(filename)
-    if filename is not None:
-        scenario = load_typed_file(BandwidthScenario, filename, scenario, "bandwidth experiment")
-    for text, where, field in ((scenario.quick if quick else "", source, "quick"), (overrides or "", "<--set>", "")):
-        if text.strip():
-            try:
-                scenario = yaml_load_typed(schema=BandwidthScenario, data=text, defaults=scenario)
-            except Exception as e:
-                message = " ".join(str(e).split()) or type(e).__name__
-                raise SpftInputError(f"not a valid bandwidth experiment: {message}", path=where, field=field or None)
-    where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+    scenario, where = load_laid_over(
+        BandwidthScenario, filename, "bandwidth experiment", quick=quick, overrides=overrides
+    )
     check_scenario(scenario, where)
     return scenario
 

@@ -152,14 +152,11 @@ def _cmd_kinematics(args) -> int:
     return 0
 
 
-def _cmd_tolerance(args) -> int:
+def _run_campaign(args, scenario, run) -> dict:
+    """``run(scenario, ...)`` on the engine ``--serial`` / ``--scheduler`` / ``--workers`` pick; its summary."""
     from spft_drake.experiments.campaign import engine_of
-    from spft_drake.experiments.scenario import load_experiment_scenario
-    from spft_drake.experiments.tolerance import ToleranceScenario, run_tolerance
 
-    _check_workers(args)
-    scenario = load_experiment_scenario(ToleranceScenario, args.scenario, quick=args.quick, overrides=args.set)
-    summary = run_tolerance(
+    return run(
         scenario,
         output_dir=args.output,
         source=args.scenario,
@@ -167,6 +164,23 @@ def _cmd_tolerance(args) -> int:
         workers=args.workers,
         progress=_progress,
     )
+
+
+def _campaign_exit(name: str, summary: dict, what: str) -> int:
+    """1 (and a line naming how many) when some of the campaign's tasks failed, else 0."""
+    if summary["failed"]:
+        print(f"{name}: {len(summary['failed'])} {what} FAILED (listed in summary.json)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_tolerance(args) -> int:
+    from spft_drake.experiments.scenario import load_experiment_scenario
+    from spft_drake.experiments.tolerance import ToleranceScenario, run_tolerance
+
+    _check_workers(args)
+    scenario = load_experiment_scenario(ToleranceScenario, args.scenario, quick=args.quick, overrides=args.set)
+    summary = _run_campaign(args, scenario, run_tolerance)
     h = summary["headline"]
     print(
         f"tolerance: {summary['completed']}/{scenario.machines} machines; within {h['force_target']:g} N everywhere:"
@@ -174,25 +188,15 @@ def _cmd_tolerance(args) -> int:
         f" extended {100 * h['extended_within_force_target']:.0f} %;"
         f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
     )
-    if summary["failed"]:
-        print(f"tolerance: {len(summary['failed'])} machines FAILED (listed in summary.json)", file=sys.stderr)
-        return 1
-    return 0
+    return _campaign_exit("tolerance", summary, "machines")
 
 
 def _cmd_docking(args) -> int:
-    from spft_drake.experiments.campaign import engine_of
     from spft_drake.experiments.docking import load_docking_experiment, run_docking
 
     _check_workers(args)
-    scenario = load_docking_experiment(args.scenario, quick=args.quick, overrides=args.set)
-    summary = run_docking(
-        scenario,
-        output_dir=args.output,
-        source=args.scenario,
-        engine=engine_of(args.serial, args.scheduler),
-        workers=args.workers,
-        progress=_progress,
+    summary = _run_campaign(
+        args, load_docking_experiment(args.scenario, quick=args.quick, overrides=args.set), run_docking
     )
     h = summary["headline"]
     capture = ", ".join(
@@ -205,26 +209,16 @@ def _cmd_docking(args) -> int:
         f" outside {h['outside_jammed']}/{h['outside_runs']} jammed; real time x{h['real_time_factor_mean']:.2f};"
         f" wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
     )
-    if summary["failed"]:
-        print(f"docking: {len(summary['failed'])} runs FAILED (listed in summary.json)", file=sys.stderr)
-        return 1
-    return 0
+    return _campaign_exit("docking", summary, "runs")
 
 
 def _cmd_bandwidth(args) -> int:
     from spft_drake.experiments.bandwidth import load_bandwidth_experiment
     from spft_drake.experiments.bandwidth_report import run_bandwidth
-    from spft_drake.experiments.campaign import engine_of
 
     _check_workers(args)
-    scenario = load_bandwidth_experiment(args.scenario, quick=args.quick, overrides=args.set)
-    summary = run_bandwidth(
-        scenario,
-        output_dir=args.output,
-        source=args.scenario,
-        engine=engine_of(args.serial, args.scheduler),
-        workers=args.workers,
-        progress=_progress,
+    summary = _run_campaign(
+        args, load_bandwidth_experiment(args.scenario, quick=args.quick, overrides=args.set), run_bandwidth
     )
     h = summary["headline"]
 
@@ -237,10 +231,7 @@ def _cmd_bandwidth(args) -> int:
         f" -3 dB from {hz(h['held_minus_3db_hz_min'])}; first natural frequency"
         f" {h['first_natural_frequency_hz']:.3g} Hz; wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s"
     )
-    if summary["failed"]:
-        print(f"bandwidth: {len(summary['failed'])} runs FAILED (listed in summary.json)", file=sys.stderr)
-        return 1
-    return 0
+    return _campaign_exit("bandwidth", summary, "runs")
 
 
 def _cmd_report(args) -> int:

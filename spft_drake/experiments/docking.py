@@ -34,7 +34,7 @@ from spft_drake.errors import SpftInputError
 from spft_drake.experiments import markdown as md
 from spft_drake.experiments.campaign import check_engine, run_campaign
 from spft_drake.experiments.outputs import OutputFolder
-from spft_drake.schema import choice, integer, load_typed_file, number, raise_first_problem
+from spft_drake.schema import choice, integer, number, raise_first_problem
 
 EXPERIMENT = "docking"
 
@@ -103,20 +103,11 @@ def load_docking_experiment(filename, *, quick: bool = False, overrides: str | N
     Raises:
         SpftInputError: naming the file and field.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from spft_drake.experiments.scenario import load_laid_over
 
-    scenario = DockingExperimentScenario()
-    source = "<defaults>" if filename is None else str(filename)
-    if filename is not None:
-        scenario = load_typed_file(DockingExperimentScenario, filename, scenario, "docking experiment")
-    for text, where, field in ((scenario.quick if quick else "", source, "quick"), (overrides or "", "<--set>", "")):
-        if text.strip():
-            try:
-                scenario = yaml_load_typed(schema=DockingExperimentScenario, data=text, defaults=scenario)
-            except Exception as e:
-                message = " ".join(str(e).split()) or type(e).__name__
-                raise SpftInputError(f"not a valid docking experiment: {message}", path=where, field=field or None)
-    where = source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+    scenario, where = load_laid_over(
+        DockingExperimentScenario, filename, "docking experiment", quick=quick, overrides=overrides
+    )
     folders = [] if filename is None else [Path(filename).resolve().parent]
     name = beside(scenario.scenario, folders, DIAGRAMS_DIR, what="docking scenario", path=where, field="scenario")
     scenario = dataclasses.replace(scenario, scenario=name)

@@ -212,6 +212,29 @@ def load_experiment_scenario(
     return scenario
 
 
+def load_laid_over(schema, filename, what: str, *, quick: bool = False, overrides: str | None = None):
+    """A scenario of ``schema`` with no station of its own: defaults, the file, ``quick`` when asked, ``--set``.
+
+    Returns:
+        (the scenario, not checked yet; where it came from, for messages).
+
+    Raises:
+        SpftInputError: "not a valid ``what``", naming the file (or ``<--set>``) and field.
+    """
+    scenario = schema()
+    source = "<defaults>" if filename is None else str(filename)
+    if filename is not None:
+        scenario = load_typed_file(schema, filename, scenario, what)
+    for text, where, field in ((scenario.quick if quick else "", source, "quick"), (overrides or "", "<--set>", "")):
+        if text.strip():
+            try:
+                scenario = yaml_load_typed(schema=schema, data=text, defaults=scenario)
+            except Exception as e:
+                message = " ".join(str(e).split()) or type(e).__name__
+                raise SpftInputError(f"not a valid {what}: {message}", path=where, field=field or None)
+    return scenario, source + (" with --quick" if quick else "") + (" with --set" if overrides else "")
+
+
 def _load_files(schema, files):
     scenario = schema(station=load_scenario(DEFAULT_STATION_SCENARIO))
     for path in files:
