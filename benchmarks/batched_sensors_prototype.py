@@ -44,7 +44,8 @@ class BatchedSensors(LeafSystem):
         k = int(s[-1])
         if k == 0:  # not sampled yet
             return [0.0] * 12
-        return self._sampler(s, k) or [float("nan")] * 12
+        out = np.empty(12)
+        return out.tolist() if self._sampler(np.array(s), k, out) else [float("nan")] * 12
 
     def _CalcWindow(self, context, output: BasicVector):
         rows = self._window.Eval(context).tolist()

@@ -322,7 +322,7 @@ def test_sampled_readings_are_the_truth_readout_in_motion_and_against_an_end_sto
 
 @pytest.mark.parametrize("resolution", [5e-5, 0.0])
 def test_the_per_sample_fast_path_gives_the_same_doubles_as_the_general_one(resolution):
-    # StewartPlantIO samples through LegReadout.make_sampler (one loop); it must be
+    # StewartPlantIO samples through LegReadout.make_sampler (the compiled kernel); it must be
     # exactly LimbSensorModel.measure applied to LegReadout.lengths_and_tip_forces.
     scenario = load_scenario(
         overrides="fixtures: true\n"
@@ -340,9 +340,11 @@ def test_the_per_sample_fast_path_gives_the_same_doubles_as_the_general_one(reso
     simulator = Simulator(station, context)
     for k, t in enumerate((0.003, 0.02, 0.05)):  # in motion towards q
         simulator.AdvanceTo(t)
-        s = io.GetInputPort("plant_signals").Eval(io.GetMyContextFromRoot(context)).tolist()
-        fast = sampler(s, 1000 + k)
-        assert fast == sensors.measure(1000 + k, *io.legs.lengths_and_tip_forces(io.legs.post_step(s)))
+        signals = io.GetInputPort("plant_signals").Eval(io.GetMyContextFromRoot(context))
+        fast = np.full(12, np.nan)
+        assert sampler(signals, 1000 + k, fast)
+        s = signals.tolist()
+        assert fast.tolist() == sensors.measure(1000 + k, *io.legs.lengths_and_tip_forces(io.legs.post_step(s)))
 
 
 def test_standalone_external_wrench_applier():

@@ -81,7 +81,7 @@ class SampleNoise:
 
     Rows are drawn a block at a time and memoised (a few blocks at most,
     redrawn on demand from the block's stored generator state), so a sample
-    costs a list lookup instead of a generator reload. The memo caches a pure
+    costs an array lookup instead of a generator reload. The memo caches a pure
     function: which Contexts asked before cannot change a row.
     """
 
@@ -95,18 +95,24 @@ class SampleNoise:
         self._bitgen = np.random.PCG64(config.seed)
         self._gen = np.random.Generator(self._bitgen)
         self._starts = [self._bitgen.state]  # generator state at the start of block b
-        self._blocks: dict[int, list[tuple[list[float], list[float], float]]] = {}
+        self._blocks: dict[int, np.ndarray] = {}
         self._lock = threading.Lock()
 
     def row(self, k: int) -> tuple[list[float], list[float], float]:
         """(encoder, load_cell, common) noise of sample k."""
+        block, i = self.row_in_block(k)
+        row = block[i].tolist()
+        return row[0:6], row[6:12], row[12]
+
+    def row_in_block(self, k: int) -> tuple[np.ndarray, int]:
+        """(its block, i): sample k's noise is ``block[i]``, [encoder (6), load_cell (6), common], as ``row(k)``."""
         b, i = divmod(k, self.BLOCK)
         block = self._blocks.get(b)
         if block is None:
             block = self._make(b)
-        return block[i]
+        return block, i
 
-    def _make(self, b: int):
+    def _make(self, b: int) -> np.ndarray:
         with self._lock:
             while len(self._starts) <= b:  # walk the stream up to block b (once)
                 self._draw(len(self._starts) - 1)
@@ -116,15 +122,17 @@ class SampleNoise:
             self._blocks[b] = block
             return block
 
-    def _draw(self, b: int):
+    def _draw(self, b: int) -> np.ndarray:
         self._bitgen.state = self._starts[b]
         n = self._gen.standard_normal((self.BLOCK, DRAWS_PER_SAMPLE))
         if len(self._starts) == b + 1:
             self._starts.append(self._bitgen.state)
-        encoder = (self._encoder_std * n[:, 0:6]).tolist()
-        load_cell = (self._load_cell_std * n[:, 6:12]).tolist()
-        common = (self._common_std * n[:, 12]).tolist()
-        return list(zip(encoder, load_cell, common, strict=True))
+        block = np.empty_like(n)
+        block[:, 0:6] = self._encoder_std * n[:, 0:6]
+        block[:, 6:12] = self._load_cell_std * n[:, 6:12]
+        block[:, 12] = self._common_std * n[:, 12]
+        block.flags.writeable = False
+        return block
 
 
 class LimbSensorModel:
@@ -154,6 +162,15 @@ class LimbSensorModel:
     @property
     def config(self) -> LimbSensorConfig:
         return self._config
+
+    @property
+    def encoder_offsets(self) -> list[float]:
+        """Each encoder's zero offset, m (zeros without offsets)."""
+        return [0.0] * 6 if self._encoder_offset is None else list(self._encoder_offset)
+
+    def noise_in_block(self, k: int) -> tuple[np.ndarray, int]:
+        """(block, i): sample k's noise row is ``block[i]`` (``SampleNoise.row_in_block``), offsets not added."""
+        return self._noise.row_in_block(k)
 
     @property
     def resolution(self) -> float:

@@ -286,47 +286,27 @@ class LegReadout:
             return None
         return self.lengths(s), self.tip_forces(s, axial)
 
-    def make_sampler(self, sensors: LimbSensorModel) -> Callable[[list[float], int], list[float] | None]:
-        """A function ``(s, k) -> sample k's twelve readings`` for these sensors: the per-sample hot path.
+    def make_sampler(self, sensors: LimbSensorModel) -> Callable[[np.ndarray, int, np.ndarray], bool]:
+        """A function ``(s, k, out) -> bool``: sample k's twelve readings into ``out``, the per-sample hot path.
 
         It computes ``sensors.measure(k, *self.lengths_and_tip_forces(self.post_step(s)))``
-        in one loop over precomputed per-leg tables: the same operations in
-        the same order, so the same doubles (a test checks), at less cost per
-        sample. It returns None where ``lengths_and_tip_forces`` does.
+        with the compiled ``sensor_kernel.sample_legs``: the same operations
+        in the same order, so the same doubles (a test checks), at a fraction
+        of the cost per sample. It returns False where
+        ``lengths_and_tip_forces`` returns None (``out`` then holds a partial
+        result). ``s`` is the signals' array, ``out`` at least 12 floats.
         """
-        table = [
-            (*leg, gain, offset, i, *accelerations)
-            for i, (leg, gain, offset, accelerations) in enumerate(
-                zip(self._legs, sensors.gain, sensors.offset, self._joint_accelerations, strict=True)
-            )
-        ]
-        m, s_rod, g, margin, h = self._m_rod, self._s_rod, self._g, self._margin, self._h
-        res = sensors.resolution
-        noise = sensors.noise
-        cos, sin = math.cos, math.sin
         if not self._actuation_is_axial_force:
-            return lambda s, k: None
+            return lambda s, k, out: False
+        from spft_drake.stations.sensor_kernel import kernel_table, sample_legs
 
-        def measured(s: list[float], k: int) -> list[float] | None:
-            encoder, load_cell, common = noise(k)
-            readings = [0.0] * 12
-            for a, b, ad, bd, li, ldi, lddi, ui, _, lower, upper, rz0, rz1, rz2, gain, offset, i, add, bdd in table:
-                ld = s[ldi] + h * s[lddi]  # the state after the step (post_step; h = 0: it is already)
-                l = s[li] + h * ld
-                clear = 1e-3 + margin * abs(ld)
-                if not lower + clear < l < upper - clear:
-                    return None
-                t0d = s[ad] + h * s[add]
-                t1d = s[bd] + h * s[bdd]
-                t0 = s[a] + h * t0d
-                t1 = s[b] + h * t1d
-                c1 = cos(t1)
-                w0 = t0d * c1
-                u_z = rz0 * sin(t1) - rz1 * sin(t0) * c1 + rz2 * cos(t0) * c1
-                axial_acc = s[lddi] - (l - s_rod) * (w0 * w0 + t1d * t1d)
-                readings[i] = res * round((l + encoder[i]) / res) if res else l + encoder[i]
-                readings[6 + i] = gain * (m * (axial_acc + g * u_z) - s[ui]) + offset + load_cell[i] + common
-            return readings
+        common = (self._m_rod, self._s_rod, self._g, self._margin, self._h)
+        table = kernel_table(self._legs, self._joint_accelerations, sensors, common)
+        noise = sensors.noise_in_block
+
+        def measured(s: np.ndarray, k: int, out: np.ndarray) -> bool:
+            block, i = noise(k)
+            return sample_legs(s, table, block[i], out)
 
         return measured
 
@@ -502,24 +482,25 @@ class StewartPlantIO(LeafSystem):
         return self._sensors.config
 
     def _Sample(self, context, discrete_state):
-        s = self._signals_in.Eval(context).tolist()
+        signals = self._signals_in.Eval(context)
         # discrete_state arrives holding the current values (Drake's contract for update handlers).
         readings = discrete_state.get_mutable_value(self._readings)
         k = int(readings[12])
-        try:
-            measured = self._sampler(s, k)
-        except (ValueError, OverflowError):  # a non-finite length: the general path carries the nan through
-            measured = None
-        if measured is None:  # near a stroke limit, where the reactions carry the end stop's force too
-            legs = self._legs
+        if self._faults is None and self._sampler(signals, k, readings):
+            readings[12] = k + 1.0
+            return
+        # Near a stroke limit (where the reactions carry the end stop's force too), or with faults to apply.
+        s = signals.tolist()
+        legs = self._legs
+        previous = readings[:12].tolist()
+        if self._sampler(signals, k, readings):
+            measured = readings[:12].tolist()
+        else:
             after = legs.post_step(s)
             axial = legs.axial_forces(after, lambda: legs.axial_reactions(self._reactions_in.Eval(context)))
             measured = self._sensors.measure(k, legs.lengths(after), legs.tip_forces(after, axial))
         if self._faults is not None:
-            measured = list(measured)
-            self._faults.apply(
-                context.get_time(), measured, readings[:12].tolist(), lambda: self._legs.pose(self._legs.post_step(s))
-            )
+            self._faults.apply(context.get_time(), measured, previous, lambda: legs.pose(legs.post_step(s)))
         readings[:] = measured + [k + 1.0]
 
     def _InitialSample(self, context, discrete_state):
