@@ -82,6 +82,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_offline_chain.py
 	$(BIN)/python benchmarks/bench_station.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
+	$(BIN)/python benchmarks/bench_hot_path.py
 	$(BIN)/python benchmarks/bench_offline_io.py
 
 # The documentation site (Sphinx + MyST, docs/), warnings as errors: docs/_build/html/index.html.

@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 from bench_plant import IdlePythonSystem, with_sampled_plant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.alignment.builder import build_alignment_diagram
@@ -150,43 +150,63 @@ def _python_systems() -> list[type]:
 
 
 def python_profile(make, seconds: float) -> tuple[dict, float]:
-    """({system: (us per step, callbacks per step)}, wall us per step) of one run with timed callbacks.
+    """({system: (us per step, callbacks per step, us in Drake's Eval)}, wall us per step) of a timed run.
 
     Every callback method of the project's systems (``_Calc*``, ``_Update*``,
     ``_Sample``, ... : the methods handed to Drake's Declare* calls) is wrapped
     in a timer before the diagram is built; a callback's time less the time
     of the callbacks Drake ran inside it (an input it evaluated) is its
-    system's. Drake's own cost of calling into Python is not inside any
-    callback: it is in "the rest". The timer adds about a microsecond per call.
+    system's. Of that, the time inside ``InputPort.Eval`` less those nested
+    callbacks is Drake's work on the system's behalf (C++ outputs computed
+    for it, such as the plant's accelerations, and the binding's conversion):
+    the third figure. Drake's own cost of calling into Python is not inside
+    any callback: it is in "the rest". The timers add about a microsecond
+    per callback and half a microsecond per ``Eval``.
     """
-    stats = defaultdict(lambda: [0.0, 0])
-    nested = []
+    stats = defaultdict(lambda: [0.0, 0, 0.0])
+    frames = []  # per running callback or Eval: [time of the callbacks nested in it, time in Evals]
 
     def timed(function):
         @functools.wraps(function)
         def wrapper(self, *args):
             start = time.perf_counter()
-            nested.append(0.0)
+            frames.append([0.0, 0.0])
             try:
                 return function(self, *args)
             finally:
-                inner = nested.pop()
+                inner, drake = frames.pop()
                 elapsed = time.perf_counter() - start
                 entry = stats[self.get_name()]
                 entry[0] += elapsed - inner
                 entry[1] += 1
-                if nested:
-                    nested[-1] += elapsed
+                entry[2] += drake
+                if frames:
+                    frames[-1][0] += elapsed
 
         return wrapper
 
-    patched = []
+    def timed_eval(self, *args):
+        if not frames:
+            return evaluate(self, *args)
+        start = time.perf_counter()
+        frames.append([0.0, 0.0])
+        try:
+            return evaluate(self, *args)
+        finally:
+            inner, _ = frames.pop()
+            frames[-1][0] += inner
+            frames[-1][1] += time.perf_counter() - start - inner
+
+    patched = [(InputPort, "Eval", InputPort.Eval)]
+    evaluate = InputPort.Eval
     for cls in _python_systems():
         for name, function in list(vars(cls).items()):
             if name[:1] == "_" and name[1:2].isupper() and callable(function):
                 patched.append((cls, name, function))
-                setattr(cls, name, timed(function))
     try:
+        for cls, name, function in patched[1:]:
+            setattr(cls, name, timed(function))
+        InputPort.Eval = timed_eval
         diagram, context = make()
         simulator = Simulator(diagram, context)
         simulator.Initialize()
@@ -198,7 +218,7 @@ def python_profile(make, seconds: float) -> tuple[dict, float]:
         for cls, name, function in patched:
             setattr(cls, name, function)
     steps = seconds / 1e-3
-    table = {k: (1e6 * t / steps, n / steps) for k, (t, n) in stats.items()}
+    table = {k: (1e6 * t / steps, n / steps, 1e6 * d / steps) for k, (t, n, d) in stats.items()}
     return dict(sorted(table.items(), key=lambda kv: -kv[1][0])), 1e6 * wall / steps
 
 
@@ -262,14 +282,17 @@ def main():
         f" station, moving {b_station / b_moving:.2f} and {station / moving:.2f}, with the loggers"
         f" {b_station / b_loggers:.2f} and {station / loggers:.2f}"
     )
-    python = sum(us for us, _ in table.values())
+    python = sum(us for us, _, _ in table.values())
+    drake = sum(d for _, _, d in table.values())
     print()
     print(f"Python systems of the moving closed loop, their callbacks timed ({wall:.0f} us per 1 ms step timed;")
-    print("a callback's own time, less the callbacks it made Drake run; Drake's calls into Python are in the rest):")
-    print(f"{'system':<28}{'us/step':>9}{'calls/step':>12}{'share':>8}")
-    for name, (us, calls) in table.items():
-        print(f"{name:<28}{us:>9.1f}{calls:>12.2f}{us / wall:>8.0%}")
-    print(f"{'all Python systems':<28}{python:>9.1f}{'':>12}{python / wall:>8.0%}")
+    print("a callback's own time, less the callbacks it made Drake run, and of that the time in Drake's Eval;")
+    print("Drake's calls into Python are in the rest):")
+    print(f"{'system':<28}{'us/step':>9}{'calls/step':>12}{'share':>8}{'in Eval':>9}")
+    for name, (us, calls, d) in table.items():
+        print(f"{name:<28}{us:>9.1f}{calls:>12.2f}{us / wall:>8.0%}{d:>9.1f}")
+    print(f"{'all Python systems':<28}{python:>9.1f}{'':>12}{python / wall:>8.0%}{drake:>9.1f}")
+    print(f"{'  less their time in Eval':<28}{python - drake:>9.1f}{'':>12}{(python - drake) / wall:>8.0%}")
     print(f"{'the rest (C++, calls into Python)':<28}{wall - python:>9.1f}{'':>12}{(wall - python) / wall:>8.0%}")
 
 

@@ -128,19 +128,21 @@ def _print(base: dict, new: dict, profiles: dict) -> None:
     for ratio in ("station / bare", "moving / station alone"):
         print(f"{'ratio ' + ratio + ' (speed)':<36}{base[ratio]:>9.2f}{new[ratio]:>11.2f}")
     print()
-    print("the moving loop's Python systems, own callback time (us per step; calls per step):")
+    print("the moving loop's Python systems: own callback time, and of it the time in Drake's Eval (us per step):")
     names = list(dict.fromkeys([*profiles["base"]["table"], *profiles["new"]["table"]]))
-    print(f"{'system':<28}{'base':>9}{'calls':>7}{'this tree':>11}{'calls':>7}")
-    totals = {}
-    for key in ("base", "new"):
-        totals[key] = sum(us for us, _ in profiles[key]["table"].values())
+    print(f"{'system':<28}{'base':>8}{'Eval':>7}{'calls':>7}{'this tree':>11}{'Eval':>7}{'calls':>7}")
     for name in names:
-        b = profiles["base"]["table"].get(name, (0.0, 0.0))
-        n = profiles["new"]["table"].get(name, (0.0, 0.0))
-        print(f"{name:<28}{b[0]:>9.1f}{b[1]:>7.2f}{n[0]:>11.1f}{n[1]:>7.2f}")
-    shares = {key: totals[key] / profiles[key]["wall"] for key in totals}
-    print(f"{'all Python systems':<28}{totals['base']:>9.1f}{'':>7}{totals['new']:>11.1f}")
-    print(f"{'share of the profiled step':<28}{shares['base']:>9.0%}{'':>7}{shares['new']:>11.0%}")
+        b = profiles["base"]["table"].get(name, (0.0, 0.0, 0.0))
+        n = profiles["new"]["table"].get(name, (0.0, 0.0, 0.0))
+        print(f"{name:<28}{b[0]:>8.1f}{b[2]:>7.1f}{b[1]:>7.2f}{n[0]:>11.1f}{n[2]:>7.1f}{n[1]:>7.2f}")
+    totals = {key: sum(us for us, _, _ in p["table"].values()) for key, p in profiles.items()}
+    evals = {key: sum(d for _, _, d in p["table"].values()) for key, p in profiles.items()}
+    walls = {key: p["wall"] for key, p in profiles.items()}
+    print(f"{'all Python systems':<28}{totals['base']:>8.1f}{evals['base']:>7.1f}{'':>7}{totals['new']:>11.1f}")
+    for label, part in (("their share of the step", totals), ("less Eval, share", None)):
+        values = {k: (totals[k] - evals[k] if part is None else part[k]) / walls[k] for k in totals}
+        print(f"{label:<28}{values['base']:>8.0%}{'':>14}{values['new']:>11.0%}")
+    print(f"{'profiled step, us':<28}{walls['base']:>8.0f}{'':>14}{walls['new']:>11.0f}")
 
 
 def main() -> int:
