@@ -160,7 +160,8 @@ def inertial_wrench_from_pose_motion(mass: float, barycenter, rotational_inertia
     """
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:
-        return np.array(_rigid_wrench_one(mass, barycenter, rotational_inertia, _body_motion_one(q, q_rate, q_accel)))
+        motion = _body_motion_one(_floats(q), _floats(q_rate), _floats(q_accel))
+        return np.array(_rigid_wrench_one(mass, _floats(barycenter), _floats(np.ravel(rotational_inertia)), motion))
     _, omega, a_o, alpha = body_motion(q, q_rate, q_accel)
     return _rigid_wrench(mass, barycenter, rotational_inertia, omega, a_o, alpha)
 
@@ -170,17 +171,17 @@ def _floats(x) -> list[float]:
 
 
 def _body_motion_one(q, qd, qdd):
-    """``body_motion`` for one sample, on floats: (R as nine floats row by row, omega, a_o, alpha in P)."""
-    _, _, _, a, b, c = _floats(q)
-    _, _, _, ad, bd, gd = _floats(qd)
-    xdd, ydd, zdd, add, bdd, gdd = _floats(qdd)
+    """``body_motion`` for one sample, on float lists: (R as nine floats row by row, omega, a_o, alpha in P)."""
+    _, _, _, a, b, c = q
+    _, _, _, ad, bd, gd = qd
+    xdd, ydd, zdd, add, bdd, gdd = qdd
     ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
     # omega_B = E rates, alpha_B = E rates' + E' rates (angular_velocity_map and its rate).
     wx, wy, wz = -sa * bd + ca * cb * gd, ca * bd + sa * cb * gd, ad - sb * gd
     ex = -sa * bdd + ca * cb * gdd - ca * ad * bd + (-sa * cb * ad - ca * sb * bd) * gd
     ey = ca * bdd + sa * cb * gdd - sa * ad * bd + (ca * cb * ad - sa * sb * bd) * gd
     ez = add - sb * gdd - cb * bd * gd
-    R = (
+    R = r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
         ca * cb,
         ca * sb * sc - sa * cc,
         ca * sb * cc + sa * sc,
@@ -191,25 +192,27 @@ def _body_motion_one(q, qd, qdd):
         cb * sc,
         cb * cc,
     )
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-
-    def to_p(x, y, z):  # R^T [x, y, z]
-        return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z, r02 * x + r12 * y + r22 * z)
-
-    return R, to_p(wx, wy, wz), to_p(xdd, ydd, zdd), to_p(ex, ey, ez)
+    # R^T [x, y, z] of each.
+    omega = (r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz)
+    a_o = (r00 * xdd + r10 * ydd + r20 * zdd, r01 * xdd + r11 * ydd + r21 * zdd, r02 * xdd + r12 * ydd + r22 * zdd)
+    alpha = (r00 * ex + r10 * ey + r20 * ez, r01 * ex + r11 * ey + r21 * ez, r02 * ex + r12 * ey + r22 * ez)
+    return R, omega, a_o, alpha
 
 
 def _rigid_wrench_one(mass, barycenter, inertia, motion) -> list[float]:
-    """``inertial_wrench_from_pose_motion`` for one sample, on floats (same formulas), from ``_body_motion_one``."""
+    """``inertial_wrench_from_pose_motion`` for one sample, on floats (same formulas), from ``_body_motion_one``.
+
+    ``barycenter``: three floats; ``inertia``: nine floats, row by row.
+    """
     _, (w0, w1, w2), (a0, a1, a2), (e0, e1, e2) = motion
-    c0, c1, c2 = _floats(barycenter)
+    c0, c1, c2 = barycenter
     # a_C = a_o + alpha x C + omega x (omega x C)
     u0, u1, u2 = w1 * c2 - w2 * c1, w2 * c0 - w0 * c2, w0 * c1 - w1 * c0
     g0 = a0 + e1 * c2 - e2 * c1 + w1 * u2 - w2 * u1
     g1 = a1 + e2 * c0 - e0 * c2 + w2 * u0 - w0 * u2
     g2 = a2 + e0 * c1 - e1 * c0 + w0 * u1 - w1 * u0
     F0, F1, F2 = -mass * g0, -mass * g1, -mass * g2
-    i00, i01, i02, i10, i11, i12, i20, i21, i22 = _floats(np.ravel(inertia))
+    i00, i01, i02, i10, i11, i12, i20, i21, i22 = inertia
     h0, h1, h2 = i00 * w0 + i01 * w1 + i02 * w2, i10 * w0 + i11 * w1 + i12 * w2, i20 * w0 + i21 * w1 + i22 * w2
     M0 = c1 * F2 - c2 * F1 - (i00 * e0 + i01 * e1 + i02 * e2) - (w1 * h2 - w2 * h1)
     M1 = c2 * F0 - c0 * F2 - (i10 * e0 + i11 * e1 + i12 * e2) - (w2 * h0 - w0 * h2)
@@ -253,7 +256,8 @@ def leg_inertial_wrench(geometry: PlatformGeometry, q, q_rate, q_accel, own_iner
     """
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:
-        return np.array(_leg_wrench_one(geometry, q, _body_motion_one(q, q_rate, q_accel), own_inertia))
+        motion = _body_motion_one(q.tolist(), _floats(q_rate), _floats(q_accel))
+        return np.array(_leg_wrench_one(leg_constants(geometry, own_inertia), q.tolist(), motion))
     _, _, a_o, alpha = body_motion(q, q_rate, q_accel)
     A = geometry.A
     L, _, R = leg_vectors(geometry, q)
@@ -265,15 +269,24 @@ def leg_inertial_wrench(geometry: PlatformGeometry, q, q_rate, q_accel, own_iner
     return np.concatenate([F.sum(axis=-2), _cross(np.broadcast_to(A, F.shape), F).sum(axis=-2)], axis=-1)
 
 
-def _leg_wrench_one(geometry: PlatformGeometry, q, motion, own_inertia: float) -> list[float]:
-    """``leg_inertial_wrench`` for one sample, on floats (same formulas, leg by leg), from ``_body_motion_one``."""
-    (r00, r01, r02, r10, r11, r12, r20, r21, r22), _, (a0, a1, a2), (e0, e1, e2) = motion
-    mx, my, mz = _floats(q)[:3]
+def leg_constants(geometry: PlatformGeometry, own_inertia: float) -> tuple:
+    """What ``_leg_wrench_one`` needs of the geometry: ((A_i, B_i) float triples, J_i at l = 0 less the rod's, rod)."""
     legs = geometry.legs
-    mr, sr = legs.rod_mass, legs.rod_barycenter_from_platform
+    joints = tuple((tuple(a), tuple(b)) for a, b in zip(platform_joints(geometry), base_joints(geometry), strict=True))
     j0 = legs.cylinder_mass * legs.cylinder_barycenter_from_base**2 + own_inertia
+    return joints, j0, legs.rod_mass, legs.rod_barycenter_from_platform
+
+
+def _leg_wrench_one(constants: tuple, q, motion) -> list[float]:
+    """``leg_inertial_wrench`` for one sample, on floats (same formulas, leg by leg), from ``_body_motion_one``.
+
+    ``constants``: ``leg_constants``; ``q``: the pose, six floats.
+    """
+    (r00, r01, r02, r10, r11, r12, r20, r21, r22), _, (a0, a1, a2), (e0, e1, e2) = motion
+    joints, j0, mr, sr = constants
+    mx, my, mz = q[0], q[1], q[2]
     F0 = F1 = F2 = M0 = M1 = M2 = 0.0
-    for (x, y, z), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+    for (x, y, z), (bx, by, bz) in joints:
         # Leg vector in P: A_i - R^T (B_i - M); a_A = a_o + alpha x A_i.
         dx, dy, dz = bx - mx, by - my, bz - mz
         lx = x - (r00 * dx + r10 * dy + r20 * dz)
@@ -320,11 +333,30 @@ def motion_wrench(
     if q.ndim != 1:
         w = inertial_wrench_from_pose_motion(mass, barycenter, rotational_inertia, q, q_rate, q_accel)
         return w if geometry is None else w + leg_inertial_wrench(geometry, q, q_rate, q_accel, leg_own_inertia)
+    legs = None if geometry is None else leg_constants(geometry, leg_own_inertia)
+    inertia = _floats(np.ravel(rotational_inertia))
+    return np.array(
+        motion_wrench_one(mass, _floats(barycenter), inertia, q.tolist(), _floats(q_rate), _floats(q_accel), legs)
+    )
+
+
+def motion_wrench_one(mass: float, barycenter, inertia, q, q_rate, q_accel, legs) -> list[float]:
+    """``motion_wrench`` for one sample, on floats: six floats.
+
+    Args:
+        mass: m, kg.
+        barycenter: C in P, three floats.
+        inertia: I_C, nine floats row by row.
+        q, q_rate, q_accel: Pose and its time derivatives, six floats each.
+        legs: ``leg_constants`` for the legs' term; None leaves the legs out.
+    """
     motion = _body_motion_one(q, q_rate, q_accel)
-    w = _rigid_wrench_one(mass, barycenter, rotational_inertia, motion)
-    if geometry is not None:
-        w = [a + b for a, b in zip(w, _leg_wrench_one(geometry, q, motion, leg_own_inertia), strict=True)]
-    return np.array(w)
+    w = _rigid_wrench_one(mass, barycenter, inertia, motion)
+    if legs is None:
+        return w
+    w0, w1, w2, w3, w4, w5 = w
+    l0, l1, l2, l3, l4, l5 = _leg_wrench_one(legs, q, motion)
+    return [w0 + l0, w1 + l1, w2 + l2, w3 + l3, w4 + l4, w5 + l5]
 
 
 def setpoint_weights(n: int, period: float, lag: float) -> np.ndarray:

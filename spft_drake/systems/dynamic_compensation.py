@@ -31,6 +31,7 @@ controller's outputs), never a simulation-only port.
 import dataclasses
 import functools
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +39,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import AffineSystem
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.inertia import motion_wrench, setpoint_weights
+from spft_drake.core.inertia import leg_constants, motion_wrench_one, setpoint_weights
 from spft_drake.schema import number, vector
 from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_SIZE
 
@@ -250,7 +251,10 @@ class DynamicCompensationSystem(LeafSystem):
         self._g = float(geometry.gravity)
         if len(config.rotational_inertia) != 9 or config.leg_own_inertia is None:
             raise ValueError("rotational_inertia / leg_own_inertia not given: fill them in with with_model_inertia")
-        self._inertia = np.asarray(config.rotational_inertia, dtype=float).reshape(3, 3)
+        # The per-sample path works on floats: the numbers it needs, converted once.
+        self._inertia = np.asarray(config.rotational_inertia, dtype=float).ravel().tolist()
+        self._legs = leg_constants(geometry, config.leg_own_inertia) if config.legs else None
+        self._tolerances = (float(config.tracking_tolerance), float(config.angular_tracking_tolerance))
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
         self._history_port = self.DeclareVectorInputPort("setpoint_history", 6 * samples + 1)
         self._model_port = self.DeclareVectorInputPort("gravity_model", GRAVITY_MODEL_SIZE)
@@ -283,42 +287,44 @@ class DynamicCompensationSystem(LeafSystem):
         ``history``: the ``setpoint_history`` input already evaluated, if the caller has it.
         """
         h = self._history_port.Eval(context) if history is None else history
+        q, qd, qdd, ep, er = self._motion(context, h)
+        return np.array(q), np.array(qd), np.array(qdd), ep, er
+
+    def _motion(self, context, h):
+        """``motion`` of the evaluated history ``h``, the three motions as lists of six floats."""
         n = self._samples
         lag = self._config.delay - (context.get_time() - float(h[6 * n]))
-        q, qd, qdd = _weights(n, self._period, round(lag * 1e9)) @ h[: 6 * n].reshape(n, 6)
-        dx, dy, dz, da, db, dc = (self._pose_port.Eval(context) - q).tolist()
+        q, qd, qdd = (_weights(n, self._period, round(lag * 1e9)) @ h[: 6 * n].reshape(n, 6)).tolist()
+        x, y, z, a, b, c = self._pose_port.Eval(context).tolist()
+        dx, dy, dz, da, db, dc = x - q[0], y - q[1], z - q[2], a - q[3], b - q[4], c - q[5]
         return q, qd, qdd, math.sqrt(dx * dx + dy * dy + dz * dz), max(abs(da), abs(db), abs(dc))
 
-    def _inertial_wrench(self, context) -> np.ndarray:
+    def _inertial_wrench(self, context) -> list[float]:
+        """``inertial_wrench``'s six floats."""
         h = self._history_port.Eval(context)
-        if not np.any(h[6 : 6 * self._samples] - h[: 6 * self._samples - 6]):
-            return np.zeros(6)  # a set-point at rest: no motion to compensate (most of the time, and cheap)
-        q, qd, qdd, ep, er = self.motion(context, h)
-        if ep > self._config.tracking_tolerance or er > self._config.angular_tracking_tolerance:
-            return np.zeros(6)
-        model = self._model_port.Eval(context)
-        return motion_wrench(
-            float(model[0]) / self._g,
-            model[1:4],
-            self._inertia,
-            q,
-            qd,
-            qdd,
-            geometry=self._geometry if self._config.legs else None,
-            leg_own_inertia=self._config.leg_own_inertia,
-        )
+        values = h.tolist()
+        n6 = 6 * self._samples
+        if not any(map(operator.sub, values[6:n6], values[: n6 - 6])):
+            return [0.0] * 6  # a set-point at rest: no motion to compensate (most of the time, and cheap)
+        q, qd, qdd, ep, er = self._motion(context, h)
+        if ep > self._tolerances[0] or er > self._tolerances[1]:
+            return [0.0] * 6
+        w, c0, c1, c2 = self._model_port.Eval(context).tolist()[:4]
+        return motion_wrench_one(w / self._g, [c0, c1, c2], self._inertia, q, qd, qdd, self._legs)
 
     # The two wrench outputs compute separately: in the loop only external_wrench is read (every 5 ms).
     def _CalcInertialWrench(self, context, output):
-        output.SetFromVector(self._inertial_wrench(context))
+        output.set_value(self._inertial_wrench(context))
 
     def _CalcExternalWrench(self, context, output):
-        output.SetFromVector(self._wrench_port.Eval(context) - self._inertial_wrench(context))
+        f0, f1, f2, m0, m1, m2 = self._wrench_port.Eval(context).tolist()
+        w0, w1, w2, w3, w4, w5 = self._inertial_wrench(context)
+        output.set_value([f0 - w0, f1 - w1, f2 - w2, m0 - w3, m1 - w4, m2 - w5])
 
     def _CalcStatus(self, context, output):
-        _, _, _, ep, er = self.motion(context)
-        tracking = ep <= self._config.tracking_tolerance and er <= self._config.angular_tracking_tolerance
-        output.SetFromVector([float(tracking), ep, er])
+        _, _, _, ep, er = self._motion(context, self._history_port.Eval(context))
+        tracking = ep <= self._tolerances[0] and er <= self._tolerances[1]
+        output.set_value([float(tracking), ep, er])
 
 
 def add_dynamic_compensation(
