@@ -15,6 +15,7 @@ the speed and acceleration limits hold at the pivot, and o1 follows,
 """
 
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +140,10 @@ class AdmittanceStepper:
     whatever it does, so the motion law is written out on floats and only the
     limb lengths are ``inverse_kinematics`` itself. ``admittance_step`` and
     ``admittance_step_with_lengths`` are this, so all three agree exactly.
+
+    The products of the rotation (``A R^T`` for the lengths, ``R c`` for a
+    pivot) are kept for the last angles, bit pattern for bit pattern: the
+    set-point turns seldom, and each costs microseconds of numpy.
     """
 
     def __init__(self, geometry: PlatformGeometry, dt: float, config: AdmittanceConfig, *, stopping: bool = False):
@@ -171,7 +176,10 @@ class AdmittanceStepper:
         self._limb_brake = float(config.stop_deceleration)
         self._stroke_zone = self._zone(0.0)
         self._geometry = geometry
-        self._A, self._B = geometry.A, geometry.B
+        self._A = geometry.A
+        self._base = [tuple(b) for b in np.asarray(geometry.B, dtype=float).tolist()]
+        self._rotation_key = self._centre_key = None
+        self._rotation_value = self._centre_value = None
 
     def _zone(self, reach: float) -> float:
         """How close to a stroke limit a limb may need braking, turning about a point ``reach`` from o1, m.
@@ -183,22 +191,38 @@ class AdmittanceStepper:
         limb_speed = self._vmax + self._wmax * (self._lever + reach)
         return limb_speed * limb_speed / (2.0 * self._limb_brake) + 2.0 * limb_speed * self._dt
 
-    def _lengths(self, q_list, q: np.ndarray) -> np.ndarray:
-        """``inverse_kinematics(geometry, q)``, the same numpy operations without its checks (bit for bit)."""
-        _, _, _, a, b, c = q_list
-        ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
-        R = np.array(
-            [
-                [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
-                [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
-                [-sb, cb * sc, cb * cc],
-            ]
-        )
-        L = self._A @ R.T + (q[None, :3] - self._B)
-        return np.sqrt(np.einsum("...ij,...ij->...i", L, L))
+    def _rotated_joints(self, a: float, b: float, c: float) -> list:
+        """``A R^T`` (six rows of three floats): the platform joints turned into B, for the last angles asked."""
+        key = _PACK3(a, b, c)
+        if key != self._rotation_key:
+            self._rotation_key, self._rotation_value = key, (self._A @ _rotation(a, b, c).T).tolist()
+        return self._rotation_value
 
-    def _violation(self, lengths: np.ndarray) -> float:
-        values = lengths.tolist()
+    def _centre_in_b(self, a: float, b: float, c: float, centre) -> tuple[float, float, float]:
+        """R c: the point ``centre`` of P (three floats) from o1, in B, for the last angles and centre asked."""
+        c0, c1, c2 = centre
+        key = _PACK6(a, b, c, c0, c1, c2)
+        if key != self._centre_key:
+            r = _rotation(a, b, c) @ np.asarray(centre, dtype=float)
+            self._centre_key, self._centre_value = key, tuple(r.tolist())
+        return self._centre_value
+
+    def _lengths(self, q) -> list[float]:
+        """``inverse_kinematics(geometry, q)`` of six floats, as six floats, bit for bit.
+
+        ``L = A R^T + (M - B)`` element by element, and each squared norm
+        summed in the order numpy's ``einsum`` sums three (x and z, then y):
+        its results, without a microsecond per numpy call. A test holds the
+        two equal.
+        """
+        x, y, z = q[0], q[1], q[2]
+        lengths = []
+        for (rx, ry, rz), (bx, by, bz) in zip(self._rotated_joints(q[3], q[4], q[5]), self._base, strict=True):
+            lx, ly, lz = rx + (x - bx), ry + (y - by), rz + (z - bz)
+            lengths.append(math.sqrt((lx * lx + lz * lz) + ly * ly))
+        return lengths
+
+    def _violation(self, values: list[float]) -> float:
         return max(0.0, self._smin - min(values), max(values) - self._smax)
 
     def step(self, q: np.ndarray, velocity, motion: int, direction, excess: float, pivot=None):
@@ -217,7 +241,8 @@ class AdmittanceStepper:
             (new pose (6,) array, new velocity (6,) array, (speed, workspace,
             stroke) flags, limb lengths of the new pose (6,) array).
         """
-        a, b, c = q.tolist()[3:]
+        q = _pose_floats(q)
+        a, b, c = q[3:]
         t0 = t1 = t2 = u0 = u1 = u2 = 0.0
         speed_limited = False
         if motion == Motion.TRANSLATE or motion == Motion.ROTATE:
@@ -261,6 +286,7 @@ class AdmittanceStepper:
         Returns:
             As ``step``.
         """
+        q = _pose_floats(q)
         t0, t1, t2, u0, u1, u2 = twist
         speed_limited = False
         s = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
@@ -275,13 +301,10 @@ class AdmittanceStepper:
             return self._advance(q, velocity, (t0, t1, t2, u0, u1, u2), speed_limited)
         return self._about_centre(q, velocity, (t0, t1, t2, u0, u1, u2), centre, speed_limited)
 
-    def _about_centre(self, q: np.ndarray, velocity, target, centre, speed_limited: bool):
+    def _about_centre(self, q, velocity, target, centre, speed_limited: bool):
         """``_advance`` towards ``target`` = [v of ``centre`` (P); omega] (B), the acceleration limits at the centre."""
         t0, t1, t2, u0, u1, u2 = target
-        # r = R c: the centre from o1, in B.
-        _, _, _, a, b, c = q.tolist()
-        R = _rotation(a, b, c)
-        r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+        r0, r1, r2 = self._centre_in_b(q[3], q[4], q[5], centre)  # the centre from o1, in B
         v0, v1, v2, w0, w1, w2 = velocity
         # The centre's velocity now: v + omega x r.
         c0, c1, c2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
@@ -293,13 +316,13 @@ class AdmittanceStepper:
         reach = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         return self._advance(q, velocity, velocity, speed_limited, zone=self._zone(reach))
 
-    def _advance(self, q: np.ndarray, velocity, target, speed_limited: bool, zone: float | None = None):
+    def _advance(self, q_list, velocity, target, speed_limited: bool, zone: float | None = None):
         """The rest of a step: reach ``target`` [v; omega] (B) at the acceleration limits, keep inside the walls.
 
-        ``zone``: how near a stroke limit the limbs are checked for braking
-        (``_zone``); None: for turns about o1.
+        ``q_list``: the pose, six floats. ``zone``: how near a stroke limit
+        the limbs are checked for braking (``_zone``); None: for turns about o1.
         """
-        x, y, z, a, b, c = q.tolist()
+        _, _, _, a, b, c = q_list
         v0, v1, v2, w0, w1, w2 = velocity
         t0, t1, t2, u0, u1, u2 = target
         ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
@@ -309,7 +332,6 @@ class AdmittanceStepper:
         gamma_rate = (ca * w0 + sa * w1) / cb
         rates = [v0, v1, v2, w2 + sb * gamma_rate, ca * w1 - sa * w0, gamma_rate]
         dt = self._dt
-        q_list = [x, y, z, a, b, c]
         # Approach each wall of the box no faster than the stop deceleration can stop at it.
         braked = False
         for i, r in enumerate(rates):
@@ -325,14 +347,12 @@ class AdmittanceStepper:
         if hit_workspace:
             # Stop the motion into the wall; keep the motion along it.
             rates = [0.0 if cl != nw else r for cl, nw, r in zip(clipped, new, rates, strict=True)]
-        q_new = np.array(clipped)
-        lengths = self._lengths(clipped, q_new)
+        values = self._lengths(clipped)
         stroke_braked = False
-        values = lengths.tolist()
         zone = self._stroke_zone if zone is None else zone
         if min(values) - self._smin < zone or self._smax - max(values) < zone:
             # Near a stroke limit: scale the step so that no limb approaches it faster than it can stop.
-            old_lengths = self._lengths(q_list, q).tolist()
+            old_lengths = self._lengths(q_list)
             scale = 1.0
             for before, after in zip(old_lengths, values, strict=True):
                 rate = (after - before) / dt
@@ -348,8 +368,7 @@ class AdmittanceStepper:
                     min(max(qi + ri * dt, lo), hi)
                     for qi, ri, lo, hi in zip(q_list, rates, self._lo, self._hi, strict=True)
                 ]
-                q_new = np.array(clipped)
-                lengths = self._lengths(clipped, q_new)
+                values = self._lengths(clipped)
         if hit_workspace or stroke_braked:
             v0, v1, v2 = rates[:3]
             ar, br, gr = rates[3:]
@@ -357,12 +376,26 @@ class AdmittanceStepper:
             w0 = -sa * br + ca * cb * gr
             w1 = ca * br + sa * cb * gr
             w2 = ar - sb * gr
-        violation = self._violation(lengths)
+        violation = self._violation(values)
         if violation > 0.0:
+            q = np.array(q_list)
             old_lengths = inverse_kinematics(self._geometry, q)
-            if violation > self._violation(old_lengths):
-                return q.copy(), np.zeros(6), (speed_limited, hit_workspace, True), old_lengths
-        return q_new, np.array((v0, v1, v2, w0, w1, w2)), (speed_limited, hit_workspace, stroke_braked), lengths
+            if violation > self._violation(old_lengths.tolist()):
+                return q, np.zeros(6), (speed_limited, hit_workspace, True), old_lengths
+        return (
+            np.array(clipped),
+            np.array((v0, v1, v2, w0, w1, w2)),
+            (speed_limited, hit_workspace, stroke_braked),
+            np.array(values),
+        )
+
+
+_PACK3 = struct.Struct("3d").pack  # a cache key: the bit patterns (-0.0 and 0.0 give different R)
+_PACK6 = struct.Struct("6d").pack
+
+
+def _pose_floats(q) -> list[float]:
+    return q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
 
 
 def _rotation(a: float, b: float, c: float) -> np.ndarray:

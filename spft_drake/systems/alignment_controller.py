@@ -290,7 +290,8 @@ class AlignmentController(LeafSystem):
         self._command_index = self.DeclareDiscreteState(
             BasicVector(geometry.readings_from_lengths(inverse_kinematics(geometry, q0)))
         )
-        self._readings_from_lengths = geometry.readings_from_lengths if geometry.has_encoder_offsets else None
+        # readings_from_lengths, without its per-call check.
+        self._encoder_offsets = geometry.encoder_offsets if geometry.has_encoder_offsets else None
         self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
         self._step_index = self.DeclareDiscreteState(6)
         self._stop_index = self.DeclareDiscreteState(_STOP_SIZE)
@@ -309,19 +310,20 @@ class AlignmentController(LeafSystem):
         return self._config
 
     def _UpdateSetpoint(self, context, discrete_state):
-        # discrete_state arrives holding the current state: write only what changes.
+        # discrete_state arrives holding the current state: read it there (cheaper than from the
+        # context; each group before it is written), write only what changes.
         held = self._hold_port.HasValue(context) and self._hold_port.Eval(context)[0] > 0.5
         fk_invalid = not self._fk_status_port.Eval(context)[FK_STATUS_VALID] > 0.5
         stop = self._protective_stop(context, discrete_state)
+        last = discrete_state.get_value(self._status_index).tolist()
         if stop == _FROZEN_STOP:
-            status = (0.0, 0.0, 0.0, 0.0, float(fk_invalid), float(held), 1.0)
-            if status != self._last_status(context):
+            status = [0.0, 0.0, 0.0, 0.0, float(fk_invalid), float(held), 1.0]
+            if status != last:
                 discrete_state.set_value(self._status_index, np.array(status))
             return
         if self._checks_per_update > 1 and round(context.get_time() / self._check_period) % self._checks_per_update:
             # A check between two updates of the motion law: a braking stop starts braking at the next
             # one (the set-point moves only there), and says so from now.
-            last = self._last_status(context)
             if stop and not last[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5:
                 discrete_state.set_value(self._status_index, np.array([*last[:-1], 1.0]))
             return
@@ -341,8 +343,8 @@ class AlignmentController(LeafSystem):
                 # Anything but a finite translate / rotate (idle, a garbled vector) moves nothing.
                 if v[INTENTION_MOTION] in _MOTIONS and all(map(math.isfinite, v)):
                     motion = int(round(v[INTENTION_MOTION]))
-        velocity = context.get_discrete_state(self._velocity_index).get_value().tolist()
-        pivot = context.get_discrete_state(self._pivot_index).get_value().tolist()
+        velocity = discrete_state.get_value(self._velocity_index).tolist()
+        pivot = discrete_state.get_value(self._pivot_index).tolist()
         if not any(velocity) and self._pivot_request_port.HasValue(context):
             # At rest: a new pivot may take over (moving, the turn keeps the one it started about).
             request = self._pivot_request_port.Eval(context).tolist()
@@ -353,10 +355,10 @@ class AlignmentController(LeafSystem):
             # At rest and asked for nothing: admittance_step would return the
             # same pose (always inside the box and strokes), so skip it.
             moving = speed = workspace = stroke = False
-            if any(context.get_discrete_state(self._step_index).get_value().tolist()):
+            if any(discrete_state.get_value(self._step_index).tolist()):
                 discrete_state.set_value(self._step_index, np.zeros(6))
         else:
-            q = context.get_discrete_state(self._pose_index).get_value()
+            q = discrete_state.get_value(self._pose_index).tolist()
             # A braking stop decelerates idle at the stop decelerations.
             if twist is not None:
                 q_new, v_new, (speed, workspace, stroke), lengths = self._twist_stepper.step_twist(
@@ -372,25 +374,24 @@ class AlignmentController(LeafSystem):
                     v[INTENTION_EXCESS] if motion else 0.0,
                     pivot if any(pivot) else None,
                 )
-            discrete_state.set_value(self._pose_index, q_new)
-            discrete_state.set_value(self._velocity_index, v_new)
-            if self._readings_from_lengths is not None:
-                lengths = self._readings_from_lengths(lengths)
-            old = context.get_discrete_state(self._command_index).get_value()
-            discrete_state.set_value(self._command_index, lengths)
-            discrete_state.set_value(self._step_index, (lengths - old) / self._substeps)
-            moving = v_new.any()
-        status = (
-            float(moving),
-            float(speed),
-            float(workspace),
-            float(stroke),
-            float(fk_invalid),
-            float(held),
-            float(bool(stop)),
-        )
-        if status != self._last_status(context):
+            moving = self._command(discrete_state, q_new, v_new, lengths)
+        status = [float(moving), float(speed), float(workspace), float(stroke), float(fk_invalid), float(held)]
+        status.append(float(bool(stop)))
+        if status != last:
             discrete_state.set_value(self._status_index, np.array(status))
+
+    def _command(self, discrete_state, q_new, v_new, lengths) -> bool:
+        """Write a step's set-point, velocity, command and ramp step; whether the set-point moves."""
+        discrete_state.set_value(self._pose_index, q_new)
+        discrete_state.set_value(self._velocity_index, v_new)
+        if self._encoder_offsets is not None:
+            lengths = lengths + self._encoder_offsets
+        # The step from the old command, read before the command is written (a view of the state).
+        discrete_state.set_value(
+            self._step_index, (lengths - discrete_state.get_value(self._command_index)) / self._substeps
+        )
+        discrete_state.set_value(self._command_index, lengths)
+        return any(v_new.tolist())
 
     def _protective_stop(self, context, discrete_state) -> int:
         """Update the protective-stop state for this check; 0, ``_BRAKING_STOP`` or ``_FROZEN_STOP``."""
@@ -405,11 +406,11 @@ class AlignmentController(LeafSystem):
             step = context.get_discrete_state(self._step_index).get_value()
             if not np.array_equal(step, context.get_discrete_state(self._applied_step_index).get_value()):
                 discrete_state.set_value(self._applied_step_index, step.copy())
-        stop = context.get_discrete_state(self._stop_index).get_value()
+        stop = discrete_state.get_value(self._stop_index).tolist()
         was_stopped = stop[_STOPPED] > 0.5
         station_fine, trips = True, stop[_TRIPS_SEEN]
         if watched:
-            station = self._station_status_port.Eval(context)
+            station = self._station_status_port.Eval(context).tolist()
             trips = float(station[STATION_STATUS_TRIPS])
             station_fine = station_ok(station) and trips <= stop[_TRIPS_SEEN]
         faulted = faults_watched and self._fault_port.Eval(context)[FAULT_STATUS_FAULTED] > 0.5
@@ -417,12 +418,12 @@ class AlignmentController(LeafSystem):
         rising = reenable and not stop[_REENABLE_SEEN] > 0.5
         stopped = not station_fine or faulted or requested or (was_stopped and not rising)
         frozen = stopped and (not station_fine or stop[_FROZEN] > 0.5)
-        new = (float(stopped), trips, float(reenable), float(frozen))
-        if new != tuple(stop.tolist()):
+        new = [float(stopped), trips, float(reenable), float(frozen)]
+        if new != stop:
             discrete_state.set_value(self._stop_index, np.array(new))
         if frozen and not stop[_FROZEN] > 0.5:
             self._freeze(context, discrete_state)
-        elif frozen and any(context.get_discrete_state(self._step_index).get_value().tolist()):
+        elif frozen and any(discrete_state.get_value(self._step_index).tolist()):
             discrete_state.set_value(self._step_index, np.zeros(6))  # the freeze's one step back is done
         if not stopped:
             return 0
@@ -458,6 +459,3 @@ class AlignmentController(LeafSystem):
         elif any(step.tolist()):  # checked less often: stop where the ramp is
             discrete_state.set_value(self._command_index, reached)
             discrete_state.set_value(self._step_index, np.zeros(6))
-
-    def _last_status(self, context) -> tuple:
-        return tuple(context.get_discrete_state(self._status_index).get_value().tolist())
