@@ -50,16 +50,8 @@ def weight_wrench(weight: float, barycenter, q) -> np.ndarray:
     """w [S_G; C x S_G]: a weight w (N) at barycenter C (m, in P) as a wrench at o1 in P, (6,) or (n, 6)."""
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:
-        # Closed form for one sample, which runs in 1 kHz loops (np.cross costs
-        # ~15 us on 3-vectors): S_G = -R^T e_z = [sin b, -cos b sin c, -cos b cos c].
-        sb, cb, sc, cc = math.sin(q[4]), math.cos(q[4]), math.sin(q[5]), math.cos(q[5])
-        sx, sy, sz = sb, -cb * sc, -cb * cc
-        cx, cy, cz = barycenter
-        w = weight
-        return np.array(
-            [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
-        )
-    # The same closed form on columns (the offline chain runs it on whole logs).
+        return np.array(weight_wrench_one(weight, barycenter, q.tolist()))
+    # The closed form of weight_wrench_one on columns (the offline chain runs it on whole logs).
     b, c = q[..., 4], q[..., 5]
     cb = np.cos(b)
     sx, sy, sz = np.sin(b), -cb * np.sin(c), -cb * np.cos(c)
@@ -68,24 +60,55 @@ def weight_wrench(weight: float, barycenter, q) -> np.ndarray:
     return w * np.stack([sx, sy, sz, cy * sz - cz * sy, cz * sx - cx * sz, cx * sy - cy * sx], axis=-1)
 
 
+def weight_wrench_one(weight: float, barycenter, q) -> list[float]:
+    """``weight_wrench`` at one pose q (6 floats), on plain floats: the per-sample path of 200 Hz loops."""
+    # S_G = -R^T e_z = [sin b, -cos b sin c, -cos b cos c].
+    sb, cb, sc, cc = math.sin(q[4]), math.cos(q[4]), math.sin(q[5]), math.cos(q[5])
+    sx, sy, sz = sb, -cb * sc, -cb * cc
+    cx, cy, cz = barycenter
+    w = weight
+    return [w * sx, w * sy, w * sz, w * (cy * sz - cz * sy), w * (cz * sx - cx * sz), w * (cx * sy - cy * sx)]
+
+
 def model_wrench(weight: float, barycenter, q, *, geometry=None, leg_parameters=None, offsets=None) -> np.ndarray:
     """The unloaded ``G f`` a gravity model predicts at pose(s) q, at o1 in P: (6,) or (n, 6).
 
     The one compensation path: ``GravityModel.wrench`` (the offline chain,
-    ``spft estimate``) and ``GravityCompensationSystem`` (the loop) both
-    subtract this. ``w [S_G; C x S_G]`` (eq. 13), plus the extended model's
-    legs and load-cell offsets (``gravity_extended.extended_wrench``) when
-    ``leg_parameters`` or ``offsets`` are given and not all zero (then
-    ``geometry`` is needed).
+    ``spft estimate``) and ``GravityCompensationSystem`` (the loop, through
+    ``model_wrench_one``) both subtract this. ``w [S_G; C x S_G]`` (eq. 13),
+    plus the extended model's legs and load-cell offsets
+    (``gravity_extended.extended_wrench``) when ``leg_parameters`` or
+    ``offsets`` are given and not all zero (then ``geometry`` is needed).
     """
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 1:
+        return np.array(model_wrench_one(weight, barycenter, q.tolist(), geometry, leg_parameters, offsets))
     predicted = weight_wrench(weight, barycenter, q)
-    legs = (0.0, 0.0) if leg_parameters is None else leg_parameters
-    offsets = (0.0,) * 6 if offsets is None else offsets
-    if any(legs) or any(offsets):
-        if geometry is None:
-            raise ValueError("the extended gravity model's terms need the platform geometry")
+    legs, offsets = _extended_terms(leg_parameters, offsets, geometry)
+    if legs is not None:
         predicted = predicted + gravity_extended.extended_wrench(geometry, q, legs, offsets)
     return predicted
+
+
+def model_wrench_one(weight: float, barycenter, q, geometry=None, leg_parameters=None, offsets=None) -> list[float]:
+    """``model_wrench`` at one pose q (6 floats), on plain floats: the per-sample path of the loop."""
+    predicted = weight_wrench_one(weight, barycenter, q)
+    legs, offsets = _extended_terms(leg_parameters, offsets, geometry)
+    if legs is None:
+        return predicted
+    extended = gravity_extended._extended_wrench_one(geometry, q, legs, offsets)
+    return [p + e for p, e in zip(predicted, extended, strict=True)]
+
+
+def _extended_terms(leg_parameters, offsets, geometry):
+    """(legs, offsets) of the extended model's terms, or (None, None) when they are all zero."""
+    legs = (0.0, 0.0) if leg_parameters is None else leg_parameters
+    offsets = (0.0,) * 6 if offsets is None else offsets
+    if not (any(legs) or any(offsets)):
+        return None, None
+    if geometry is None:
+        raise ValueError("the extended gravity model's terms need the platform geometry")
+    return legs, offsets
 
 
 @dataclass(frozen=True)

@@ -158,7 +158,8 @@ def _extended_wrench_one(geometry: PlatformGeometry, q, leg_parameters, offsets)
     # V_i = (p_c / l_i + p_r) g_perp_i + o_i S_i acts at A_i.
     b, c = float(q[4]), float(q[5])
     g0, g1, g2 = math.sin(b), -math.cos(b) * math.sin(c), -math.cos(b) * math.cos(c)  # S_G in P
-    p_c, p_r = (float(v) for v in leg_parameters)
+    p_c, p_r = leg_parameters
+    p_c, p_r = float(p_c), float(p_r)
     F0 = F1 = F2 = M0 = M1 = M2 = 0.0
     for (ax, ay, az), (sx, sy, sz, length), o in zip(
         platform_joints(geometry), leg_directions_one(geometry, q), offsets, strict=True

@@ -102,22 +102,40 @@ def recognise_intention(
     w = np.asarray(wrench, dtype=float)
     if w.shape != (6,):
         raise ValueError(f"wrench must have shape (6,), got {w.shape}")
-    if not np.all(np.isfinite(w)):
+    values = w.tolist()
+    if not all(map(math.isfinite, values)):
         return IDLE
-    F, M = w[:3], w[3:]
-    f_mag, m_mag = float(np.linalg.norm(F)), float(np.linalg.norm(M))
+    decision = decide_one(values, Motion(previous), thresholds.force, thresholds.torque, thresholds.release_fraction)
+    if decision is None:
+        return IDLE
+    motion, d0, d1, d2, magnitude, excess = decision
+    return Intention(Motion(motion), np.array((d0, d1, d2)), magnitude, excess)
+
+
+def decide_one(w: list, previous: int, force: float, torque: float, keep: float) -> tuple | None:
+    """``recognise_intention`` on plain floats: (motion, d_x, d_y, d_z, magnitude, excess), None for idle.
+
+    Args:
+        w: The wrench, six finite floats (the caller checks).
+        previous: The previous sample's motion, as its number.
+        force, torque, keep: The thresholds and the release fraction.
+    """
+    # The per-sample path of a 200 Hz loop: no numpy (~1 us a call on 3-vectors) and no result object.
+    f0, f1, f2, m0, m1, m2 = w
+    f_mag, m_mag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2), math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
     # Magnitudes relative to their own thresholds, so N and N·m compare.
-    rf, rm = f_mag / thresholds.force, m_mag / thresholds.torque
-    keep = thresholds.release_fraction
-    previous = Motion(previous)
-    if previous is Motion.TRANSLATE and rf >= keep:
-        motion = Motion.ROTATE if (rm > 1.0 and rm * keep > rf) else Motion.TRANSLATE
-    elif previous is Motion.ROTATE and rm >= keep:
-        motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
+    rf, rm = f_mag / force, m_mag / torque
+    if previous == _TRANSLATE and rf >= keep:
+        motion = _ROTATE if (rm > 1.0 and rm * keep > rf) else _TRANSLATE
+    elif previous == _ROTATE and rm >= keep:
+        motion = _TRANSLATE if (rf > 1.0 and rf * keep > rm) else _ROTATE
     elif max(rf, rm) > 1.0:
-        motion = Motion.TRANSLATE if rf >= rm else Motion.ROTATE
+        motion = _TRANSLATE if rf >= rm else _ROTATE
     else:
-        return IDLE
-    if motion is Motion.TRANSLATE:
-        return Intention(motion, F / f_mag, f_mag, max(0.0, f_mag - thresholds.force))
-    return Intention(motion, M / m_mag, m_mag, max(0.0, m_mag - thresholds.torque))
+        return None
+    if motion == _TRANSLATE:
+        return motion, f0 / f_mag, f1 / f_mag, f2 / f_mag, f_mag, max(0.0, f_mag - force)
+    return motion, m0 / m_mag, m1 / m_mag, m2 / m_mag, m_mag, max(0.0, m_mag - torque)
+
+
+_TRANSLATE, _ROTATE = int(Motion.TRANSLATE), int(Motion.ROTATE)

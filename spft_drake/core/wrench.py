@@ -9,6 +9,7 @@ expressed in P, that the legs react, with ``f_i`` positive in tension.
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
@@ -30,14 +31,29 @@ def screw_matrix(geometry: PlatformGeometry, q) -> np.ndarray:
 
 
 def leg_directions_one(geometry: PlatformGeometry, q) -> list[tuple[float, float, float, float]]:
-    """[(S_x, S_y, S_z, l_i)] for each leg at one pose, in P, on plain floats (the per-sample path)."""
-    x, y, z, a, b, c = (float(v) for v in q)
+    """[(S_x, S_y, S_z, l_i)] for each leg at one pose, in P, on plain floats (the per-sample path).
+
+    The result is shared with the next caller asking at the same pose: read it, do not modify it.
+    """
+    pose = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+    # G f, the gravity model and the fault monitor all ask at the same pose (X_BP) each sample: the
+    # last answer is kept, keyed by the pose's bytes (so -0.0 and NaN payloads are told apart).
+    key = _POSE_BYTES(*pose)
+    last = _LAST_DIRECTIONS
+    if last[0] is geometry and last[1] == key:
+        return last[2]
+    legs = _directions(_float_joints(geometry)[2], *pose)
+    last[:] = (geometry, key, legs)
+    return legs
+
+
+def _directions(joints, x, y, z, a, b, c):
     ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
     r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
     r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
     r20, r21, r22 = -sb, cb * sc, cb * cc
     legs = []
-    for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+    for ax, ay, az, bx, by, bz in joints:
         # L_i = R A_i + M - B_i in B; S_i = R^T L_i / l_i in P.
         lx = r00 * ax + r01 * ay + r02 * az + x - bx
         ly = r10 * ax + r11 * ay + r12 * az + y - by
@@ -48,6 +64,11 @@ def leg_directions_one(geometry: PlatformGeometry, q) -> list[tuple[float, float
             (r00 * ux + r10 * uy + r20 * uz, r01 * ux + r11 * uy + r21 * uz, r02 * ux + r12 * uy + r22 * uz, length)
         )
     return legs
+
+
+_POSE_BYTES = struct.Struct("6d").pack
+# [geometry, pose bytes, directions] of the last leg_directions_one call.
+_LAST_DIRECTIONS: list = [None, None, None]
 
 
 def platform_joints(geometry: PlatformGeometry) -> list[list[float]]:
@@ -61,15 +82,16 @@ def base_joints(geometry: PlatformGeometry) -> list[list[float]]:
 
 
 def _float_joints(geometry: PlatformGeometry):
+    """(A_i lists, B_i lists, (A_i, B_i) as 6-tuples) of a geometry, cached by identity."""
     key = id(geometry)
     hit = _JOINTS_CACHE.get(key)
     if hit is None or hit[0] is not geometry:
         A, B = (np.asarray(v, dtype=float).tolist() for v in (geometry.A, geometry.B))
-        hit = _JOINTS_CACHE[key] = (geometry, (A, B))
+        hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=True)]))
     return hit[1]
 
 
-_JOINTS_CACHE: dict[int, tuple[PlatformGeometry, tuple[list, list]]] = {}
+_JOINTS_CACHE: dict[int, tuple[PlatformGeometry, tuple[list, list, list]]] = {}
 
 
 def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
@@ -83,18 +105,25 @@ def leg_wrench(geometry: PlatformGeometry, q, forces) -> np.ndarray:
     forces = np.asarray(forces, dtype=float)
     q = np.asarray(q, dtype=float)
     if q.ndim == 1 and forces.ndim == 1:
-        # One sample sits in the estimator's loop: plain floats (inside the
-        # simulation loop each small numpy call costs several microseconds).
-        F0 = F1 = F2 = M0 = M1 = M2 = 0.0
-        for (ax, ay, az), (sx, sy, sz, _), f in zip(
-            platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
-        ):
-            vx, vy, vz = f * sx, f * sy, f * sz
-            F0, F1, F2 = F0 + vx, F1 + vy, F2 + vz
-            M0, M1, M2 = M0 + ay * vz - az * vy, M1 + az * vx - ax * vz, M2 + ax * vy - ay * vx
-        return np.array((F0, F1, F2, M0, M1, M2))
+        return np.array(leg_wrench_one(geometry, q, forces.tolist()))
     G = screw_matrix(geometry, q)
     return np.einsum("...ij,...j->...i", G, forces)
+
+
+def leg_wrench_one(geometry: PlatformGeometry, q, forces: list[float]) -> list[float]:
+    """``leg_wrench`` for one sample on plain floats: [Fx, Fy, Fz, Mx, My, Mz] from a pose and six forces.
+
+    The estimator's per-sample path (inside the simulation loop each small
+    numpy call costs about a microsecond).
+    """
+    F0 = F1 = F2 = M0 = M1 = M2 = 0.0
+    for (ax, ay, az), (sx, sy, sz, _), f in zip(
+        platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=True
+    ):
+        vx, vy, vz = f * sx, f * sy, f * sz
+        F0, F1, F2 = F0 + vx, F1 + vy, F2 + vz
+        M0, M1, M2 = M0 + ay * vz - az * vy, M1 + az * vx - ax * vz, M2 + ax * vy - ay * vx
+    return [F0, F1, F2, M0, M1, M2]
 
 
 def limb_forces_for_wrench(geometry: PlatformGeometry, q, wrench) -> np.ndarray:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from spft_drake.core.intention import IDLE, Intention, IntentionThresholds, Motion, recognise_intention
+from spft_drake.core.intention import Intention, IntentionThresholds, Motion, decide_one
 from spft_drake.schema import number
 
 #: Layout of the ``intention`` output port.
@@ -177,54 +177,65 @@ class IntentionRecognitionSystem(LeafSystem):
         return self._debounce_samples
 
     def _UpdateIntention(self, context, discrete_state):
-        raw = self._wrench_port.Eval(context)
+        # Plain floats throughout: a 200 Hz callback, where each small numpy call costs ~1 us.
+        state = context.get_discrete_state()
+        wrench = self._wrench_port.Eval(context).tolist()
         if self._point is not None:
-            raw = _about_point(raw.tolist(), self._point)
-        if self._filter_gain == 1.0:
-            wrench = raw
-        elif np.all(np.isfinite(raw)):
-            previous = context.get_discrete_state(self._filtered_index).get_value()
-            wrench = previous + self._filter_gain * (raw - previous)
-            discrete_state.set_value(self._filtered_index, wrench)
-        else:
-            # A sensor fault: idle now (below), and start the filter afresh from zero.
-            wrench = raw
-            discrete_state.set_value(self._filtered_index, np.zeros(6))
-        held = Motion(int(context.get_discrete_state(self._intention_index).get_value()[INTENTION_MOTION]))
-        decision = recognise_intention(wrench, held, self._thresholds)
+            wrench = _about_point(wrench, self._point)
+        finite = all(map(math.isfinite, wrench))
+        if self._filter_gain != 1.0:
+            if finite:
+                gain, previous = self._filter_gain, state.value(self._filtered_index).tolist()
+                wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=True)]
+                discrete_state.set_value(self._filtered_index, np.array(wrench))
+                finite = all(map(math.isfinite, wrench))
+            else:
+                # A sensor fault: idle now (below), and start the filter afresh from zero.
+                discrete_state.set_value(self._filtered_index, _ZEROS)
+        held = int(state.value(self._intention_index)[INTENTION_MOTION])
+        if held not in _MOTIONS:
+            Motion(held)  # raises: the state holds no motion
+        t = self._thresholds
+        decision = decide_one(wrench, held, t.force, t.torque, t.release_fraction) if finite else None
         pending, count = held, 0
+        motion = _IDLE if decision is None else decision[0]
         # A non-finite wrench (sensor fault) stops at once: no debounce.
-        if decision.motion is not held and np.all(np.isfinite(wrench)):
-            state = context.get_discrete_state(self._pending_index).get_value()
-            count = state[_PENDING_COUNT] + 1 if state[_PENDING_MOTION] == decision.motion else 1
-            pending = decision.motion
+        if motion != held and finite:
+            last = state.value(self._pending_index).tolist()
+            count = last[_PENDING_COUNT] + 1 if last[_PENDING_MOTION] == motion else 1
+            pending = motion
             if count < self._debounce_samples:
                 decision = self._hold(held, wrench)
             else:
                 count = 0
-        if decision.motion is Motion.IDLE:
-            intention = np.zeros(INTENTION_SIZE)
+        intention = _ZERO_INTENTION if decision is None else [float(decision[0]), *decision[1:]]
+        discrete_state.set_value(self._intention_index, np.array(intention))
+        discrete_state.set_value(self._pending_index, np.array((float(pending), float(count))))
+
+    def _hold(self, motion: int, wrench: list) -> tuple | None:
+        """The held motion, described from this sample's wrench (``decide_one``'s tuple, None for idle)."""
+        if motion == _IDLE:
+            return None
+        if motion == Motion.TRANSLATE:
+            v0, v1, v2 = wrench[:3]
+            threshold = self._thresholds.force
         else:
-            d = decision.direction
-            intention = np.array([float(decision.motion), d[0], d[1], d[2], decision.magnitude, decision.excess])
-        discrete_state.set_value(self._intention_index, intention)
-        discrete_state.set_value(self._pending_index, np.array([float(pending), float(count)]))
-
-    def _hold(self, motion: Motion, wrench) -> Intention:
-        """The held motion, described from this sample's wrench."""
-        if motion is Motion.IDLE:
-            return IDLE
-        if motion is Motion.TRANSLATE:
-            v, threshold = wrench[:3], self._thresholds.force
-        else:
-            v, threshold = wrench[3:], self._thresholds.torque
-        magnitude = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        direction = v / magnitude if magnitude > 0 else np.zeros(3)
-        return Intention(motion, direction, magnitude, max(0.0, magnitude - threshold))
+            v0, v1, v2 = wrench[3:]
+            threshold = self._thresholds.torque
+        magnitude = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        if magnitude > 0:
+            return motion, v0 / magnitude, v1 / magnitude, v2 / magnitude, magnitude, max(0.0, magnitude - threshold)
+        return motion, 0.0, 0.0, 0.0, magnitude, max(0.0, magnitude - threshold)
 
 
-def _about_point(w: list, p: tuple) -> np.ndarray:
+_IDLE = int(Motion.IDLE)
+_MOTIONS = frozenset(int(m) for m in Motion)
+_ZEROS = np.zeros(6)
+_ZERO_INTENTION = [0.0] * INTENTION_SIZE
+
+
+def _about_point(w: list, p: tuple) -> list:
     """[F; M - p x F] on floats (``core.wrench.wrench_about_point`` for one sample)."""
     f0, f1, f2, m0, m1, m2 = w
     p0, p1, p2 = p
-    return np.array((f0, f1, f2, m0 - (p1 * f2 - p2 * f1), m1 - (p2 * f0 - p0 * f2), m2 - (p0 * f1 - p1 * f0)))
+    return [f0, f1, f2, m0 - (p1 * f2 - p2 * f1), m1 - (p2 * f0 - p0 * f2), m2 - (p0 * f1 - p1 * f0)]
