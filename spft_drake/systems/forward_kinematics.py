@@ -205,15 +205,17 @@ class ForwardKinematicsSystem(LeafSystem):
         if self._encoder_offsets is not None:
             lengths = lengths - self._encoder_offsets
         forces = self._forces_port.Eval(context) if self._forces_port.HasValue(context) else None
-        q0 = context.get_discrete_state(self._pose_index).get_value()
-        evaluation = context.get_discrete_state(self._evaluation_index).get_value()
+        # All groups through one DiscreteValues: each get_discrete_state(i) costs ~2 us.
+        state = context.get_discrete_state()
+        q0 = state.value(self._pose_index)
+        evaluation = state.value(self._evaluation_index)
         if evaluation[:6].tolist() != q0.tolist():
             evaluation = None  # the pose in state is not the last solve's (set from outside)
-        status = context.get_discrete_state(self._status_index).get_value()
+        status = state.value(self._status_index)
         if (
             evaluation is not None
             and status[FK_STATUS_VALID] == 1.0
-            and lengths.tolist() == context.get_discrete_state(self._solved_lengths_index).get_value().tolist()
+            and lengths.tolist() == state.value(self._solved_lengths_index).tolist()
         ):
             # The lengths the pose in state was solved from, again (encoders
             # at rest): Newton would stop at once, with the same pose, code
