@@ -83,3 +83,22 @@ def test_recognise_intention_still_checks_its_arguments():
     assert recognise_intention([math.nan, 0, 0, 0, 0, 0], Motion.TRANSLATE).motion is Motion.IDLE
     with pytest.raises(ValueError):
         recognise_intention([100.0, 0, 0, 0, 0, 0], 7)
+
+
+def test_the_kept_gravity_prediction_follows_pose_and_model_across_contexts(geometry, rng):
+    from spft_drake.core.gravity import GravityModel
+    from spft_drake.systems.gravity_compensation import GravityCompensationSystem
+
+    model = GravityModel(weight=900.0, barycenter=np.array([0.01, -0.02, 0.15]))
+    other = GravityModel(weight=850.0, barycenter=np.array([0.0, 0.01, 0.1]))
+    system = GravityCompensationSystem(model)
+    contexts = [system.CreateDefaultContext() for _ in range(2)]
+    system.set_gravity_model(contexts[1], other)
+    raw = rng.normal(0, 50, 6)
+    poses = geometry.sample_workspace(3, rng)
+    for q in [poses[0], poses[0], poses[1], poses[0], poses[2], poses[2]]:
+        for context, used in zip(contexts, (model, other), strict=True):
+            system.GetInputPort("raw_wrench").FixValue(context, raw)
+            system.GetInputPort("X_BP").FixValue(context, q)
+            expected = raw - model_wrench(used.weight, used.barycenter, q)
+            np.testing.assert_array_equal(system.GetOutputPort("external_wrench").Eval(context), expected)

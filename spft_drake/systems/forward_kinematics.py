@@ -193,7 +193,7 @@ class ForwardKinematicsSystem(LeafSystem):
         return self._config
 
     def _CalcForcesSampled(self, context, output):
-        forces = context.get_discrete_state(self._forces_index).get_value()
+        forces = context.get_discrete_state().value(self._forces_index)
         if math.isnan(forces[0]) and self._forces_port.HasValue(context):
             forces = self._forces_port.Eval(context)  # no pose solved yet: the forces as they come
         output.SetFromVector(forces)

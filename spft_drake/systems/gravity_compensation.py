@@ -142,6 +142,8 @@ class GravityCompensationSystem(LeafSystem):
         self._geometry = geometry if geometry is not None else model.geometry
         _check_model(model, self._geometry)
         self._config = config
+        # (model and pose bytes, model_wrench there) of the last external wrench computed.
+        self._last_prediction = (None, None)
 
         self._raw_port = self.DeclareVectorInputPort("raw_wrench", 6)
         self._pose_port = self.DeclareVectorInputPort("X_BP", 6)
@@ -175,11 +177,17 @@ class GravityCompensationSystem(LeafSystem):
         context.SetDiscreteState(int(self._model_index), gravity_model_to_vector(model))
 
     def _CalcExternalWrench(self, context, output):
-        x = context.get_discrete_state(self._model_index).get_value().tolist()
+        x = context.get_discrete_state(self._model_index).get_value()
         q = self._pose_port.Eval(context)
-        # The same function the offline chain subtracts (spft estimate reproduces this output).
-        predicted = model_wrench(x[0], x[1:4], q, geometry=self._geometry, leg_parameters=x[4:6], offsets=x[6:])
-        output.set_value(self._raw_port.Eval(context) - predicted)
+        # The prediction depends on the model and the pose only, which stay put while the platform
+        # rests (the raw wrench changes every sample): the last one is kept, keyed by their bytes.
+        key = x.tobytes() + q.tobytes()
+        if key != self._last_prediction[0]:
+            x = x.tolist()
+            # The same function the offline chain subtracts (spft estimate reproduces this output).
+            predicted = model_wrench(x[0], x[1:4], q, geometry=self._geometry, leg_parameters=x[4:6], offsets=x[6:])
+            self._last_prediction = (key, predicted)
+        output.set_value(self._raw_port.Eval(context) - self._last_prediction[1])
 
     def _LatchModelUpdate(self, context, discrete_state):
         if not self._update_port.HasValue(context):
