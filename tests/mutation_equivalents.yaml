@@ -144,25 +144,25 @@
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/wrench.py
-  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=True
 
-    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=None
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=None
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
 - module: spft_drake/core/wrench.py
-  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=True
 
     - ):
 
-    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), ):
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces, ):
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
 - module: spft_drake/core/wrench.py
-  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=True
+  change: '- platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=True
 
-    + platform_joints(geometry), leg_directions_one(geometry, q), forces.tolist(), strict=False
+    + platform_joints(geometry), leg_directions_one(geometry, q), forces, strict=False
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length

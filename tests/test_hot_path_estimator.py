@@ -13,7 +13,7 @@ from spft_drake.core.intention import IntentionThresholds, Motion, decide_one, r
 
 
 def _fresh_directions(geometry, q):
-    wrench._LAST_DIRECTIONS[:] = (None, None, None)
+    wrench._LAST_DIRECTIONS = (None, None, None)
     return wrench.leg_directions_one(geometry, q)
 
 

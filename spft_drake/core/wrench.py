@@ -30,20 +30,21 @@ def screw_matrix(geometry: PlatformGeometry, q) -> np.ndarray:
     return np.swapaxes(np.concatenate([S, _cross(geometry.A, S)], axis=-1), -1, -2)
 
 
-def leg_directions_one(geometry: PlatformGeometry, q) -> list[tuple[float, float, float, float]]:
+def leg_directions_one(geometry: PlatformGeometry, q) -> tuple[tuple[float, float, float, float], ...]:
     """[(S_x, S_y, S_z, l_i)] for each leg at one pose, in P, on plain floats (the per-sample path).
 
-    The result is shared with the next caller asking at the same pose: read it, do not modify it.
+    The result (a tuple, so it cannot be changed) is shared with the next caller asking at the same pose.
     """
     pose = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
     # G f, the gravity model and the fault monitor all ask at the same pose (X_BP) each sample: the
     # last answer is kept, keyed by the pose's bytes (so -0.0 and NaN payloads are told apart).
+    global _LAST_DIRECTIONS
     key = _POSE_BYTES(*pose)
-    last = _LAST_DIRECTIONS
+    last = _LAST_DIRECTIONS  # one read: another thread may replace it meanwhile
     if last[0] is geometry and last[1] == key:
         return last[2]
-    legs = _directions(_float_joints(geometry)[2], *pose)
-    last[:] = (geometry, key, legs)
+    legs = tuple(_directions(_float_joints(geometry)[2], *pose))
+    _LAST_DIRECTIONS = (geometry, key, legs)
     return legs
 
 
@@ -67,8 +68,8 @@ def _directions(joints, x, y, z, a, b, c):
 
 
 _POSE_BYTES = struct.Struct("6d").pack
-# [geometry, pose bytes, directions] of the last leg_directions_one call.
-_LAST_DIRECTIONS: list = [None, None, None]
+# (geometry, pose bytes, directions) of the last leg_directions_one call, replaced whole.
+_LAST_DIRECTIONS: tuple = (None, None, None)
 
 
 def platform_joints(geometry: PlatformGeometry) -> list[list[float]]:

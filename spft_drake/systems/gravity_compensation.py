@@ -182,12 +182,13 @@ class GravityCompensationSystem(LeafSystem):
         # The prediction depends on the model and the pose only, which stay put while the platform
         # rests (the raw wrench changes every sample): the last one is kept, keyed by their bytes.
         key = x.tobytes() + q.tobytes()
-        if key != self._last_prediction[0]:
+        last_key, predicted = self._last_prediction  # one read: replaced whole, never changed in place
+        if key != last_key:
             x = x.tolist()
             # The same function the offline chain subtracts (spft estimate reproduces this output).
             predicted = model_wrench(x[0], x[1:4], q, geometry=self._geometry, leg_parameters=x[4:6], offsets=x[6:])
             self._last_prediction = (key, predicted)
-        output.set_value(self._raw_port.Eval(context) - self._last_prediction[1])
+        output.set_value(self._raw_port.Eval(context) - predicted)
 
     def _LatchModelUpdate(self, context, discrete_state):
         if not self._update_port.HasValue(context):
