@@ -138,7 +138,10 @@ def _print(base: dict, new: dict, profiles: dict) -> None:
     totals = {key: sum(us for us, _, _ in p["table"].values()) for key, p in profiles.items()}
     evals = {key: sum(d for _, _, d in p["table"].values()) for key, p in profiles.items()}
     walls = {key: p["wall"] for key, p in profiles.items()}
-    print(f"{'all Python systems':<28}{totals['base']:>8.1f}{evals['base']:>7.1f}{'':>7}{totals['new']:>11.1f}")
+    print(
+        f"{'all Python systems':<28}{totals['base']:>8.1f}{evals['base']:>7.1f}{'':>7}"
+        f"{totals['new']:>11.1f}{evals['new']:>7.1f}"
+    )
     for label, part in (("their share of the step", totals), ("less Eval, share", None)):
         values = {k: (totals[k] - evals[k] if part is None else part[k]) / walls[k] for k in totals}
         print(f"{label:<28}{values['base']:>8.0%}{'':>14}{values['new']:>11.0%}")

@@ -39,23 +39,23 @@
     '
   reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
 - module: spft_drake/core/wrench.py
-  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+  change: '- hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=True)]))
 
-    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=None):
-
-    '
-  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
-- module: spft_drake/core/wrench.py
-  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
-
-    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), ):
+    + hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=None)]))
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
 - module: spft_drake/core/wrench.py
-  change: '- for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=True):
+  change: '- hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=True)]))
 
-    + for (ax, ay, az), (bx, by, bz) in zip(platform_joints(geometry), base_joints(geometry), strict=False):
+    + hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, )]))
+
+    '
+  reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
+- module: spft_drake/core/wrench.py
+  change: '- hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=True)]))
+
+    + hit = _JOINTS_CACHE[key] = (geometry, (A, B, [(*a, *b) for a, b in zip(A, B, strict=False)]))
 
     '
   reason: a geometry always has six platform and six base joints (checked when it is loaded), so the lists zipped are always of one length
@@ -407,16 +407,16 @@
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/intention.py
-  change: '- motion = Motion.ROTATE if (rm > 1.0 and rm * keep > rf) else Motion.TRANSLATE
+  change: '- motion = _ROTATE if (rm > 1.0 and rm * keep > rf) else _TRANSLATE
 
-    + motion = Motion.ROTATE if (rm >= 1.0 and rm * keep > rf) else Motion.TRANSLATE
+    + motion = _ROTATE if (rm >= 1.0 and rm * keep > rf) else _TRANSLATE
 
     '
   reason: in this branch rf >= keep, so rm * keep > rf already makes rm > 1; rm = 1 cannot pass either test
 - module: spft_drake/core/intention.py
-  change: '- motion = Motion.TRANSLATE if (rf > 1.0 and rf * keep > rm) else Motion.ROTATE
+  change: '- motion = _TRANSLATE if (rf > 1.0 and rf * keep > rm) else _ROTATE
 
-    + motion = Motion.TRANSLATE if (rf >= 1.0 and rf * keep > rm) else Motion.ROTATE
+    + motion = _TRANSLATE if (rf >= 1.0 and rf * keep > rm) else _ROTATE
 
     '
   reason: in this branch rm >= keep, so rf * keep > rm already makes rf > 1; rf = 1 cannot pass either test
@@ -448,20 +448,6 @@
 
     '
   reason: after a switch the pending motion is the one now held, and the count is read again only for a different motion, which starts it at 1 whatever it was
-- module: spft_drake/systems/intention_recognition.py
-  change: '- v, threshold = wrench[:3], self._thresholds.force
-
-    + v, threshold = wrench[:4], self._thresholds.force
-
-    '
-  reason: the magnitude reads v[0..2] and the output takes the direction's first three numbers; a fourth is never read
-- module: spft_drake/systems/intention_recognition.py
-  change: '- direction = v / magnitude if magnitude > 0 else np.zeros(3)
-
-    + direction = v / magnitude if magnitude > 0 else np.zeros(4)
-
-    '
-  reason: the output takes the direction's first three numbers; a fourth is never read
 - module: spft_drake/systems/fault_monitor.py
   change: '- fk_valid = fk[FK_STATUS_VALID] > 0.5
 
@@ -2402,3 +2388,31 @@
 
     '
   reason: 'the 65th corner repeats the first: the largest is the same'
+- module: spft_drake/core/wrench.py
+  change: '- pose = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+
+    + pose = q.tolist() if (isinstance(q, np.ndarray)) and False else [float(v) for v in q]
+
+    '
+  reason: an array's tolist and float() of each of its elements give the same Python floats; tolist is only faster
+- module: spft_drake/systems/intention_recognition.py
+  change: '- wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=True)]
+
+    + wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=None)]
+
+    '
+  reason: the filtered state and the wrench are both six long (the state group and the port are declared so)
+- module: spft_drake/systems/intention_recognition.py
+  change: '- wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=True)]
+
+    + wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, )]
+
+    '
+  reason: the filtered state and the wrench are both six long (the state group and the port are declared so)
+- module: spft_drake/systems/intention_recognition.py
+  change: '- wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=True)]
+
+    + wrench = [p + gain * (r - p) for p, r in zip(previous, wrench, strict=False)]
+
+    '
+  reason: the filtered state and the wrench are both six long (the state group and the port are declared so)

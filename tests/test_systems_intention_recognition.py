@@ -270,3 +270,15 @@ def test_the_held_motion_is_described_from_this_samples_wrench():
         expected = np.asarray(force) / magnitude if magnitude else np.zeros(3)
         np.testing.assert_allclose(held.direction, expected, atol=1e-12)
         assert held.excess == 0.0  # below the threshold: no speed
+
+
+def test_a_state_holding_no_motion_is_refused_naming_it():
+    # The held motion is the state's; a Context set from outside to a number that is no Motion raises,
+    # naming the number, rather than deciding from it.
+    system, context = _make()
+    state = context.get_discrete_state(0).get_value().copy()
+    state[INTENTION_MOTION] = 7.0
+    context.SetDiscreteState(0, state)
+    system.GetInputPort("external_wrench").FixValue(context, _w(force=(50.0, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="7"):
+        system.EvalUniquePeriodicDiscreteUpdate(context)
