@@ -486,22 +486,25 @@ class StewartPlantIO(LeafSystem):
         # discrete_state arrives holding the current values (Drake's contract for update handlers).
         readings = discrete_state.get_mutable_value(self._readings)
         k = int(readings[12])
-        if self._faults is None and self._sampler(signals, k, readings):
-            readings[12] = k + 1.0
-            return
-        # Near a stroke limit (where the reactions carry the end stop's force too), or with faults to apply.
-        s = signals.tolist()
-        legs = self._legs
-        previous = readings[:12].tolist()
-        if self._sampler(signals, k, readings):
-            measured = readings[:12].tolist()
+        if self._faults is None:
+            if self._sampler(signals, k, readings):  # the compiled model, in place
+                readings[12] = k + 1.0
+                return
+            measured = self._general_sample(context, signals, k)
         else:
-            after = legs.post_step(s)
-            axial = legs.axial_forces(after, lambda: legs.axial_reactions(self._reactions_in.Eval(context)))
-            measured = self._sensors.measure(k, legs.lengths(after), legs.tip_forces(after, axial))
-        if self._faults is not None:
+            previous = readings[:12].tolist()
+            fast = self._sampler(signals, k, readings)
+            measured = readings[:12].tolist() if fast else self._general_sample(context, signals, k)
+            legs, s = self._legs, signals.tolist()
             self._faults.apply(context.get_time(), measured, previous, lambda: legs.pose(legs.post_step(s)))
         readings[:] = measured + [k + 1.0]
+
+    def _general_sample(self, context, signals, k: int) -> list[float]:
+        """Sample k's readings by the Python model, the reactions read for a leg near a stroke limit."""
+        legs = self._legs
+        after = legs.post_step(signals.tolist())
+        axial = legs.axial_forces(after, lambda: legs.axial_reactions(self._reactions_in.Eval(context)))
+        return self._sensors.measure(k, legs.lengths(after), legs.tip_forces(after, axial))
 
     def _InitialSample(self, context, discrete_state):
         if self._initial_forces is None:
