@@ -1738,16 +1738,16 @@
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/admittance.py
-  change: '- r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+  change: '- r = _rotation(a, b, c) @ np.asarray(centre, dtype=float)
 
-    + r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=None))
+    + r = _rotation(a, b, c) @ np.asarray(centre, dtype=None)
 
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
 - module: spft_drake/core/admittance.py
-  change: '- r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, dtype=float))
+  change: '- r = _rotation(a, b, c) @ np.asarray(centre, dtype=float)
 
-    + r0, r1, r2 = (float(v) for v in R @ np.asarray(centre, ))
+    + r = _rotation(a, b, c) @ np.asarray(centre, )
 
     '
   reason: with a float input (every caller's) nothing changes; with an integer one the arithmetic after it promotes to float the same way
@@ -1871,9 +1871,9 @@
     '
   reason: 'zips of the six pose coordinates with six rates, bounds or lengths: always of one length'
 - module: spft_drake/core/admittance.py
-  change: '- return np.sqrt(np.einsum("...ij,...ij->...i", L, L))
+  change: '- return np.sqrt(np.einsum("...ij,...ij->...i", L, L)).tolist()
 
-    + return np.sqrt(np.einsum("...IJ,...IJ->...I", L, L))
+    + return np.sqrt(np.einsum("...IJ,...IJ->...I", L, L)).tolist()
 
     '
   reason: 'einsum''s subscripts are letters of either case: upper case names the same axes'
@@ -1941,9 +1941,9 @@
     '
   reason: 'the violation is never negative (max with 0): at 0 the old pose''s is compared and is not smaller, so the step stands as before'
 - module: spft_drake/core/admittance.py
-  change: '- if violation > self._violation(old_lengths):
+  change: '- if violation > self._violation(old_lengths.tolist()):
 
-    + if violation >= self._violation(old_lengths):
+    + if violation >= self._violation(old_lengths.tolist()):
 
     '
   reason: 'an equal violation comes only from a step the stroke braking already held (scale 0): refusing it returns the same pose, lengths and zero velocity'
@@ -2416,3 +2416,45 @@
 
     '
   reason: the filtered state and the wrench are both six long (the state group and the port are declared so)
+- module: spft_drake/core/gravity.py
+  change: '- return [p + e for p, e in zip(predicted, extended, strict=True)]
+
+    + return [p + e for p, e in zip(predicted, extended, strict=None)]
+
+    '
+  reason: the weight's wrench and the extended model's are both six floats
+- module: spft_drake/core/gravity.py
+  change: '- return [p + e for p, e in zip(predicted, extended, strict=True)]
+
+    + return [p + e for p, e in zip(predicted, extended, )]
+
+    '
+  reason: the weight's wrench and the extended model's are both six floats
+- module: spft_drake/core/gravity.py
+  change: '- return [p + e for p, e in zip(predicted, extended, strict=True)]
+
+    + return [p + e for p, e in zip(predicted, extended, strict=False)]
+
+    '
+  reason: the weight's wrench and the extended model's are both six floats
+- module: spft_drake/core/admittance.py
+  change: '- self._rotation_key = self._centre_key = None
+
+    + self._rotation_key = self._centre_key = ""
+
+    '
+  reason: the keys are the bytes of the angles (and pivot) asked for, which equal neither None nor ""; the first call computes the product either way
+- module: spft_drake/core/admittance.py
+  change: '- self._rotation_value = self._centre_value = None
+
+    + self._rotation_value = self._centre_value = ""
+
+    '
+  reason: a kept product is read only after a key matched, that is after it was computed
+- module: spft_drake/core/admittance.py
+  change: '- return q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+
+    + return q.tolist() if (isinstance(q, np.ndarray)) and False else [float(v) for v in q]
+
+    '
+  reason: an array's tolist and float() of each of its elements give the same Python floats; tolist is only faster

@@ -1,16 +1,10 @@
 """The alignment controller's per-step fast paths against the functions they stand for, double for double."""
 
-import pytest
-
-from spft_drake.core import admittance
 from spft_drake.core.admittance import AdmittanceConfig, AdmittanceStepper
 from spft_drake.core.kinematics import inverse_kinematics, rotation_matrix
 
 
-# The path this numpy's summation order takes (the float one on the usual builds), and numpy's own.
-@pytest.mark.parametrize("order", [admittance._EINSUM_ORDER, None])
-def test_stepper_lengths_are_inverse_kinematics_bit_for_bit(geometry, rng, monkeypatch, order):
-    monkeypatch.setattr(admittance, "_EINSUM_ORDER", order)
+def test_stepper_lengths_are_inverse_kinematics_bit_for_bit(geometry, rng):
     stepper = AdmittanceStepper(geometry, 0.005, AdmittanceConfig())
     lo, hi = geometry.pose_bounds()
     poses = rng.uniform(lo, hi, size=(2000, 6))

@@ -177,7 +177,6 @@ class AdmittanceStepper:
         self._stroke_zone = self._zone(0.0)
         self._geometry = geometry
         self._A, self._B = geometry.A, geometry.B
-        self._base = [tuple(b) for b in np.asarray(geometry.B, dtype=float).tolist()]
         self._rotation_key = self._centre_key = None
         self._rotation_value = self._centre_value = None
 
@@ -191,11 +190,11 @@ class AdmittanceStepper:
         limb_speed = self._vmax + self._wmax * (self._lever + reach)
         return limb_speed * limb_speed / (2.0 * self._limb_brake) + 2.0 * limb_speed * self._dt
 
-    def _rotated_joints(self, a: float, b: float, c: float) -> list:
-        """``A R^T`` (six rows of three floats): the platform joints turned into B, for the last angles asked."""
+    def _rotated_joints(self, a: float, b: float, c: float) -> np.ndarray:
+        """``A R^T`` (6 x 3): the platform joints turned into B, for the last angles asked."""
         key = _PACK3(a, b, c)
         if key != self._rotation_key:
-            self._rotation_key, self._rotation_value = key, (self._A @ _rotation(a, b, c).T).tolist()
+            self._rotation_key, self._rotation_value = key, self._A @ _rotation(a, b, c).T
         return self._rotation_value
 
     def _centre_in_b(self, a: float, b: float, c: float, centre) -> tuple[float, float, float]:
@@ -208,25 +207,9 @@ class AdmittanceStepper:
         return self._centre_value
 
     def _lengths(self, q) -> list[float]:
-        """``inverse_kinematics(geometry, q)`` of six floats, as six floats, bit for bit.
-
-        ``L = A R^T + (M - B)`` element by element, and each squared norm
-        summed in the order numpy's ``einsum`` sums three terms in this
-        process (``_EINSUM_ORDER``, probed once: x and z, then y, on the
-        usual builds): its results, without a microsecond per numpy call.
-        Where the probe finds another order, numpy's own. A test holds the
-        two equal to ``inverse_kinematics``.
-        """
-        x, y, z = q[0], q[1], q[2]
-        rotated = self._rotated_joints(q[3], q[4], q[5])
-        if _EINSUM_ORDER != "xz+y":
-            L = np.array(rotated) + np.subtract((x, y, z), self._B)
-            return np.sqrt(np.einsum("...ij,...ij->...i", L, L)).tolist()
-        lengths = []
-        for (rx, ry, rz), (bx, by, bz) in zip(rotated, self._base, strict=True):
-            lx, ly, lz = rx + (x - bx), ry + (y - by), rz + (z - bz)
-            lengths.append(math.sqrt((lx * lx + lz * lz) + ly * ly))
-        return lengths
+        """``inverse_kinematics(geometry, q)`` of six floats, as six floats: its numpy operations, ``A R^T`` kept."""
+        L = self._rotated_joints(q[3], q[4], q[5]) + np.subtract(q[:3], self._B)
+        return np.sqrt(np.einsum("...ij,...ij->...i", L, L)).tolist()
 
     def _violation(self, values: list[float]) -> float:
         return max(0.0, self._smin - min(values), max(values) - self._smax)
@@ -398,23 +381,6 @@ class AdmittanceStepper:
 
 _PACK3 = struct.Struct("3d").pack  # a cache key: the bit patterns (-0.0 and 0.0 give different R)
 _PACK6 = struct.Struct("6d").pack
-
-
-def _einsum_order() -> str | None:
-    """How ``np.einsum("...ij,...ij->...i")`` adds three squares here: "xz+y" when ``(x x + z z) + y y``, else None.
-
-    numpy's summation order is its build's (its SIMD width): probed on
-    random rows of mixed magnitudes, where another order shows in the last
-    bit of most of them.
-    """
-    rows = np.random.default_rng(0).normal(size=(256, 3)) * np.logspace(-3, 3, 256)[:, None]
-    summed = np.einsum("...ij,...ij->...i", rows, rows).tolist()
-    same = all((x * x + z * z) + y * y == e for (x, y, z), e in zip(rows.tolist(), summed, strict=True))
-    return "xz+y" if same else None
-
-
-#: The order numpy's einsum adds three squares in, in this process (``_einsum_order``).
-_EINSUM_ORDER = _einsum_order()
 
 
 def _pose_floats(q) -> list[float]:
