@@ -392,3 +392,25 @@ def test_the_station_starts_at_rest_under_its_load():
     np.testing.assert_allclose(q0, q1, rtol=0, atol=1e-6)
     # And the sag is what the PD's stiffness predicts: tens of micrometres below the command.
     assert 5e-6 < initial_pose(scenario)[2] - q0[2] < 1e-4
+
+
+def test_the_sensor_kernel_compiles_without_a_writable_cache():
+    # numba refuses cache=True where no folder for the cache can be written (a read-only install and home):
+    # the kernel is then compiled in each process instead of failing the import.
+    from spft_drake.stations.sensor_kernel import compiled
+
+    asked = []
+
+    def njit(function=None, **options):  # numba.njit's two forms: njit(f) and njit(**options)(f)
+        asked.append(options)
+        if function is not None:
+            return lambda *args: ("compiled", function(*args))
+
+        def decorate(f):
+            raise RuntimeError("cannot cache function 'f': no locator available for file 'f.py'")
+
+        return decorate
+
+    kernel = compiled(lambda x: 2 * x, njit=njit)
+    assert asked == [{"cache": True}, {}]
+    assert kernel(3) == ("compiled", 6)

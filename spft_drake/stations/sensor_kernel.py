@@ -10,7 +10,8 @@ doubles; ``tests/test_station.py`` checks them against the general path. In
 the simulation it takes about a fifth of the Python loop's time per sample,
 and reads the plant's signals and writes the readings in place, with no list
 made on the way. Compiled once per machine: numba keeps the machine code in
-its cache (``__pycache__`` beside this file, or the user's cache folder).
+its cache (``__pycache__`` beside this file, or the user's cache folder; with
+neither writable, it compiles in each process, ``compiled``).
 
 The per-leg table (``kernel_table``) holds, per leg, the indices into the
 signals ``s = [x; v'; u]`` and the leg's constants, and a last row of the
@@ -32,7 +33,18 @@ COLUMNS = 18
 ROD_MASS, ROD_BARYCENTER, GRAVITY, MARGIN, STEP, RESOLUTION = range(6)
 
 
-@numba.njit(cache=True)
+def compiled(function, njit=numba.njit):
+    """``function`` compiled by numba, its machine code cached on disk where a folder for it can be written.
+
+    Without one (a read-only install and a read-only home), numba refuses to
+    cache: the function is then compiled anew in each process.
+    """
+    try:
+        return njit(cache=True)(function)
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        return njit(function)
+
+
 def sample_legs(s, table, noise, out) -> bool:
     """Write sample readings into ``out[0:12]`` (six lengths, m; six forces, N); False near a stroke limit.
 
@@ -76,6 +88,9 @@ def sample_legs(s, table, noise, out) -> bool:
         force = m * (axial_acc + g * u_z) - s[int(leg[U])]
         out[6 + i] = leg[GAIN] * force + leg[OFFSET] + noise[6 + i] + noise[12]
     return True
+
+
+sample_legs = compiled(sample_legs)
 
 
 def kernel_table(legs: list[tuple], accelerations: list[tuple], sensors, common: tuple) -> np.ndarray:
