@@ -110,13 +110,12 @@ def _export(ref: str, folder: Path) -> Path:
     return folder
 
 
-def _report(label: str, rounds: list[dict], steps: float) -> dict:
+def _report(rounds: list[dict], steps: float) -> dict:
     times = {name: np.array([r[name] for r in rounds]) for name in CASES}
     return {
         "us": {name: float(np.median(t)) / steps * 1e6 for name, t in times.items()},
         "station / bare": float(np.median(times["bare plant"] / times["station"])),
         "moving / station alone": float(np.median(times["station alone"] / times["closed loop, moving"])),
-        "label": label,
     }
 
 
@@ -172,7 +171,7 @@ def main() -> int:
             process.wait()
     steps = args.chunk / 1e-3
     print(f"base {args.base} against this tree: {args.rounds} interleaved rounds of {args.chunk:g} s per case")
-    _print(_report(args.base, rounds["base"], steps), _report("this tree", rounds["new"], steps), profiles)
+    _print(_report(rounds["base"], steps), _report(rounds["new"], steps), profiles)
     return 0
 
 

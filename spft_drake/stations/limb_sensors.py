@@ -155,6 +155,9 @@ class LimbSensorModel:
         #: ``noise(k)``: sample k's (encoder, load_cell, common) noise (``SampleNoise.row``), the encoder
         #: offsets added to the encoder part; bound once, so the 1 kHz sample pays no extra call without them.
         self.noise = self._noise.row if self._encoder_offset is None else self._offset_noise
+        #: ``noise_in_block(k)``: (block, i), sample k's noise row ``block[i]`` (``SampleNoise.row_in_block``),
+        #: the encoder offsets not added (the compiled sample adds them); bound once, as ``noise``.
+        self.noise_in_block = self._noise.row_in_block
         self._resolution = config.encoder_resolution
         self._gain = (1.0 + np.asarray(config.load_cell_gain_error, dtype=float)).tolist()
         self._offset = np.asarray(config.load_cell_offset, dtype=float).tolist()
@@ -167,10 +170,6 @@ class LimbSensorModel:
     def encoder_offsets(self) -> list[float]:
         """Each encoder's zero offset, m (zeros without offsets)."""
         return [0.0] * 6 if self._encoder_offset is None else list(self._encoder_offset)
-
-    def noise_in_block(self, k: int) -> tuple[np.ndarray, int]:
-        """(block, i): sample k's noise row is ``block[i]`` (``SampleNoise.row_in_block``), offsets not added."""
-        return self._noise.row_in_block(k)
 
     @property
     def resolution(self) -> float:

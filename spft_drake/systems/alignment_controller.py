@@ -290,8 +290,7 @@ class AlignmentController(LeafSystem):
         self._command_index = self.DeclareDiscreteState(
             BasicVector(geometry.readings_from_lengths(inverse_kinematics(geometry, q0)))
         )
-        # readings_from_lengths, without its per-call check.
-        self._encoder_offsets = geometry.encoder_offsets if geometry.has_encoder_offsets else None
+        self._readings_from_lengths = geometry.readings_from_lengths if geometry.has_encoder_offsets else None
         self._status_index = self.DeclareDiscreteState(CONTROLLER_STATUS_SIZE)
         self._step_index = self.DeclareDiscreteState(6)
         self._stop_index = self.DeclareDiscreteState(_STOP_SIZE)
@@ -384,8 +383,8 @@ class AlignmentController(LeafSystem):
         """Write a step's set-point, velocity, command and ramp step; whether the set-point moves."""
         discrete_state.set_value(self._pose_index, q_new)
         discrete_state.set_value(self._velocity_index, v_new)
-        if self._encoder_offsets is not None:
-            lengths = lengths + self._encoder_offsets
+        if self._readings_from_lengths is not None:
+            lengths = self._readings_from_lengths(lengths)
         # The step from the old command, read before the command is written (a view of the state).
         discrete_state.set_value(
             self._step_index, (lengths - discrete_state.get_value(self._command_index)) / self._substeps
