@@ -142,8 +142,12 @@ def _set_slider(driver, label: str, value: float):
     assert driver.execute_script(_TYPE_INTO_SLIDER, label, f"{value:g}"), f"no slider {label!r} in the page"
 
 
-def _press_for(driver, session: _Session, key: str, seconds: float, every: float = 0.1):
-    """Hold ``key`` (its repeats, every ``every`` s: well within ``key_hold`` at 3x) for ``seconds`` simulated."""
+def _press_for(driver, session: _Session, key: str, seconds: float, every: float = 0.05):
+    """Hold ``key`` (its repeats, every ``every`` s: well within ``key_hold`` at 3x) for ``seconds`` simulated.
+
+    At 3x real time a repeat every 0.05 s wall is 0.15 s simulated, against a 0.5 s ``key_hold``: the
+    hold survives a Selenium round trip of up to about 0.1 s more on a loaded machine (at 0.1 s it did not).
+    """
     from selenium.webdriver.common.action_chains import ActionChains
 
     until = session.simulated + seconds
