@@ -21,7 +21,6 @@ CHROMIUM_FLAGS = (
     "--disable-sync",
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
-    "--window-size=960,640",
 )
 
 
@@ -30,8 +29,11 @@ def missing_browser() -> list[str]:
     return [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
 
 
-def headless_chromium():
-    """A Selenium WebDriver on a new headless Chromium (call ``quit()`` when done)."""
+def headless_chromium(window: tuple[int, int] = (960, 640)):
+    """A Selenium WebDriver on a new headless Chromium of ``window`` pixels (call ``quit()`` when done).
+
+    Chromium draws Meshcat's WebGL in software, every frame: its CPU time grows with the pixels.
+    """
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -39,6 +41,7 @@ def headless_chromium():
     options.binary_location = str(CHROMIUM)
     for flag in CHROMIUM_FLAGS:
         options.add_argument(flag)
+    options.add_argument(f"--window-size={int(window[0])},{int(window[1])}")
     driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
     driver.set_page_load_timeout(60)
     return driver

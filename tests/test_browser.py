@@ -48,7 +48,10 @@ def browser():
         f"the browser tests need Debian's chromium and chromium-driver ({', '.join(missing)} missing):"
         " `make test` installs them as root; else apt-get install chromium chromium-driver"
     )
-    driver = headless_chromium()
+    # A small window: Chromium draws the scene in software every frame, and the sessions here share the
+    # machine with the rest of the suite (one press-and-stop session: 14 s of Chromium's CPU at 960 x 640,
+    # 10 s at 480 x 320). 500 pixels is the narrowest window headless Chromium draws.
+    driver = headless_chromium(window=(500, 320))
     yield driver
     driver.quit()
 
