@@ -57,12 +57,20 @@ def healthy_stream(n=600, seed=0, lag=3, speeds=None):
 
 
 def run(checker, stream, batch=5, **kwargs):
-    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time."""
+    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time.
+
+    Each batch goes through ``check`` (Python) and ``check_window`` (the compiled per-sample checks,
+    the window newest first, as the system reads it): they must find the same and keep the same
+    memory, double for double.
+    """
     memory = checker.initial_memory()
     found = []
     for start in range(0, len(stream), batch):
         block = stream[start : start + batch]
+        compiled, compiled_memory = checker.check_window(block[::-1].ravel(), memory, **kwargs)
         finding, memory = checker.check(block.ravel().tolist(), memory, **kwargs)
+        assert repr(compiled) == repr(finding), (start, compiled, finding)
+        assert np.array_equal(compiled_memory, memory, equal_nan=True), start
         if finding is not None:
             found.append((start + max(finding.sample, 0), finding))
     return found

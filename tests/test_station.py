@@ -397,7 +397,7 @@ def test_the_station_starts_at_rest_under_its_load():
 def test_the_sensor_kernel_compiles_without_a_writable_cache():
     # numba refuses cache=True where no folder for the cache can be written (a read-only install and home):
     # the kernel is then compiled in each process instead of failing the import.
-    from spft_drake.stations.sensor_kernel import compiled
+    from spft_drake.core.compiled import compiled
 
     asked = []
 

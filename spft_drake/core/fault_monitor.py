@@ -9,7 +9,9 @@ value, and the memory to carry to the next batch. One call per batch, so a
 system that sees its 1 kHz samples five at a time (``systems.fault_monitor``
 behind a C++ sample window) runs one Python call per 5 ms and still sees
 every sample: a single-sample spike, a NaN, the first sample of a stuck
-encoder.
+encoder. ``FaultChecker.check_window`` is the same check with its
+per-sample part compiled (``core.fault_kernel``), on the window as the
+system reads it.
 
 Checks, per sample and limb (load cell first: a wrong force also makes the
 encoder check's sag term wrong):
@@ -65,6 +67,15 @@ Per batch:
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from spft_drake.core import fault_kernel
+from spft_drake.core.fault_kernel import CMDS as _CMDS
+from spft_drake.core.fault_kernel import FLAT as _FLAT
+from spft_drake.core.fault_kernel import PREV_F as _PREV_F
+from spft_drake.core.fault_kernel import PREV_L as _PREV_L
+from spft_drake.core.fault_kernel import REF_L as _REF_L
+from spft_drake.core.fault_kernel import SAMPLE_SIZE
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.wrench import leg_directions_one, platform_joints
 from spft_drake.schema import integer, number
@@ -309,15 +320,10 @@ def monitor_limits(
     )
 
 
-#: One sample: six lengths (m), six forces (N), six commanded lengths (m).
-SAMPLE_SIZE = 18
-
-# Layout of the checker's memory (a flat list of floats, kept by the system in its state).
-_PREV_L = 0  # last sample's lengths (6)
-_PREV_F = 6  # last sample's forces (6)
-_REF_L = 12  # per limb: its reading at the last sample that tracked its command (6)
-_FLAT = 18  # per limb: samples in a row its force reading repeated the one before (6)
-_CMDS = 24  # the last command_lag + 1 [command (6), force (6)] pairs, oldest first
+# The checker's memory is a flat list of floats, kept by the system in its state: the last sample's
+# lengths (_PREV_L) and forces (_PREV_F), per limb its reading at the last sample that tracked its
+# command (_REF_L) and the samples in a row its force repeated (_FLAT), then (_CMDS) the last
+# command_lag + 1 [command (6), force (6)] pairs, oldest first, and the low-passed wrench (6).
 
 
 def _pairs_kept(limits: MonitorLimits) -> int:
@@ -340,6 +346,22 @@ class Finding:
     sample: int
 
 
+def _base_tolerance(limits: MonitorLimits) -> float:
+    """The tracking check's tolerance before the command's travel and the sag's change, m."""
+    return 0.5 * limits.resolution + limits.tracking_margin + 8.0 * limits.encoder_noise
+
+
+class _First:
+    """The first finding of a batch, as the checks call it (the later ones are not kept)."""
+
+    def __init__(self):
+        self.finding = None
+
+    def __call__(self, cause, limb, value, sample):
+        if self.finding is None:
+            self.finding = Finding(cause, limb, float(value), sample)
+
+
 class FaultChecker:
     """The checks of the module docstring for one machine (``monitor_limits``) and platform."""
 
@@ -349,6 +371,19 @@ class FaultChecker:
         self._wrench_at = _CMDS + 12 * _pairs_kept(limits)
         self.size = memory_size(limits)
         self._A = platform_joints(geometry)
+        self._pairs = _pairs_kept(limits)
+        # fault_kernel's limits, computed as _check_samples computes them.
+        self._kernel_limits = np.array(
+            [
+                limits.rate_limit,
+                limits.load_cell_step_limit,
+                limits.leg_compliance,
+                limits.saturation_level,
+                limits.limb_force_limit,
+                float(limits.flat_samples),
+                _base_tolerance(limits),
+            ]
+        )
 
     def initial_memory(self) -> list[float]:
         memory = [math.nan] * self.size
@@ -386,16 +421,35 @@ class FaultChecker:
             found again next time (its cause is "active").
         """
         memory = list(memory)
-        finding = None
-
-        def found(cause, limb, value, sample):
-            nonlocal finding
-            if finding is None:
-                finding = Finding(cause, limb, float(value), sample)
-
+        found = _First()
         if station_cause:
             found(station_cause, 0, math.nan, -1)
         self._check_samples(samples, memory, found)
+        self._check_batch(memory, found, fk_valid, fk_residual, wrench, pose, at_rest_idle)
+        return found.finding, memory
+
+    def check_window(self, window, memory, *, station_cause: int = 0, **batch) -> tuple[Finding | None, list[float]]:
+        """``check`` of the sample window as the system reads it (newest sample first), compiled per sample.
+
+        The same checks, findings and memory as ``check`` on the window's
+        samples oldest first (``core.fault_kernel``); ``batch`` is
+        ``check``'s keywords after ``samples`` and ``memory``.
+        """
+        memory = np.array(memory, dtype=float)
+        cause, limb, value, sample = fault_kernel.check_window(window, memory, self._pairs, self._kernel_limits)
+        found = _First()
+        if station_cause:
+            found(station_cause, 0, math.nan, -1)
+        if cause:
+            found(cause, limb, value, sample)
+        memory = memory.tolist()
+        self._check_batch(memory, found, **batch)
+        return found.finding, memory
+
+    def _check_batch(
+        self, memory, found, fk_valid=True, fk_residual=0.0, wrench=None, pose=None, at_rest_idle=False
+    ) -> None:
+        """The once-per-batch checks after the samples': FK, then the compensated wrench."""
         res = self.limits.resolution
         if not fk_valid:
             found(5, 0, math.nan, -1)
@@ -403,15 +457,14 @@ class FaultChecker:
             found(5, 0, fk_residual, -1)
         if wrench is not None:
             self._check_wrench(wrench, memory, pose, at_rest_idle, found)
-        return finding, memory
 
     def _check_samples(self, samples: list[float], memory: list[float], found) -> None:
         """The per-sample, per-limb checks of the encoders and load cells, oldest sample first; updates ``memory``."""
         lim = self.limits
-        res, rate_limit, step_limit = lim.resolution, lim.rate_limit, lim.load_cell_step_limit
+        rate_limit, step_limit = lim.rate_limit, lim.load_cell_step_limit
         compliance = lim.leg_compliance
         sat, fmax, flat = lim.saturation_level, lim.limb_force_limit, lim.flat_samples
-        base_tol = 0.5 * res + lim.tracking_margin + 8.0 * lim.encoder_noise
+        base_tol = _base_tolerance(lim)
         # [c, f] of samples j - lag - 1 .. j - 1 before sample j; with sample j's appended, c[j - lag - 1],
         # c[j - lag], f[j - lag] and c[j - lag + 1] (lag >= 1) sit at offsets 0, 12, 18 and 24.
         history = memory[_CMDS : self._wrench_at]

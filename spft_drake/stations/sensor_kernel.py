@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from spft_drake.core.compiled import compiled
 
 # Columns of the per-leg rows of the table: indices into s, then the leg's constants.
 T0, T1, T0D, T1D, L, LD, LDD, U, T0DD, T1DD = range(10)  # t0, t1, t0', t1', l, l', l'', actuation, t0'', t1''
@@ -31,18 +32,6 @@ LOWER, UPPER, RZ0, RZ1, RZ2, GAIN, OFFSET, ENCODER_OFFSET = range(10, 18)
 COLUMNS = 18
 # Columns of the table's last row: the constants common to all legs.
 ROD_MASS, ROD_BARYCENTER, GRAVITY, MARGIN, STEP, RESOLUTION = range(6)
-
-
-def compiled(function, njit=numba.njit):
-    """``function`` compiled by numba, its machine code cached on disk where a folder for it can be written.
-
-    Without one (a read-only install and a read-only home), numba refuses to
-    cache: the function is then compiled anew in each process.
-    """
-    try:
-        return njit(cache=True)(function)
-    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-        return njit(function)
 
 
 def sample_legs(s, table, noise, out) -> bool:

@@ -187,16 +187,14 @@ class FaultMonitor(LeafSystem):
         """(checker memory, latch) after the batch at the Context's time."""
         t = context.get_time()
         latch = context.get_discrete_state(self._latch_index).get_value().tolist()
-        memory = context.get_discrete_state(self._memory_index).get_value().tolist()
+        memory = context.get_discrete_state(self._memory_index).get_value()  # check_window copies it
         ticks = t / self._period
         if abs(ticks - round(ticks)) > 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
             # Between checks, or just after one (a reader at another time): the window has moved on
             # since the last batch, or this batch is done; the verdict is the last check's.
             return memory, latch
         latch[_LAST_CHECK] = t
-        window = self._samples_port.Eval(context).tolist()  # newest first
-        n, size = self._n, SAMPLE_SIZE
-        samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
+        window = self._samples_port.Eval(context)  # newest first
         fk = self._fk_status_port.Eval(context)
         fk_valid = fk[FK_STATUS_VALID] > 0.5
         station_cause, station_fine = 0, True
@@ -223,8 +221,8 @@ class FaultMonitor(LeafSystem):
                 and not status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
             )
         wrench = self._wrench_port.Eval(context) if self._wrench_port.HasValue(context) and not held else None
-        finding, memory = self._checker.check(
-            samples,
+        finding, memory = self._checker.check_window(
+            window,
             memory,
             fk_valid=fk_valid,
             fk_residual=float(fk[FK_STATUS_RESIDUAL]),
@@ -237,7 +235,7 @@ class FaultMonitor(LeafSystem):
             # Arm once the link is up (station OK, FK solving, finite readings) for enough batches that the
             # checker's memory holds real samples only (the window's holds start at zero); a machine
             # faulty from the start is then caught at the next batch.
-            if station_fine and fk_valid and all(map(math.isfinite, samples)):
+            if station_fine and fk_valid and np.isfinite(window).all():
                 latch[_UP_BATCHES] += 1.0
                 if latch[_UP_BATCHES] >= self._batches_to_arm:
                     latch[FAULT_STATUS_ARMED] = 1.0
