@@ -56,21 +56,27 @@ def healthy_stream(n=600, seed=0, lag=3, speeds=None):
     return np.hstack([lengths, forces[lag:], commands[lag:]])
 
 
-def run(checker, stream, batch=5, **kwargs):
-    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time.
+def check_both(checker, samples, memory, **kwargs):
+    """``checker.check(samples, memory, **kwargs)``, and the same batch through ``check_window``.
 
-    Each batch goes through ``check`` (Python) and ``check_window`` (the compiled per-sample checks,
-    the window newest first, as the system reads it): they must find the same and keep the same
-    memory, double for double.
+    ``check_window`` (the compiled per-sample checks, on the window newest first as the system reads
+    it) must find the same and keep the same memory, double for double.
     """
+    window = np.asarray(samples, dtype=float).reshape(-1, 18)[::-1].ravel()
+    compiled, compiled_memory = checker.check_window(window, memory, **kwargs)
+    finding, memory = checker.check(list(samples), memory, **kwargs)
+    assert repr(compiled) == repr(finding), (compiled, finding)
+    assert np.array_equal(compiled_memory, memory, equal_nan=True)
+    return finding, memory
+
+
+def run(checker, stream, batch=5, **kwargs):
+    """Every finding, as (sample index, Finding), checking ``batch`` samples at a time (``check_both``)."""
     memory = checker.initial_memory()
     found = []
     for start in range(0, len(stream), batch):
         block = stream[start : start + batch]
-        compiled, compiled_memory = checker.check_window(block[::-1].ravel(), memory, **kwargs)
-        finding, memory = checker.check(block.ravel().tolist(), memory, **kwargs)
-        assert repr(compiled) == repr(finding), (start, compiled, finding)
-        assert np.array_equal(compiled_memory, memory, equal_nan=True), start
+        finding, memory = check_both(checker, block.ravel().tolist(), memory, **kwargs)
         if finding is not None:
             found.append((start + max(finding.sample, 0), finding))
     return found

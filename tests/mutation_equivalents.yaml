@@ -554,20 +554,6 @@
     '
   reason: the cache entry's allocated value is replaced by its calc before anyone reads it
 - module: spft_drake/systems/fault_monitor.py
-  change: '- samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
-
-    + samples = [x for k in range(n + 1, -1, -1) for x in window[k * size : (k + 1) * size]]
-
-    '
-  reason: 'the sample window''s slices past its end are empty: the same samples'
-- module: spft_drake/systems/fault_monitor.py
-  change: '- samples = [x for k in range(n - 1, -1, -1) for x in window[k * size : (k + 1) * size]]
-
-    + samples = [x for k in range(n - 1, -2, -1) for x in window[k * size : (k + 1) * size]]
-
-    '
-  reason: 'the sample window''s slices past its end are empty: the same samples'
-- module: spft_drake/systems/fault_monitor.py
   change: '- if abs(ticks - round(ticks)) > 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
 
     + if abs(ticks - round(ticks)) >= 1e-6 or abs(t - latch[_LAST_CHECK]) < 1e-6 * self._period:
@@ -2458,3 +2444,17 @@
 
     '
   reason: an array's tolist and float() of each of its elements give the same Python floats; tolist is only faster
+- module: spft_drake/core/fault_monitor.py
+  change: '- memory = np.array(memory, dtype=float)
+
+    + memory = np.array(memory, dtype=None)
+
+    '
+  reason: the memory holds floats only (initial_memory, and what check or check_window returned), so numpy makes a float64 array either way
+- module: spft_drake/core/fault_monitor.py
+  change: '- memory = np.array(memory, dtype=float)
+
+    + memory = np.array(memory, )
+
+    '
+  reason: the memory holds floats only (initial_memory, and what check or check_window returned), so numpy makes a float64 array either way

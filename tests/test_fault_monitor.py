@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from fault_streams import DT, KD, KP, RES, healthy_stream, limits_for, run
+from fault_streams import DT, KD, KP, RES, check_both, healthy_stream, limits_for, run
 
 from spft_drake.core.fault_monitor import (
     FAULT_CAUSES,
@@ -195,18 +195,20 @@ def test_the_compensated_wrench_limits_and_fk(geometry):
     checker = FaultChecker(limits_for(geometry), geometry)
     stream = healthy_stream(n=10)
     memory = checker.initial_memory()
-    finding, memory = checker.check(stream[:5].ravel().tolist(), memory, wrench=[200.0, 100.0, 0.0, 0.0, 0.0, 0.0])
+    finding, memory = check_both(
+        checker, stream[:5].ravel().tolist(), memory, wrench=[200.0, 100.0, 0.0, 0.0, 0.0, 0.0]
+    )
     assert finding is None  # 224 N < 240 N
     block = stream[5:].ravel().tolist()  # the next batch, checked from the same memory in each case below
-    finding, _ = checker.check(block, memory, wrench=[200.0, 150.0, 0.0, 0.0, 0.0, 0.0])
+    finding, _ = check_both(checker, block, memory, wrench=[200.0, 150.0, 0.0, 0.0, 0.0, 0.0])
     assert finding.cause == FAULT_CODES["wrench_overforce"] and finding.value == pytest.approx(250.0)
-    finding, _ = checker.check(block, memory, wrench=[0.0, 0.0, 0.0, 0.0, 0.0, -101.0])
+    finding, _ = check_both(checker, block, memory, wrench=[0.0, 0.0, 0.0, 0.0, 0.0, -101.0])
     assert finding.cause == FAULT_CODES["torque_overforce"]
-    finding, _ = checker.check(block, memory, fk_valid=False)
+    finding, _ = check_both(checker, block, memory, fk_valid=False)
     assert finding.cause == FAULT_CODES["fk_failure"]
-    finding, _ = checker.check(block, memory, fk_residual=2 * RES)
+    finding, _ = check_both(checker, block, memory, fk_residual=2 * RES)
     assert finding.cause == FAULT_CODES["fk_failure"]
-    finding, _ = checker.check(block, memory, station_cause=FAULT_CODES["station_stale"])
+    finding, _ = check_both(checker, block, memory, station_cause=FAULT_CODES["station_stale"])
     assert finding.cause == FAULT_CODES["station_stale"] and "stale" in describe_fault(finding.cause)
 
 
@@ -214,8 +216,8 @@ def drift_run(checker, wrench_of_step, steps=200, at_rest_idle=True, pose=None):
     stream = healthy_stream(n=5, speeds=np.zeros(6))
     memory = checker.initial_memory()
     for k in range(steps):
-        finding, memory = checker.check(
-            stream.ravel().tolist(), memory, wrench=wrench_of_step(k), pose=pose, at_rest_idle=at_rest_idle
+        finding, memory = check_both(
+            checker, stream.ravel().tolist(), memory, wrench=wrench_of_step(k), pose=pose, at_rest_idle=at_rest_idle
         )
         if finding is not None:
             return k, finding
@@ -335,7 +337,7 @@ def test_batch_findings_name_no_sample_and_no_limb_but_the_drifting_cell(geometr
         dict(wrench=[0.0, 0.0, 0.0, 0.0, 150.0, 0.0]),
     ]
     for kwargs in cases:
-        finding, _ = checker.check(block, memory, **kwargs)
+        finding, _ = check_both(checker, block, memory, **kwargs)
         assert finding is not None and finding.sample == -1 and finding.limb == 0, kwargs
 
 
@@ -346,9 +348,9 @@ def test_without_at_rest_idle_no_drift_is_checked_whatever_the_pose(geometry):
     stream = healthy_stream(n=5, speeds=np.zeros(6))
     memory = checker.initial_memory()
     for _ in range(300):
-        finding, memory = checker.check(stream.ravel().tolist(), memory, wrench=column, pose=q)
+        finding, memory = check_both(checker, stream.ravel().tolist(), memory, wrench=column, pose=q)
         assert finding is None
-    finding, _ = checker.check(stream.ravel().tolist(), memory, wrench=column, pose=q, at_rest_idle=True)
+    finding, _ = check_both(checker, stream.ravel().tolist(), memory, wrench=column, pose=q, at_rest_idle=True)
     assert finding.cause == FAULT_CODES["load_cell_drift"] and finding.limb == 2 and finding.sample == -1
 
 
@@ -361,12 +363,12 @@ def test_the_torque_limit_is_the_moment_about_the_torque_point(geometry):
     for _ in range(20):
         F = 200.0 * _unit(rng.normal(size=3))  # under the 240 N force limit
         M = np.cross(point, F) + 1.3 * lim.torque_limit * _unit(rng.normal(size=3))
-        finding, _ = checker.check(block, checker.initial_memory(), wrench=np.r_[F, M])
+        finding, _ = check_both(checker, block, checker.initial_memory(), wrench=np.r_[F, M])
         assert finding.cause == FAULT_CODES["torque_overforce"]
         assert finding.value == pytest.approx(np.linalg.norm(M - np.cross(point, F)), rel=1e-12)
         # The same force through the point with a couple under the limit: nothing.
         small = np.cross(point, F) + 0.9 * lim.torque_limit * _unit(rng.normal(size=3))
-        assert checker.check(block, checker.initial_memory(), wrench=np.r_[F, small])[0] is None
+        assert check_both(checker, block, checker.initial_memory(), wrench=np.r_[F, small])[0] is None
 
 
 def test_no_encoder_quantum_known_checks_no_fk_residual(geometry):
@@ -375,8 +377,8 @@ def test_no_encoder_quantum_known_checks_no_fk_residual(geometry):
     commands = np.full((5 + lag, 6), 0.8)
     forces = -400.0 + np.arange(5 + lag)[:, None] * 1e-3 * np.ones(6)
     block = np.hstack([commands[:5] + forces[lag:] / KP, forces[lag:], commands[lag:]]).ravel().tolist()
-    assert checker.check(block, checker.initial_memory())[0] is None
-    assert checker.check(block, checker.initial_memory(), fk_residual=1e-3)[0] is None
+    assert check_both(checker, block, checker.initial_memory())[0] is None
+    assert check_both(checker, block, checker.initial_memory(), fk_residual=1e-3)[0] is None
 
 
 def test_a_cell_frozen_from_the_first_sample_is_found_after_flat_samples(geometry):

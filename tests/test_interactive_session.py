@@ -99,10 +99,12 @@ def test_calibrate_now_replaces_a_wrong_model_and_hands_back_where_it_stood(tmp_
     key = PUSH_KEYS[0][0]
     events = [(0.5 + 0.1 * k, {"type": "button", "name": key}) for k in range(8)]  # push +x for ~1.2 s
     events.append((1.0, {"type": "button", "name": CALIBRATE_BUTTON[0]}))  # while moving: it waits
+    # The 8-pose calibration takes about 23 s of it; the checks read up to 3 s after it is done.
     result = run_interactive(
-        scenario, meshcat, output_dir=None, duration=40.0, on_chunk=_script(meshcat, events), progress=None
+        scenario, meshcat, output_dir=None, duration=30.0, on_chunk=_script(meshcat, events), progress=None
     )
     (calibration,) = result.summary["calibrations"]
+    assert calibration["done_s"] + 3.0 < 30.0, calibration
     assert calibration["requested_s"] > 1.5  # started once the platform was at rest
     assert calibration["weight_N"] == pytest.approx(model.weight, rel=0.05)  # 8 poses: w and the legs trade off
     logs = result.logs

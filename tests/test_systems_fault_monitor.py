@@ -310,11 +310,14 @@ def test_the_fk_status_is_checked_once_armed_and_a_batchs_finding_is_stamped_at_
     harness = Harness(geometry)
     stream = healthy_stream(n=200)
     harness.feed(stream[:100])
-    harness.fix("fk_status", fk_status(valid, 3 * harness.limits.resolution))
+    # Solved with a residual above an encoder quantum, or not solved (then no residual either).
+    harness.fix("fk_status", fk_status(valid, 3 * harness.limits.resolution if valid else math.nan))
     status = harness.check(stream[100:105])
     assert status[FAULT_STATUS_CAUSE] == FAULT_CODES["fk_failure"]
     if valid:
         assert status[FAULT_STATUS_VALUE] == pytest.approx(3 * harness.limits.resolution)
+    else:
+        assert math.isnan(status[FAULT_STATUS_VALUE])
     # FK solves the newest sample, taken one sample period before the check.
     assert status[FAULT_STATUS_TIME] == pytest.approx(harness.k * PERIOD - DT, abs=1e-12)
 

@@ -428,12 +428,22 @@ class FaultChecker:
         self._check_batch(memory, found, fk_valid, fk_residual, wrench, pose, at_rest_idle)
         return found.finding, memory
 
-    def check_window(self, window, memory, *, station_cause: int = 0, **batch) -> tuple[Finding | None, list[float]]:
+    def check_window(
+        self,
+        window,
+        memory,
+        *,
+        fk_valid: bool = True,
+        fk_residual: float = 0.0,
+        wrench=None,
+        pose=None,
+        at_rest_idle: bool = False,
+        station_cause: int = 0,
+    ) -> tuple[Finding | None, list[float]]:
         """``check`` of the sample window as the system reads it (newest sample first), compiled per sample.
 
         The same checks, findings and memory as ``check`` on the window's
-        samples oldest first (``core.fault_kernel``); ``batch`` is
-        ``check``'s keywords after ``samples`` and ``memory``.
+        samples oldest first (``core.fault_kernel``); the keywords are ``check``'s.
         """
         memory = np.array(memory, dtype=float)
         cause, limb, value, sample = fault_kernel.check_window(window, memory, self._pairs, self._kernel_limits)
@@ -443,12 +453,10 @@ class FaultChecker:
         if cause:
             found(cause, limb, value, sample)
         memory = memory.tolist()
-        self._check_batch(memory, found, **batch)
+        self._check_batch(memory, found, fk_valid, fk_residual, wrench, pose, at_rest_idle)
         return found.finding, memory
 
-    def _check_batch(
-        self, memory, found, fk_valid=True, fk_residual=0.0, wrench=None, pose=None, at_rest_idle=False
-    ) -> None:
+    def _check_batch(self, memory, found, fk_valid, fk_residual, wrench, pose, at_rest_idle) -> None:
         """The once-per-batch checks after the samples': FK, then the compensated wrench."""
         res = self.limits.resolution
         if not fk_valid:
