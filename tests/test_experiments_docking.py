@@ -17,7 +17,7 @@ SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "experiment_dockin
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("docking") / "docking"
-    code = main(["experiment", "docking", str(SCENARIO), "--quick", "--workers", "2", "-o", str(out)])
+    code = main(["experiment", "docking", str(SCENARIO), "--quick", "--serial", "-o", str(out)])
     return code, out
 
 

@@ -149,11 +149,12 @@ def test_calibration_identifies_the_files_weight(platform, calibrate_on_station)
 
 @pytest.mark.slow
 def test_closed_loop_demo_aligns_on_the_second_platform(tmp_path):
-    # The demo scenario on the compact hexapod, with a shorter calibration (8 poses, quicker settling) and
-    # a shorter way to the target (a third of the demo's in each of the six axes).
+    # The demo scenario on the compact hexapod, with a shorter calibration (8 poses, quicker moves and
+    # settling: 9 s, not 20) and a shorter way to the target (a third of the demo's in each of the six axes).
     scenario = load_alignment_scenario(
         overrides=f"station: {{platform: {COMPACT}}}\n"
-        "calibration: {n_poses: 8, timing: {settle_time: 0.15, average_time: 0.1, max_speed: 0.06}}\n"
+        "calibration: {n_poses: 8, timing: {settle_time: 0.15, average_time: 0.1, max_speed: 0.1,"
+        " max_angular_speed: 0.3}}\n"
         "target_pose_offset: [0.01, -0.007, 0.003, 0.0175, -0.006, 0.0116]"
     )
     result = simulate(scenario, output_dir=tmp_path, record=False, progress=None)

@@ -120,12 +120,9 @@ def test_the_fixtures_on_an_as_built_machine_raise_no_fault():
     # with offsets and gain errors), calibrated in the loop by the extended model, then pushed.
     station = ", fixtures: true, as_built: {joint_centre_std: 2.0e-4, load_cell_offset_std: 15.0,"
     station += " load_cell_gain_std: 0.01, seed: 7}"
-    overrides = "calibration: {n_poses: 8, timing: {settle_time: 0.1, average_time: 0.05, max_speed: 0.08}}" + SHORT % (
-        1,
-        11,
-        station,
-        2.0,
-    )
+    # Quick moves between the poses (and so quick limbs: no false alarm from the rate checks either).
+    timing = "{settle_time: 0.1, average_time: 0.05, max_speed: 0.08, max_angular_speed: 0.3}"
+    overrides = f"calibration: {{n_poses: 8, timing: {timing}}}" + SHORT % (1, 11, station, 2.0)
     result = simulate(load_alignment_scenario(overrides=overrides), output_dir=None, record=False, progress=None)
     assert result.identification is not None, result.summary.get("reason")
     assert result.summary["faults"] == [], result.summary["faults"]
