@@ -53,7 +53,7 @@ def browser():
     # 10 s at 480 x 320). 500 pixels is the narrowest window headless Chromium draws.
     driver = headless_chromium(window=(500, 320))
     # Meshcat draws a frame per requestAnimationFrame (60 a second); 10 a second show the same scene
-    # (the three tests: 29 s of Chromium's CPU, against 44 s at 60 a second).
+    # (the three tests: 29 s of Chromium's CPU, against 44 s at 60 a second in a 560 x 360 window).
     throttle = "window.requestAnimationFrame = (draw) => window.setTimeout(() => draw(performance.now()), 100);"
     driver.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": throttle})
     yield driver
