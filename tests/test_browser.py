@@ -304,14 +304,25 @@ def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pi
             assert np.linalg.norm(moved) / math.degrees(turned) < 0.1e-3, (label, moved, math.degrees(turned))
 
 
-def _screenshot(driver, url: str, wait: float = 4.0) -> np.ndarray:
+def _screenshot(driver, url: str, timeout: float = 8.0) -> np.ndarray:
+    """The page at ``url`` once it has drawn: not one colour, and two screenshots 0.5 s apart the same."""
     from io import BytesIO
 
     from PIL import Image
 
+    def shot():
+        return np.asarray(Image.open(BytesIO(driver.get_screenshot_as_png())).convert("RGB"), dtype=int)
+
     driver.get(url)
-    time.sleep(wait)
-    return np.asarray(Image.open(BytesIO(driver.get_screenshot_as_png())).convert("RGB"), dtype=int)
+    start = time.monotonic()
+    time.sleep(1.0)
+    last = shot()
+    while True:
+        time.sleep(0.5)
+        now = shot()
+        if (np.ptp(now) > 0 and np.array_equal(now, last)) or time.monotonic() - start > timeout:
+            return now
+        last = now
 
 
 @pytest.mark.slow
