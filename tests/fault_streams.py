@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from spft_drake.core.fault_monitor import FaultMonitorConfig, monitor_limits
+from spft_drake.core.fault_monitor import SAMPLE_SIZE, FaultMonitorConfig, monitor_limits
 
 KP, KD, DT, RES = 2.0e7, 4.0e4, 1e-3, 5e-5
 
@@ -62,7 +62,7 @@ def check_both(checker, samples, memory, **kwargs):
     ``check_window`` (the compiled per-sample checks, on the window newest first as the system reads
     it) must find the same and keep the same memory, double for double.
     """
-    window = np.asarray(samples, dtype=float).reshape(-1, 18)[::-1].ravel()
+    window = np.asarray(samples, dtype=float).reshape(-1, SAMPLE_SIZE)[::-1].ravel()
     compiled, compiled_memory = checker.check_window(window, memory, **kwargs)
     finding, memory = checker.check(list(samples), memory, **kwargs)
     assert repr(compiled) == repr(finding), (compiled, finding)

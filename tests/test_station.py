@@ -394,9 +394,10 @@ def test_the_station_starts_at_rest_under_its_load():
     assert 5e-6 < initial_pose(scenario)[2] - q0[2] < 1e-4
 
 
-def test_the_sensor_kernel_compiles_without_a_writable_cache():
-    # numba refuses cache=True where no folder for the cache can be written (a read-only install and home):
-    # the kernel is then compiled in each process instead of failing the import.
+def test_a_kernel_compiles_without_a_writable_cache():
+    # core.compiled, which the sensor kernel and the fault checks use: numba refuses cache=True where no
+    # folder for the cache can be written (a read-only install and home); the kernel is then compiled in
+    # each process instead of failing the import.
     from spft_drake.core.compiled import compiled
 
     asked = []

@@ -21,8 +21,17 @@ SAMPLE_SIZE = 18
 # The memory's layout (``core.fault_monitor``): last lengths, last forces, the reading each limb
 # last tracked at, each cell's repeats, then the [command, force] pairs the tracking check needs.
 PREV_L, PREV_F, REF_L, FLAT, CMDS = 0, 6, 12, 18, 24
-# The limits, in the order ``FaultChecker`` packs them.
+# The limits' places in the array ``pack_limits`` makes.
 RATE, STEP, COMPLIANCE, SATURATION, FORCE_MAX, FLAT_SAMPLES, BASE_TOLERANCE = range(7)
+
+
+def pack_limits(*, rate, step, compliance, saturation, force_max, flat_samples, base_tolerance) -> np.ndarray:
+    """The limits ``check_window`` reads, as one array (m, N, m/N, N, N, samples, m)."""
+    limits = np.empty(7)
+    limits[RATE], limits[STEP], limits[COMPLIANCE] = rate, step, compliance
+    limits[SATURATION], limits[FORCE_MAX] = saturation, force_max
+    limits[FLAT_SAMPLES], limits[BASE_TOLERANCE] = flat_samples, base_tolerance
+    return limits
 
 
 def check_window(window, memory, pairs, limits):
@@ -33,7 +42,7 @@ def check_window(window, memory, pairs, limits):
         memory: The checker's memory (updated in place: its first
             ``CMDS + 12 * pairs`` floats).
         pairs: [command, force] pairs kept (``command_lag + 1``).
-        limits: The limits in ``RATE .. BASE_TOLERANCE`` order.
+        limits: ``pack_limits``' array.
 
     Returns:
         (cause, limb 1..6, value, index of the sample, oldest first); cause 0: none found.

@@ -373,16 +373,14 @@ class FaultChecker:
         self._A = platform_joints(geometry)
         self._pairs = _pairs_kept(limits)
         # fault_kernel's limits, computed as _check_samples computes them.
-        self._kernel_limits = np.array(
-            [
-                limits.rate_limit,
-                limits.load_cell_step_limit,
-                limits.leg_compliance,
-                limits.saturation_level,
-                limits.limb_force_limit,
-                float(limits.flat_samples),
-                _base_tolerance(limits),
-            ]
+        self._kernel_limits = fault_kernel.pack_limits(
+            rate=limits.rate_limit,
+            step=limits.load_cell_step_limit,
+            compliance=limits.leg_compliance,
+            saturation=limits.saturation_level,
+            force_max=limits.limb_force_limit,
+            flat_samples=limits.flat_samples,
+            base_tolerance=_base_tolerance(limits),
         )
 
     def initial_memory(self) -> list[float]:
