@@ -56,3 +56,28 @@ def with_sampled_plant(station_scenario):
     config = copy.deepcopy(station_scenario.plant_config)
     config.use_sampled_output_ports = True
     return dataclasses.replace(station_scenario, plant_config=config)
+
+
+class TickingPythonSystem(LeafSystem):
+    """A Python system with a periodic update that does nothing, or reads one vector input (``size``)."""
+
+    def __init__(self, period: float, size: int = 0):
+        super().__init__()
+        self._input = self.DeclareVectorInputPort("u", size) if size else None
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Tick)
+        self.set_name("ticking_python_system")
+
+    def _Tick(self, context, discrete_state):
+        if self._input is not None:
+            self._input.Eval(context)
+
+
+def add_ticking(period: float, read_state: bool):
+    """A ``bare_plant`` ``add``: a ``TickingPythonSystem`` at ``period``, reading the plant's state if asked."""
+
+    def add(builder, plant, *_):
+        system = builder.AddSystem(TickingPythonSystem(period, plant.num_multibody_states() if read_state else 0))
+        if read_state:
+            builder.Connect(plant.get_state_output_port(), system.get_input_port())
+
+    return add

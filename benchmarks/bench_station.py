@@ -11,8 +11,14 @@ simulated time at the scenario's 1 ms step:
   its outputs (the sensors still sample every 1 ms).
 - "station, outputs logged": the same with the two measured ports logged at
   1 kHz (what an estimator reading them every step adds in the framework).
+- "station, sample models no sensor": the station whose 1 kHz Python sample
+  only reads the plant's signals and counts the sample (no readings): the
+  least any sensor model run in Python costs the step.
 - "bare plant + one idle Python system": a LeafSystem with no port and no
   event beside the plant: what a Python system's presence costs.
+- "bare plant + an empty 1 kHz Python update", and the same reading the
+  plant's state port: what Drake's call into Python every step costs, and
+  one read through the bindings in it.
 - "... sampled plant (before)": the same cases with the plant's output ports
   sampled, as the station had them before issue 19: such a plant steps in
   an unrestricted update, after which Drake asks every Python system for
@@ -36,13 +42,14 @@ import time
 
 import numpy as np
 from batched_sensors_prototype import batched_sensor_station
-from bench_plant import IdlePythonSystem, bare_plant, with_sampled_plant
+from bench_plant import IdlePythonSystem, add_ticking, bare_plant, with_sampled_plant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.stations import MakeStewartStation, load_scenario
+from spft_drake.stations.readout import StewartPlantIO
 from spft_drake.stations.stewart_station import initial_pose, nominal_geometry
 
 
@@ -71,6 +78,23 @@ def _rarely_sampled(scenario):
     return _station(dataclasses.replace(scenario, sensors=sensors))
 
 
+def _floor_sample(self, context, discrete_state):
+    """A 1 kHz sample that reads the plant's signals and counts, and models no sensor: the floor of any Python one."""
+    self._signals_in.Eval(context)
+    readings = discrete_state.get_mutable_value(self._readings)
+    readings[12] = readings[12] + 1.0
+
+
+def _sample_floor(scenario):
+    """The station with ``_floor_sample`` for its sample (bound when the station is built)."""
+    sample = StewartPlantIO._Sample
+    StewartPlantIO._Sample = _floor_sample
+    try:
+        return _station(scenario)
+    finally:
+        StewartPlantIO._Sample = sample
+
+
 def _mated(scenario, *, pressed: bool = False):
     """The mating fixture mounted (issue 15), the pins seated in their bushings; pressed: one bore wall loaded."""
     from spft_drake.multibody.mating import load_mating_fixture
@@ -91,10 +115,15 @@ SAMPLED_STATION = "station, sampled plant (before)"
 PROTOTYPE = "prototype: 200 Hz Python sensors"
 PROTOTYPE_ONE_READ = "  the same, one read per 5 ms"
 PROTOTYPE_UNREAD = "  the same, nothing read"
+FLOOR = "station, sample models no sensor"
+TICK = "bare plant + an empty 1 kHz Python update"
+TICK_READ = "  the same, reading the plant's state"
 
 CASES = {
     BARE: _bare_plant,
     IDLE: lambda scenario: _bare_plant(scenario, idle_python=True),
+    TICK: lambda scenario: bare_plant(scenario, add_ticking(scenario.plant_config.time_step, read_state=False)),
+    TICK_READ: lambda scenario: bare_plant(scenario, add_ticking(scenario.plant_config.time_step, read_state=True)),
     SAMPLED_BARE: lambda scenario: _bare_plant(with_sampled_plant(scenario)),
     SAMPLED_IDLE: lambda scenario: _bare_plant(with_sampled_plant(scenario), idle_python=True),
     SAMPLED_STATION: lambda scenario: _station(with_sampled_plant(scenario)),
@@ -104,6 +133,7 @@ CASES = {
     "station": _station,
     "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
     "station, sensors at 1 Hz": _rarely_sampled,
+    FLOOR: _sample_floor,
     "station, mating fixture seated": _mated,
     "station, mating fixture pressed": lambda scenario: _mated(scenario, pressed=True),
 }
@@ -151,6 +181,15 @@ def main(argv=None) -> int:
     sample = station - best["station, sensors at 1 Hz"]
     print(f"of which the 1 kHz sensor sample: {sample / steps * 1e6:.1f} us/step; the station at {bare / station:.2f}")
     print("of the bare plant's speed (docs/performance.md)")
+    floor = best[FLOOR]
+    print(
+        f"a 1 kHz Python sample that only reads the signals and counts: {bare / floor:.2f} of the bare plant;"
+        f" the sensor model costs {(station - floor) / steps * 1e6:.1f} us/step on top"
+    )
+    print(
+        f"an empty Python update every step: +{(best[TICK] - bare) / steps * 1e6:.1f} us/step;"
+        f" one that reads the plant's state: +{(best[TICK_READ] - bare) / steps * 1e6:.1f}"
+    )
     idle, sampled_bare, sampled_idle = best[IDLE], best[SAMPLED_BARE], best[SAMPLED_IDLE]
     print(
         f"an idle Python system beside the plant: {bare / idle:.2f} of the bare plant"

@@ -2,6 +2,7 @@
 
 import dataclasses
 import threading
+from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -112,6 +113,11 @@ class SampleNoise:
             block = self._make(b)
         return block, i
 
+    def block_lookup(self) -> tuple[dict, Callable[[int], np.ndarray]]:
+        """(memo, make): block b (rows ``b BLOCK ..``, read-only) is ``memo.get(b)``, or ``make(b)`` when that is
+        None; ``row_in_block`` without its call, for the compiled 1 kHz sample."""
+        return self._blocks, self._make
+
     def _make(self, b: int) -> np.ndarray:
         with self._lock:
             while len(self._starts) <= b:  # walk the stream up to block b (once)
@@ -155,9 +161,8 @@ class LimbSensorModel:
         #: ``noise(k)``: sample k's (encoder, load_cell, common) noise (``SampleNoise.row``), the encoder
         #: offsets added to the encoder part; bound once, so the 1 kHz sample pays no extra call without them.
         self.noise = self._noise.row if self._encoder_offset is None else self._offset_noise
-        #: ``noise_in_block(k)``: (block, i), sample k's noise row ``block[i]`` (``SampleNoise.row_in_block``),
-        #: the encoder offsets not added (the compiled sample adds them); bound once, as ``noise``.
-        self.noise_in_block = self._noise.row_in_block
+        #: The noise (``SampleNoise``), the encoder offsets not added (the compiled sample adds them).
+        self.sample_noise = self._noise
         self._resolution = config.encoder_resolution
         self._gain = (1.0 + np.asarray(config.load_cell_gain_error, dtype=float)).tolist()
         self._offset = np.asarray(config.load_cell_offset, dtype=float).tolist()

@@ -302,11 +302,13 @@ class LegReadout:
 
         common = (self._m_rod, self._s_rod, self._g, self._margin, self._h)
         table = kernel_table(self._legs, self._joint_accelerations, sensors, common)
-        noise = sensors.noise_in_block
+        size = sensors.sample_noise.BLOCK
+        memo, make = sensors.sample_noise.block_lookup()
 
         def measured(s: np.ndarray, k: int, out: np.ndarray) -> bool:
-            block, i = noise(k)
-            return sample_legs(s, table, block[i], out)
+            b, i = divmod(k, size)
+            block = memo.get(b)
+            return sample_legs(s, table, make(b) if block is None else block, i, out)
 
         return measured
 

@@ -34,13 +34,14 @@ COLUMNS = 18
 ROD_MASS, ROD_BARYCENTER, GRAVITY, MARGIN, STEP, RESOLUTION = range(6)
 
 
-def sample_legs(s, table, noise, out) -> bool:
+def sample_legs(s, table, block, row, out) -> bool:
     """Write sample readings into ``out[0:12]`` (six lengths, m; six forces, N); False near a stroke limit.
 
     Args:
         s: The plant signals ``[x; v'; u]`` of the step the sample reads.
         table: ``kernel_table``'s (7, COLUMNS) array.
-        noise: The sample's noise row, [encoder (6), load cell (6), common].
+        block, row: The sample's noise is ``block[row]``, [encoder (6), load cell (6), common]
+            (``SampleNoise.row_in_block``).
         out: At least 12 floats; on False, ``out`` holds a partial result to be overwritten.
 
     Returns:
@@ -48,6 +49,7 @@ def sample_legs(s, table, noise, out) -> bool:
         actuation to be its axial force (then the general path, which reads
         the reactions, takes the sample).
     """
+    noise = block[row]
     common = table[6]
     m, s_rod, g, margin, h, res = (
         common[ROD_MASS],
