@@ -40,6 +40,7 @@ import argparse
 import dataclasses
 import time
 
+import numba
 import numpy as np
 from batched_sensors_prototype import batched_sensor_station
 from bench_plant import IdlePythonSystem, add_ticking, bare_plant, with_sampled_plant
@@ -85,14 +86,30 @@ def _floor_sample(self, context, discrete_state):
     readings[12] = readings[12] + 1.0
 
 
-def _sample_floor(scenario):
-    """The station with ``_floor_sample`` for its sample (bound when the station is built)."""
-    sample = StewartPlantIO._Sample
-    StewartPlantIO._Sample = _floor_sample
+@numba.njit
+def _noop_kernel(s, table, block, row, out) -> bool:
+    return True
+
+
+_NOOP_TABLE, _NOOP_BLOCK = np.zeros((7, 18)), np.zeros((1024, 13))
+
+
+def _floor_sample_with_call(self, context, discrete_state):
+    """``_floor_sample`` plus a call of a compiled kernel that does nothing, with the sensor kernel's arguments."""
+    signals = self._signals_in.Eval(context)
+    readings = discrete_state.get_mutable_value(self._readings)
+    _noop_kernel(signals, _NOOP_TABLE, _NOOP_BLOCK, 0, readings)
+    readings[12] = readings[12] + 1.0
+
+
+def _sample_floor(scenario, sample=_floor_sample):
+    """The station with ``sample`` for its 1 kHz sample (bound when the station is built)."""
+    own = StewartPlantIO._Sample
+    StewartPlantIO._Sample = sample
     try:
         return _station(scenario)
     finally:
-        StewartPlantIO._Sample = sample
+        StewartPlantIO._Sample = own
 
 
 def _mated(scenario, *, pressed: bool = False):
@@ -116,6 +133,7 @@ PROTOTYPE = "prototype: 200 Hz Python sensors"
 PROTOTYPE_ONE_READ = "  the same, one read per 5 ms"
 PROTOTYPE_UNREAD = "  the same, nothing read"
 FLOOR = "station, sample models no sensor"
+FLOOR_CALL = "  the same + a no-op compiled call"
 TICK = "bare plant + an empty 1 kHz Python update"
 TICK_READ = "  the same, reading the plant's state"
 
@@ -134,6 +152,7 @@ CASES = {
     "station, outputs logged 1 kHz": lambda scenario: _station(scenario, logged=True),
     "station, sensors at 1 Hz": _rarely_sampled,
     FLOOR: _sample_floor,
+    FLOOR_CALL: lambda scenario: _sample_floor(scenario, _floor_sample_with_call),
     "station, mating fixture seated": _mated,
     "station, mating fixture pressed": lambda scenario: _mated(scenario, pressed=True),
 }
@@ -184,7 +203,8 @@ def main(argv=None) -> int:
     floor = best[FLOOR]
     print(
         f"a 1 kHz Python sample that only reads the signals and counts: {bare / floor:.2f} of the bare plant;"
-        f" the sensor model costs {(station - floor) / steps * 1e6:.1f} us/step on top"
+        f" the sensor model costs {(station - floor) / steps * 1e6:.1f} us/step on top; calling a compiled no-op"
+        f" there, {bare / best[FLOOR_CALL]:.3f}"
     )
     print(
         f"an empty Python update every step: +{(best[TICK] - bare) / steps * 1e6:.1f} us/step;"
