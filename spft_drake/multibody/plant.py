@@ -34,6 +34,7 @@ class StewartModel:
         universal_joints, prismatic_joints: Leg joints, leg order.
         R_BC: Orientation of each cylinder frame at zero universal-joint angles, (6, 3, 3).
         attachments: Model instances welded to the platform (fixtures, payloads).
+        X_WB: The base frame B in the plant's world (identity: the world is B, a one-platform plant).
     """
 
     geometry: PlatformGeometry
@@ -45,11 +46,12 @@ class StewartModel:
     prismatic_joints: tuple
     R_BC: np.ndarray
     attachments: tuple = ()
+    X_WB: RigidTransform = dataclasses.field(default_factory=RigidTransform)
 
 
-def make_parser(plant: MultibodyPlant) -> Parser:
-    """A Parser that resolves ``package://spft_drake_models/``."""
-    parser = Parser(plant)
+def make_parser(plant: MultibodyPlant, name: str = "") -> Parser:
+    """A Parser that resolves ``package://spft_drake_models/`` (its models scoped by ``name``, if given)."""
+    parser = Parser(plant, name)
     parser.package_map().Add(sdf_model.PACKAGE_NAME, str(MODELS_DIR))
     return parser
 
@@ -60,6 +62,8 @@ def add_stewart_platform(
     *,
     platform_sdf: str,
     attachments: tuple[str, ...] = (),
+    name: str = "",
+    X_WB: RigidTransform | None = None,
 ) -> StewartModel:
     """Parse the platform (and welded attachments) into an unfinalized plant.
 
@@ -70,8 +74,13 @@ def add_stewart_platform(
             or ``Machine.sdf_texts``).
         attachments: SDFormat texts of rigid bodies to weld to P (fixtures,
             payloads: ``sdf_model.fixtures_sdf``, ``sdf_model.payload_sdf``).
+        name: A scope for the platform's model names (``name::stewart_platform``),
+            for a plant that holds several; empty: none.
+        X_WB: Where the base frame B stands in the world; None: the world is B.
     """
-    parser = make_parser(plant)
+    parser = make_parser(plant, name)
+    if X_WB is not None:
+        platform_sdf = sdf_model.placed(platform_sdf, X_WB.translation(), X_WB.rotation().matrix())
     (instance,) = parser.AddModels(file_contents=platform_sdf, file_type="sdf")
     platform = plant.GetBodyByName(sdf_model.PLATFORM_BODY, instance)
     welded = []
@@ -80,7 +89,8 @@ def add_stewart_platform(
         (body_index,) = plant.GetBodyIndices(extra)
         plant.WeldFrames(platform.body_frame(), plant.get_body(body_index).body_frame(), RigidTransform())
         welded.append(extra)
-    return dataclasses.replace(find_stewart_model(plant, geometry), attachments=tuple(welded))
+    model = find_stewart_model(plant, geometry, name=name, X_WB=X_WB)
+    return dataclasses.replace(model, attachments=tuple(welded))
 
 
 def leg_joint_positions(model: StewartModel, q) -> tuple[np.ndarray, np.ndarray]:
@@ -105,7 +115,7 @@ def platform_transform(q) -> RigidTransform:
 def set_default_configuration(plant: MultibodyPlant, model: StewartModel, q) -> None:
     """Make the plant's default state the assembled platform at pose q, at rest."""
     angles, lengths = leg_joint_positions(model, q)
-    plant.SetDefaultFloatingBaseBodyPose(model.platform, platform_transform(q))
+    plant.SetDefaultFloatingBaseBodyPose(model.platform, model.X_WB @ platform_transform(q))
     for i in range(6):
         model.universal_joints[i].set_default_angles(angles[i])
         model.prismatic_joints[i].set_default_translation(lengths[i])
@@ -114,7 +124,7 @@ def set_default_configuration(plant: MultibodyPlant, model: StewartModel, q) -> 
 def set_configuration(plant: MultibodyPlant, plant_context, model: StewartModel, q) -> None:
     """Put the assembled platform at pose q (velocities untouched)."""
     angles, lengths = leg_joint_positions(model, q)
-    plant.SetFloatingBaseBodyPoseInWorldFrame(plant_context, model.platform, platform_transform(q))
+    plant.SetFloatingBaseBodyPoseInWorldFrame(plant_context, model.platform, model.X_WB @ platform_transform(q))
     for i in range(6):
         model.universal_joints[i].set_angles(plant_context, angles[i])
         model.prismatic_joints[i].set_translation(plant_context, lengths[i])
@@ -132,7 +142,7 @@ def closure_gaps(plant: MultibodyPlant, plant_context, model: StewartModel) -> n
 
 def platform_pose(plant: MultibodyPlant, plant_context, model: StewartModel) -> np.ndarray:
     """The pose q = [x, y, z, alpha, beta, gamma] of P in B."""
-    return pose_from_transform(model.platform.EvalPoseInWorld(plant_context))
+    return pose_from_transform(model.X_WB.InvertAndCompose(model.platform.EvalPoseInWorld(plant_context)))
 
 
 def pose_from_transform(X_BP: RigidTransform) -> np.ndarray:
@@ -147,9 +157,11 @@ def pose_from_rotation(R: np.ndarray, p) -> np.ndarray:
     return np.array([p[0], p[1], p[2], alpha, beta, gamma])
 
 
-def find_stewart_model(plant: MultibodyPlant, geometry: PlatformGeometry) -> StewartModel:
-    """The handles of a platform already in a (finalized) plant, looked up by name."""
-    instance = plant.GetModelInstanceByName(sdf_model.MODEL_NAME)
+def find_stewart_model(
+    plant: MultibodyPlant, geometry: PlatformGeometry, *, name: str = "", X_WB: RigidTransform | None = None
+) -> StewartModel:
+    """The handles of a platform already in a plant, looked up by name (``add_stewart_platform``'s name, X_WB)."""
+    instance = plant.GetModelInstanceByName(f"{name}::{sdf_model.MODEL_NAME}" if name else sdf_model.MODEL_NAME)
     return StewartModel(
         geometry=geometry,
         instance=instance,
@@ -159,4 +171,5 @@ def find_stewart_model(plant: MultibodyPlant, geometry: PlatformGeometry) -> Ste
         universal_joints=tuple(plant.GetJointByName(sdf_model.universal_joint(i), instance) for i in range(6)),
         prismatic_joints=tuple(plant.GetJointByName(sdf_model.prismatic_joint(i), instance) for i in range(6)),
         R_BC=sdf_model.leg_rotations(geometry),
+        X_WB=RigidTransform() if X_WB is None else X_WB,
     )

@@ -99,6 +99,18 @@ def _pose(p, R=None) -> str:
     return f"<pose>{_vec(p)} {_vec(rpy)}</pose>"
 
 
+def placed(text: str, p_WB, R_WB=None) -> str:
+    """A platform model's SDFormat (``platform_sdf``) with its model frame, the base frame B, at (p_WB, R_WB) in W.
+
+    SDFormat places a top-level model by its ``<pose>``: the base weld, the
+    legs' links and the platform's default pose all follow it.
+    """
+    tag = f'<model name="{MODEL_NAME}">\n'
+    if tag not in text:
+        raise ValueError(f"not a platform model: no {tag.strip()}")
+    return text.replace(tag, f"{tag}    {_pose(p_WB, R_WB)}\n", 1)
+
+
 def _inertial(mass: float, com, diag, indent: str) -> str:
     ixx, iyy, izz = diag
     return (

@@ -1,0 +1,189 @@
+"""One rigid component carried by several Stewart platforms: its data file, its bodies in the plant, its truth.
+
+The component closes a kinematic loop through the platforms, which a
+multibody tree cannot hold. It is modelled as one body per platform, each
+with the whole component's barycentre and 1/N of its mass and rotational
+inertia, and all framed at the component's frame C: piece k hangs from
+platform k by a weld joint at its attachment, and weld constraints (SAP,
+as the legs' ball constraints) hold every piece to piece 0. Together the
+pieces are exactly the component's spatial inertia; each weld joint's
+reaction force is then what platform k carries of it (the truth of the
+wrench the component loads that platform with), and the constraints carry
+what goes from one attachment to another through the component.
+
+Frames: W the plant's world; B_k, P_k platform k's base and platform frames
+(``StewartModel.X_WB``); C the component's (``ComponentData``). The
+attachment frame F_k on platform k is where C's attachment point c_k sits
+on P_k when every platform is at its home pose and the component at its
+nominal pose X_WC; a fixture's mounting error turns and shifts it
+(``misalignments``), a base placed off its nominal pose moves B_k.
+"""
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, UnitInertia, WeldJoint
+
+from spft_drake import MODELS_DIR
+from spft_drake.errors import SpftInputError
+from spft_drake.multibody.plant import StewartModel, platform_transform
+from spft_drake.schema import load_typed_file, number, raise_first_problem, vector
+
+#: The long component shipped with the project (two attachments, 2.5 m apart).
+LONG_COMPONENT = MODELS_DIR / "long_component.yaml"
+
+
+@dataclass
+class ComponentData:
+    """A rigid component (``models/long_component.yaml``): kg and m, points in its frame C.
+
+    Attributes:
+        mass: Its mass.
+        size: The solid box its inertia (and its picture) is taken from.
+        barycenter: Its barycentre in C.
+        attachments: Where each platform holds it, in C, in the platforms' order (two or more).
+        reference_point: The point whose alignment is judged, in C.
+    """
+
+    mass: float = number(400.0, gt=0.0, le=1e5, unit="kg")
+    size: list[float] = vector([3.0, 0.6, 0.4], length=3, gt=0.0, le=100.0, unit="m")
+    barycenter: list[float] = vector([0.0, 0.0, 0.2], length=3, ge=-50.0, le=50.0, unit="m")
+    attachments: list[list[float]] = dataclasses.field(default_factory=lambda: [[-1.25, 0.0, 0.0], [1.25, 0.0, 0.0]])
+    reference_point: list[float] = vector([1.5, 0.0, 0.2], length=3, ge=-50.0, le=50.0, unit="m")
+    source: str = ""
+
+    def validate(self, path=None) -> None:
+        """The attachment points: two or more distinct finite 3-vectors (SpftInputError naming the field)."""
+        points = self.attachments
+        if len(points) < 2:
+            raise SpftInputError(
+                f"a shared component needs two or more attachments, got {len(points)}", path=path, field="attachments"
+            )
+        for i, p in enumerate(points):
+            if len(p) != 3 or not all(np.isfinite(p)) or max(abs(v) for v in p) > 50.0:
+                raise SpftInputError(
+                    f"an attachment is a point [x, y, z] within 50 m of C, got {p!r}",
+                    path=path,
+                    field=f"attachments[{i}]",
+                )
+        spread = np.asarray(points, dtype=float)
+        if min(np.linalg.norm(a - b) for i, a in enumerate(spread) for b in spread[i + 1 :]) < 1e-3:
+            raise SpftInputError("two attachments less than 1 mm apart", path=path, field="attachments")
+
+
+def load_component(path: Path | str = LONG_COMPONENT) -> ComponentData:
+    """Load and check a component file; SpftInputError names the file and the field."""
+    data = load_typed_file(ComponentData, path, ComponentData(), "component file")
+    raise_first_problem(data, path=path)
+    data.validate(path)
+    data.source = str(path)
+    return data
+
+
+@dataclass(frozen=True)
+class ComponentModel:
+    """Handles into a plant holding the component (``add_component``).
+
+    Attributes:
+        data: The component.
+        pieces: Its bodies, one per platform (piece k on platform k), each framed at C.
+        joints: The weld joint of each piece to its platform (parent frame F_k, child frame c_k of the piece).
+        attachment_frames: X_Pk_Fk, where each joint sits on its platform (P_k).
+        platforms: The platforms it is attached to, in order.
+    """
+
+    data: ComponentData
+    pieces: tuple
+    joints: tuple
+    attachment_frames: tuple
+    platforms: tuple
+
+
+def attachment_frames(
+    platforms: list[StewartModel], component: ComponentData, X_WC: RigidTransform, misalignments=None
+) -> list[RigidTransform]:
+    """X_Pk_Fk: C's attachment point c_k as it sits on P_k with every platform at home and C at X_WC.
+
+    Args:
+        misalignments: Per platform, the fixture's mounting error as a pose
+            [x, y, z, alpha, beta, gamma] of the actual F_k in the nominal one
+            (m, rad); None: none.
+    """
+    frames = []
+    for k, model in enumerate(platforms):
+        X_WP = model.X_WB @ platform_transform(model.geometry.home_pose)
+        X_PF = X_WP.InvertAndCompose(X_WC @ RigidTransform(np.asarray(component.attachments[k], dtype=float)))
+        if misalignments is not None and misalignments[k] is not None:
+            X_PF = X_PF @ platform_transform(misalignments[k])
+        frames.append(X_PF)
+    return frames
+
+
+def add_component(
+    plant: MultibodyPlant,
+    platforms: list[StewartModel],
+    component: ComponentData,
+    X_WC: RigidTransform,
+    *,
+    misalignments=None,
+    name: str = "component",
+) -> ComponentModel:
+    """Add the component to an unfinalized discrete SAP plant, held by ``platforms`` (see the module docstring).
+
+    Args:
+        platforms: One per attachment of ``component``, in order.
+        X_WC: The component's nominal pose in W: where it sits with every platform at home.
+        misalignments: See ``attachment_frames``.
+    """
+    if len(platforms) != len(component.attachments):
+        raise ValueError(f"{len(platforms)} platforms for {len(component.attachments)} attachments")
+    n = len(platforms)
+    size = np.asarray(component.size, dtype=float)
+    unit = UnitInertia.SolidBox(*size)
+    instance = plant.AddModelInstance(name)
+    pieces, joints = [], []
+    frames = attachment_frames(platforms, component, X_WC, misalignments)
+    barycenter = np.asarray(component.barycenter, dtype=float)
+    inertia = SpatialInertia(component.mass / n, barycenter, unit.ShiftFromCenterOfMass(-barycenter))
+    for k, (model, X_PF) in enumerate(zip(platforms, frames, strict=True)):
+        piece = plant.AddRigidBody(f"piece_{k + 1}", instance, inertia)
+        on_platform = plant.AddFrame(FixedOffsetFrame(f"fixture_{k + 1}", model.platform.body_frame(), X_PF))
+        on_piece = plant.AddFrame(
+            FixedOffsetFrame(f"attachment_point_{k + 1}", piece.body_frame(), RigidTransform(component.attachments[k]))
+        )
+        joints.append(plant.AddJoint(WeldJoint(f"attachment_{k + 1}", on_platform, on_piece, RigidTransform())))
+        pieces.append(piece)
+    for piece in pieces[1:]:
+        plant.AddWeldConstraint(pieces[0], RigidTransform(), piece, RigidTransform())
+    return ComponentModel(component, tuple(pieces), tuple(joints), tuple(frames), tuple(platforms))
+
+
+def attachment_wrenches(plant: MultibodyPlant, plant_context, model: ComponentModel) -> np.ndarray:
+    """(N, 6): [F; M] the component applies to each platform, at its o1, expressed in its P (truth).
+
+    What platform k's legs carry of the component, as its sensor would see
+    it with its own gravity model removed: the reaction of its weld joint,
+    turned around (the joint's force is on the piece), moved from F_k to o1.
+    """
+    reactions = plant.get_reaction_forces_output_port().Eval(plant_context)
+    out = np.empty((len(model.joints), 6))
+    for k, (joint, X_PF) in enumerate(zip(model.joints, model.attachment_frames, strict=True)):
+        # On the piece, at the child frame Jc, expressed in Jc; for a weld joint Jc coincides with F_k.
+        F = reactions[int(joint.index())]
+        R_PF = X_PF.rotation().matrix()
+        f_P = -(R_PF @ F.translational())
+        m_P = -(R_PF @ F.rotational()) + np.cross(X_PF.translation(), f_P)
+        out[k] = np.concatenate([f_P, m_P])
+    return out
+
+
+def piece_gaps(plant: MultibodyPlant, plant_context, model: ComponentModel) -> np.ndarray:
+    """How far each piece's frame is from piece 0's (m): what the weld constraints leave open."""
+    X0 = model.pieces[0].EvalPoseInWorld(plant_context)
+    return np.array(
+        [np.linalg.norm(p.EvalPoseInWorld(plant_context).translation() - X0.translation()) for p in model.pieces[1:]]
+    )
