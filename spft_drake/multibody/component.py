@@ -24,13 +24,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, UnitInertia, WeldJoint
+from pydrake.systems.framework import LeafSystem
 
 from spft_drake import MODELS_DIR
+from spft_drake.core.cooperative import internal_wrench
 from spft_drake.errors import SpftInputError
-from spft_drake.multibody.plant import StewartModel, platform_transform
+from spft_drake.multibody.plant import StewartModel, platform_transform, pose_from_transform
 from spft_drake.schema import load_typed_file, number, raise_first_problem, vector
 
 #: The long component shipped with the project (two attachments, 2.5 m apart).
@@ -169,7 +173,10 @@ def attachment_wrenches(plant: MultibodyPlant, plant_context, model: ComponentMo
     it with its own gravity model removed: the reaction of its weld joint,
     turned around (the joint's force is on the piece), moved from F_k to o1.
     """
-    reactions = plant.get_reaction_forces_output_port().Eval(plant_context)
+    return _attachment_wrenches(plant.get_reaction_forces_output_port().Eval(plant_context), model)
+
+
+def _attachment_wrenches(reactions, model: ComponentModel) -> np.ndarray:
     out = np.empty((len(model.joints), 6))
     for k, (joint, X_PF) in enumerate(zip(model.joints, model.attachment_frames, strict=True)):
         # On the piece, at the child frame Jc, expressed in Jc; for a weld joint Jc coincides with F_k.
@@ -187,3 +194,111 @@ def piece_gaps(plant: MultibodyPlant, plant_context, model: ComponentModel) -> n
     return np.array(
         [np.linalg.norm(p.EvalPoseInWorld(plant_context).translation() - X0.translation()) for p in model.pieces[1:]]
     )
+
+
+#: Layout of the component's ``external_wrench`` input: force (N) and couple (N·m), both expressed in W, and the
+#: point of application, in C (m): the operator's hand on the component.
+COMPONENT_WRENCH_SIZE = 9
+
+
+def attachment_points_in_world(model: ComponentModel, X_WPs) -> np.ndarray:
+    """(N, 3): where each platform holds the component, in W, from the platforms' poses X_WP_k."""
+    frames = model.attachment_frames
+    return np.array([X_WP.multiply(X_PF.translation()) for X_WP, X_PF in zip(X_WPs, frames, strict=True)])
+
+
+def wrenches_in_world(model: ComponentModel, X_WPs, wrenches) -> np.ndarray:
+    """(N, 6): ``attachment_wrenches`` ([F; M] at o1_k in P_k) as [f; m] in W at each attachment point."""
+    out = np.empty((len(X_WPs), 6))
+    for k, (X_WP, X_PF) in enumerate(zip(X_WPs, model.attachment_frames, strict=True)):
+        R = X_WP.rotation().matrix()
+        f, m_o1 = R @ wrenches[k][:3], R @ wrenches[k][3:]
+        out[k] = np.concatenate([f, m_o1 - np.cross(R @ X_PF.translation(), f)])
+    return out
+
+
+class ComponentIO(LeafSystem):
+    """The operator's push on the component, and the component's truth, for a plant that holds it.
+
+    .. pydrake_system::
+
+        name: component_io
+        input_ports:
+        - external_wrench
+        - body_poses
+        - reaction_forces
+        output_ports:
+        - applied_spatial_forces
+        - component_pose_true
+        - attachment_wrenches_true
+        - internal_wrench_true
+        - external_wrench_true
+
+    ``external_wrench`` (9): ``[F_W, M_W, p_C]``, a force and couple in W at
+    the point p of C (unconnected: none); ``external_wrench_true`` (6) is it
+    as [F; M] in W at the component's reference point. ``component_pose_true``
+    (6): C in W as [x, y, z, alpha, beta, gamma]. ``attachment_wrenches_true``
+    (6 N): per platform, what the component applies to it at its o1,
+    expressed in its P (``attachment_wrenches``); ``internal_wrench_true``
+    (6 N): per platform, its share of the internal wrench, [f; m] in W at its
+    attachment point (``core.cooperative.internal_wrench``). Simulation only.
+    """
+
+    def __init__(self, plant: MultibodyPlant, model: ComponentModel):
+        super().__init__()
+        self.set_name("component_io")
+        self._plant, self._model = plant, model
+        self._n = len(model.joints)
+        self._wrench_in = self.DeclareVectorInputPort("external_wrench", COMPONENT_WRENCH_SIZE)
+        self._poses_in = self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
+        self._reactions_in = self.DeclareAbstractInputPort(
+            "reaction_forces", plant.get_reaction_forces_output_port().Allocate()
+        )
+        self._body_index = model.pieces[0].index()
+        self.DeclareAbstractOutputPort(
+            "applied_spatial_forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._CalcAppliedForces,
+            prerequisites_of_calc={self._wrench_in.ticket()},
+        )
+        self.DeclareVectorOutputPort("component_pose_true", 6, self._CalcPose)
+        self.DeclareVectorOutputPort("attachment_wrenches_true", 6 * self._n, self._CalcAttachmentWrenches)
+        self.DeclareVectorOutputPort("internal_wrench_true", 6 * self._n, self._CalcInternalWrench)
+        self.DeclareVectorOutputPort("external_wrench_true", 6, self._CalcTrueWrench)
+
+    def _wrench(self, context) -> np.ndarray:
+        return self._wrench_in.Eval(context) if self._wrench_in.HasValue(context) else np.zeros(COMPONENT_WRENCH_SIZE)
+
+    def _CalcAppliedForces(self, context, output):
+        w = self._wrench(context)
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self._body_index
+        force.p_BoBq_B = w[6:9]
+        force.F_Bq_W = SpatialForce(w[3:6], w[0:3])
+        output.set_value([force])
+
+    def _X_WC(self, context) -> RigidTransform:
+        return self._poses_in.Eval(context)[int(self._body_index)]
+
+    def _CalcPose(self, context, output):
+        output.SetFromVector(pose_from_transform(self._X_WC(context)))
+
+    def _truth(self, context):
+        poses = self._poses_in.Eval(context)
+        X_WPs = [poses[int(p.platform.index())] for p in self._model.platforms]
+        reactions = self._reactions_in.Eval(context)
+        return X_WPs, _attachment_wrenches(reactions, self._model)
+
+    def _CalcAttachmentWrenches(self, context, output):
+        output.SetFromVector(self._truth(context)[1].ravel())
+
+    def _CalcInternalWrench(self, context, output):
+        X_WPs, wrenches = self._truth(context)
+        points = attachment_points_in_world(self._model, X_WPs)
+        output.SetFromVector(internal_wrench(wrenches_in_world(self._model, X_WPs, wrenches), points).ravel())
+
+    def _CalcTrueWrench(self, context, output):
+        w = self._wrench(context)
+        R = self._X_WC(context).rotation().matrix()
+        lever = R @ (w[6:9] - np.asarray(self._model.data.reference_point, dtype=float))
+        output.SetFromVector(np.concatenate([w[0:3], w[3:6] + np.cross(lever, w[0:3])]))

@@ -168,6 +168,11 @@ class LegReadout:
         self.actuation_index = [leg[7] for leg in self._legs]
         self._actuation_is_axial_force = all(float(p.default_damping()) == 0.0 for p in model.prismatic_joints)
         self._platform_q = model.platform.floating_positions_start()
+        # A base placed in the plant's world (several platforms in one plant): B's pose there, else None (W = B).
+        X_WB = model.X_WB
+        placed = not X_WB.IsExactlyIdentity()
+        self._R_BW = X_WB.rotation().matrix().T if placed else None
+        self._p_WB = X_WB.translation() if placed else None
         self._platform_v = nq + model.platform.floating_velocities_start_in_v()
         self._platform_vdot = nx + model.platform.floating_velocities_start_in_v()
         # Per leg, the indices of t0'' and t1'' (the universal joint's accelerations), for post_step.
@@ -313,11 +318,20 @@ class LegReadout:
         return measured
 
     def rotation(self, s) -> tuple[float, ...]:
-        """R_BP of the platform, row by row (nine floats), from the plant signals (or state)."""
+        """R_BP of the platform, row by row (nine floats), from the plant signals (or state); B its base frame."""
         k = self._platform_q
         w, a, b, c = (float(x) for x in s[k : k + 4])
         n = 1.0 / math.sqrt(w * w + a * a + b * b + c * c)
         w, a, b, c = w * n, a * n, b * n, c * n
+        if self._R_BW is not None:
+            R_WP = np.array(
+                (
+                    (1 - 2 * (b * b + c * c), 2 * (a * b - c * w), 2 * (a * c + b * w)),
+                    (2 * (a * b + c * w), 1 - 2 * (a * a + c * c), 2 * (b * c - a * w)),
+                    (2 * (a * c - b * w), 2 * (b * c + a * w), 1 - 2 * (a * a + b * b)),
+                )
+            )
+            return tuple((self._R_BW @ R_WP).ravel().tolist())
         return (
             1 - 2 * (b * b + c * c),
             2 * (a * b - c * w),
@@ -338,10 +352,13 @@ class LegReadout:
         """``pose`` as six floats (R: ``rotation(s)`` when the caller has it)."""
         r00, _, _, r10, _, _, r20, r21, r22 = self.rotation(s) if R is None else R
         k = self._platform_q + 4
+        x, y, z = float(s[k]), float(s[k + 1]), float(s[k + 2])
+        if self._R_BW is not None:
+            x, y, z = (self._R_BW @ (np.array((x, y, z)) - self._p_WB)).tolist()
         return [
-            float(s[k]),
-            float(s[k + 1]),
-            float(s[k + 2]),
+            x,
+            y,
+            z,
             math.atan2(r10, r00),
             -math.asin(min(1.0, max(-1.0, r20))),
             math.atan2(r21, r22),

@@ -133,9 +133,18 @@ def MakeStewartStation(
     machine = machine or resolve_machine(scenario)
     builder = DiagramBuilder()
     plant, scene_graph, model = _add_plant(builder, config, machine)
-    _add_command_input(builder, plant, model, machine.as_built)
-    io = _add_sensors(builder, scenario, machine, plant, model)
-    _export_outputs(builder, machine, plant, scene_graph, model, io)
+    add_command_input(builder, plant, model, machine.as_built)
+    io = add_sensors(builder, scenario, machine, plant, model, initial_truth=resting_truth(machine))
+    builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
+    builder.ExportInput(io.GetInputPort("external_wrench"), "external_wrench")
+    export_outputs(builder, plant, io)
+    if machine.mating is not None:
+        from spft_drake.multibody.mating import add_contact_wrench_readout
+
+        contact = add_contact_wrench_readout(builder, plant, model.platform, io.GetOutputPort("platform_pose_true"))
+        builder.ExportOutput(contact, "contact_wrench_true")
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     if meshcat is not None:
         _add_meshcat(builder, scenario, machine, plant, scene_graph, io, meshcat)
     diagram = builder.Build()
@@ -164,28 +173,45 @@ def _add_plant(builder: DiagramBuilder, config, machine: Machine):
     return plant, scene_graph, model
 
 
-def _add_command_input(builder: DiagramBuilder, plant, model, geometry: PlatformGeometry) -> None:
-    """``limb_length_command`` -> the legs' PD desired state [l_cmd; 0] (actuators in leg order)."""
+def add_command_input(builder: DiagramBuilder, plant, model, geometry: PlatformGeometry, prefix: str = "") -> None:
+    """``limb_length_command`` -> the legs' PD desired state [l_cmd; 0] (actuators in leg order).
+
+    ``prefix`` goes before the exported port's and the added systems' names (several platforms in one diagram).
+    """
     actuators = [plant.get_joint_actuator(a).joint().name() for a in plant.GetJointActuatorIndices(model.instance)]
     assert actuators == [j.name() for j in model.prismatic_joints], actuators
-    mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([6, 6]))
-    zero_rate = builder.AddNamedSystem("zero_rate_command", ConstantVectorSource(np.zeros(6)))
+    mux = builder.AddNamedSystem(f"{prefix}desired_state_mux", Multiplexer([6, 6]))
+    zero_rate = builder.AddNamedSystem(f"{prefix}zero_rate_command", ConstantVectorSource(np.zeros(6)))
     builder.Connect(zero_rate.get_output_port(), mux.get_input_port(1))
     builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(model.instance))
     if geometry.has_encoder_offsets:
         # The machine's servo closes on its encoder, which reads the length plus its offset: it holds
         # the leg at the command minus that offset (two C++ primitives, no Python in the step).
-        offset = builder.AddNamedSystem("encoder_offset", ConstantVectorSource(-geometry.encoder_offsets))
-        servo = builder.AddNamedSystem("servo_target", Adder(2, 6))
+        offset = builder.AddNamedSystem(f"{prefix}encoder_offset", ConstantVectorSource(-geometry.encoder_offsets))
+        servo = builder.AddNamedSystem(f"{prefix}servo_target", Adder(2, 6))
         builder.Connect(offset.get_output_port(), servo.get_input_port(1))
         builder.Connect(servo.get_output_port(), mux.get_input_port(0))
-        builder.ExportInput(servo.get_input_port(0), "limb_length_command")
+        builder.ExportInput(servo.get_input_port(0), f"{prefix}limb_length_command")
     else:
-        builder.ExportInput(mux.get_input_port(0), "limb_length_command")
+        builder.ExportInput(mux.get_input_port(0), f"{prefix}limb_length_command")
 
 
-def _add_sensors(builder: DiagramBuilder, scenario: StationScenario, machine: Machine, plant, model):
-    """The limb sensors, the truth and the external load (``StewartPlantIO``), with the scenario's faults."""
+def add_sensors(
+    builder: DiagramBuilder,
+    scenario: StationScenario,
+    machine: Machine,
+    plant,
+    model,
+    *,
+    initial_truth=None,
+    prefix: str = "",
+) -> StewartPlantIO:
+    """The limb sensors and the truth of one platform (``StewartPlantIO``), with the scenario's faults.
+
+    Its ``external_wrench`` input and ``applied_spatial_forces`` output are
+    left for the caller to connect. ``initial_truth``: (lengths, forces) the
+    first sample reads (None: the plant's signals at initialization).
+    """
     # One Python system for the sensors (sampled), the truth (on demand) and the external load: see
     # StewartPlantIO for why one. Its readings [lengths, forces, count] are split in C++.
     geometry = machine.as_built
@@ -204,43 +230,40 @@ def _add_sensors(builder: DiagramBuilder, scenario: StationScenario, machine: Ma
             plant,
             model,
             machine.sensors,
-            initial_truth=resting_truth(machine),
+            initial_truth=initial_truth,
             faults=faults,
             encoder_offset=geometry.encoder_offsets,
         )
     )
+    if prefix:
+        io.set_name(f"{prefix}{io.get_name()}")
     builder.Connect(add_plant_signals(builder, plant), io.GetInputPort("plant_signals"))
     builder.Connect(add_truth_signals(builder, plant), io.GetInputPort("truth_signals"))
     builder.Connect(plant.get_reaction_forces_output_port(), io.GetInputPort("reaction_forces"))
-    builder.Connect(io.GetOutputPort("applied_spatial_forces"), plant.get_applied_spatial_force_input_port())
-    builder.ExportInput(io.GetInputPort("external_wrench"), "external_wrench")
     return io
 
 
-def _export_outputs(builder: DiagramBuilder, machine: Machine, plant, scene_graph, model, io) -> None:
-    """The contract's outputs (the readings split in C++, a constant status) and the simulation-only ones."""
-    split = builder.AddNamedSystem("limb_readings_split", Demultiplexer([6, 6, 1]))
-    builder.Connect(io.GetOutputPort("limb_readings_measured"), split.get_input_port())
-    builder.ExportOutput(split.get_output_port(0), "limb_lengths_measured")
-    builder.ExportOutput(split.get_output_port(1), "limb_forces_measured")
-    # What the hardware station's watchdog reports, here a constant: a C++ source, no cost per step.
-    status = builder.AddNamedSystem("station_status", ConstantVectorSource(SIMULATED_STATION_STATUS))
-    builder.ExportOutput(status.get_output_port(), "station_status")
-    for name in (
-        "platform_pose_true",
-        "external_wrench_true",
-        "limb_lengths_true",
-        "limb_forces_true",
-        "actuator_forces_true",
-    ):
-        builder.ExportOutput(io.GetOutputPort(name), name)
-    if machine.mating is not None:
-        from spft_drake.multibody.mating import add_contact_wrench_readout
+#: The truth ports of one platform a station exports (``StewartPlantIO``'s outputs of the same names).
+PLATFORM_TRUTH_PORTS = (
+    "platform_pose_true",
+    "external_wrench_true",
+    "limb_lengths_true",
+    "limb_forces_true",
+    "actuator_forces_true",
+)
 
-        contact = add_contact_wrench_readout(builder, plant, model.platform, io.GetOutputPort("platform_pose_true"))
-        builder.ExportOutput(contact, "contact_wrench_true")
-    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
-    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+
+def export_outputs(builder: DiagramBuilder, plant, io, prefix: str = "", truth=PLATFORM_TRUTH_PORTS) -> None:
+    """One platform's contract outputs (the readings split in C++, a constant status) and its ``truth`` ports."""
+    split = builder.AddNamedSystem(f"{prefix}limb_readings_split", Demultiplexer([6, 6, 1]))
+    builder.Connect(io.GetOutputPort("limb_readings_measured"), split.get_input_port())
+    builder.ExportOutput(split.get_output_port(0), f"{prefix}limb_lengths_measured")
+    builder.ExportOutput(split.get_output_port(1), f"{prefix}limb_forces_measured")
+    # What the hardware station's watchdog reports, here a constant: a C++ source, no cost per step.
+    status = builder.AddNamedSystem(f"{prefix}station_status", ConstantVectorSource(SIMULATED_STATION_STATUS))
+    builder.ExportOutput(status.get_output_port(), f"{prefix}station_status")
+    for name in truth:
+        builder.ExportOutput(io.GetOutputPort(name), f"{prefix}{name}")
 
 
 def _add_meshcat(builder: DiagramBuilder, scenario: StationScenario, machine: Machine, plant, scene_graph, io, meshcat):

@@ -1,0 +1,118 @@
+"""The cooperative station (issue 36): two simulated platforms, each with its sensors and contract, one component.
+
+Checked against statics computed from the platform files alone (the rod-tip
+forces that hold each platform's own weight and what the component loads it
+with) and against the push and the weight the platforms must carry between
+them.
+"""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.core.cooperative import resultant
+from spft_drake.core.kinematics import inverse_kinematics
+from spft_drake.errors import SpftInputError
+from spft_drake.multibody.component import attachment_points_in_world, wrenches_in_world
+from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
+from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
+from spft_drake.stations.cooperative_scenario import COOPERATIVE_SCENARIO, load_cooperative_scenario, pose_transform
+from spft_drake.stations.cooperative_station import MakeCooperativeStation, component_model
+
+RUN = load_cooperative_scenario()
+
+
+@pytest.fixture(scope="module")
+def station():
+    return MakeCooperativeStation(RUN)
+
+
+def _simulator(station, push=None):
+    context = station.CreateDefaultContext()
+    for placed, machine in zip(RUN.scenario.platforms, RUN.machines, strict=True):
+        station.GetInputPort(f"{placed.name}.limb_length_command").FixValue(
+            context, inverse_kinematics(machine.nominal, machine.initial_pose)
+        )
+    if push is not None:
+        station.GetInputPort("external_wrench").FixValue(context, push)
+    simulator = Simulator(station, context)
+    simulator.Initialize()
+    return simulator, context
+
+
+def _world(station, context):
+    """(wrenches in W at the attachment points, the points): the component's truth, from the platforms' poses."""
+    model = component_model(station)
+    X_WPs = [
+        RUN.X_WB[k] @ pose_transform(station.GetOutputPort(f"{name}.platform_pose_true").Eval(context))
+        for k, name in enumerate(RUN.names)
+    ]
+    wrenches = station.GetOutputPort("attachment_wrenches_true").Eval(context).reshape(-1, 6)
+    return wrenches_in_world(model, X_WPs, wrenches), attachment_points_in_world(model, X_WPs)
+
+
+def test_each_platform_has_the_station_contract_under_its_name(station):
+    inputs = {station.get_input_port(i).get_name(): station.get_input_port(i).size() for i in range(2)}
+    assert inputs == {f"{n}.{port}": size for n in RUN.names for port, size in STATION_INPUT_PORTS.items()}
+    for name in RUN.names:
+        for port, size in STATION_OUTPUT_PORTS.items():
+            assert station.GetOutputPort(f"{name}.{port}").size() == size
+
+
+def test_the_station_starts_settled_and_each_platforms_legs_hold_its_load_as_statics_says(station):
+    simulator, context = _simulator(station)
+    start = station.GetOutputPort("attachment_wrenches_true").Eval(context).copy()
+    simulator.AdvanceTo(0.2)
+    # Settled before t = 0: nothing moves from there.
+    np.testing.assert_allclose(station.GetOutputPort("attachment_wrenches_true").Eval(context), start, atol=0.05)
+    attachments = start.reshape(-1, 6)
+    for k, (name, machine) in enumerate(zip(RUN.names, RUN.machines, strict=True)):
+        q = station.GetOutputPort(f"{name}.platform_pose_true").Eval(context)
+        assert np.abs(q - machine.initial_pose).max() < 2e-4  # the legs' sag only
+        load = gravity_wrench(machine.mass, machine.barycenter, q, machine.as_built.gravity) + attachments[k]
+        expected = static_tip_forces(machine.as_built, q, load)
+        np.testing.assert_allclose(station.GetOutputPort(f"{name}.limb_forces_true").Eval(context), expected, atol=0.05)
+        # The load cells read it, with their noise (about 5 N here).
+        measured = station.GetOutputPort(f"{name}.limb_forces_measured").Eval(context)
+        assert np.abs(measured - expected).max() < 30.0
+    # Between them the platforms carry the component: half each within its fixtures' asymmetry.
+    weight = RUN.component.mass * RUN.machines[0].as_built.gravity
+    assert np.abs(attachments[:, 2] + weight / 2).max() < 0.05 * weight
+
+
+def test_the_platforms_carry_the_push_and_the_weight_between_them(station):
+    push = np.array([120.0, -40.0, 0.0, 0.0, 0.0, 15.0, *RUN.component.reference_point])
+    simulator, context = _simulator(station, push)
+    simulator.AdvanceTo(0.25)
+    wrenches, points = _world(station, context)
+    X_WC = pose_transform(station.GetOutputPort("component_pose_true").Eval(context))
+    o = X_WC.multiply(np.asarray(RUN.component.reference_point))
+    total = resultant(wrenches, points, o)
+    weight = RUN.component.mass * RUN.machines[0].as_built.gravity
+    barycenter = X_WC.multiply(np.asarray(RUN.component.barycenter))
+    expected = np.concatenate([push[:3] + [0, 0, -weight], push[3:6] + np.cross(barycenter - o, [0, 0, -weight])])
+    np.testing.assert_allclose(total, expected, atol=0.05)
+    np.testing.assert_allclose(station.GetOutputPort("external_wrench_true").Eval(context), push[:6], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ("platforms:\n  - {name: left}\n", "platforms"),
+        ("platforms:\n  - {name: left}\n  - {name: left}\n", "platforms[1].name"),
+        ("platforms:\n  - {name: Left}\n  - {name: right}\n", "platforms[0].name"),
+        (
+            "platforms:\n  - {name: left, base_pose: [0, 0, 0, 0, 0.01, 0]}\n  - {name: right}\n",
+            "platforms[0].base_pose",
+        ),
+        (
+            "platforms:\n  - {name: left, station: {platform: nowhere.yaml}}\n  - {name: right}\n",
+            "platforms[0].station.platform",
+        ),
+        ("settle_time: -1.0\n", "settle_time"),
+    ],
+)
+def test_a_bad_cooperative_scenario_names_the_field(override, field):
+    with pytest.raises(SpftInputError) as raised:
+        load_cooperative_scenario(COOPERATIVE_SCENARIO, overrides=override)
+    assert raised.value.field == field
