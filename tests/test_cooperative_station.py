@@ -10,13 +10,18 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.core.cooperative import resultant
+from spft_drake.core.cooperative import estimate_cooperative, pose_matrix, resultant
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.component import attachment_points_in_world, wrenches_in_world
 from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
 from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
-from spft_drake.stations.cooperative_scenario import COOPERATIVE_SCENARIO, load_cooperative_scenario, pose_transform
+from spft_drake.stations.cooperative_scenario import (
+    COOPERATIVE_SCENARIO,
+    cooperative_layout,
+    load_cooperative_scenario,
+    pose_transform,
+)
 from spft_drake.stations.cooperative_station import MakeCooperativeStation, component_model
 
 RUN = load_cooperative_scenario()
@@ -116,3 +121,43 @@ def test_a_bad_cooperative_scenario_names_the_field(override, field):
     with pytest.raises(SpftInputError) as raised:
         load_cooperative_scenario(COOPERATIVE_SCENARIO, overrides=override)
     assert raised.value.field == field
+
+
+def _truth_estimate(station, context, run, *, actual: bool):
+    """``estimate_cooperative`` fed the plant's true poses and attachment wrenches (a perfect estimator chain)."""
+    layout = cooperative_layout(run, actual=actual)
+    X_BPs = [pose_matrix(station.GetOutputPort(f"{n}.platform_pose_true").Eval(context)) for n in run.names]
+    wrenches = station.GetOutputPort("attachment_wrenches_true").Eval(context).reshape(-1, 6)
+    return estimate_cooperative(layout, X_BPs, wrenches, run.component.reference_point)
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_the_estimate_splits_push_and_internal_wrench_as_the_plant_does(seed):
+    rng = np.random.default_rng(seed)
+    error = rng.uniform(-1, 1, 6) * [8e-4, 8e-4, 3e-4, 3e-4, 3e-4, 3e-4]
+    run = load_cooperative_scenario(
+        overrides=f"platforms:\n  - {{name: left}}\n  - {{name: right, base_pose: [1.25, 0, 0, 0, 0, 0],"
+        f" base_pose_error: [{', '.join(map(str, error))}]}}\n"
+    )
+    station = MakeCooperativeStation(run)
+    force, couple = rng.uniform(-150, 150, 3), rng.uniform(-40, 40, 3)
+    point = np.asarray(run.component.reference_point) + rng.uniform(-0.3, 0.3, 3)
+    context = station.CreateDefaultContext()
+    for placed, machine in zip(run.scenario.platforms, run.machines, strict=True):
+        station.GetInputPort(f"{placed.name}.limb_length_command").FixValue(
+            context, inverse_kinematics(machine.nominal, machine.initial_pose)
+        )
+    station.GetInputPort("external_wrench").FixValue(context, np.concatenate([force, couple, point]))
+    Simulator(station, context).AdvanceTo(0.25)
+    exact = _truth_estimate(station, context, run, actual=True)
+    R_WC = exact.X_WC[:3, :3]
+    # The push at the reference point, in C: the applied force and couple moved there from ``point``.
+    F_C, M_C = R_WC.T @ force, R_WC.T @ couple
+    expected = np.concatenate([F_C, M_C + np.cross(point - run.component.reference_point, F_C)])
+    np.testing.assert_allclose(exact.push, expected, atol=0.05)
+    truth = station.GetOutputPort("internal_wrench_true").Eval(context).reshape(-1, 3)
+    np.testing.assert_allclose(exact.internal.reshape(-1, 3), truth @ R_WC, atol=0.05)
+    assert np.abs(truth).max() > 100.0  # the misplaced base does squeeze it
+    # Told the nominal cell only (as on the machine), the push still comes out within a newton.
+    nominal = _truth_estimate(station, context, run, actual=False)
+    np.testing.assert_allclose(nominal.push[:3], expected[:3], atol=1.0)

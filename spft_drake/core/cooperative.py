@@ -19,7 +19,12 @@ opposite; ``internal_wrench`` returns it per platform.
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
+
 import numpy as np
+
+from spft_drake.core.kinematics import rotation_matrix
 
 
 def _cross_matrix(p) -> np.ndarray:
@@ -56,3 +61,147 @@ def internal_wrench(wrenches, points) -> np.ndarray:
     G = grasp_matrix(points)
     h = wrenches.reshape(-1)
     return (h - np.linalg.pinv(G) @ (G @ h)).reshape(wrenches.shape)
+
+
+@dataclass(frozen=True)
+class CooperativeLayout:
+    """What the estimator knows of a cooperative cell, all nominal (the scenario's, not the plant's).
+
+    Attributes:
+        X_WB: Per platform, its base frame B_k in the world W (4 x 4 homogeneous transforms, (N, 4, 4)).
+        X_PF: Per platform, the attachment frame F_k on its P_k ((N, 4, 4)): where C's attachment point
+            ``attachments[k]`` sits, turned as C.
+        attachments: The attachment points in C, (N, 3), m.
+        weight: The component's weight, N.
+        barycenter: Its barycentre in C, m.
+        gravity_direction: Unit vector of gravity in W (``[0, 0, -1]``).
+    """
+
+    X_WB: np.ndarray
+    X_PF: np.ndarray
+    attachments: np.ndarray
+    weight: float
+    barycenter: np.ndarray
+    gravity_direction: np.ndarray = dataclasses.field(default_factory=lambda: np.array([0.0, 0.0, -1.0]))
+
+    def component_pose(self, X_BP0: np.ndarray) -> np.ndarray:
+        """X_WC (4 x 4) from platform 0's pose in its base: C hangs from F_0 at its first attachment point."""
+        X_FC = np.eye(4)
+        X_FC[:3, 3] = -self.attachments[0]
+        return self.X_WB[0] @ X_BP0 @ self.X_PF[0] @ X_FC
+
+
+@dataclass(frozen=True)
+class CooperativeEstimate:
+    """The operator's push and the internal wrench, from the platforms' compensated wrenches.
+
+    Attributes:
+        push: [F; M] the operator applies to the component, at the operator point, expressed in C.
+        internal: (N, 6) each attachment's share of the internal wrench, [f; m] at its point, in C.
+        push_std, internal_std: Their standard errors from the load cells' noise (NaN: no noise given).
+        X_WC: The component's pose the estimate used (4 x 4).
+    """
+
+    push: np.ndarray
+    internal: np.ndarray
+    push_std: np.ndarray
+    internal_std: np.ndarray
+    X_WC: np.ndarray
+
+
+def _to_world_at_attachment(X_WP: np.ndarray, X_PF: np.ndarray) -> np.ndarray:
+    """A (6 x 6): [f; m] at o1 in P -> [f; m] at F's origin in W."""
+    R = X_WP[:3, :3]
+    r = R @ X_PF[:3, 3]
+    A = np.zeros((6, 6))
+    A[:3, :3] = R
+    A[3:, :3] = -_cross_matrix(r) @ R
+    A[3:, 3:] = R
+    return A
+
+
+def estimate_cooperative(layout: CooperativeLayout, X_BPs, wrenches, point, covariances=None) -> CooperativeEstimate:
+    """The operator's push at ``point`` (in C) and the internal wrench, from N platforms' compensated wrenches.
+
+    Args:
+        layout: The cell, nominal.
+        X_BPs: (N, 4, 4) each platform's pose in its base (from its FK).
+        wrenches: (N, 6) each platform's compensated wrench [F; M] at its o1 in its P: what the component
+            applies to it (its own gravity model removed).
+        point: The operator point in C (m): where the push is reported.
+        covariances: (N, 6, 6) each wrench's covariance (``wrench_covariance``); None: no standard errors.
+    """
+    X_BPs, wrenches = np.asarray(X_BPs, dtype=float), np.asarray(wrenches, dtype=float)
+    n = len(wrenches)
+    X_WPs = [layout.X_WB[k] @ X_BPs[k] for k in range(n)]
+    A = np.zeros((6 * n, 6 * n))
+    points = np.empty((n, 3))
+    for k in range(n):
+        A[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = _to_world_at_attachment(X_WPs[k], layout.X_PF[k])
+        points[k] = (X_WPs[k] @ layout.X_PF[k])[:3, 3]
+    h = A @ wrenches.reshape(-1)
+    X_WC = layout.component_pose(X_BPs[0])
+    R_WC, o = X_WC[:3, :3], X_WC[:3, :3] @ np.asarray(point, dtype=float) + X_WC[:3, 3]
+    G = grasp_matrix(points, o)
+    gravity = layout.weight * np.asarray(layout.gravity_direction, dtype=float)
+    lever = R_WC @ (np.asarray(layout.barycenter, dtype=float) - np.asarray(point, dtype=float))
+    push_W = G @ h - np.concatenate([gravity, np.cross(lever, gravity)])
+    P = np.eye(6 * n) - np.linalg.pinv(G) @ G
+    to_C = np.kron(np.eye(2 * n), R_WC.T)  # every 3-vector block into C
+    push = to_C[:6, :6] @ push_W
+    internal = (to_C @ (P @ h)).reshape(n, 6)
+    if covariances is None:
+        return CooperativeEstimate(push, internal, np.full(6, np.nan), np.full((n, 6), np.nan), X_WC)
+    cov_h = A @ _block_diagonal(np.asarray(covariances, dtype=float)) @ A.T
+    push_cov = to_C[:6, :6] @ G @ cov_h @ G.T @ to_C[:6, :6].T
+    internal_cov = to_C @ P @ cov_h @ P.T @ to_C.T
+    return CooperativeEstimate(
+        push,
+        internal,
+        np.sqrt(np.clip(np.diag(push_cov), 0.0, None)),
+        np.sqrt(np.clip(np.diag(internal_cov), 0.0, None)).reshape(n, 6),
+        X_WC,
+    )
+
+
+def _block_diagonal(blocks: np.ndarray) -> np.ndarray:
+    n = len(blocks)
+    out = np.zeros((6 * n, 6 * n))
+    for k in range(n):
+        out[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = blocks[k]
+    return out
+
+
+def wrench_covariance(G: np.ndarray, independent: float, common: float) -> np.ndarray:
+    """Cov(G f) (6 x 6) of a platform's estimated wrench with load cells of that noise (N): see ``noise_budget``."""
+    G1 = G @ np.ones(6)
+    return independent**2 * G @ G.T + common**2 * np.outer(G1, G1)
+
+
+def pose_matrix(pose) -> np.ndarray:
+    """The 4 x 4 transform of a pose [x, y, z, alpha, beta, gamma] (R = Rz(alpha) Ry(beta) Rx(gamma))."""
+    pose = np.asarray(pose, dtype=float)
+    X = np.eye(4)
+    X[:3, :3] = rotation_matrix(pose[3:])
+    X[:3, 3] = pose[:3]
+    return X
+
+
+def attachment_frames(X_WB, home_poses, X_WC, attachments, misalignments=None) -> np.ndarray:
+    """X_Pk_Fk (N, 4, 4): C's attachment point c_k as it sits on P_k with every platform at home and C at X_WC.
+
+    Args:
+        X_WB: (N, 4, 4) the bases in W; home_poses: (N, 6) each platform's home pose in its base.
+        X_WC: (4, 4) the component in W; attachments: (N, 3) the points c_k in C.
+        misalignments: Per platform, the fixture's mounting error, a pose of the actual F_k in the nominal one
+            (None, or None per platform: none).
+    """
+    frames = []
+    for k, c in enumerate(np.asarray(attachments, dtype=float)):
+        X_Cc = np.eye(4)
+        X_Cc[:3, 3] = c
+        X_PF = np.linalg.inv(np.asarray(X_WB[k]) @ pose_matrix(home_poses[k])) @ np.asarray(X_WC) @ X_Cc
+        if misalignments is not None and misalignments[k] is not None:
+            X_PF = X_PF @ pose_matrix(misalignments[k])
+        frames.append(X_PF)
+    return np.array(frames)

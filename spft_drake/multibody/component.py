@@ -32,9 +32,10 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, UnitInertia
 from pydrake.systems.framework import LeafSystem
 
 from spft_drake import MODELS_DIR
+from spft_drake.core import cooperative
 from spft_drake.core.cooperative import internal_wrench
 from spft_drake.errors import SpftInputError
-from spft_drake.multibody.plant import StewartModel, platform_transform, pose_from_transform
+from spft_drake.multibody.plant import StewartModel, pose_from_transform
 from spft_drake.schema import load_typed_file, number, raise_first_problem, vector
 
 #: The long component shipped with the project (two attachments, 2.5 m apart).
@@ -112,19 +113,16 @@ def attachment_frames(
 ) -> list[RigidTransform]:
     """X_Pk_Fk: C's attachment point c_k as it sits on P_k with every platform at home and C at X_WC.
 
-    Args:
-        misalignments: Per platform, the fixture's mounting error as a pose
-            [x, y, z, alpha, beta, gamma] of the actual F_k in the nominal one
-            (m, rad); None: none.
+    ``core.cooperative.attachment_frames`` on the platforms' handles (``misalignments`` as there).
     """
-    frames = []
-    for k, model in enumerate(platforms):
-        X_WP = model.X_WB @ platform_transform(model.geometry.home_pose)
-        X_PF = X_WP.InvertAndCompose(X_WC @ RigidTransform(np.asarray(component.attachments[k], dtype=float)))
-        if misalignments is not None and misalignments[k] is not None:
-            X_PF = X_PF @ platform_transform(misalignments[k])
-        frames.append(X_PF)
-    return frames
+    frames = cooperative.attachment_frames(
+        [model.X_WB.GetAsMatrix4() for model in platforms],
+        [model.geometry.home_pose for model in platforms],
+        X_WC.GetAsMatrix4(),
+        component.attachments,
+        misalignments,
+    )
+    return [RigidTransform(X) for X in frames]
 
 
 def add_component(

@@ -16,6 +16,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
+from spft_drake.core.cooperative import CooperativeLayout, attachment_frames
 from spft_drake.datafiles import find_data_file
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.component import ComponentData, load_component
@@ -179,3 +180,24 @@ def _resolved(scenario: CooperativeScenario, machines: list[Machine], component:
     actual = tuple(X @ pose_transform(p.base_pose_error) for X, p in zip(nominal, scenario.platforms, strict=True))
     X_WC = pose_transform(np.asarray(scenario.component_pose))
     return ResolvedCooperative(scenario, tuple(machines), component, nominal, actual, X_WC)
+
+
+def cooperative_layout(run: ResolvedCooperative, *, actual: bool = False) -> CooperativeLayout:
+    """What the estimator is told of the cell: the nominal bases, fixtures and component (``actual``: the plant's
+    bases and fixtures, for tests and evaluation only)."""
+    X_WB = [X.GetAsMatrix4() for X in (run.X_WB if actual else run.X_WB_nominal)]
+    errors = [p.fixture_error if actual and any(p.fixture_error) else None for p in run.scenario.platforms]
+    X_PF = attachment_frames(
+        [X.GetAsMatrix4() for X in run.X_WB_nominal],
+        [m.nominal.home_pose for m in run.machines],
+        run.X_WC.GetAsMatrix4(),
+        run.component.attachments,
+        errors,
+    )
+    return CooperativeLayout(
+        X_WB=np.array(X_WB),
+        X_PF=X_PF,
+        attachments=np.asarray(run.component.attachments, dtype=float),
+        weight=run.component.mass * run.machines[0].as_built.gravity,
+        barycenter=np.asarray(run.component.barycenter, dtype=float),
+    )
