@@ -7,48 +7,130 @@
 # (platform file, fixtures, sensors with their own seeds, as-built draws,
 # faults), placed by its base pose; the plant and gravity are this file's.
 
-component: long_component.yaml
-# The component's frame C with both platforms at home: its bottom face on the
-# fixtures' top (0.455 m above P), level, midway between the bases.
-component_pose: [0.0, 0.0, 1.155, 0.0, 0.0, 0.0]
-# The plant holds the start this long before t = 0, so that the legs have
-# taken up the component's weight when a run starts.
-settle_time: 0.3
+cell:
+  component: long_component.yaml
+  # The component's frame C with both platforms at home: its bottom face on the
+  # fixtures' top (0.455 m above P), level, midway between the bases.
+  component_pose: [0.0, 0.0, 1.155, 0.0, 0.0, 0.0]
+  # The plant holds the start this long before t = 0, so that the legs have
+  # taken up the component's weight when a run starts.
+  settle_time: 0.3
 
-platforms:
-  - name: left
-    base_pose: [-1.25, 0.0, 0.0, 0.0, 0.0, 0.0]
-    # Where the base really stands, and how the fixture holding the component
-    # is mounted, against the nominal (m, rad): the cooperative study varies them.
-    base_pose_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    fixture_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    station:
-      platform: reference_platform.yaml
-      fixtures: true
-      sensors:
-        # As diagrams/station.yaml (the paper's scatter), each platform its own seed.
-        load_cell_noise_std: 4.939
-        load_cell_common_noise_std: 1.731
-        seed: 11
-      as_built: {seed: 12}
-  - name: right
-    base_pose: [1.25, 0.0, 0.0, 0.0, 0.0, 0.0]
-    base_pose_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    fixture_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    station:
-      platform: reference_platform.yaml
-      fixtures: true
-      sensors:
-        load_cell_noise_std: 4.939
-        load_cell_common_noise_std: 1.731
-        seed: 21
-      as_built: {seed: 22}
+  platforms:
+    - name: left
+      base_pose: [-1.25, 0.0, 0.0, 0.0, 0.0, 0.0]
+      # Where the base really stands, and how the fixture holding the component
+      # is mounted, against the nominal (m, rad): the cooperative study varies them.
+      base_pose_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+      fixture_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+      station:
+        platform: reference_platform.yaml
+        fixtures: true
+        sensors:
+          # As diagrams/station.yaml (the paper's scatter), each platform its own seed.
+          load_cell_noise_std: 4.939
+          load_cell_common_noise_std: 1.731
+          seed: 11
+        as_built: {seed: 12}
+    - name: right
+      base_pose: [1.25, 0.0, 0.0, 0.0, 0.0, 0.0]
+      base_pose_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+      fixture_error: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+      station:
+        platform: reference_platform.yaml
+        fixtures: true
+        sensors:
+          load_cell_noise_std: 4.939
+          load_cell_common_noise_std: 1.731
+          seed: 21
+        as_built: {seed: 22}
 
-plant_config:
-  time_step: 0.001
-  discrete_contact_approximation: sap
-  use_sampled_output_ports: false
+  plant_config:
+    time_step: 0.001
+    discrete_contact_approximation: sap
+    use_sampled_output_ports: false
 
-visualization:
-  publish_period: 0.03125
-  newtons_per_meter: 200.0
+  visualization:
+    publish_period: 0.03125
+    newtons_per_meter: 200.0
+
+# --- The run (spft_drake.cooperative.scenario.CooperativeRunScenario) ---
+# Each platform's chain is an alignment run's: FK 1 ms before each 5 ms tick,
+# G f, its own gravity model (fitted to its design without the component: what
+# calibrating it before the component is mounted gives). One intention and
+# one motion law move the component; every platform follows it on the same tick.
+estimator:
+  forward_kinematics: {sample_period: 0.005, offset: 0.004}
+  intention:
+    sample_period: 0.005
+    debounce_time: 0.02
+    force_threshold: 60.0
+    torque_threshold: 25.0
+    release_fraction: 0.8
+    filter_time_constant: 0.1
+gravity_model: extended
+controller:
+  period: 0.005
+  command_period: 0.001
+  admittance:
+    translation_gain: 2.5e-4
+    rotation_gain: 2.0e-3
+    max_speed: 0.02
+    max_angular_speed: 0.0349
+    max_acceleration: 0.05
+    max_angular_acceleration: 0.0873
+    stroke_margin: 0.002
+    stop_deceleration: 2.0
+    stop_angular_deceleration: 4.0
+# The internal-wrench loop: each fixture moves along the internal wrench it
+# measures (m/(N s), rad/(N m s)), at most 2 mm and 0.17 deg from the layout's.
+internal_wrench:
+  enabled: true
+  force_gain: 1.0e-7
+  moment_gain: 1.0e-6
+  max_offset: 0.002
+  max_angle: 0.003
+# The operator pushes a handle on the component's top, near its mating end
+# (in C); the push is judged there, and the component turns about its
+# reference point (the mating end's centre).
+operator:
+  handle_point: [1.2, 0.0, 0.4]
+  seed: 3
+  start_delay: 0.5
+  behaviour:
+    period: 0.005
+    regrip_factor: 2.0
+    operator:
+      push_law: velocity_tracking
+      max_force: 150.0
+      max_torque: 40.0
+      first_force: 60.0
+      first_torque: 25.0
+      approach_time: 1.5
+      max_approach_speed: 0.01
+      min_approach_speed: 4.0e-4
+      max_approach_angular_speed: 0.01745
+      min_approach_angular_speed: 6.98e-4
+      force_gain: 12000.0
+      torque_gain: 1500.0
+      speed_time_constant: 0.05
+      anticipation: 0.17
+      correction_fraction: 0.9
+      correction_band: 5.0
+      position_tolerance: 4.0e-5
+      orientation_tolerance: 6.98e-5
+      reaction_delay: 0.15
+      tremor_force: 1.0
+      tremor_torque: 0.3
+operator_point: []
+pivot: []
+# The component's start and target, from its nominal pose (m, rad, in W): the
+# target within the first platform's shrunk box (20 mm sideways, 0.46 deg of
+# yaw and pitch: the far platform must stay in its own).
+start_pose_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+target_pose_offset: [0.012, -0.008, 0.006, 0.0035, -0.0026, 0.0175]
+max_alignment_time: 60.0
+hold_after_aligned: 1.0
+position_tolerance: 1.0e-4
+orientation_tolerance: 1.745e-4
+log_period: 0.005

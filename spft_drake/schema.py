@@ -324,8 +324,9 @@ def load_cached(files, build):
     return copy.deepcopy(_LOADED[key])
 
 
-def load_typed_file(schema, path, defaults, what: str):
-    """``yaml_load_typed`` of one file over ``defaults``; SpftInputError naming the file when it fails."""
+def load_typed_file(schema, path, defaults, what: str, child: str | None = None):
+    """``yaml_load_typed`` of one file (its ``child`` key, if given) over ``defaults``; SpftInputError naming the
+    file when it fails."""
     from pathlib import Path
 
     from pydrake.common.yaml import yaml_load_typed
@@ -336,6 +337,8 @@ def load_typed_file(schema, path, defaults, what: str):
     if not path.is_file():
         raise SpftInputError("cannot read file: no such file", path=path)
     try:
+        if child is not None:
+            return yaml_load_typed(schema=schema, filename=str(path), defaults=defaults, child_name=child)
         return yaml_load_typed(schema=schema, filename=str(path), defaults=defaults)
     except Exception as e:  # yaml_load_typed raises RuntimeError, KeyError, ValueError ...
         raise SpftInputError(f"not a valid {what}: {' '.join(str(e).split()) or type(e).__name__}", path=path)

@@ -187,6 +187,21 @@ def pose_matrix(pose) -> np.ndarray:
     return X
 
 
+def pose_vector(X: np.ndarray) -> np.ndarray:
+    """[x, y, z, alpha, beta, gamma] of a 4 x 4 transform (the inverse of ``pose_matrix``)."""
+    R = X[:3, :3]
+    return np.array(
+        [
+            X[0, 3],
+            X[1, 3],
+            X[2, 3],
+            np.arctan2(R[1, 0], R[0, 0]),
+            -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
+            np.arctan2(R[2, 1], R[2, 2]),
+        ]
+    )
+
+
 def attachment_frames(X_WB, home_poses, X_WC, attachments, misalignments=None) -> np.ndarray:
     """X_Pk_Fk (N, 4, 4): C's attachment point c_k as it sits on P_k with every platform at home and C at X_WC.
 
@@ -205,3 +220,72 @@ def attachment_frames(X_WB, home_poses, X_WC, attachments, misalignments=None) -
             X_PF = X_PF @ pose_matrix(misalignments[k])
         frames.append(X_PF)
     return np.array(frames)
+
+
+def platform_setpoints(layout: CooperativeLayout, X_WC: np.ndarray, corrections=None) -> np.ndarray:
+    """(N, 6): each platform's pose in its base that puts its fixture F_k on the component at X_WC.
+
+    Args:
+        corrections: (N, 6) or None: per platform, a small displacement of where its fixture meets the
+            component, [dx, dy, dz, rx, ry, rz] along and about C's axes at the attachment point (m, rad;
+            the internal-wrench loop's); None: none.
+    """
+    poses = []
+    for k, c in enumerate(layout.attachments):
+        X_Cc = np.eye(4)
+        X_Cc[:3, 3] = c
+        if corrections is not None:
+            d = np.asarray(corrections[k], dtype=float)
+            D = np.eye(4)
+            D[:3, :3] = _rotation_vector_matrix(d[3:])
+            D[:3, 3] = d[:3]
+            X_Cc = X_Cc @ D
+        X_BP = np.linalg.inv(layout.X_WB[k]) @ X_WC @ X_Cc @ np.linalg.inv(layout.X_PF[k])
+        poses.append(pose_vector(X_BP))
+    return np.array(poses)
+
+
+def _rotation_vector_matrix(r) -> np.ndarray:
+    """The rotation of the rotation vector r (rad), Rodrigues."""
+    angle = float(np.linalg.norm(r))
+    if angle == 0.0:
+        return np.eye(3)
+    K = _cross_matrix(np.asarray(r, dtype=float) / angle)
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
+
+
+def leader_workspace(layout: CooperativeLayout, home_poses, half_widths, margin: float = 0.8) -> np.ndarray:
+    """Half-widths (6,) of a box about the first platform's home that keeps every platform in its own box.
+
+    The first platform's motion moves the others through the component:
+    near home each platform's offset is J_k times the first's (J_k by finite
+    differences of ``platform_setpoints``). Each row j of each J_k shares its
+    platform's half-width ``margin * h_k[j]`` evenly among the first
+    platform's axes that move it; an axis gets the least it is given over
+    all rows (and at most its own half-width). A component turned about a
+    vertical axis 2.5 m long moves the far platform 1.25 m per radian
+    sideways: the first platform's yaw is bounded by that.
+
+    Args:
+        home_poses: (N, 6) each platform's home; half_widths: (N, 6) each one's workspace box.
+    """
+    home_poses, half_widths = np.asarray(home_poses, dtype=float), np.asarray(half_widths, dtype=float)
+    step = 1e-6
+
+    def setpoints(q0):
+        return platform_setpoints(layout, layout.component_pose(pose_matrix(q0)))
+
+    J = np.empty((len(home_poses), 6, 6))
+    for i in range(6):
+        up, down = home_poses[0].copy(), home_poses[0].copy()
+        up[i] += step
+        down[i] -= step
+        J[:, :, i] = (setpoints(up) - setpoints(down)) / (2 * step)
+    box = half_widths[0].copy()
+    for k in range(len(home_poses)):
+        for j in range(6):
+            moving = np.abs(J[k, j]) > 1e-4  # a lever under 0.1 mm per radian moves nothing
+            if moving.any():
+                share = margin * half_widths[k, j] / moving.sum()
+                box[moving] = np.minimum(box[moving], share / np.abs(J[k, j, moving]))
+    return box

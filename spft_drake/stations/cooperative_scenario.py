@@ -108,8 +108,9 @@ def pose_transform(pose) -> RigidTransform:
 def load_cooperative_scenario(
     filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None
 ) -> ResolvedCooperative:
-    """Load, check and resolve a cooperative scenario; SpftInputError names the file, the field and the range."""
-    scenario = load_typed_file(CooperativeScenario, filename, CooperativeScenario(), "cooperative scenario")
+    """Load, check and resolve the ``cell`` of a cooperative scenario file; SpftInputError names the file, the field
+    (within ``cell``) and the range."""
+    scenario = load_typed_file(CooperativeScenario, filename, CooperativeScenario(), "cooperative scenario", "cell")
     if overrides:
         try:
             scenario = yaml_load_typed(schema=CooperativeScenario, data=overrides, defaults=scenario)

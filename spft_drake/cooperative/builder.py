@@ -1,0 +1,189 @@
+"""``build_cooperative_diagram``: the cooperative station, one estimator chain per platform, one motion law.
+
+Per platform (its ports prefixed with its name): forward kinematics, ``G f``
+and its own gravity compensation. Then ``cooperative_wrench`` (the push at
+the operator point and the internal wrench), one intention recogniser and
+one alignment controller on the first platform's frame (its box shrunk so
+that every platform stays in its own), and ``cooperative_commander``, which
+commands every platform, through a 1 kHz ramp each, on the same tick.
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from spft_drake.cooperative.scenario import ResolvedCooperativeRun
+from spft_drake.core.calibration_poses import calibration_poses
+from spft_drake.core.gravity import GravityModel, identify_gravity
+from spft_drake.multibody.leg_statics import leg_weight_wrench
+from spft_drake.stations.cooperative_station import MakeCooperativeStation
+from spft_drake.systems.alignment_controller import AlignmentController
+from spft_drake.systems.command_ramp import command_ramp
+from spft_drake.systems.cooperative_commander import CooperativeCommander
+from spft_drake.systems.cooperative_wrench import CooperativeWrenchSystem
+from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
+from spft_drake.systems.gravity_compensation import GravityCompensationSystem
+from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
+from spft_drake.systems.simulated_operator import SimulatedOperator
+from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
+
+#: What a run logs: name -> (the system that gives it, its output port).
+LOGGED = {
+    "component_pose_true": ("station", "component_pose_true"),
+    "internal_wrench_true": ("station", "internal_wrench_true"),
+    "external_wrench_true": ("station", "external_wrench_true"),
+    "push": ("cooperative_wrench", "push"),
+    "push_std": ("cooperative_wrench", "push_std"),
+    "internal_wrench": ("cooperative_wrench", "internal_wrench"),
+    "internal_wrench_std": ("cooperative_wrench", "internal_wrench_std"),
+    "corrections": ("cooperative_commander", "corrections"),
+    "intention": ("intention", "intention"),
+    "controller_status": ("controller", "controller_status"),
+}
+
+
+@dataclass
+class CooperativeParts:
+    """The subsystems ``build_cooperative_diagram`` adds, by role."""
+
+    station: object = None
+    fk: list = field(default_factory=list)
+    gravity: list = field(default_factory=list)
+    cooperative_wrench: object = None
+    intention: object = None
+    controller: object = None
+    cooperative_commander: object = None
+    operator: object = None
+
+
+def design_gravity_model(run: ResolvedCooperativeRun, k: int) -> GravityModel:
+    """Platform k's own gravity model (platform and fixtures, no component), fitted to its design data.
+
+    What a noise-free calibration of that platform before the component was
+    mounted identifies: ``identify_gravity`` at its calibration poses on the
+    design's weight and barycentre plus the legs' own weight.
+    """
+    machine = run.cell.machines[k]
+    geometry = machine.nominal
+    poses = np.asarray(calibration_poses(geometry, 18), dtype=float)
+    design = GravityModel(machine.weight, machine.barycenter)
+    wrenches = design.wrench(poses) + leg_weight_wrench(geometry, poses)
+    return identify_gravity(poses, wrenches, model=run.scenario.gravity_model, geometry=geometry).model
+
+
+def build_cooperative_diagram(
+    run: ResolvedCooperativeRun,
+    *,
+    meshcat: Meshcat | None = None,
+    with_operator: bool = True,
+    internal_loop: bool | None = None,
+) -> Diagram:
+    """Wire the cooperative alignment diagram (see the module docstring), named ``cooperative_alignment``.
+
+    Args:
+        with_operator: The simulated operator pushes the component (False: the station's ``external_wrench`` is
+            the diagram's input).
+        internal_loop: Run the internal-wrench loop; None: as the scenario says.
+    """
+    builder = DiagramBuilder()
+    parts = CooperativeParts()
+    station = parts.station = builder.AddSystem(MakeCooperativeStation(run.cell, meshcat=meshcat))
+    _add_estimators(builder, run, parts)
+    _add_motion(builder, run, parts, internal_loop)
+    if with_operator:
+        _add_operator(builder, run, parts)
+    else:
+        builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
+    for name, (owner, port) in LOGGED.items():
+        logger = LogVectorOutput(getattr(parts, owner).GetOutputPort(port), builder, run.scenario.log_period)
+        logger.set_name(f"log_{name}")
+    diagram = builder.Build()
+    diagram.set_name("cooperative_alignment")
+    return diagram
+
+
+def _add_estimators(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
+    scenario, station = run.scenario, parts.station
+    sensors = [m.sensors for m in run.cell.machines]
+    noise = [(s.load_cell_noise_std, s.load_cell_common_noise_std) for s in sensors]
+    cooperative = parts.cooperative_wrench = builder.AddSystem(
+        CooperativeWrenchSystem(run.layout, list(run.names), list(run.geometries), run.operator_point, noise)
+    )
+    for k, (name, geometry) in enumerate(zip(run.names, run.geometries, strict=True)):
+        fk = builder.AddNamedSystem(
+            f"{name}.forward_kinematics", ForwardKinematicsSystem(geometry, scenario.estimator.forward_kinematics)
+        )
+        wrench = builder.AddNamedSystem(f"{name}.wrench_estimation", WrenchEstimationSystem(geometry))
+        gravity = builder.AddNamedSystem(
+            f"{name}.gravity_compensation",
+            GravityCompensationSystem(
+                design_gravity_model(run, k), scenario.estimator.gravity_compensation, geometry=geometry
+            ),
+        )
+        builder.Connect(
+            station.GetOutputPort(f"{name}.limb_lengths_measured"), fk.GetInputPort("limb_lengths_measured")
+        )
+        builder.Connect(station.GetOutputPort(f"{name}.limb_forces_measured"), fk.GetInputPort("limb_forces_measured"))
+        builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
+        builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
+        builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
+        builder.Connect(fk.GetOutputPort("X_BP"), gravity.GetInputPort("X_BP"))
+        builder.Connect(gravity.GetOutputPort("external_wrench"), cooperative.GetInputPort(f"{name}.external_wrench"))
+        builder.Connect(fk.GetOutputPort("X_BP"), cooperative.GetInputPort(f"{name}.X_BP"))
+        parts.fk.append(fk)
+        parts.gravity.append(gravity)
+
+
+def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts, internal_loop) -> None:
+    scenario = run.scenario
+    config = scenario.controller
+    intention = parts.intention = builder.AddSystem(
+        IntentionRecognitionSystem(scenario.estimator.intention, operator_point=run.in_leader(run.operator_point))
+    )
+    controller = parts.controller = builder.AddSystem(
+        AlignmentController(run.leader_geometry, config, run.start_setpoints[0].copy(), pivot=run.in_leader(run.pivot))
+    )
+    builder.Connect(parts.cooperative_wrench.GetOutputPort("leader_wrench"), intention.GetInputPort("external_wrench"))
+    builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
+    builder.Connect(parts.fk[0].GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
+    substeps = round(config.period / config.command_period)
+    loop = scenario.internal_wrench
+    if internal_loop is not None:
+        loop = dataclasses.replace(loop, enabled=internal_loop)
+    commander = parts.cooperative_commander = builder.AddSystem(
+        CooperativeCommander(
+            run.layout, list(run.names), list(run.geometries), run.start_setpoints[0], config.period, substeps, loop
+        )
+    )
+    builder.Connect(controller.GetOutputPort("pose_setpoint"), commander.GetInputPort("pose_setpoint"))
+    builder.Connect(
+        parts.cooperative_wrench.GetOutputPort("internal_wrench"), commander.GetInputPort("internal_wrench")
+    )
+    context = commander.CreateDefaultContext()
+    for name in run.names:
+        start = commander.GetOutputPort(f"{name}.limb_length_command").Eval(context)
+        ramp = builder.AddNamedSystem(f"{name}.command_ramp", command_ramp(start, config.command_period))
+        builder.Connect(commander.GetOutputPort(f"{name}.limb_length_step"), ramp.get_input_port())
+        builder.Connect(ramp.get_output_port(), parts.station.GetInputPort(f"{name}.limb_length_command"))
+
+
+def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
+    """The simulated operator, pushing the component's handle towards its target (all in C and W)."""
+    scenario = run.scenario
+    operator = parts.operator = builder.AddSystem(
+        SimulatedOperator(
+            scenario.operator.behaviour,
+            run.target_pose.copy(),
+            scenario.operator.handle_point,
+            seed=scenario.operator.seed,
+            start_time=scenario.operator.start_delay,
+            operator_point_P=run.operator_point.copy(),
+            pivot_P=run.pivot.copy(),
+        )
+    )
+    builder.Connect(parts.station.GetOutputPort("component_pose_true"), operator.GetInputPort("platform_pose_true"))
+    builder.Connect(operator.GetOutputPort("external_wrench"), parts.station.GetInputPort("external_wrench"))

@@ -1,0 +1,110 @@
+"""``run_cooperative``: simulate a cooperative alignment, and what it reached.
+
+The run ends when the component's reference point and angles have stayed
+within the tolerances of the target for ``hold_after_aligned``, or at
+``max_alignment_time``. Its summary gives the final error at the reference
+point, the largest internal wrench the plant saw (truth) against the largest
+push, and how well the estimates followed the truth.
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from spft_drake.alignment.runner import HeldFor, run_chunks
+from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
+from spft_drake.cooperative.scenario import ResolvedCooperativeRun
+from spft_drake.core.cooperative import pose_matrix
+from spft_drake.fileio import atomic_write_text
+
+
+@dataclass(frozen=True)
+class CooperativeResult:
+    """What a run did: ``summary`` (numbers, SI units) and the logs (name -> (times, rows))."""
+
+    summary: dict
+    logs: dict
+
+
+def reference_error(run: ResolvedCooperativeRun, pose) -> tuple[float, float]:
+    """(distance, m; largest angle error, rad) of the component's reference point and angles from the target."""
+    X, X_target = pose_matrix(pose), pose_matrix(run.target_pose)
+    p = np.asarray(run.cell.component.reference_point, dtype=float)
+    distance = float(np.linalg.norm(X[:3, :3] @ p + X[:3, 3] - (X_target[:3, :3] @ p + X_target[:3, 3])))
+    return distance, float(np.max(np.abs(np.asarray(pose)[3:] - run.target_pose[3:])))
+
+
+def run_cooperative(
+    run: ResolvedCooperativeRun, *, output_dir: Path | None = None, internal_loop: bool | None = None, meshcat=None
+) -> CooperativeResult:
+    """Simulate the run (see the module docstring); write ``summary.json`` to ``output_dir`` if given."""
+    scenario = run.scenario
+    diagram = build_cooperative_diagram(run, meshcat=meshcat, internal_loop=internal_loop)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    station = diagram.GetSubsystemByName("cooperative_station")
+    station_context = station.GetMyContextFromRoot(context)
+    pose_port = station.GetOutputPort("component_pose_true")
+
+    def aligned(t: float) -> bool:
+        distance, angle = reference_error(run, pose_port.Eval(station_context))
+        return distance <= scenario.position_tolerance and angle <= scenario.orientation_tolerance
+
+    hold = HeldFor(aligned, scenario.hold_after_aligned, "aligned")
+    if meshcat is not None:
+        meshcat.StartRecording()
+    simulator.Initialize()
+    t, reason = run_chunks(simulator, chunk=0.05, t_end=scenario.max_alignment_time, after=[hold])
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    logs = {}
+    for name in LOGGED:
+        log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    summary = summarize(run, logs, t, reason or "timed out", hold.first)
+    if output_dir is not None:
+        output_dir = Path(output_dir)
+        output_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(output_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return CooperativeResult(summary, logs)
+
+
+def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str, aligned_at) -> dict:
+    """The run's figures (see the module docstring)."""
+    _, poses = logs["component_pose_true"]
+    distance, angle = reference_error(run, poses[-1])
+    _, internal = logs["internal_wrench_true"]
+    _, pushes = logs["external_wrench_true"]
+    _, estimated_push = logs["push"]
+    _, estimated_internal = logs["internal_wrench"]
+    n = len(run.names)
+    internal_force = np.linalg.norm(internal.reshape(len(internal), n, 6)[:, :, :3], axis=2).max(axis=1)
+    push_force = np.linalg.norm(pushes[:, :3], axis=1)
+    moving = push_force > 1.0
+    # The truth's internal wrench in C, to compare with the estimate (C turns only by the alignment's small angles).
+    return {
+        "reason": reason,
+        "t_end_s": float(t_end),
+        "aligned_at_s": None if aligned_at is None else float(aligned_at),
+        "final_position_error_m": distance,
+        "final_orientation_error_rad": angle,
+        "max_push_N": float(push_force.max()),
+        "max_internal_force_N": float(internal_force.max()),
+        "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
+        "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
+        "push_estimate_rms_error_N": float(
+            np.sqrt(np.mean(np.sum((estimated_push[:, :3] - _push_in_c(run, poses, pushes)) ** 2, axis=1)))
+        ),
+        "max_estimated_internal_force_N": float(
+            np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
+        ),
+    }
+
+
+def _push_in_c(run: ResolvedCooperativeRun, poses, pushes) -> np.ndarray:
+    """The true push's force, in C (the estimate's frame), row by row."""
+    return np.array([pose_matrix(q)[:3, :3].T @ f for q, f in zip(poses, pushes[:, :3], strict=True)])

@@ -1,0 +1,161 @@
+"""The cooperative alignment scenario: the cell, the estimator and controller chain, the operator, the target."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from spft_drake.alignment.scenario import EstimatorConfig, OperatorScenario
+from spft_drake.core.cooperative import CooperativeLayout, leader_workspace, platform_setpoints, pose_matrix
+from spft_drake.core.geometry import PlatformGeometry, Workspace
+from spft_drake.core.gravity import MODEL_KINDS
+from spft_drake.errors import SpftInputError
+from spft_drake.schema import choice, load_typed_file, number, one_line, raise_first_problem, vector
+from spft_drake.stations.cooperative_scenario import (
+    COOPERATIVE_SCENARIO,
+    CooperativeScenario,
+    ResolvedCooperative,
+    cooperative_layout,
+    resolve_cooperative,
+)
+from spft_drake.systems.alignment_controller import AlignmentControllerConfig
+from spft_drake.systems.cooperative_commander import InternalWrenchLoopConfig
+
+
+def _operator() -> OperatorScenario:
+    return OperatorScenario(handle_point=[1.2, 0.0, 0.4])
+
+
+@dataclasses.dataclass
+class CooperativeRunScenario:
+    """Everything a cooperative alignment run needs (``diagrams/cooperative.yaml``).
+
+    Attributes:
+        cell: The platforms and the component (``stations.cooperative_scenario``).
+        estimator: Each platform's FK and gravity compensation, and the intention (as an alignment run's).
+        gravity_model: Each platform's own gravity model, fitted to its design (platform and fixtures,
+            legs included for "extended") without the component: what calibrating it before the component
+            was mounted gives, noise-free.
+        controller: The component's motion law (the first platform's alignment controller).
+        internal_wrench: The internal-wrench loop.
+        operator: The simulated operator; ``handle_point`` is in C.
+        operator_point: Where the push is judged, in C (m); empty: the handle point.
+        pivot: The point the component turns about and whose speed the law sets, in C (m); empty: the
+            component's reference point.
+        start_pose_offset, target_pose_offset: The component's start and target: its nominal pose plus
+            these (m, rad, in W).
+        max_alignment_time, hold_after_aligned: When a run gives up, and how long it holds once aligned (s).
+        position_tolerance, orientation_tolerance: Aligned when the reference point is this near its target
+            and the component's angles as near.
+        log_period: Logging period, s.
+    """
+
+    cell: CooperativeScenario = dataclasses.field(default_factory=CooperativeScenario)
+    estimator: EstimatorConfig = dataclasses.field(default_factory=EstimatorConfig)
+    gravity_model: str = choice("extended", MODEL_KINDS)
+    controller: AlignmentControllerConfig = dataclasses.field(default_factory=AlignmentControllerConfig)
+    internal_wrench: InternalWrenchLoopConfig = dataclasses.field(default_factory=InternalWrenchLoopConfig)
+    operator: OperatorScenario = dataclasses.field(default_factory=_operator)
+    operator_point: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
+    pivot: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
+    start_pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
+    target_pose_offset: list[float] = vector([0.0] * 6, length=6, ge=-1.0, le=1.0, unit="m, rad")
+    max_alignment_time: float = number(60.0, gt=0.0, le=1e5, unit="s")
+    hold_after_aligned: float = number(1.0, ge=0.0, le=1e4, unit="s")
+    position_tolerance: float = number(0.1e-3, gt=0.0, le=0.1, unit="m")
+    orientation_tolerance: float = number(math.radians(0.01), gt=0.0, le=0.5, unit="rad")
+    log_period: float = number(0.005, gt=0.0, le=10.0, unit="s")
+
+
+@dataclasses.dataclass(frozen=True)
+class ResolvedCooperativeRun:
+    """A cooperative run checked and resolved once (``load_cooperative_run``).
+
+    Attributes:
+        scenario: The scenario.
+        cell: The cell, each platform starting where the component's start puts it.
+        layout: What the estimator and controller are told of the cell (nominal).
+        geometries: Each platform's nominal geometry.
+        leader_geometry: The first platform's, its workspace box shrunk so that every platform stays in its own
+            (``core.cooperative.leader_workspace``).
+        start_setpoints: (N, 6) each platform's start.
+        start_pose, target_pose: The component's (C in W, [x, y, z, alpha, beta, gamma]).
+        operator_point, pivot: In C (m).
+        X_P0C: C in the first platform's P (4 x 4, nominal): how its points are told to its controller.
+    """
+
+    scenario: CooperativeRunScenario
+    cell: ResolvedCooperative
+    layout: CooperativeLayout
+    geometries: tuple[PlatformGeometry, ...]
+    leader_geometry: PlatformGeometry
+    start_setpoints: np.ndarray
+    start_pose: np.ndarray
+    target_pose: np.ndarray
+    operator_point: np.ndarray
+    pivot: np.ndarray
+    X_P0C: np.ndarray
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.cell.names
+
+    def in_leader(self, point_C) -> np.ndarray:
+        """A point of C in the first platform's P (nominal), m."""
+        return self.X_P0C[:3, :3] @ np.asarray(point_C, dtype=float) + self.X_P0C[:3, 3]
+
+
+def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None):
+    """Load, check and resolve a cooperative run scenario; SpftInputError names the file, the field and the range."""
+    scenario = load_typed_file(CooperativeRunScenario, filename, CooperativeRunScenario(), "cooperative scenario")
+    if overrides:
+        try:
+            scenario = yaml_load_typed(schema=CooperativeRunScenario, data=overrides, defaults=scenario)
+        except Exception as e:
+            raise SpftInputError(f"not a valid cooperative scenario: {one_line(e)}", path="<overrides>")
+    where = f"{filename} with overrides" if overrides else str(filename)
+    raise_first_problem(scenario, path=where)
+    return resolve_cooperative_run(scenario, folders=[Path(filename).resolve().parent], path=where)
+
+
+def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), path=None) -> ResolvedCooperativeRun:
+    """Resolve the cell, then the start (every platform where the component's start puts it) and the target."""
+    cell = resolve_cooperative(scenario.cell, folders=folders, path=path)
+    layout = cooperative_layout(cell)
+    geometries = tuple(m.nominal for m in cell.machines)
+    nominal = np.asarray(scenario.cell.component_pose, dtype=float)
+    start = nominal + np.asarray(scenario.start_pose_offset, dtype=float)
+    target = nominal + np.asarray(scenario.target_pose_offset, dtype=float)
+    half = leader_workspace(layout, [g.home_pose for g in geometries], [g.workspace.half_widths for g in geometries])
+    leader = dataclasses.replace(geometries[0], workspace=Workspace(translation=half[:3], rotation=half[3:]))
+    setpoints = platform_setpoints(layout, pose_matrix(start))
+    for field, pose in (("start_pose_offset", start), ("target_pose_offset", target)):
+        q0 = platform_setpoints(layout, pose_matrix(pose))[0]
+        if not leader.in_workspace(q0):
+            raise SpftInputError(
+                f"puts the component where some platform leaves its workspace: the first platform's set-point must"
+                f" stay within {np.round(half[:3] * 1e3, 1).tolist()} mm and"
+                f" {np.round(np.degrees(half[3:]), 2).tolist()} deg of its home",
+                path=path,
+                field=field,
+            )
+    platforms = [
+        dataclasses.replace(
+            placed,
+            station=dataclasses.replace(placed.station, initial_pose_offset=(q - g.home_pose).tolist()),
+        )
+        for placed, q, g in zip(cell.scenario.platforms, setpoints, geometries, strict=True)
+    ]
+    cell = resolve_cooperative(dataclasses.replace(cell.scenario, platforms=platforms), folders=folders, path=path)
+    component = cell.component
+    handle = np.asarray(scenario.operator.handle_point, dtype=float)
+    operator_point = np.asarray(scenario.operator_point or handle, dtype=float)
+    pivot = np.asarray(scenario.pivot or component.reference_point, dtype=float)
+    c0 = np.eye(4)
+    c0[:3, 3] = component.attachments[0]
+    X_P0C = layout.X_PF[0] @ np.linalg.inv(c0)
+    return ResolvedCooperativeRun(
+        scenario, cell, layout, geometries, leader, setpoints, start, target, operator_point, pivot, X_P0C
+    )
