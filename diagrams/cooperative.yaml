@@ -86,7 +86,7 @@ controller:
 # measures (m/(N s), rad/(N m s)), at most 2 mm and 0.17 deg from the layout's.
 internal_wrench:
   enabled: true
-  force_gain: 1.0e-7
+  force_gain: 3.0e-7
   moment_gain: 1.0e-6
   max_offset: 0.002
   max_angle: 0.003

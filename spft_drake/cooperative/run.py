@@ -4,7 +4,9 @@ The run ends when the component's reference point and angles have stayed
 within the tolerances of the target for ``hold_after_aligned``, or at
 ``max_alignment_time``. Its summary gives the final error at the reference
 point, the largest internal wrench the plant saw (truth) against the largest
-push, and how well the estimates followed the truth.
+push, and how well the estimates followed the truth (each 5 ms log row, and averaged over 0.1 s as the
+intention's filter does: what is left then is the inertia of the component and platforms, which the
+estimate does not compensate yet).
 """
 
 import json
@@ -85,7 +87,7 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     internal_force = np.linalg.norm(internal.reshape(len(internal), n, 6)[:, :, :3], axis=2).max(axis=1)
     push_force = np.linalg.norm(pushes[:, :3], axis=1)
     moving = push_force > 1.0
-    # The truth's internal wrench in C, to compare with the estimate (C turns only by the alignment's small angles).
+    true_push = _push_in_c(run, poses, pushes)
     return {
         "reason": reason,
         "t_end_s": float(t_end),
@@ -96,9 +98,8 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_internal_force_N": float(internal_force.max()),
         "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
         "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
-        "push_estimate_rms_error_N": float(
-            np.sqrt(np.mean(np.sum((estimated_push[:, :3] - _push_in_c(run, poses, pushes)) ** 2, axis=1)))
-        ),
+        "push_estimate_rms_error_N": _rms(estimated_push[:, :3] - true_push),
+        "push_estimate_filtered_rms_error_N": _rms(_moving_average(estimated_push[:, :3] - true_push, 20)),
         "max_estimated_internal_force_N": float(
             np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
         ),
@@ -108,3 +109,15 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
 def _push_in_c(run: ResolvedCooperativeRun, poses, pushes) -> np.ndarray:
     """The true push's force, in C (the estimate's frame), row by row."""
     return np.array([pose_matrix(q)[:3, :3].T @ f for q, f in zip(poses, pushes[:, :3], strict=True)])
+
+
+def _rms(errors: np.ndarray) -> float:
+    """RMS of the rows' lengths."""
+    return float(np.sqrt(np.mean(np.sum(errors**2, axis=1))))
+
+
+def _moving_average(rows: np.ndarray, n: int) -> np.ndarray:
+    """Each row averaged with the n - 1 before it (fewer at the start): what a 0.1 s filter leaves at 5 ms."""
+    sums = np.cumsum(np.vstack([np.zeros(rows.shape[1]), rows]), axis=0)
+    counts = np.minimum(np.arange(1, len(rows) + 1), n)[:, None]
+    return (sums[1:] - sums[np.maximum(np.arange(1, len(rows) + 1) - n, 0)]) / counts

@@ -27,17 +27,18 @@ class InternalWrenchLoopConfig:
 
     Attributes:
         enabled: Whether the loop runs (False: the fixtures stay where the layout puts them).
-        force_gain: How fast a fixture moves per newton of internal force, m/(N s). With the reference
-            platform's stiffness (kp G G^T: about 16 N/um along x, 88 N/um along z) and two platforms, 1e-7
-            relieves a squeeze along the component in about 0.3 s and a vertical one in 0.06 s; each loop
-            period moves a fixture less than a twentieth of the way, so the loop is stable.
+        force_gain: How fast a fixture moves per newton of internal force, m/(N s). Two platforms squeezing
+            the component through the legs' stiffness k (kp G G^T: about 16 N/um along x and 88 N/um along z
+            for the reference platform) relieve it at the rate 2 g k / 2 = g k: 3e-7 takes a squeeze along the
+            component down by e in about 0.2 s and a vertical one in 0.04 s, and moves a fixture less than a
+            sixth of the way in one loop period, so the loop is stable.
         moment_gain: The same per newton metre, rad/(N m s).
         max_offset: How far the loop may move a fixture from where the layout puts it, m.
         max_angle: The same in angle, rad.
     """
 
     enabled: bool = True
-    force_gain: float = number(1e-7, ge=0.0, le=1e-4, unit="m/(N s)")
+    force_gain: float = number(3e-7, ge=0.0, le=1e-4, unit="m/(N s)")
     moment_gain: float = number(1e-6, ge=0.0, le=1e-2, unit="rad/(N m s)")
     max_offset: float = number(2e-3, ge=0.0, le=0.05, unit="m")
     max_angle: float = number(3e-3, ge=0.0, le=0.1, unit="rad")

@@ -1,0 +1,53 @@
+"""The cooperative alignment run (issue 36): two platforms align one component by a simulated hand.
+
+Checked against the plant's truth: the component's reference point against
+its target, the internal wrench from the attachments' reactions against the
+push the hand applied, and a misplaced base's squeeze with and without the
+internal-wrench loop.
+"""
+
+import numpy as np
+import pytest
+
+from spft_drake.cooperative.run import run_cooperative
+from spft_drake.cooperative.scenario import load_cooperative_run
+
+pytestmark = pytest.mark.sim
+
+SHORT = """target_pose_offset: [0.004, -0.003, 0.002, 0.0012, -0.0009, 0.006]
+hold_after_aligned: 0.5
+max_alignment_time: 25.0
+"""
+
+
+def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held_down():
+    run = load_cooperative_run(overrides=SHORT)
+    summary = run_cooperative(run).summary
+    assert summary["reason"] == "aligned"
+    assert summary["final_position_error_m"] <= run.scenario.position_tolerance
+    assert summary["final_orientation_error_rad"] <= run.scenario.orientation_tolerance
+    # While the hand pushes, what the platforms squeeze into the component stays a small part of the push.
+    assert summary["max_internal_force_while_pushing_N"] < 0.15 * summary["max_push_N"]
+    assert summary["max_push_N"] > 60.0  # the hand did push past the intention's threshold
+    # The push estimate follows the truth within the load cells' noise and the unmodelled inertia.
+    assert summary["push_estimate_filtered_rms_error_N"] < 20.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it(seed):
+    error = np.random.default_rng(seed).uniform(-1, 1, 3) * 4e-4
+    text = ", ".join(f"{e:.6f}" for e in error)
+    overrides = (
+        "cell:\n  platforms:\n    - {name: left, base_pose: [-1.25, 0, 0, 0, 0, 0], station: {fixtures: true}}\n"
+        f"    - {{name: right, base_pose: [1.25, 0, 0, 0, 0, 0], base_pose_error: [{text}, 0, 0, 0],"
+        " station: {fixtures: true}}\n"
+        "operator: {start_delay: 100.0}\nmax_alignment_time: 1.5\n"
+    )
+    run = load_cooperative_run(overrides=overrides)
+    forces = {}
+    for loop in (False, True):
+        _, internal = run_cooperative(run, internal_loop=loop).logs["internal_wrench_true"]
+        forces[loop] = np.linalg.norm(internal[-1].reshape(2, 6)[:, :3], axis=1).max()
+    # Without the loop the base's fraction of a millimetre squeezes at about the legs' 8 N/um pair stiffness.
+    assert forces[False] > 2e6 * np.abs(error).max()
+    assert forces[True] < 0.05 * forces[False]
