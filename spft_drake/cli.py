@@ -331,6 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
         add(sub)
 
     # Commands of other packages, each registering its own parsers.
+    from spft_drake.cooperative_cli import add_parsers as add_cooperative_parsers
     from spft_drake.experiments.cli import add_parsers as add_experiment_parsers
     from spft_drake.hardware_cli import add_parsers as add_hardware_parsers
     from spft_drake.kinematics_cli import add_parsers as add_kinematics_parsers
@@ -342,6 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_platform_parsers(sub)
     add_kinematics_parsers(sub)
     add_scenario_parsers(sub)
+    add_cooperative_parsers(sub)
     return parser
 
 

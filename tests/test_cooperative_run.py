@@ -6,6 +6,8 @@ push the hand applied, and a misplaced base's squeeze with and without the
 internal-wrench loop.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -51,3 +53,20 @@ def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it(seed)
     # Without the loop the base's fraction of a millimetre squeezes at about the legs' 8 N/um pair stiffness.
     assert forces[False] > 2e6 * np.abs(error).max()
     assert forces[True] < 0.05 * forces[False]
+
+
+def test_spft_cooperative_writes_the_run_and_says_whether_it_aligned(tmp_path, capsys):
+    from spft_drake.cli import main
+
+    out = tmp_path / "run"
+    assert main(["cooperative", "--no-replay", "-o", str(out), "--set", "max_alignment_time: 0.3"]) == 3
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reason"] == "timed out" and summary["t_end_s"] == pytest.approx(0.3)
+    rows = (out / "cooperative_log.csv").read_text().splitlines()
+    assert rows[0].split(",")[:2] == ["t", "component_x"] and len(rows) == 1 + 61
+    assert "timed out" in capsys.readouterr().err
+    # Bad input: a clear message naming the field, exit 2, no traceback, nothing written.
+    bad = tmp_path / "bad"
+    assert main(["cooperative", "--no-replay", "-o", str(bad), "--set", "cell: {settle_time: -1}"]) == 2
+    err = capsys.readouterr().err
+    assert "settle_time" in err and "Traceback" not in err and not bad.exists()

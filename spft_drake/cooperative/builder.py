@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.calibration_poses import calibration_poses
@@ -30,6 +30,7 @@ from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
 from spft_drake.systems.simulated_operator import SimulatedOperator
 from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
+from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
 
 #: What a run logs: name -> (the system that gives it, its output port).
 LOGGED = {
@@ -98,6 +99,8 @@ def build_cooperative_diagram(
         _add_operator(builder, run, parts)
     else:
         builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
+    if meshcat is not None:
+        _add_markers(builder, run, parts, meshcat)
     for name, (owner, port) in LOGGED.items():
         logger = LogVectorOutput(getattr(parts, owner).GetOutputPort(port), builder, run.scenario.log_period)
         logger.set_name(f"log_{name}")
@@ -187,3 +190,40 @@ def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: C
     )
     builder.Connect(parts.station.GetOutputPort("component_pose_true"), operator.GetInputPort("platform_pose_true"))
     builder.Connect(operator.GetOutputPort("external_wrench"), parts.station.GetInputPort("external_wrench"))
+
+
+def _moved_to_origin(point, rows: int, block: int = 0) -> np.ndarray:
+    """A (6 x rows) map: the 6-block ``block`` of a wrench vector, [f; m] at ``point`` (in C), as [f; m] at C's
+    origin: m + point x f."""
+    A = np.zeros((6, rows))
+    A[:, 6 * block : 6 * block + 6] = np.eye(6)
+    x, y, z = np.asarray(point, dtype=float)
+    A[3:6, 6 * block : 6 * block + 3] = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return A
+
+
+def _add_markers(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts, meshcat) -> None:
+    """Meshcat: the estimated push at the operator point (green) and each attachment's internal force (orange,
+    ten times longer per newton), drawn on the component's true pose; the plant is drawn by the station."""
+    visualization = run.cell.scenario.visualization
+    pose = parts.station.GetOutputPort("component_pose_true")
+    n = len(run.names)
+    arrows = [("push", parts.cooperative_wrench.GetOutputPort("push"), _moved_to_origin(run.operator_point, 6))]
+    internal = parts.cooperative_wrench.GetOutputPort("internal_wrench")
+    for k, (name, c) in enumerate(zip(run.names, run.layout.attachments, strict=True)):
+        arrows.append((f"internal_{name}", internal, _moved_to_origin(c, 6 * n, k)))
+    for name, port, A in arrows:
+        gain = builder.AddNamedSystem(f"{name}_at_component_origin", MatrixGain(A))
+        builder.Connect(port, gain.get_input_port())
+        push = name == "push"
+        add_wrench_arrow(
+            builder,
+            meshcat,
+            gain.get_output_port(),
+            pose,
+            name=name,
+            rgba=(0.1, 0.7, 0.2, 1.0) if push else (0.95, 0.55, 0.1, 1.0),
+            newtons_per_meter=visualization.newtons_per_meter * (1.0 if push else 0.1),
+            publish_period=visualization.publish_period,
+            min_force=5.0 if push else 1.0,
+        )

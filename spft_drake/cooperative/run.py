@@ -57,22 +57,54 @@ def run_cooperative(
 
     hold = HeldFor(aligned, scenario.hold_after_aligned, "aligned")
     if meshcat is not None:
-        meshcat.StartRecording()
+        meshcat.StartRecording(frames_per_second=32.0)
     simulator.Initialize()
     t, reason = run_chunks(simulator, chunk=0.05, t_end=scenario.max_alignment_time, after=[hold])
-    if meshcat is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
     logs = {}
     for name in LOGGED:
         log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().T.copy())
     summary = summarize(run, logs, t, reason or "timed out", hold.first)
+    result = CooperativeResult(summary, logs)
     if output_dir is not None:
-        output_dir = Path(output_dir)
-        output_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(output_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
-    return CooperativeResult(summary, logs)
+        write_outputs(result, Path(output_dir), meshcat)
+    return result
+
+
+#: The columns of ``cooperative_log.csv``, after ``t``.
+LOG_COLUMNS = (
+    [f"component_{a}" for a in ("x", "y", "z", "alpha", "beta", "gamma")]
+    + [f"push_true_{a}" for a in ("fx", "fy", "fz", "mx", "my", "mz")]
+    + [f"push_{a}" for a in ("fx", "fy", "fz", "mx", "my", "mz")]
+    + ["internal_force_true", "internal_force"]
+)
+
+
+def write_outputs(result: CooperativeResult, out: Path, meshcat=None) -> list[Path]:
+    """``summary.json``, ``cooperative_log.csv`` (SI units; the push true in W at the reference point, the
+    estimate in C at the operator point; the largest attachment's internal force) and, with a Meshcat that
+    recorded the run, ``replay.html``. Each file is written whole or not at all."""
+    from spft_drake.visualization.meshcat_wrench import write_recording_html
+
+    out.mkdir(parents=True, exist_ok=True)
+    logs = result.logs
+    t, poses = logs["component_pose_true"]
+    n = logs["internal_wrench_true"][1].shape[1] // 6
+
+    def largest(rows):
+        return np.linalg.norm(rows.reshape(len(rows), n, 6)[:, :, :3], axis=2).max(axis=1)
+
+    table = np.column_stack(
+        [t, poses, logs["external_wrench_true"][1], logs["push"][1]]
+        + [largest(logs["internal_wrench_true"][1]), largest(logs["internal_wrench"][1])]
+    )
+    lines = [",".join(["t", *LOG_COLUMNS])] + [",".join(repr(float(v)) for v in row) for row in table]
+    paths = [out / "summary.json", out / "cooperative_log.csv"]
+    atomic_write_text(paths[0], json.dumps(result.summary, indent=2) + "\n")
+    atomic_write_text(paths[1], "\n".join(lines) + "\n")
+    if meshcat is not None:
+        paths.append(write_recording_html(meshcat, out / "replay.html"))
+    return paths
 
 
 def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str, aligned_at) -> dict:

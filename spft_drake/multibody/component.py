@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import Box
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
@@ -161,6 +162,11 @@ def add_component(
         pieces.append(piece)
     for piece in pieces[1:]:
         plant.AddWeldConstraint(pieces[0], RigidTransform(), piece, RigidTransform())
+    if plant.geometry_source_is_registered():
+        # Its picture: the box of its inertia, about its barycentre (as the payloads are drawn).
+        plant.RegisterVisualGeometry(
+            pieces[0], RigidTransform(barycenter), Box(*size), f"{name}_visual", np.array([0.55, 0.6, 0.75, 0.9])
+        )
     return ComponentModel(component, tuple(pieces), tuple(joints), tuple(frames), tuple(platforms))
 
 
