@@ -291,6 +291,24 @@ class _Experiment:
         return "experiment_" + self.name.replace("-", "_") + ".yaml"
 
 
+def _cmd_cooperative(args) -> int:
+    from spft_drake.experiments.cooperative import load_cooperative_study, run_cooperative_study
+
+    study, run = load_cooperative_study(args.scenario, quick=args.quick, overrides=args.set)
+    summary = run_cooperative_study(study, run, output_dir=args.output, source=args.scenario, progress=_progress)
+    h = summary["headline"]
+    worst = (
+        "no case"
+        if h["worst_case"] is None
+        else (
+            f"worst {h['worst_case']}: {h['worst_force_off_N']:.0f} N without the loop, {h['worst_force_on_N']:.2f} N"
+            " with it"
+        )
+    )
+    print(f"cooperative: {h['cases']} cases, {worst}; wrote {args.output} in {summary['timing']['wall_time_s']:.0f} s")
+    return 0
+
+
 _EXPERIMENTS = (
     _Experiment(
         "known-load",
@@ -374,6 +392,16 @@ _EXPERIMENTS = (
         " (bode.png, response.csv, summary.json, summary.md). The runs are Dask tasks as the tolerance"
         " campaign's (--serial, --scheduler, --workers). Exit 1 when a run failed.",
         options=_campaign_options("run one after the other in this process"),
+    ),
+    _Experiment(
+        "cooperative",
+        _cmd_cooperative,
+        "two platforms, one component: the internal wrench placement errors leave, with and without the loop",
+        "Move one platform's base, or the fixture that holds the component on it, off its nominal pose by one"
+        " error along one axis (and seeded random errors of all six), hold the component still with the"
+        " internal-wrench loop off and then on, and read the internal force and moment the plant carries"
+        " through the attachments; then the scenario's alignment by hand, loop off and on (cases.csv,"
+        " summary.json, summary.md).",
     ),
 )
 
