@@ -11,8 +11,8 @@ import json
 import pytest
 
 from spft_drake.cli import main
-from spft_drake.core.wrench import screw_matrix
 from spft_drake.cooperative.scenario import load_cooperative_run
+from spft_drake.core.wrench import screw_matrix
 
 pytestmark = pytest.mark.sim
 
