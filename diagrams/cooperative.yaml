@@ -90,6 +90,17 @@ internal_wrench:
   moment_gain: 1.0e-6
   max_offset: 0.002
   max_angle: 0.003
+# Each platform's fault monitor (spft_drake.core.fault_monitor.FaultMonitorConfig,
+# docs/safety.md): its limbs, FK and station; the push on the first platform's,
+# where it is reported. A fault on either stops both: one motion law decelerates
+# the component, and every platform follows it.
+fault_monitor:
+  enabled: true
+  load_cell_step_limit: 1000.0
+  force_limit_factor: 4.0
+  torque_limit_factor: 4.0
+  drift_limit: 25.0
+  flat_samples: 5
 # The operator pushes a handle on the component's top, near its mating end
 # (in C); the push is judged there, and the component turns about its
 # reference point (the mating end's centre).

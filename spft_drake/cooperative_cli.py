@@ -6,8 +6,8 @@ from pathlib import Path
 
 from spft_drake.errors import SpftInputError
 
-#: Exit statuses: aligned, not aligned within the run's time.
-EXIT_OK, EXIT_NOT_ALIGNED = 0, 3
+#: Exit statuses: aligned, a protective stop, not aligned within the run's time (as ``spft simulate``'s).
+EXIT_OK, EXIT_NOT_ALIGNED, EXIT_FAULT = 0, 1, 3
 
 
 def _cmd_cooperative(args) -> int:
@@ -34,6 +34,14 @@ def _cmd_cooperative(args) -> int:
         f" (push at most {s['max_push_N']:.1f} N); wrote {out}",
         file=sys.stderr,
     )
+    if s["faults"]:
+        f = s["faults"][0]
+        print(
+            f"spft cooperative: protective stop: {f['cause']} on the {f['platform']} platform"
+            f" (limb {f['limb']}) at {f['time_s']:.3f} s; both platforms stopped",
+            file=sys.stderr,
+        )
+        return EXIT_FAULT
     return EXIT_OK if s["reason"] == "aligned" else EXIT_NOT_ALIGNED
 
 
@@ -49,8 +57,9 @@ def add_parsers(sub) -> None:
             "Simulate a cooperative alignment: the platforms of the scenario's cell carry one component, each"
             " with its own sensors and estimator chain; one motion law moves the component the way a simulated"
             " hand pushes it, every platform follows, and the internal-wrench loop relieves what they squeeze"
-            " into it. Writes summary.json, cooperative_log.csv and replay.html (Meshcat) to --output. Exit 0"
-            " when aligned, 3 when not within max_alignment_time, 2 on bad input."
+            " into it; a fault on any platform's monitor stops them all. Writes summary.json, cooperative_log.csv"
+            " and replay.html (Meshcat) to --output. Exit 0 when aligned, 1 when not aligned"
+            " within max_alignment_time, 3 after a protective stop, 2 on bad input."
         ),
     )
     p.add_argument(

@@ -132,3 +132,38 @@ def test_the_cooperative_wrench_system_reports_the_push_for_the_first_platforms_
     builder = DiagramBuilder()
     builder.AddSystem(system)
     builder.Build()  # a well-formed system (no algebraic loop of its own)
+
+
+def test_the_pair_reports_the_first_fault_and_is_armed_only_when_every_monitor_is():
+    from spft_drake.core.fault_monitor import (
+        FAULT_STATUS_ARMED,
+        FAULT_STATUS_CAUSE,
+        FAULT_STATUS_DETECTED,
+        FAULT_STATUS_FAULTED,
+        FAULT_STATUS_SIZE,
+    )
+    from spft_drake.systems.pair_safety import FirstFault, first_fault
+
+    def status(armed, faulted=False, cause=0, detected=np.nan):
+        s = np.zeros(FAULT_STATUS_SIZE)
+        s[[FAULT_STATUS_ARMED, FAULT_STATUS_FAULTED, FAULT_STATUS_CAUSE, FAULT_STATUS_DETECTED]] = (
+            float(armed),
+            float(faulted),
+            cause,
+            detected,
+        )
+        return s
+
+    combined, k = first_fault([status(True), status(False)])
+    assert k == 0 and combined[FAULT_STATUS_ARMED] == 0.0 and combined[FAULT_STATUS_FAULTED] == 0.0
+    assert first_fault([status(True), status(True)])[0][FAULT_STATUS_ARMED] == 1.0
+    combined, k = first_fault([status(True), status(True, True, 8, 1.21)])
+    assert k == 2 and combined[FAULT_STATUS_CAUSE] == 8
+    combined, k = first_fault([status(True, True, 3, 1.30), status(True, True, 8, 1.21)])
+    assert k == 2 and combined[FAULT_STATUS_CAUSE] == 8  # the one latched first
+    system = FirstFault(["left", "right"])
+    context = system.CreateDefaultContext()
+    system.GetInputPort("left.fault_status").FixValue(context, status(True, True, 3, 1.30))
+    system.GetInputPort("right.fault_status").FixValue(context, status(True))
+    assert system.GetOutputPort("faulted_platform").Eval(context)[0] == 1.0
+    assert system.GetOutputPort("fault_status").Eval(context)[FAULT_STATUS_CAUSE] == 3

@@ -59,7 +59,7 @@ def test_spft_cooperative_writes_the_run_and_says_whether_it_aligned(tmp_path, c
     from spft_drake.cli import main
 
     out = tmp_path / "run"
-    assert main(["cooperative", "--no-replay", "-o", str(out), "--set", "max_alignment_time: 0.3"]) == 3
+    assert main(["cooperative", "--no-replay", "-o", str(out), "--set", "max_alignment_time: 0.3"]) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["reason"] == "timed out" and summary["t_end_s"] == pytest.approx(0.3)
     rows = (out / "cooperative_log.csv").read_text().splitlines()
@@ -70,3 +70,33 @@ def test_spft_cooperative_writes_the_run_and_says_whether_it_aligned(tmp_path, c
     assert main(["cooperative", "--no-replay", "-o", str(bad), "--set", "cell: {settle_time: -1}"]) == 2
     err = capsys.readouterr().err
     assert "settle_time" in err and "Traceback" not in err and not bad.exists()
+
+
+def _with_right_fault(fault: str) -> str:
+    """SHORT with a fault on the right platform's sensors (both platforms as the shipped cell has them)."""
+    station = "{platform: reference_platform.yaml, fixtures: true, sensors: {load_cell_noise_std: 4.939,"
+    station += " load_cell_common_noise_std: 1.731, seed: %d}, as_built: {seed: %d}%s}"
+    faults = f", faults: [{fault}]"
+    return SHORT + (
+        "cell:\n  platforms:\n"
+        f"    - {{name: left, base_pose: [-1.25, 0, 0, 0, 0, 0], station: {station % (11, 12, '')}}}\n"
+        f"    - {{name: right, base_pose: [1.25, 0, 0, 0, 0, 0], station: {station % (21, 22, faults)}}}\n"
+    )
+
+
+def test_a_fault_on_either_platform_stops_both_under_control():
+    run = load_cooperative_run(
+        overrides=_with_right_fault("{kind: load_cell_spike, limb: 3, start: 1.2, magnitude: 5000.0}")
+    )
+    result = run_cooperative(run)
+    (fault,) = result.summary["faults"]
+    assert fault["platform"] == "right" and fault["cause"] == "load_cell_step" and fault["limb"] == 3
+    assert 1.2 <= fault["time_s"] <= 1.2015 and fault["detected_s"] <= 1.21
+    t, poses = result.logs["component_pose_true"]
+    speed = np.linalg.norm(np.diff(poses[:, :3], axis=0), axis=1) / np.diff(t)
+    assert speed[(t[1:] > 1.0) & (t[1:] < 1.2)].max() > 2e-3  # it was moving when the fault came
+    assert speed[t[1:] > 1.4].max() < 1e-4  # and both stopped, together
+    _, internal = result.logs["internal_wrench_true"]
+    late = internal[t > 1.2].reshape(-1, 2, 6)
+    assert np.linalg.norm(late[:, :, :3], axis=2).max() < 50.0  # nothing squeezed on the way
+    assert result.summary["reason"] != "aligned"

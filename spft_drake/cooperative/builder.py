@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import LinearSystem, LogVectorOutput, MatrixGain
 
-from spft_drake.cooperative.scenario import ResolvedCooperativeRun
+from spft_drake.cooperative.scenario import ResolvedCooperativeRun, monitor_limits
 from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.gravity import GravityModel, identify_gravity
 from spft_drake.multibody.leg_statics import leg_weight_wrench
@@ -25,9 +25,11 @@ from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.cooperative_commander import CooperativeCommander
 from spft_drake.systems.cooperative_wrench import CooperativeWrenchSystem
+from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
+from spft_drake.systems.pair_safety import FirstFault
 from spft_drake.systems.simulated_operator import SimulatedOperator
 from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
 from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
@@ -44,6 +46,8 @@ LOGGED = {
     "corrections": ("cooperative_commander", "corrections"),
     "intention": ("intention", "intention"),
     "controller_status": ("controller", "controller_status"),
+    "fault_status": ("safety", "fault_status"),
+    "faulted_platform": ("safety", "faulted_platform"),
 }
 
 
@@ -59,6 +63,9 @@ class CooperativeParts:
     controller: object = None
     cooperative_commander: object = None
     operator: object = None
+    ramps: list = field(default_factory=list)
+    monitors: list = field(default_factory=list)
+    safety: object = None
 
 
 def design_gravity_model(run: ResolvedCooperativeRun, k: int) -> GravityModel:
@@ -95,6 +102,7 @@ def build_cooperative_diagram(
     station = parts.station = builder.AddSystem(MakeCooperativeStation(run.cell, meshcat=meshcat))
     _add_estimators(builder, run, parts)
     _add_motion(builder, run, parts, internal_loop)
+    _add_safety(builder, run, parts)
     if with_operator:
         _add_operator(builder, run, parts)
     else:
@@ -102,6 +110,8 @@ def build_cooperative_diagram(
     if meshcat is not None:
         _add_markers(builder, run, parts, meshcat)
     for name, (owner, port) in LOGGED.items():
+        if getattr(parts, owner) is None:
+            continue  # no fault monitor
         logger = LogVectorOutput(getattr(parts, owner).GetOutputPort(port), builder, run.scenario.log_period)
         logger.set_name(f"log_{name}")
     diagram = builder.Build()
@@ -172,6 +182,7 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
         ramp = builder.AddNamedSystem(f"{name}.command_ramp", command_ramp(start, config.command_period))
         builder.Connect(commander.GetOutputPort(f"{name}.limb_length_step"), ramp.get_input_port())
         builder.Connect(ramp.get_output_port(), parts.station.GetInputPort(f"{name}.limb_length_command"))
+        parts.ramps.append(ramp)
 
 
 def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
@@ -227,3 +238,63 @@ def _add_markers(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Co
             publish_period=visualization.publish_period,
             min_force=5.0 if push else 1.0,
         )
+
+
+def _add_safety(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
+    """Each platform's fault monitor on its own sample window, and ``pair_safety`` to the motion law.
+
+    The first platform's monitor also checks the push (the leader's wrench); the others check their limbs,
+    FK and station only: their compensated wrench carries their share of the component, not a push.
+    """
+    scenario = run.scenario
+    period = scenario.controller.period
+    if not scenario.fault_monitor.enabled:
+        return
+    parts.safety = builder.AddSystem(FirstFault(list(run.names)))
+    for k, (name, geometry) in enumerate(zip(run.names, run.geometries, strict=True)):
+        sample_period = 1.0 / run.cell.machines[k].sensors.sample_rate
+        samples = round(period / sample_period)
+        monitor = builder.AddNamedSystem(
+            f"{name}.fault_monitor", FaultMonitor(geometry, monitor_limits(run, k, period), period, samples)
+        )
+        station = parts.station
+        window = add_sample_window(
+            builder,
+            station.GetOutputPort(f"{name}.limb_lengths_measured"),
+            station.GetOutputPort(f"{name}.limb_forces_measured"),
+            parts.ramps[k].get_output_port(),
+            sample_period,
+            samples,
+            name=f"{name}.fault_monitor",
+        )
+        fk = parts.fk[k]
+        inputs = {
+            "limb_samples": window,
+            "fk_status": fk.GetOutputPort("fk_status"),
+            "X_BP": fk.GetOutputPort("X_BP"),
+            "station_status": station.GetOutputPort(f"{name}.station_status"),
+            "intention": parts.intention.GetOutputPort("intention"),
+            "controller_status": parts.controller.GetOutputPort("controller_status"),
+        }
+        if k == 0:
+            inputs["external_wrench"] = _filtered_push(builder, run, parts)
+        for port_name, port in inputs.items():
+            builder.Connect(port, monitor.GetInputPort(port_name))
+        builder.Connect(monitor.GetOutputPort("fault_status"), parts.safety.GetInputPort(f"{name}.fault_status"))
+        parts.monitors.append(monitor)
+    builder.Connect(parts.safety.GetOutputPort("fault_status"), parts.controller.GetInputPort("fault_status"))
+
+
+def _filtered_push(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts):
+    """The leader's wrench through the intention's first-order filter (its time constant, at its period; C++).
+
+    The push is the sum of several platforms' estimates, whose noise the component's length turns into
+    tens of N m at the operator point: the monitor's overforce checks judge what the intention acts on.
+    """
+    intention = run.scenario.estimator.intention
+    tau, h = intention.filter_time_constant, intention.sample_period
+    a = 0.0 if tau == 0 else float(np.exp(-h / tau))
+    eye = np.eye(6)
+    gain = builder.AddNamedSystem("push_filter", LinearSystem(a * eye, (1.0 - a) * eye, eye, np.zeros((6, 6)), h))
+    builder.Connect(parts.cooperative_wrench.GetOutputPort("leader_wrench"), gain.get_input_port())
+    return gain.get_output_port()

@@ -22,6 +22,9 @@ from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.cooperative import pose_matrix
 from spft_drake.fileio import atomic_write_text
 
+#: How long a run goes on after a protective stop (the pair decelerates and holds), s.
+FAULT_HOLD = 0.5
+
 
 @dataclass(frozen=True)
 class CooperativeResult:
@@ -56,12 +59,23 @@ def run_cooperative(
         return distance <= scenario.position_tolerance and angle <= scenario.orientation_tolerance
 
     hold = HeldFor(aligned, scenario.hold_after_aligned, "aligned")
+    checks = [hold]
+    if diagram.HasSubsystemNamed("pair_safety"):
+        # A protective stop: the run ends once the pair has had FAULT_HOLD s to come to rest.
+        from spft_drake.core.fault_monitor import FAULT_STATUS_FAULTED
+
+        safety = diagram.GetSubsystemByName("pair_safety")
+        status = safety.GetOutputPort("fault_status")
+        safety_context = safety.GetMyContextFromRoot(context)
+        checks.append(HeldFor(lambda t: status.Eval(safety_context)[FAULT_STATUS_FAULTED] > 0.5, FAULT_HOLD, "fault"))
     if meshcat is not None:
         meshcat.StartRecording(frames_per_second=32.0)
     simulator.Initialize()
-    t, reason = run_chunks(simulator, chunk=0.05, t_end=scenario.max_alignment_time, after=[hold])
+    t, reason = run_chunks(simulator, chunk=0.05, t_end=scenario.max_alignment_time, after=checks)
     logs = {}
     for name in LOGGED:
+        if not diagram.HasSubsystemNamed(f"log_{name}"):
+            continue
         log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().T.copy())
     summary = summarize(run, logs, t, reason or "timed out", hold.first)
@@ -122,6 +136,7 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     true_push = _push_in_c(run, poses, pushes)
     return {
         "reason": reason,
+        "faults": _faults(run, logs),
         "t_end_s": float(t_end),
         "aligned_at_s": None if aligned_at is None else float(aligned_at),
         "final_position_error_m": distance,
@@ -153,3 +168,35 @@ def _moving_average(rows: np.ndarray, n: int) -> np.ndarray:
     sums = np.cumsum(np.vstack([np.zeros(rows.shape[1]), rows]), axis=0)
     counts = np.minimum(np.arange(1, len(rows) + 1), n)[:, None]
     return (sums[1:] - sums[np.maximum(np.arange(1, len(rows) + 1) - n, 0)]) / counts
+
+
+def _faults(run: ResolvedCooperativeRun, logs: dict) -> list[dict]:
+    """The fault the pair's safety latched, if any: which platform, its cause, limb and time."""
+    from spft_drake.core.fault_monitor import (
+        FAULT_CAUSES,
+        FAULT_STATUS_CAUSE,
+        FAULT_STATUS_DETECTED,
+        FAULT_STATUS_FAULTED,
+        FAULT_STATUS_LIMB,
+        FAULT_STATUS_TIME,
+    )
+
+    if "fault_status" not in logs:
+        return []
+    times, statuses = logs["fault_status"]
+    _, platforms = logs["faulted_platform"]
+    latched = np.nonzero(statuses[:, FAULT_STATUS_FAULTED] > 0.5)[0]
+    if not len(latched):
+        return []
+    i = latched[0]
+    status = statuses[i]
+    return [
+        {
+            "platform": run.names[int(platforms[i, 0]) - 1],
+            "cause": FAULT_CAUSES[int(status[FAULT_STATUS_CAUSE])][0],
+            "limb": int(status[FAULT_STATUS_LIMB]),
+            "time_s": float(status[FAULT_STATUS_TIME]),
+            "detected_s": float(status[FAULT_STATUS_DETECTED]),
+            "logged_s": float(times[i]),
+        }
+    ]

@@ -9,6 +9,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake.alignment.scenario import EstimatorConfig, OperatorScenario
 from spft_drake.core.cooperative import CooperativeLayout, leader_workspace, platform_setpoints, pose_matrix
+from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.geometry import PlatformGeometry, Workspace
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
@@ -40,6 +41,8 @@ class CooperativeRunScenario:
             was mounted gives, noise-free.
         controller: The component's motion law (the first platform's alignment controller).
         internal_wrench: The internal-wrench loop.
+        fault_monitor: Each platform's fault monitor (its limb checks; the push checked on the first
+            platform's, where the push is reported): a fault on any stops them all, under control.
         operator: The simulated operator; ``handle_point`` is in C.
         operator_point: Where the push is judged, in C (m); empty: the handle point.
         pivot: The point the component turns about and whose speed the law sets, in C (m); empty: the
@@ -57,6 +60,7 @@ class CooperativeRunScenario:
     gravity_model: str = choice("extended", MODEL_KINDS)
     controller: AlignmentControllerConfig = dataclasses.field(default_factory=AlignmentControllerConfig)
     internal_wrench: InternalWrenchLoopConfig = dataclasses.field(default_factory=InternalWrenchLoopConfig)
+    fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=FaultMonitorConfig)
     operator: OperatorScenario = dataclasses.field(default_factory=_operator)
     operator_point: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
     pivot: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
@@ -158,4 +162,34 @@ def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), pat
     X_P0C = layout.X_PF[0] @ np.linalg.inv(c0)
     return ResolvedCooperativeRun(
         scenario, cell, layout, geometries, leader, setpoints, start, target, operator_point, pivot, X_P0C
+    )
+
+
+def monitor_limits(run: ResolvedCooperativeRun, k: int, check_period: float):
+    """Platform k's fault monitor's numbers: its machine, the motion law's caps at the pivot, as far from its o1
+    as the pivot is (the first platform's torque limit at the operator point)."""
+    from spft_drake.core.fault_monitor import monitor_limits as limits
+
+    scenario, machine = run.scenario, run.cell.machines[k]
+    sensors = machine.sensors
+    X_WP = run.layout.X_WB[k] @ pose_matrix(run.start_setpoints[k])
+    X_WC = run.layout.component_pose(pose_matrix(run.start_setpoints[0]))
+    pivot_W = X_WC[:3, :3] @ run.pivot + X_WC[:3, 3]
+    reach = float(np.linalg.norm(pivot_W - X_WP[:3, 3]))
+    admittance = scenario.controller.admittance
+    intention = scenario.estimator.intention
+    return limits(
+        scenario.fault_monitor,
+        machine.nominal,
+        sample_period=1.0 / sensors.sample_rate,
+        check_period=check_period,
+        resolution=sensors.encoder_resolution,
+        encoder_noise=sensors.encoder_noise_std,
+        speeds=[(admittance.max_speed, admittance.max_angular_speed, reach)],
+        force_threshold=intention.force_threshold,
+        torque_threshold=intention.torque_threshold,
+        leg_stiffness=machine.multibody.leg.kp or None,
+        leg_damping=machine.multibody.leg.kd,
+        load_cell_noise=sensors.load_cell_noise_std,
+        torque_point=run.in_leader(run.operator_point) if k == 0 else (0.0, 0.0, 0.0),
     )
