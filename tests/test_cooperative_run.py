@@ -25,14 +25,15 @@ max_alignment_time: 25.0
 def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held_down():
     run = load_cooperative_run(overrides=SHORT)
     summary = run_cooperative(run).summary
-    assert summary["reason"] == "aligned"
+    assert summary["reason"] == "aligned" and not summary["faults"]
+    assert not summary["workspace_limit_hit"] and not summary["stroke_limit_hit"]
     assert summary["final_position_error_m"] <= run.scenario.position_tolerance
     assert summary["final_orientation_error_rad"] <= run.scenario.orientation_tolerance
     # While the hand pushes, what the platforms squeeze into the component stays a small part of the push.
     assert summary["max_internal_force_while_pushing_N"] < 0.15 * summary["max_push_N"]
     assert summary["max_push_N"] > 60.0  # the hand did push past the intention's threshold
     # The push estimate follows the truth within the load cells' noise and the unmodelled inertia.
-    assert summary["push_estimate_filtered_rms_error_N"] < 20.0
+    assert summary["push_error"]["low_passed"]["force_rms_N"] < 20.0
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -4,9 +4,9 @@ The run ends when the component's reference point and angles have stayed
 within the tolerances of the target for ``hold_after_aligned``, or at
 ``max_alignment_time``. Its summary gives the final error at the reference
 point, the largest internal wrench the plant saw (truth) against the largest
-push, and how well the estimates followed the truth (each 5 ms log row, and averaged over 0.1 s as the
-intention's filter does: what is left then is the inertia of the component and platforms, which the
-estimate does not compensate yet).
+push, and how well the push estimate followed the truth (``push_error``, as an alignment run's
+``wrench_error``: per 5 ms log row, and low-passed with the intention's filter; what is left then is
+mostly the inertia of the component and platforms, which the estimate does not compensate yet).
 """
 
 import json
@@ -16,11 +16,13 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from spft_drake.alignment.metrics import wrench_error_figures
 from spft_drake.alignment.runner import HeldFor, run_chunks
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.cooperative import pose_matrix
 from spft_drake.fileio import atomic_write_text
+from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_STROKE_LIMIT, CONTROLLER_STATUS_WORKSPACE_LIMIT
 
 #: How long a run goes on after a protective stop (the pair decelerates and holds), s.
 FAULT_HOLD = 0.5
@@ -133,10 +135,15 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     internal_force = np.linalg.norm(internal.reshape(len(internal), n, 6)[:, :, :3], axis=2).max(axis=1)
     push_force = np.linalg.norm(pushes[:, :3], axis=1)
     moving = push_force > 1.0
-    true_push = _push_in_c(run, poses, pushes)
+    true_push = _push_at_operator_point(run, poses, pushes)
+    times = logs["push"][0]
+    _, status = logs["controller_status"]
     return {
         "reason": reason,
         "faults": _faults(run, logs),
+        # The motion law's limits (the box that keeps every platform in its own, the strokes): ever met?
+        "workspace_limit_hit": bool((status[:, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5).any()),
+        "stroke_limit_hit": bool((status[:, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5).any()),
         "t_end_s": float(t_end),
         "aligned_at_s": None if aligned_at is None else float(aligned_at),
         "final_position_error_m": distance,
@@ -145,29 +152,25 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_internal_force_N": float(internal_force.max()),
         "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
         "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
-        "push_estimate_rms_error_N": _rms(estimated_push[:, :3] - true_push),
-        "push_estimate_filtered_rms_error_N": _rms(_moving_average(estimated_push[:, :3] - true_push, 20)),
+        # As an alignment run's ``wrench_error``: per sample and low-passed with the intention's filter.
+        "push_error": wrench_error_figures(
+            times, estimated_push, true_push, run.scenario.estimator.intention.filter_time_constant
+        ),
         "max_estimated_internal_force_N": float(
             np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
         ),
     }
 
 
-def _push_in_c(run: ResolvedCooperativeRun, poses, pushes) -> np.ndarray:
-    """The true push's force, in C (the estimate's frame), row by row."""
-    return np.array([pose_matrix(q)[:3, :3].T @ f for q, f in zip(poses, pushes[:, :3], strict=True)])
-
-
-def _rms(errors: np.ndarray) -> float:
-    """RMS of the rows' lengths."""
-    return float(np.sqrt(np.mean(np.sum(errors**2, axis=1))))
-
-
-def _moving_average(rows: np.ndarray, n: int) -> np.ndarray:
-    """Each row averaged with the n - 1 before it (fewer at the start): what a 0.1 s filter leaves at 5 ms."""
-    sums = np.cumsum(np.vstack([np.zeros(rows.shape[1]), rows]), axis=0)
-    counts = np.minimum(np.arange(1, len(rows) + 1), n)[:, None]
-    return (sums[1:] - sums[np.maximum(np.arange(1, len(rows) + 1) - n, 0)]) / counts
+def _push_at_operator_point(run: ResolvedCooperativeRun, poses, pushes) -> np.ndarray:
+    """The true push ([F; M] in W at the reference point) as the estimate gives it: at the operator point, in C."""
+    lever = np.asarray(run.cell.component.reference_point, dtype=float) - run.operator_point
+    out = np.empty_like(pushes)
+    for i, (q, w) in enumerate(zip(poses, pushes, strict=True)):
+        R = pose_matrix(q)[:3, :3]
+        F, M = R.T @ w[:3], R.T @ w[3:]
+        out[i] = np.concatenate([F, M + np.cross(lever, F)])
+    return out
 
 
 def _faults(run: ResolvedCooperativeRun, logs: dict) -> list[dict]:
