@@ -134,6 +134,10 @@ max_alignment_time: 10
 hold_after_aligned: 0.2
 EOF
 run simulate-beside spft simulate fast.yaml -o out/fast
+# Two platforms, one component, from the wheel's shipped cell: a 1 mm alignment.
+run cooperative spft cooperative --no-replay -o out/coop --set 'target_pose_offset: [0.001, 0.0, 0.0, 0.0, 0.0, 0.0]
+hold_after_aligned: 0.2'
+run cooperative-output test -s out/coop/summary.json -a -s out/coop/cooperative_log.csv
 run resolved-beside python -c '
 from pathlib import Path
 from spft_drake.alignment.resolved_run import load_alignment_scenario

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.core.cooperative import estimate_cooperative, pose_matrix, resultant
+from spft_drake.core.cooperative import (
+    estimate_cooperative,
+    leader_workspace,
+    platform_setpoints,
+    pose_matrix,
+    resultant,
+)
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.component import attachment_points_in_world, wrenches_in_world
@@ -131,6 +137,22 @@ def _truth_estimate(station, context, run, *, actual: bool):
     return estimate_cooperative(layout, X_BPs, wrenches, run.component.reference_point)
 
 
+def _pushed_and_checked(station, context, run, force, couple, point):
+    """Push the component for 0.25 s; the estimate from the truth (the actual cell) must give the push and the
+    plant's internal wrench. Returns the internal wrench's truth, (N x 2, 3) rows in W."""
+    station.GetInputPort("external_wrench").FixValue(context, np.concatenate([force, couple, point]))
+    Simulator(station, context).AdvanceTo(0.25)
+    exact = _truth_estimate(station, context, run, actual=True)
+    R_WC = exact.X_WC[:3, :3]
+    # The push at the reference point, in C: the applied force and couple moved there from ``point``.
+    F_C, M_C = R_WC.T @ force, R_WC.T @ couple
+    expected = np.concatenate([F_C, M_C + np.cross(point - run.component.reference_point, F_C)])
+    np.testing.assert_allclose(exact.push, expected, atol=0.05)
+    truth = station.GetOutputPort("internal_wrench_true").Eval(context).reshape(-1, 3)
+    np.testing.assert_allclose(exact.internal.reshape(-1, 3), truth @ R_WC, atol=0.05)
+    return truth, expected
+
+
 @pytest.mark.parametrize("seed", [5, 6])
 def test_the_estimate_splits_push_and_internal_wrench_as_the_plant_does(seed):
     rng = np.random.default_rng(seed)
@@ -147,17 +169,48 @@ def test_the_estimate_splits_push_and_internal_wrench_as_the_plant_does(seed):
         station.GetInputPort(f"{placed.name}.limb_length_command").FixValue(
             context, inverse_kinematics(machine.nominal, machine.initial_pose)
         )
-    station.GetInputPort("external_wrench").FixValue(context, np.concatenate([force, couple, point]))
-    Simulator(station, context).AdvanceTo(0.25)
-    exact = _truth_estimate(station, context, run, actual=True)
-    R_WC = exact.X_WC[:3, :3]
-    # The push at the reference point, in C: the applied force and couple moved there from ``point``.
-    F_C, M_C = R_WC.T @ force, R_WC.T @ couple
-    expected = np.concatenate([F_C, M_C + np.cross(point - run.component.reference_point, F_C)])
-    np.testing.assert_allclose(exact.push, expected, atol=0.05)
-    truth = station.GetOutputPort("internal_wrench_true").Eval(context).reshape(-1, 3)
-    np.testing.assert_allclose(exact.internal.reshape(-1, 3), truth @ R_WC, atol=0.05)
+    truth, expected = _pushed_and_checked(station, context, run, force, couple, point)
     assert np.abs(truth).max() > 100.0  # the misplaced base does squeeze it
     # Told the nominal cell only (as on the machine), the push still comes out within a newton.
     nominal = _truth_estimate(station, context, run, actual=False)
     np.testing.assert_allclose(nominal.push[:3], expected[:3], atol=1.0)
+
+
+def test_three_platforms_turned_on_their_bases_carry_a_plate(tmp_path):
+    # A cell no shipped file has: three platforms, each base turned about the vertical, under a 600 kg plate
+    # whose barycentre is off its centre.
+    (tmp_path / "plate.yaml").write_text(
+        "mass: 600.0\nsize: [3.0, 2.0, 0.2]\nbarycenter: [0.1, -0.05, 0.1]\n"
+        "attachments:\n  - [-1.2, -0.7, 0.0]\n  - [1.2, -0.6, 0.0]\n  - [0.1, 0.8, 0.0]\n"
+        "reference_point: [1.5, 0.0, 0.1]\n"
+    )
+    platforms = "".join(
+        f"    - {{name: {n}, base_pose: [{x}, {y}, 0, {a}, 0, 0], station: {{fixtures: true}}}}\n"
+        for n, x, y, a in (("a", -1.2, -0.7, 0.4), ("b", 1.2, -0.6, -1.9), ("c", 0.1, 0.8, 2.6))
+    )
+    (tmp_path / "cell.yaml").write_text(
+        f"cell:\n  component: plate.yaml\n  component_pose: [0, 0, 1.155, 0, 0, 0]\n  platforms:\n{platforms}"
+    )
+    run = load_cooperative_scenario(tmp_path / "cell.yaml")
+    station = MakeCooperativeStation(run)
+    rng = np.random.default_rng(9)
+    force, couple, point = rng.uniform(-150, 150, 3), rng.uniform(-40, 40, 3), rng.uniform(-1, 1, 3)
+    context = station.CreateDefaultContext()
+    for placed, machine in zip(run.scenario.platforms, run.machines, strict=True):
+        station.GetInputPort(f"{placed.name}.limb_length_command").FixValue(
+            context, inverse_kinematics(machine.nominal, machine.initial_pose)
+        )
+        assert (
+            np.abs(
+                station.GetOutputPort(f"{placed.name}.platform_pose_true").Eval(context) - machine.initial_pose
+            ).max()
+            < 2e-4
+        )  # each in its own base frame, turned
+    _pushed_and_checked(station, context, run, force, couple, point)
+    # The first platform's box keeps the other two inside theirs.
+    layout = cooperative_layout(run)
+    geometries = [m.nominal for m in run.machines]
+    half = leader_workspace(layout, [g.home_pose for g in geometries], [g.workspace.half_widths for g in geometries])
+    for u in rng.uniform(-1, 1, (100, 6)):
+        setpoints = platform_setpoints(layout, layout.component_pose(pose_matrix(geometries[0].home_pose + u * half)))
+        assert all(g.in_workspace(q) for g, q in zip(geometries, setpoints, strict=True))
