@@ -61,6 +61,10 @@ cell:
 # one motion law move the component; every platform follows it on the same tick.
 estimator:
   forward_kinematics: {sample_period: 0.005, offset: 0.004}
+  # The push less the inertia of everything that moves with the component (the
+  # component and each platform's platform and fixtures, 790 kg here), from the
+  # first platform's set-point 12 ms back (a single platform's compensation).
+  dynamic_compensation: {enabled: true, delay: 0.012}
   intention:
     sample_period: 0.005
     debounce_time: 0.02

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LinearSystem, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import ConstantVectorSource, LinearSystem, LogVectorOutput, MatrixGain
 
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun, monitor_limits
 from spft_drake.core.calibration_poses import calibration_poses
@@ -25,9 +25,10 @@ from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.command_ramp import command_ramp
 from spft_drake.systems.cooperative_commander import CooperativeCommander
 from spft_drake.systems.cooperative_wrench import CooperativeWrenchSystem
+from spft_drake.systems.dynamic_compensation import DynamicCompensationSystem, history_length, setpoint_history
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
 from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
-from spft_drake.systems.gravity_compensation import GravityCompensationSystem
+from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_SIZE, GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
 from spft_drake.systems.pair_safety import FirstFault
 from spft_drake.systems.simulated_operator import SimulatedOperator
@@ -46,6 +47,7 @@ LOGGED = {
     "corrections": ("cooperative_commander", "corrections"),
     "intention": ("intention", "intention"),
     "controller_status": ("controller", "controller_status"),
+    "push_compensated": ("dynamics", "external_wrench"),
     "fault_status": ("safety", "fault_status"),
     "faulted_platform": ("safety", "faulted_platform"),
 }
@@ -64,6 +66,8 @@ class CooperativeParts:
     cooperative_commander: object = None
     operator: object = None
     ramps: list = field(default_factory=list)
+    push: object = None  # the push the intention reads: at the first platform's o1, in its P
+    dynamics: object = None
     monitors: list = field(default_factory=list)
     safety: object = None
 
@@ -160,7 +164,8 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
     controller = parts.controller = builder.AddSystem(
         AlignmentController(run.leader_geometry, config, run.start_setpoints[0].copy(), pivot=run.in_leader(run.pivot))
     )
-    builder.Connect(parts.cooperative_wrench.GetOutputPort("leader_wrench"), intention.GetInputPort("external_wrench"))
+    parts.push = _add_push_dynamics(builder, run, parts)
+    builder.Connect(parts.push, intention.GetInputPort("external_wrench"))
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(parts.fk[0].GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
     substeps = round(config.period / config.command_period)
@@ -296,5 +301,37 @@ def _filtered_push(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: 
     a = 0.0 if tau == 0 else float(np.exp(-h / tau))
     eye = np.eye(6)
     gain = builder.AddNamedSystem("push_filter", LinearSystem(a * eye, (1.0 - a) * eye, eye, np.zeros((6, 6)), h))
-    builder.Connect(parts.cooperative_wrench.GetOutputPort("leader_wrench"), gain.get_input_port())
+    builder.Connect(parts.push, gain.get_input_port())
     return gain.get_output_port()
+
+
+def _add_push_dynamics(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts):
+    """The leader's wrench less the inertial wrench of everything that moves with the component
+    (``estimator.dynamic_compensation``): a single platform's dynamic compensation, run on the first
+    platform's set-point with the assembly's mass, barycentre and inertia in its P (``assembly_in_leader``)."""
+    leader = parts.cooperative_wrench.GetOutputPort("leader_wrench")
+    config = run.scenario.estimator.dynamic_compensation
+    if not config.enabled:
+        return leader
+    mass, barycenter, inertia = run.assembly_in_leader()
+    config = dataclasses.replace(
+        config,
+        rotational_inertia=config.rotational_inertia or inertia.ravel().tolist(),
+        legs=False,
+        leg_own_inertia=0.0,
+    )
+    period = run.scenario.controller.period
+    samples = history_length(config, period)
+    history = builder.AddNamedSystem("setpoint_history", setpoint_history(run.start_setpoints[0], period, samples))
+    dynamics = parts.dynamics = builder.AddNamedSystem(
+        "push_dynamics", DynamicCompensationSystem(run.geometries[0], config, period, samples)
+    )
+    model = np.zeros(GRAVITY_MODEL_SIZE)
+    model[:4] = [mass * run.geometries[0].gravity, *barycenter]
+    source = builder.AddNamedSystem("assembly_mass", ConstantVectorSource(model))
+    builder.Connect(parts.controller.GetOutputPort("pose_setpoint"), history.get_input_port())
+    builder.Connect(history.get_output_port(), dynamics.GetInputPort("setpoint_history"))
+    builder.Connect(leader, dynamics.GetInputPort("external_wrench"))
+    builder.Connect(source.get_output_port(), dynamics.GetInputPort("gravity_model"))
+    builder.Connect(parts.fk[0].GetOutputPort("X_BP"), dynamics.GetInputPort("X_BP"))
+    return dynamics.GetOutputPort("external_wrench")

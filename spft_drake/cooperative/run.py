@@ -137,6 +137,9 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     moving = push_force > 1.0
     true_push = _push_at_operator_point(run, poses, pushes)
     times = logs["push"][0]
+    if "push_compensated" in logs:
+        # What the intention read: the push less the moving assembly's inertia, at the first platform's o1.
+        estimated_push = _leader_to_operator_point(run, logs["push_compensated"][1])
     _, status = logs["controller_status"]
     return {
         "reason": reason,
@@ -171,6 +174,15 @@ def _push_at_operator_point(run: ResolvedCooperativeRun, poses, pushes) -> np.nd
         F, M = R.T @ w[:3], R.T @ w[3:]
         out[i] = np.concatenate([F, M + np.cross(lever, F)])
     return out
+
+
+def _leader_to_operator_point(run: ResolvedCooperativeRun, wrenches) -> np.ndarray:
+    """Wrenches [F; M] at the first platform's o1, in its P, as [F; M] at the operator point, in C (nominal)."""
+    R = run.X_P0C[:3, :3].T
+    p = run.in_leader(run.operator_point)
+    F = wrenches[:, :3]
+    M = wrenches[:, 3:] - np.cross(p, F)
+    return np.hstack([F @ R.T, M @ R.T])
 
 
 def _faults(run: ResolvedCooperativeRun, logs: dict) -> list[dict]:

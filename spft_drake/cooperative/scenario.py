@@ -8,7 +8,14 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake.alignment.scenario import EstimatorConfig, OperatorScenario
-from spft_drake.core.cooperative import CooperativeLayout, leader_workspace, platform_setpoints, pose_matrix
+from spft_drake.core.cooperative import (
+    CooperativeLayout,
+    box_inertia,
+    composite_inertia,
+    leader_workspace,
+    platform_setpoints,
+    pose_matrix,
+)
 from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.geometry import PlatformGeometry, Workspace
 from spft_drake.core.gravity import MODEL_KINDS
@@ -105,6 +112,26 @@ class ResolvedCooperativeRun:
     @property
     def names(self) -> tuple[str, ...]:
         return self.cell.names
+
+    def assembly_in_leader(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(mass, barycentre, rotational inertia about it) of what moves with the component, in the first
+        platform's P (nominal): the component and every platform's rigid system (platform, fixtures), each
+        fixed to the component as the layout holds it. The legs are left out."""
+        component = self.cell.component
+        parts = [
+            (
+                component.mass,
+                component.barycenter,
+                box_inertia(component.mass, component.size),
+                self.X_P0C,
+            )
+        ]
+        for k, machine in enumerate(self.cell.machines):
+            c = np.eye(4)
+            c[:3, 3] = component.attachments[k]
+            X_CPk = np.linalg.inv(self.layout.X_PF[k] @ np.linalg.inv(c))
+            parts.append((machine.mass, machine.barycenter, machine.rotational_inertia, self.X_P0C @ X_CPk))
+        return composite_inertia(parts)
 
     def in_leader(self, point_C) -> np.ndarray:
         """A point of C in the first platform's P (nominal), m."""

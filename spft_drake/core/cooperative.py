@@ -289,3 +289,31 @@ def leader_workspace(layout: CooperativeLayout, home_poses, half_widths, margin:
                 share = margin * half_widths[k, j] / moving.sum()
                 box[moving] = np.minimum(box[moving], share / np.abs(J[k, j, moving]))
     return box
+
+
+def composite_inertia(parts) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, barycentre, rotational inertia about it) of rigid parts fixed to one frame.
+
+    Args:
+        parts: (mass kg, barycentre (3,), inertia about the barycentre (3, 3), X (4, 4): the part's frame in the
+            common one) per part.
+    """
+    masses, centres, inertias = [], [], []
+    for mass, barycenter, inertia, X in parts:
+        R = np.asarray(X)[:3, :3]
+        masses.append(float(mass))
+        centres.append(R @ np.asarray(barycenter, dtype=float) + np.asarray(X)[:3, 3])
+        inertias.append(R @ np.asarray(inertia, dtype=float) @ R.T)
+    total = sum(masses)
+    centre = sum(m * c for m, c in zip(masses, centres, strict=True)) / total
+    inertia = np.zeros((3, 3))
+    for m, c, I in zip(masses, centres, inertias, strict=True):
+        d = c - centre
+        inertia += I + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return total, centre, inertia
+
+
+def box_inertia(mass: float, size) -> np.ndarray:
+    """A solid box's rotational inertia about its centre, in its axes (3, 3)."""
+    x, y, z = np.asarray(size, dtype=float) ** 2
+    return mass / 12.0 * np.diag([y + z, x + z, x + y])
