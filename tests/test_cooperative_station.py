@@ -8,6 +8,7 @@ them.
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.analysis import Simulator
 
 from spft_drake.core.cooperative import (
@@ -214,3 +215,31 @@ def test_three_platforms_turned_on_their_bases_carry_a_plate(tmp_path):
     for u in rng.uniform(-1, 1, (100, 6)):
         setpoints = platform_setpoints(layout, layout.component_pose(pose_matrix(geometries[0].home_pose + u * half)))
         assert all(g.in_workspace(q) for g, q in zip(geometries, setpoints, strict=True))
+
+
+def test_what_moves_with_the_component_weighs_and_turns_as_the_plants_bodies_do():
+    from spft_drake.cooperative.scenario import load_cooperative_run
+    from spft_drake.multibody.plant import find_stewart_model
+
+    run = load_cooperative_run()
+    station = MakeCooperativeStation(run.cell)
+    plant = station.GetSubsystemByName("plant")
+    context = plant.GetMyContextFromRoot(station.CreateDefaultContext())
+    model = component_model(station)
+    leader = find_stewart_model(plant, run.cell.machines[0].as_built, name=run.names[0])
+    bodies = [p.index() for p in model.pieces]
+    for name, machine in zip(run.names, run.cell.machines, strict=True):
+        platform = find_stewart_model(plant, machine.as_built, name=name)
+        bodies.append(platform.platform.index())
+        # Its fixtures: the other models parsed under its name.
+        for i in range(plant.num_model_instances()):
+            instance = ModelInstanceIndex(i)
+            if plant.GetModelInstanceName(instance).startswith(f"{name}::") and instance != platform.instance:
+                bodies += plant.GetBodyIndices(instance)
+    M = plant.CalcSpatialInertia(context, leader.platform.body_frame(), bodies)
+    mass, barycenter, inertia = run.assembly_in_leader()
+    assert M.get_mass() == pytest.approx(mass, rel=1e-12)
+    # The plant has the platforms sagged under the load (tens of micrometres): the layout is nominal.
+    np.testing.assert_allclose(M.get_com(), barycenter, atol=1e-4)
+    I_about_com = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+    np.testing.assert_allclose(I_about_com, inertia, rtol=1e-3, atol=0.05)
