@@ -6,7 +6,7 @@ from pathlib import Path
 
 from spft_drake.errors import SpftInputError
 
-#: Exit statuses: aligned, a protective stop, not aligned within the run's time (as ``spft simulate``'s).
+#: Exit statuses: aligned, not aligned within the run's time, a protective stop (as ``spft simulate``'s).
 EXIT_OK, EXIT_NOT_ALIGNED, EXIT_FAULT = 0, 1, 3
 
 

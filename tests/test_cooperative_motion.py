@@ -167,3 +167,33 @@ def test_the_pair_reports_the_first_fault_and_is_armed_only_when_every_monitor_i
     system.GetInputPort("right.fault_status").FixValue(context, status(True))
     assert system.GetOutputPort("faulted_platform").Eval(context)[0] == 1.0
     assert system.GetOutputPort("fault_status").Eval(context)[FAULT_STATUS_CAUSE] == 3
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ("controller: {period: 0.005, command_period: 0.003}\n", "controller.command_period"),
+        (
+            "estimator: {forward_kinematics: {sample_period: 0.005, offset: 0.006}}\n",
+            "estimator.forward_kinematics.offset",
+        ),
+        (
+            "operator: {behaviour: {period: 0.005, operator: {reaction_delay: 0.0123}}}\n",
+            "operator.behaviour.operator.reaction_delay",
+        ),
+        ("cell:\n  platforms:\n    - {name: Left}\n    - {name: right}\n", "cell.platforms[0].name"),
+        (
+            "cell:\n  platforms:\n    - {name: left}\n"
+            "    - {name: right, base_pose: [1.25, 0, 0, 0, 0, 0], station: {faults: [{kind: shove, magnitude: 100}]}}\n",
+            "cell.platforms[1].station.faults[0].kind",
+        ),
+        ("target_pose_offset: [0, 0, 0, 0.05, 0, 0]\n", "target_pose_offset"),
+    ],
+)
+def test_a_bad_cooperative_run_names_the_field(override, field):
+    from spft_drake.cooperative.scenario import load_cooperative_run
+    from spft_drake.errors import SpftInputError
+
+    with pytest.raises(SpftInputError) as raised:
+        load_cooperative_run(overrides=override)
+    assert raised.value.field == field

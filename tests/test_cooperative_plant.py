@@ -104,7 +104,7 @@ def test_a_mirrored_placement_shares_the_weight_equally_and_strains_nothing():
     for model in platforms:
         assert np.abs(platform_pose(plant, context, model) - GEOMETRY.home_pose).max() < 1e-4
         assert closure_gaps(plant, context, model).max() < 1e-6
-    assert piece_gaps(plant, context, component_model).max() < 1e-9
+    assert piece_gaps(context, component_model).max() < 1e-9
 
 
 @pytest.mark.parametrize("seed", [0, 1])

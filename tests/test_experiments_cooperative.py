@@ -44,4 +44,6 @@ def test_a_bad_study_scenario_names_the_field(tmp_path, capsys):
     assert "platform" in capsys.readouterr().err
     assert main(["experiment", "cooperative", "--set", "kinds: [floor]", "-o", str(tmp_path / "o")]) == 2
     assert "kinds[0]" in capsys.readouterr().err
+    assert main(["experiment", "cooperative", "--set", "kinds: []", "-o", str(tmp_path / "o")]) == 2
+    assert "kinds" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

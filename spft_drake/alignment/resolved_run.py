@@ -296,20 +296,7 @@ def _check_links(scenario: AlignmentScenario, path) -> None:
     """What ties the periods and the settings of the parts together."""
     if not scenario.calibration.run:
         _calibration_file(scenario, path)
-    if scenario.controller.command_period > scenario.controller.period:
-        raise SpftInputError(
-            f"{scenario.controller.command_period!r} exceeds controller.period ({scenario.controller.period!r})",
-            path=path,
-            field="controller.command_period",
-        )
-    fk = scenario.estimator.forward_kinematics
-    if not fk.offset < fk.sample_period:
-        raise SpftInputError(
-            f"{fk.offset!r} s: the first solve must come within one sample_period"
-            f" ({fk.sample_period!r} s): accepted range [0, {fk.sample_period!r})",
-            path=path,
-            field="estimator.forward_kinematics.offset",
-        )
+    check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path)
     if scenario.interactive.reenable_pulse < scenario.controller.period:
         raise SpftInputError(
             f"{scenario.interactive.reenable_pulse!r} s is shorter than the controller's period"
@@ -320,10 +307,44 @@ def _check_links(scenario: AlignmentScenario, path) -> None:
         )
     for field, message in scenario.driver.validate(1.0 / scenario.station.sensors.sample_rate):
         raise SpftInputError(message, path=path, field=f"driver.{field}")
+
+
+def check_chain_links(controller, estimator, behaviour, path) -> None:
+    """What ties the chain's periods and settings together (the controller, the estimator, the simulated
+    operator's ``behaviour``): SpftInputError naming the field. An alignment run's and a cooperative one's."""
+    if controller.command_period > controller.period:
+        raise SpftInputError(
+            f"{controller.command_period!r} exceeds controller.period ({controller.period!r})",
+            path=path,
+            field="controller.command_period",
+        )
+    substeps = controller.period / controller.command_period
+    if abs(substeps - round(substeps)) > 1e-9 * substeps:
+        raise SpftInputError(
+            f"{controller.command_period!r} s must divide controller.period ({controller.period!r} s)",
+            path=path,
+            field="controller.command_period",
+        )
+    fk = estimator.forward_kinematics
+    if not fk.offset < fk.sample_period:
+        raise SpftInputError(
+            f"{fk.offset!r} s: the first solve must come within one sample_period"
+            f" ({fk.sample_period!r} s): accepted range [0, {fk.sample_period!r})",
+            path=path,
+            field="estimator.forward_kinematics.offset",
+        )
+    delay = behaviour.operator.reaction_delay / behaviour.period
+    if abs(delay - round(delay)) > 1e-9 * max(1.0, delay):
+        raise SpftInputError(
+            f"{behaviour.operator.reaction_delay!r} s must be a whole number of operator.behaviour.period"
+            f" ({behaviour.period!r} s)",
+            path=path,
+            field="operator.behaviour.operator.reaction_delay",
+        )
     for field, check in (
-        ("estimator.intention", scenario.estimator.intention.thresholds),
-        ("estimator.dynamic_compensation", scenario.estimator.dynamic_compensation.validate),
-        ("operator.behaviour.operator", scenario.operator.behaviour.operator.validate),
+        ("estimator.intention", estimator.intention.thresholds),
+        ("estimator.dynamic_compensation", estimator.dynamic_compensation.validate),
+        ("operator.behaviour.operator", behaviour.operator.validate),
     ):
         try:
             check()

@@ -4,12 +4,11 @@ The run ends when the component's reference point and angles have stayed
 within the tolerances of the target for ``hold_after_aligned``, or at
 ``max_alignment_time``. Its summary gives the final error at the reference
 point, the largest internal wrench the plant saw (truth) against the largest
-push, and how well the push estimate followed the truth (``push_error``, as an alignment run's
-``wrench_error``: per 5 ms log row, and low-passed with the intention's filter; what is left then is
-mostly the inertia of the component and platforms, which the estimate does not compensate yet).
+push, and how well the push the intention read (the estimate less the moving assembly's inertia, when
+``estimator.dynamic_compensation`` is on) followed the truth (``push_error``, as an alignment run's
+``wrench_error``: per 5 ms log row, and low-passed with the intention's filter).
 """
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from spft_drake.alignment.runner import HeldFor, run_chunks
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.cooperative import pose_matrix
-from spft_drake.fileio import atomic_write_text
+from spft_drake.fileio import atomic_write_text, json_text
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_STROKE_LIMIT, CONTROLLER_STATUS_WORKSPACE_LIMIT
 
 #: How long a run goes on after a protective stop (the pair decelerates and holds), s.
@@ -47,7 +46,7 @@ def reference_error(run: ResolvedCooperativeRun, pose) -> tuple[float, float]:
 def run_cooperative(
     run: ResolvedCooperativeRun, *, output_dir: Path | None = None, internal_loop: bool | None = None, meshcat=None
 ) -> CooperativeResult:
-    """Simulate the run (see the module docstring); write ``summary.json`` to ``output_dir`` if given."""
+    """Simulate the run (see the module docstring); write its files (``write_outputs``) to ``output_dir`` if given."""
     scenario = run.scenario
     diagram = build_cooperative_diagram(run, meshcat=meshcat, internal_loop=internal_loop)
     simulator = Simulator(diagram)
@@ -116,7 +115,7 @@ def write_outputs(result: CooperativeResult, out: Path, meshcat=None) -> list[Pa
     )
     lines = [",".join(["t", *LOG_COLUMNS])] + [",".join(repr(float(v)) for v in row) for row in table]
     paths = [out / "summary.json", out / "cooperative_log.csv"]
-    atomic_write_text(paths[0], json.dumps(result.summary, indent=2) + "\n")
+    atomic_write_text(paths[0], json_text(result.summary))
     atomic_write_text(paths[1], "\n".join(lines) + "\n")
     if meshcat is not None:
         paths.append(write_recording_html(meshcat, out / "replay.html"))

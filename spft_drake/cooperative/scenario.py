@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
+from spft_drake.alignment.resolved_run import check_chain_links
 from spft_drake.alignment.scenario import EstimatorConfig, OperatorScenario
 from spft_drake.core.cooperative import (
     CooperativeLayout,
@@ -115,8 +116,8 @@ class ResolvedCooperativeRun:
 
     def assembly_in_leader(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(mass, barycentre, rotational inertia about it) of what moves with the component, in the first
-        platform's P (nominal): the component and every platform's rigid system (platform, fixtures), each
-        fixed to the component as the layout holds it. The legs are left out."""
+        platform's P (nominal): the component and every platform's rigid system (platform, fixtures,
+        payloads), each fixed to the component as the layout holds it. The legs are left out."""
         component = self.cell.component
         parts = [
             (
@@ -153,7 +154,8 @@ def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrid
 
 def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), path=None) -> ResolvedCooperativeRun:
     """Resolve the cell, then the start (every platform where the component's start puts it) and the target."""
-    cell = resolve_cooperative(scenario.cell, folders=folders, path=path)
+    check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path)
+    cell = resolve_cooperative(scenario.cell, folders=folders, path=path, prefix="cell.")
     layout = cooperative_layout(cell)
     geometries = tuple(m.nominal for m in cell.machines)
     nominal = np.asarray(scenario.cell.component_pose, dtype=float)
@@ -179,7 +181,9 @@ def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), pat
         )
         for placed, q, g in zip(cell.scenario.platforms, setpoints, geometries, strict=True)
     ]
-    cell = resolve_cooperative(dataclasses.replace(cell.scenario, platforms=platforms), folders=folders, path=path)
+    cell = resolve_cooperative(
+        dataclasses.replace(cell.scenario, platforms=platforms), folders=folders, path=path, prefix="cell."
+    )
     component = cell.component
     handle = np.asarray(scenario.operator.handle_point, dtype=float)
     operator_point = np.asarray(scenario.operator_point or handle, dtype=float)

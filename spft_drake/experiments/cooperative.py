@@ -69,6 +69,8 @@ def load_cooperative_study(filename, *, quick: bool = False, overrides: str | No
         CooperativeStudyScenario, filename, "cooperative study", quick=quick, overrides=overrides
     )
     raise_first_problem(study, path=where)
+    if not study.kinds:
+        raise SpftInputError(f"at least one of {', '.join(KINDS)}", path=where, field="kinds")
     for i, kind in enumerate(study.kinds):
         if kind not in KINDS:
             raise SpftInputError(f"a kind is one of {', '.join(KINDS)}, got {kind!r}", path=where, field=f"kinds[{i}]")
@@ -108,7 +110,9 @@ def _unit(axis: int) -> np.ndarray:
     return u
 
 
-def _with_error(scenario: CooperativeRunScenario, platform: int, kind: str, error) -> CooperativeRunScenario:
+def _with_error(run, platform: int, kind: str, error) -> CooperativeRunScenario:
+    """The run's scenario (its cell's files resolved) with one platform's base or fixture off by ``error``."""
+    scenario = dataclasses.replace(run.scenario, cell=run.cell.scenario)
     placed = scenario.cell.platforms[platform]
     field = "base_pose_error" if kind == "base" else "fixture_error"
     platforms = list(scenario.cell.platforms)
@@ -118,7 +122,7 @@ def _with_error(scenario: CooperativeRunScenario, platform: int, kind: str, erro
 
 def _held_case(run, study, kind, error) -> dict:
     """The internal wrench at the end of ``hold_time`` with the component held still, loop off and on."""
-    scenario = _with_error(run.scenario, study.platform, kind, error)
+    scenario = _with_error(run, study.platform, kind, error)
     scenario = dataclasses.replace(
         scenario,
         operator=dataclasses.replace(scenario.operator, start_delay=1e4),

@@ -192,7 +192,7 @@ def _attachment_wrenches(reactions, model: ComponentModel) -> np.ndarray:
     return out
 
 
-def piece_gaps(plant: MultibodyPlant, plant_context, model: ComponentModel) -> np.ndarray:
+def piece_gaps(plant_context, model: ComponentModel) -> np.ndarray:
     """How far each piece's frame is from piece 0's (m): what the weld constraints leave open."""
     X0 = model.pieces[0].EvalPoseInWorld(plant_context)
     return np.array(
@@ -294,7 +294,7 @@ class ComponentIO(LeafSystem):
         return X_WPs, _attachment_wrenches(reactions, self._model)
 
     def _CalcAttachmentWrenches(self, context, output):
-        output.SetFromVector(self._truth(context)[1].ravel())
+        output.SetFromVector(_attachment_wrenches(self._reactions_in.Eval(context), self._model).ravel())
 
     def _CalcInternalWrench(self, context, output):
         X_WPs, wrenches = self._truth(context)

@@ -121,13 +121,18 @@ def load_cooperative_scenario(
     return resolve_cooperative(scenario, folders=[Path(filename).resolve().parent], path=where)
 
 
-def resolve_cooperative(scenario: CooperativeScenario, *, folders=(), path=None) -> ResolvedCooperative:
-    """Check what ties the fields together (names, levels, the component's attachments) and resolve the files."""
+def resolve_cooperative(
+    scenario: CooperativeScenario, *, folders=(), path=None, prefix: str = ""
+) -> ResolvedCooperative:
+    """Check what ties the fields together (names, levels, the component's attachments) and resolve the files.
+
+    ``prefix`` goes before the fields errors name (``cell.`` in a run scenario).
+    """
     if len(scenario.platforms) < 2:
         raise SpftInputError(
             f"a cooperative station needs two or more platforms, got {len(scenario.platforms)}",
             path=path,
-            field="platforms",
+            field=f"{prefix}platforms",
         )
     names = [p.name for p in scenario.platforms]
     for i, name in enumerate(names):
@@ -135,10 +140,10 @@ def resolve_cooperative(scenario: CooperativeScenario, *, folders=(), path=None)
             raise SpftInputError(
                 f"a platform's name is a distinct lower-case word (a port prefix), got {name!r}",
                 path=path,
-                field=f"platforms[{i}].name",
+                field=f"{prefix}platforms[{i}].name",
             )
     component_path = find_data_file(
-        scenario.component, folders, MODELS_DIR, what="component", path=path, field="component"
+        scenario.component, folders, MODELS_DIR, what="component", path=path, field=f"{prefix}component"
     )
     scenario = dataclasses.replace(scenario, component=str(component_path))
     component = load_component(component_path)
@@ -146,7 +151,7 @@ def resolve_cooperative(scenario: CooperativeScenario, *, folders=(), path=None)
         raise SpftInputError(
             f"{component_path} has {len(component.attachments)} attachments for {len(scenario.platforms)} platforms",
             path=path,
-            field="platforms",
+            field=f"{prefix}platforms",
         )
     machines, placed = [], []
     for i, platform in enumerate(scenario.platforms):
@@ -154,21 +159,28 @@ def resolve_cooperative(scenario: CooperativeScenario, *, folders=(), path=None)
             raise SpftInputError(
                 "a base stands level: base_pose is [x, y, z, alpha, 0, 0] (its errors go in base_pose_error)",
                 path=path,
-                field=f"platforms[{i}].base_pose",
+                field=f"{prefix}platforms[{i}].base_pose",
             )
-        prefix = f"platforms[{i}].station."
+        field = f"{prefix}platforms[{i}].station."
         station = dataclasses.replace(
-            localize_station(platform.station, folders, path=path, prefix=prefix),
+            localize_station(platform.station, folders, path=path, prefix=field),
             plant_config=scenario.plant_config,
             gravity=scenario.gravity,
         )
-        machine = validate(station, path=path, prefix=prefix)
+        shoves = [j for j, f in enumerate(station.faults) if f.kind == "shove"]
+        if shoves:
+            raise SpftInputError(
+                "a shove pushes one platform; in a cooperative cell the hand's external_wrench pushes the component",
+                path=path,
+                field=f"{field}faults[{shoves[0]}].kind",
+            )
+        machine = validate(station, path=path, prefix=field)
         if machines and machine.as_built.gravity != machines[0].as_built.gravity:
             raise SpftInputError(
                 f"the platform files give g = {machines[0].as_built.gravity:g} and {machine.as_built.gravity:g}"
                 " m/s^2: set the scenario's gravity",
                 path=path,
-                field="gravity",
+                field=f"{prefix}gravity",
             )
         placed.append(dataclasses.replace(platform, station=station))
         machines.append(machine)

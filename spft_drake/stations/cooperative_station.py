@@ -28,12 +28,19 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.multibody.component import ComponentIO, ComponentModel, add_component
-from spft_drake.multibody.plant import StewartModel, add_stewart_platform, set_default_configuration
+from spft_drake.multibody.plant import add_stewart_platform, set_default_configuration
 from spft_drake.stations.cooperative_scenario import ResolvedCooperative
-from spft_drake.stations.stewart_station import add_command_input, add_sensors, check_plant_masses, export_outputs
+from spft_drake.stations.stewart_station import (
+    PLATFORM_TRUTH_PORTS,
+    add_command_input,
+    add_sensors,
+    check_plant_masses,
+    export_outputs,
+)
 
-#: The truth ports each platform of a cooperative station exports (prefixed with its name).
-PLATFORM_TRUTH = ("platform_pose_true", "limb_lengths_true", "limb_forces_true", "actuator_forces_true")
+#: The truth ports each platform of a cooperative station exports (prefixed with its name): a single station's,
+#: less the external wrench (the hand pushes the component, not a platform).
+PLATFORM_TRUTH = tuple(p for p in PLATFORM_TRUTH_PORTS if p != "external_wrench_true")
 #: The component's truth ports (``ComponentIO``).
 COMPONENT_TRUTH = ("component_pose_true", "attachment_wrenches_true", "internal_wrench_true", "external_wrench_true")
 
@@ -69,7 +76,7 @@ def MakeCooperativeStation(run: ResolvedCooperative, *, meshcat: Meshcat | None 
     diagram = builder.Build()
     diagram.set_name("cooperative_station")
     if run.scenario.settle_time > 0:
-        _settle(diagram, plant, run, models)
+        _settle(diagram, plant, run)
     return diagram
 
 
@@ -97,13 +104,11 @@ def _add_plant(builder: DiagramBuilder, run: ResolvedCooperative):
     return plant, scene_graph, models, component
 
 
-def _settle(diagram: Diagram, plant, run: ResolvedCooperative, models: list[StewartModel]) -> None:
+def _settle(diagram: Diagram, plant, run: ResolvedCooperative) -> None:
     """Hold the start (each platform commanded to its initial pose) for ``settle_time``; make that the default."""
     context = diagram.CreateDefaultContext()
     for placed, machine in zip(run.scenario.platforms, run.machines, strict=True):
-        geometry = machine.nominal
-        lengths = inverse_kinematics(geometry, machine.initial_pose)
-        command = geometry.readings_from_lengths(lengths) if geometry.has_encoder_offsets else lengths
+        command = machine.nominal.readings_from_lengths(inverse_kinematics(machine.nominal, machine.initial_pose))
         diagram.GetInputPort(f"{placed.name}.limb_length_command").FixValue(context, command)
     Simulator(diagram, context).AdvanceTo(run.scenario.settle_time)
     plant.SetDefaultPositions(plant.GetPositions(plant.GetMyContextFromRoot(context)))

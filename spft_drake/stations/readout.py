@@ -142,8 +142,11 @@ class LegReadout:
             actuation_start[actuator.joint().index()] = nx + nv + actuator.input_start()
         # Per leg, indices into s = [x; v'; u] of t0, t1, t0', t1' (universal joint), l, l', l'' and the
         # actuation; the prismatic joint's index among the reactions; its stroke limits; and the vertical
-        # row e_z^T R_BC_i of the universal joint's parent frame (the leg axis there is
+        # row e_z^T R_WB R_BC_i of the universal joint's parent frame (the leg axis there is
         # [sin t1, -sin t0 cos t1, cos t0 cos t1]).
+        # The vertical in each cylinder frame: e_z^T R_WB R_BC_i (a base placed tilted in the world turns it).
+        R_BC = model.R_BC if model.X_WB.IsExactlyIdentity() else model.X_WB.rotation().matrix() @ model.R_BC
+        vertical = [[float(R_BC[i, 2, k]) for k in range(3)] for i in range(6)]
         self._legs = []
         for i in range(6):
             u, p = model.universal_joints[i], model.prismatic_joints[i]
@@ -160,7 +163,7 @@ class LegReadout:
                     int(p.index()),
                     float(p.position_lower_limits()[0]),
                     float(p.position_upper_limits()[0]),
-                    *(float(model.R_BC[i, 2, k]) for k in range(3)),
+                    *vertical[i],
                 )
             )
         self._length_index = [leg[4] for leg in self._legs]
