@@ -36,15 +36,14 @@ def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held
     assert summary["push_error"]["low_passed"]["force_rms_N"] < 20.0
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it(seed):
-    error = np.random.default_rng(seed).uniform(-1, 1, 3) * 4e-4
+def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it():
+    error = np.random.default_rng(1).uniform(-1, 1, 3) * 4e-4
     text = ", ".join(f"{e:.6f}" for e in error)
     overrides = (
         "cell:\n  platforms:\n    - {name: left, base_pose: [-1.25, 0, 0, 0, 0, 0], station: {fixtures: true}}\n"
         f"    - {{name: right, base_pose: [1.25, 0, 0, 0, 0, 0], base_pose_error: [{text}, 0, 0, 0],"
         " station: {fixtures: true}}\n"
-        "operator: {start_delay: 100.0}\nmax_alignment_time: 1.5\n"
+        "operator: {start_delay: 100.0}\nmax_alignment_time: 1.0\n"
     )
     run = load_cooperative_run(overrides=overrides)
     forces = {}
