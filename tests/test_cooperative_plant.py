@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -27,16 +27,18 @@ from spft_drake.multibody.component import (
     piece_gaps,
 )
 from spft_drake.multibody.model_data import load_multibody_data
-from spft_drake.multibody.plant import add_stewart_platform, closure_gaps, platform_pose, set_default_configuration
+from spft_drake.multibody.plant import (
+    add_stewart_platform,
+    closure_gaps,
+    platform_pose,
+    platform_transform,
+    set_default_configuration,
+)
 
 GEOMETRY = load_platform()
 DATA = load_multibody_data()
 COMPONENT = load_component()
 SPACING = 2.5
-
-
-def _pose_transform(pose) -> RigidTransform:
-    return RigidTransform(RollPitchYaw(pose[5], pose[4], pose[3]), pose[:3])
 
 
 def _settled(base_errors=(None, None), misalignments=None, component=COMPONENT, seconds=0.4):
@@ -49,7 +51,7 @@ def _settled(base_errors=(None, None), misalignments=None, component=COMPONENT, 
     for k, x in enumerate((-SPACING / 2, SPACING / 2)):
         X_WB = RigidTransform([x, 0.0, 0.0])
         error = base_errors[k]
-        X_actual = X_WB if error is None else X_WB @ _pose_transform(error)
+        X_actual = X_WB if error is None else X_WB @ platform_transform(error)
         model = add_stewart_platform(
             plant, GEOMETRY, platform_sdf=sdf_model.platform_sdf(GEOMETRY, DATA), name=f"p{k + 1}", X_WB=X_actual
         )

@@ -22,12 +22,12 @@ from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.component import attachment_points_in_world, wrenches_in_world
 from spft_drake.multibody.leg_statics import gravity_wrench, static_tip_forces
+from spft_drake.multibody.plant import platform_transform
 from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
 from spft_drake.stations.cooperative_scenario import (
     COOPERATIVE_SCENARIO,
     cooperative_layout,
     load_cooperative_scenario,
-    pose_transform,
 )
 from spft_drake.stations.cooperative_station import MakeCooperativeStation, component_model
 
@@ -56,7 +56,7 @@ def _world(station, context):
     """(wrenches in W at the attachment points, the points): the component's truth, from the platforms' poses."""
     model = component_model(station)
     X_WPs = [
-        RUN.X_WB[k] @ pose_transform(station.GetOutputPort(f"{name}.platform_pose_true").Eval(context))
+        RUN.X_WB[k] @ platform_transform(station.GetOutputPort(f"{name}.platform_pose_true").Eval(context))
         for k, name in enumerate(RUN.names)
     ]
     wrenches = station.GetOutputPort("attachment_wrenches_true").Eval(context).reshape(-1, 6)
@@ -97,7 +97,7 @@ def test_the_platforms_carry_the_push_and_the_weight_between_them(station):
     simulator, context = _simulator(station, push)
     simulator.AdvanceTo(0.25)
     wrenches, points = _world(station, context)
-    X_WC = pose_transform(station.GetOutputPort("component_pose_true").Eval(context))
+    X_WC = platform_transform(station.GetOutputPort("component_pose_true").Eval(context))
     o = X_WC.multiply(np.asarray(RUN.component.reference_point))
     total = resultant(wrenches, points, o)
     weight = RUN.component.mass * RUN.machines[0].as_built.gravity

@@ -13,10 +13,12 @@ once and starts every run from it:
 import dataclasses
 from pathlib import Path
 
+import numpy as np
+
 from spft_drake.alignment.resolved_run import resolve_run
 from spft_drake.alignment.scenario import AlignmentScenario
 from spft_drake.alignment.simulation import run_simulation
-from spft_drake.core.gravity import identify_gravity, save_calibration
+from spft_drake.core.gravity import GravityModel, identify_gravity, save_calibration
 from spft_drake.multibody.leg_statics import leg_weight_wrench
 
 
@@ -66,15 +68,25 @@ def design_calibrated(scenario: AlignmentScenario, folder: Path) -> AlignmentSce
     calibration run of the nominal machine would identify without noise.
     """
     run = resolve_run(scenario)
-    geometry, poses = run.geometry, run.calibration_poses
-    wrenches = run.nominal_gravity_model.wrench(poses) + leg_weight_wrench(geometry, poses)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "calibration.yaml"
-    model = scenario.calibration.gravity_model
-    save_calibration(path, identify_gravity(poses, wrenches, model=model, geometry=geometry))
+    model = run.nominal_gravity_model
+    identification = design_identification(
+        run.geometry, model.weight, model.barycenter, run.calibration_poses, scenario.calibration.gravity_model
+    )
+    save_calibration(path, identification)
     return dataclasses.replace(
         scenario, calibration=dataclasses.replace(scenario.calibration, run=False, file=str(path))
     )
+
+
+def design_identification(geometry, weight: float, barycenter, poses, model: str):
+    """The ``model`` gravity model ("paper" or "extended") a noiseless calibration at ``poses`` identifies on a
+    platform of this weight (N) and barycentre (in P) whose legs weigh what ``geometry`` says."""
+    wrenches = GravityModel(weight, np.asarray(barycenter, dtype=float)).wrench(poses) + leg_weight_wrench(
+        geometry, poses
+    )
+    return identify_gravity(poses, wrenches, model=model, geometry=geometry)
 
 
 def without_faults(station):

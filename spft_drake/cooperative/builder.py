@@ -16,10 +16,11 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LinearSystem, LogVectorOutput, MatrixGain
 
+from spft_drake.alignment.calibration_first import design_identification
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun, monitor_limits
 from spft_drake.core.calibration_poses import calibration_poses
-from spft_drake.core.gravity import GravityModel, identify_gravity
-from spft_drake.multibody.leg_statics import leg_weight_wrench
+from spft_drake.core.gravity import GravityModel
+from spft_drake.core.platform_modes import skew
 from spft_drake.stations.cooperative_station import MakeCooperativeStation
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.command_ramp import command_ramp
@@ -73,18 +74,13 @@ class CooperativeParts:
 
 
 def design_gravity_model(run: ResolvedCooperativeRun, k: int) -> GravityModel:
-    """Platform k's own gravity model (platform and fixtures, no component), fitted to its design data.
-
-    What a noise-free calibration of that platform before the component was
-    mounted identifies: ``identify_gravity`` at its calibration poses on the
-    design's weight and barycentre plus the legs' own weight.
-    """
+    """Platform k's own gravity model (platform and fixtures, no component), fitted to its design data:
+    what a noise-free calibration of that platform (18 poses) before the component was mounted identifies."""
     machine = run.cell.machines[k]
     geometry = machine.nominal
     poses = np.asarray(calibration_poses(geometry, 18), dtype=float)
-    design = GravityModel(machine.weight, machine.barycenter)
-    wrenches = design.wrench(poses) + leg_weight_wrench(geometry, poses)
-    return identify_gravity(poses, wrenches, model=run.scenario.gravity_model, geometry=geometry).model
+    kind = run.scenario.gravity_model
+    return design_identification(geometry, machine.weight, machine.barycenter, poses, kind).model
 
 
 def build_cooperative_diagram(
@@ -213,8 +209,7 @@ def _moved_to_origin(point, rows: int, block: int = 0) -> np.ndarray:
     origin: m + point x f."""
     A = np.zeros((6, rows))
     A[:, 6 * block : 6 * block + 6] = np.eye(6)
-    x, y, z = np.asarray(point, dtype=float)
-    A[3:6, 6 * block : 6 * block + 3] = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    A[3:6, 6 * block : 6 * block + 3] = skew(point)
     return A
 
 

@@ -5,13 +5,11 @@ import math
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
 from spft_drake.alignment.resolved_run import check_chain_links
 from spft_drake.alignment.scenario import EstimatorConfig, OperatorScenario
 from spft_drake.core.cooperative import (
     CooperativeLayout,
-    box_inertia,
     composite_inertia,
     leader_workspace,
     platform_setpoints,
@@ -21,7 +19,8 @@ from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.geometry import PlatformGeometry, Workspace
 from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.errors import SpftInputError
-from spft_drake.schema import choice, load_typed_file, number, one_line, raise_first_problem, vector
+from spft_drake.multibody import sdf_model
+from spft_drake.schema import choice, load_checked_file, number, vector
 from spft_drake.stations.cooperative_scenario import (
     COOPERATIVE_SCENARIO,
     CooperativeScenario,
@@ -123,7 +122,7 @@ class ResolvedCooperativeRun:
             (
                 component.mass,
                 component.barycenter,
-                box_inertia(component.mass, component.size),
+                np.diag(sdf_model.box_inertia(component.mass, component.size)),
                 self.X_P0C,
             )
         ]
@@ -141,14 +140,7 @@ class ResolvedCooperativeRun:
 
 def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None):
     """Load, check and resolve a cooperative run scenario; SpftInputError names the file, the field and the range."""
-    scenario = load_typed_file(CooperativeRunScenario, filename, CooperativeRunScenario(), "cooperative scenario")
-    if overrides:
-        try:
-            scenario = yaml_load_typed(schema=CooperativeRunScenario, data=overrides, defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid cooperative scenario: {one_line(e)}", path="<overrides>")
-    where = f"{filename} with overrides" if overrides else str(filename)
-    raise_first_problem(scenario, path=where)
+    scenario, where = load_checked_file(CooperativeRunScenario, filename, "cooperative scenario", overrides=overrides)
     return resolve_cooperative_run(scenario, folders=[Path(filename).resolve().parent], path=where)
 
 

@@ -25,11 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spft_drake.core.kinematics import rotation_matrix
-
-
-def _cross_matrix(p) -> np.ndarray:
-    x, y, z = p
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+from spft_drake.core.platform_modes import skew
 
 
 def grasp_matrix(points, o=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -40,7 +36,7 @@ def grasp_matrix(points, o=(0.0, 0.0, 0.0)) -> np.ndarray:
     G = np.zeros((6, 6 * len(points)))
     for k, p in enumerate(points - np.asarray(o, dtype=float)):
         G[0:3, 6 * k : 6 * k + 3] = np.eye(3)
-        G[3:6, 6 * k : 6 * k + 3] = _cross_matrix(p)
+        G[3:6, 6 * k : 6 * k + 3] = skew(p)
         G[3:6, 6 * k + 3 : 6 * k + 6] = np.eye(3)
     return G
 
@@ -115,7 +111,7 @@ def _to_world_at_attachment(X_WP: np.ndarray, X_PF: np.ndarray) -> np.ndarray:
     r = R @ X_PF[:3, 3]
     A = np.zeros((6, 6))
     A[:3, :3] = R
-    A[3:, :3] = -_cross_matrix(r) @ R
+    A[3:, :3] = -skew(r) @ R
     A[3:, 3:] = R
     return A
 
@@ -250,7 +246,7 @@ def _rotation_vector_matrix(r) -> np.ndarray:
     angle = float(np.linalg.norm(r))
     if angle == 0.0:
         return np.eye(3)
-    K = _cross_matrix(np.asarray(r, dtype=float) / angle)
+    K = skew(np.asarray(r, dtype=float) / angle)
     return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
 
 
@@ -311,9 +307,3 @@ def composite_inertia(parts) -> tuple[float, np.ndarray, np.ndarray]:
         d = c - centre
         inertia += I + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
     return total, centre, inertia
-
-
-def box_inertia(mass: float, size) -> np.ndarray:
-    """A solid box's rotational inertia about its centre, in its axes (3, 3)."""
-    x, y, z = np.asarray(size, dtype=float) ** 2
-    return mass / 12.0 * np.diag([y + z, x + z, x + y])

@@ -11,8 +11,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from spft_drake import DIAGRAMS_DIR, MODELS_DIR
@@ -20,7 +19,8 @@ from spft_drake.core.cooperative import CooperativeLayout, attachment_frames
 from spft_drake.datafiles import find_data_file
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.component import ComponentData, load_component
-from spft_drake.schema import load_typed_file, number, one_line, raise_first_problem, vector
+from spft_drake.multibody.plant import platform_transform
+from spft_drake.schema import load_checked_file, number, vector
 from spft_drake.stations.machine import Machine, localize_station, validate
 from spft_drake.stations.scenario import StationScenario, VisualizationConfig, _default_plant_config
 
@@ -99,25 +99,14 @@ class ResolvedCooperative:
         return tuple(p.name for p in self.scenario.platforms)
 
 
-def pose_transform(pose) -> RigidTransform:
-    """X for a pose [x, y, z, alpha, beta, gamma] (R = Rz(alpha) Ry(beta) Rx(gamma))."""
-    x, y, z, alpha, beta, gamma = (float(v) for v in pose)
-    return RigidTransform(RollPitchYaw(gamma, beta, alpha), [x, y, z])
-
-
 def load_cooperative_scenario(
     filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None
 ) -> ResolvedCooperative:
     """Load, check and resolve the ``cell`` of a cooperative scenario file; SpftInputError names the file, the field
     (within ``cell``) and the range."""
-    scenario = load_typed_file(CooperativeScenario, filename, CooperativeScenario(), "cooperative scenario", "cell")
-    if overrides:
-        try:
-            scenario = yaml_load_typed(schema=CooperativeScenario, data=overrides, defaults=scenario)
-        except Exception as e:
-            raise SpftInputError(f"not a valid cooperative scenario: {one_line(e)}", path="<overrides>")
-    where = f"{filename} with overrides" if overrides else str(filename)
-    raise_first_problem(scenario, path=where)
+    scenario, where = load_checked_file(
+        CooperativeScenario, filename, "cooperative scenario", overrides=overrides, child="cell"
+    )
     return resolve_cooperative(scenario, folders=[Path(filename).resolve().parent], path=where)
 
 
@@ -189,9 +178,9 @@ def resolve_cooperative(
 
 
 def _resolved(scenario: CooperativeScenario, machines: list[Machine], component: ComponentData) -> ResolvedCooperative:
-    nominal = tuple(pose_transform(p.base_pose) for p in scenario.platforms)
-    actual = tuple(X @ pose_transform(p.base_pose_error) for X, p in zip(nominal, scenario.platforms, strict=True))
-    X_WC = pose_transform(np.asarray(scenario.component_pose))
+    nominal = tuple(platform_transform(p.base_pose) for p in scenario.platforms)
+    actual = tuple(X @ platform_transform(p.base_pose_error) for X, p in zip(nominal, scenario.platforms, strict=True))
+    X_WC = platform_transform(np.asarray(scenario.component_pose))
     return ResolvedCooperative(scenario, tuple(machines), component, nominal, actual, X_WC)
 
 
