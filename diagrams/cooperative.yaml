@@ -60,11 +60,17 @@ cell:
 # calibrating it before the component is mounted gives). One intention and
 # one motion law move the component; every platform follows it on the same tick.
 estimator:
-  forward_kinematics: {sample_period: 0.005, offset: 0.004}
+  # Each solve's forces are the mean of the 4 load-cell samples since the last
+  # (half the noise of one): far from the operator point, the other platform's
+  # force noise turns into moment noise there (2.45 m of lever here).
+  forward_kinematics: {sample_period: 0.005, offset: 0.004, force_samples: 4}
   # The push less the inertia of everything that moves with the component (the
-  # component and each platform's platform and fixtures, 790 kg here), from the
-  # first platform's set-point 12 ms back (a single platform's compensation).
-  dynamic_compensation: {enabled: true, delay: 0.012}
+  # component and each platform's platform and fixtures, 790 kg here, and the
+  # legs' swing), moving as the legs' servos move it: the component rings on
+  # the legs at 28-39 Hz, so the set-point some ms back misses a third of the
+  # inertia at 14 Hz and lags it (servo_model: core.servo_response, driven by
+  # every platform's leg commands). delay: the load cells' lag behind it.
+  dynamic_compensation: {enabled: true, servo_model: true, delay: 0.002}
   intention:
     sample_period: 0.005
     debounce_time: 0.02
@@ -78,11 +84,15 @@ controller:
   command_period: 0.001
   admittance:
     translation_gain: 2.5e-4
-    rotation_gain: 2.0e-3
+    rotation_gain: 5.0e-4
     max_speed: 0.02
-    max_angular_speed: 0.0349
+    # Turning about the reference point moves the far platform 2.5 m away: its
+    # speed and acceleration stay within max_speed and max_acceleration at
+    # 0.008 rad/s and 0.02 rad/s^2 (a single platform's 0.0349 and 0.0873
+    # would swing it at 85 mm/s, and the operator's reaction overshoots).
+    max_angular_speed: 0.008
     max_acceleration: 0.05
-    max_angular_acceleration: 0.0873
+    max_angular_acceleration: 0.02
     stroke_margin: 0.002
     stop_deceleration: 2.0
     stop_angular_deceleration: 4.0

@@ -32,8 +32,15 @@ def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held
     # While the hand pushes, what the platforms squeeze into the component stays a small part of the push.
     assert summary["max_internal_force_while_pushing_N"] < 0.15 * summary["max_push_N"]
     assert summary["max_push_N"] > 60.0  # the hand did push past the intention's threshold
-    # The push estimate follows the truth within the load cells' noise and the unmodelled inertia.
-    assert summary["push_error"]["low_passed"]["force_rms_N"] < 20.0
+    # The push estimate follows the truth to the load cells' noise: per sample within a few per cent of the
+    # error their noise alone leaves (the estimate's own standard errors), low-passed as the intention reads it
+    # within a third more for the force, a half for the moment. (The set-point's inertia instead of the servo
+    # model's leaves twice the noise per sample.)
+    error, floor = summary["push_error"], summary["push_error"]["noise_floor"]
+    assert error["force_rms_N"] < 1.15 * floor["force_rms_N"]
+    assert error["torque_rms_Nm"] < 1.15 * floor["torque_rms_Nm"]
+    assert error["low_passed"]["force_rms_N"] < 1.3 * floor["low_passed"]["force_rms_N"]
+    assert error["low_passed"]["torque_rms_Nm"] < 1.6 * floor["low_passed"]["torque_rms_Nm"]
 
 
 def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it():

@@ -79,3 +79,22 @@ def test_a_target_outside_the_workspace_is_refused_naming_the_field():
     with pytest.raises(SpftInputError, match="outside the workspace") as e:
         resolve_run(far, path="mine.yaml")
     assert e.value.field == "target_pose_offset"
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("estimator: {dynamic_compensation: {servo_model: true}}\n", "estimator.dynamic_compensation.servo_model"),
+        (
+            "estimator: {forward_kinematics: {sample_period: 0.005, offset: 0.002, force_samples: 3}}\n",
+            "estimator.forward_kinematics.force_samples",
+        ),
+    ],
+)
+def test_what_a_single_platform_cannot_build_is_refused_naming_the_field(override, field):
+    """The servo model is the cooperative run's; more samples than come before the first solve cannot be averaged."""
+    from spft_drake.alignment.resolved_run import load_run
+
+    with pytest.raises(SpftInputError) as raised:
+        load_run(overrides=override)
+    assert raised.value.field == field

@@ -111,6 +111,31 @@ def test_system_matches_the_core(geometry, rng):
     )
 
 
+def test_a_modelled_motion_is_compensated_as_it_is_given(geometry, rng):
+    """``servo_model``: the ``motion`` input [q; q'; q''] (the servo model's, already delayed) is the motion,
+    with no set-point history and no delay of its own; at rest, nothing."""
+    config = _config(servo_model=True, delay=0.002)
+    system = DynamicCompensationSystem(geometry, config, PERIOD, history_length(config, PERIOD))
+    assert system.HasInputPort("motion") and not system.HasInputPort("setpoint_history")
+    context = system.CreateDefaultContext()
+    model = resolve_run(load_alignment_scenario()).nominal_gravity_model
+    wrench_in = rng.normal(size=6) * 50.0
+    system.GetInputPort("external_wrench").FixValue(context, wrench_in)
+    system.GetInputPort("gravity_model").FixValue(context, gravity_model_to_vector(model))
+    q = np.array([0.004, -0.002, 0.705, 0.01, -0.004, 0.002])
+    qd, qdd = rng.normal(size=(2, 6)) * np.r_[0.01, 0.01, 0.01, 0.02, 0.02, 0.02]
+    system.GetInputPort("motion").FixValue(context, np.concatenate([q, qd, qdd]))
+    system.GetInputPort("X_BP").FixValue(context, q + 1e-5)
+    context.SetTime(3.21)
+    expected = motion_wrench(
+        model.weight / geometry.gravity, model.barycenter, INERTIA, q, qd, qdd, geometry=geometry, leg_own_inertia=0.34
+    )
+    np.testing.assert_allclose(system.GetOutputPort("inertial_wrench").Eval(context), expected, rtol=1e-9)
+    np.testing.assert_allclose(system.GetOutputPort("external_wrench").Eval(context), wrench_in - expected)
+    system.GetInputPort("motion").FixValue(context, np.concatenate([q, np.zeros(12)]))
+    np.testing.assert_array_equal(system.GetOutputPort("external_wrench").Eval(context), wrench_in)
+
+
 def test_no_compensation_where_the_platform_does_not_follow_its_setpoint(geometry, rng):
     # E.g. the calibration run drives the legs while the controller holds its set-point.
     config = _config()

@@ -43,9 +43,10 @@ def _outputs(system, context):
 def test_ports_and_default_outputs(fk, geometry):
     system, context = fk
     assert system.get_name() == "forward_kinematics"
-    assert system.num_input_ports() == 2 and system.num_output_ports() == 3
+    assert system.num_input_ports() == 3 and system.num_output_ports() == 3
     assert system.GetInputPort("limb_lengths_measured").size() == 6
     assert system.GetInputPort("limb_forces_measured").size() == 6
+    assert system.GetInputPort("limb_forces_average").size() == 6
     assert np.all(np.isnan(system.GetOutputPort("limb_forces_sampled").Eval(context)))  # unconnected
     assert system.GetOutputPort("X_BP").size() == 6
     pose, status = _outputs(system, context)
@@ -280,3 +281,62 @@ def test_forces_sampled_are_those_read_with_the_solved_lengths(geometry, rng):
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
     np.testing.assert_allclose(system.GetOutputPort("X_BP").Eval(context), q[1], atol=1e-8)
     assert np.all(sampled.Eval(context) == 1.0)
+
+
+def test_force_average_is_the_mean_of_the_last_samples_at_each_solve(geometry, rng):
+    """In a diagram: a 5 ms solve 4 ms into each period keeps the mean of the 4 samples since the last
+    (the C++ average against numpy's mean of the samples fed), and before a first solve the sample itself."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, ZeroOrderHold
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from spft_drake.systems.forward_kinematics import add_force_average
+
+    config = ForwardKinematicsConfig(sample_period=0.005, offset=0.004, force_samples=4)
+    times = np.arange(0.0, 0.03, 0.001)
+    samples = rng.normal(0.0, 50.0, (len(times), 6)) + 700.0
+    builder = DiagramBuilder()
+    # The samples as a station shows them: taken at each 1 ms tick, shown until the next.
+    trajectory = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, samples.T)))
+    forces = builder.AddSystem(ZeroOrderHold(0.001, 6))
+    builder.Connect(trajectory.get_output_port(), forces.get_input_port())
+    lengths = builder.AddSystem(ConstantVectorSource(inverse_kinematics(geometry, geometry.home_pose)))
+    fk = builder.AddSystem(ForwardKinematicsSystem(geometry, config))
+    average = add_force_average(builder, forces.get_output_port(), config, 0.001, "force_average")
+    builder.Connect(lengths.get_output_port(), fk.GetInputPort("limb_lengths_measured"))
+    builder.Connect(forces.get_output_port(), fk.GetInputPort("limb_forces_measured"))
+    builder.Connect(average, fk.GetInputPort("limb_forces_average"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    forces.GetMyMutableContextFromRoot(root).SetDiscreteState(samples[0])  # the first sample, shown at t = 0
+    context = fk.GetMyContextFromRoot(root)
+    simulator.Initialize()
+    # The solve at initialization keeps the sample shown then, not an average reaching before it.
+    np.testing.assert_array_equal(fk.GetOutputPort("limb_forces_sampled").Eval(context), samples[0])
+    for k in range(5):
+        simulator.AdvanceTo(0.005 * k + 0.0045)
+        # The solve at 5k + 4 ms read the samples shown from 5k to 5k + 3 ms.
+        expected = samples[5 * k : 5 * k + 4].mean(axis=0)
+        np.testing.assert_allclose(fk.GetOutputPort("limb_forces_sampled").Eval(context), expected, rtol=1e-12)
+
+
+def test_force_average_refuses_windows_it_cannot_fill():
+    """More samples than lie between two solves, or before the first, are refused by name; one sample adds
+    nothing."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from spft_drake.systems.forward_kinematics import add_force_average, force_average_problem
+
+    assert (
+        force_average_problem(ForwardKinematicsConfig(sample_period=0.005, offset=0.004, force_samples=4), 1e-3) is None
+    )
+    assert "[1, 4]" in force_average_problem(
+        ForwardKinematicsConfig(sample_period=0.005, offset=0.004, force_samples=5), 1e-3
+    )
+    assert "[1, 2]" in force_average_problem(
+        ForwardKinematicsConfig(sample_period=0.002, offset=0.004 - 0.002, force_samples=3), 1e-3
+    )
+    with pytest.raises(ValueError, match="force_samples"):
+        add_force_average(DiagramBuilder(), None, ForwardKinematicsConfig(force_samples=2), 1e-3, "x")
+    assert add_force_average(DiagramBuilder(), None, ForwardKinematicsConfig(), 1e-3, "x") is None

@@ -38,7 +38,7 @@ from spft_drake.systems.docking import DockingSystem
 from spft_drake.systems.docking_operator import DockingOperator
 from spft_drake.systems.dynamic_compensation import add_dynamic_compensation, with_model_inertia
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
-from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
+from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem, add_force_average
 from spft_drake.systems.gravity_compensation import GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
 from spft_drake.systems.simulated_operator import SimulatedOperator
@@ -258,7 +258,10 @@ def add_estimator(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentPar
     if run.hardware:
         # On the machine the controller and the fault monitor check every command period: FK solves every
         # sample for them (the scenario's rate is the simulation's; the driver file leaves it alone).
-        fk_config = dataclasses.replace(fk_config, sample_period=1.0 / run.station.sensors.sample_rate, offset=0.0)
+        # Each solve then has its own sample's forces.
+        fk_config = dataclasses.replace(
+            fk_config, sample_period=1.0 / run.station.sensors.sample_rate, offset=0.0, force_samples=1
+        )
     fk = parts.fk = builder.AddSystem(ForwardKinematicsSystem(geometry, fk_config))
     wrench = parts.wrench = builder.AddSystem(WrenchEstimationSystem(geometry))
     gravity = parts.gravity = builder.AddSystem(
@@ -270,6 +273,11 @@ def add_estimator(builder: DiagramBuilder, run: ResolvedRun, parts: AlignmentPar
     builder.Connect(parts.lengths, fk.GetInputPort("limb_lengths_measured"))
     builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
     builder.Connect(parts.forces, fk.GetInputPort("limb_forces_measured"))
+    average = add_force_average(
+        builder, parts.forces, fk_config, 1.0 / run.station.sensors.sample_rate, "force_average"
+    )
+    if average is not None:
+        builder.Connect(average, fk.GetInputPort("limb_forces_average"))
     # The forces of the sample FK solved: each pose with the forces read with its lengths.
     builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
     builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))

@@ -33,6 +33,7 @@ from spft_drake.stations.machine import Machine, check_pose, localize_station
 from spft_drake.stations.machine import validate as validate_station
 from spft_drake.stations.scenario import StationScenario
 from spft_drake.systems.docking_operator import docking_start_pose
+from spft_drake.systems.forward_kinematics import force_average_problem
 
 
 @dataclasses.dataclass(frozen=True)
@@ -296,7 +297,20 @@ def _check_links(scenario: AlignmentScenario, path) -> None:
     """What ties the periods and the settings of the parts together."""
     if not scenario.calibration.run:
         _calibration_file(scenario, path)
-    check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path)
+    check_chain_links(
+        scenario.controller,
+        scenario.estimator,
+        scenario.operator.behaviour,
+        path,
+        [1.0 / scenario.station.sensors.sample_rate],
+    )
+    if scenario.estimator.dynamic_compensation.servo_model:
+        raise SpftInputError(
+            "the servo model is built by the cooperative run only (spft cooperative); a single platform's"
+            " compensation follows its set-point: accepted value false",
+            path=path,
+            field="estimator.dynamic_compensation.servo_model",
+        )
     if scenario.interactive.reenable_pulse < scenario.controller.period:
         raise SpftInputError(
             f"{scenario.interactive.reenable_pulse!r} s is shorter than the controller's period"
@@ -309,9 +323,10 @@ def _check_links(scenario: AlignmentScenario, path) -> None:
         raise SpftInputError(message, path=path, field=f"driver.{field}")
 
 
-def check_chain_links(controller, estimator, behaviour, path) -> None:
+def check_chain_links(controller, estimator, behaviour, path, sensor_periods=()) -> None:
     """What ties the chain's periods and settings together (the controller, the estimator, the simulated
-    operator's ``behaviour``): SpftInputError naming the field. An alignment run's and a cooperative one's."""
+    operator's ``behaviour``, each platform's sensor period): SpftInputError naming the field. An alignment
+    run's and a cooperative one's."""
     if controller.command_period > controller.period:
         raise SpftInputError(
             f"{controller.command_period!r} exceeds controller.period ({controller.period!r})",
@@ -333,6 +348,10 @@ def check_chain_links(controller, estimator, behaviour, path) -> None:
             path=path,
             field="estimator.forward_kinematics.offset",
         )
+    for sensor_period in sensor_periods:
+        problem = force_average_problem(fk, sensor_period)
+        if problem is not None:
+            raise SpftInputError(problem, path=path, field="estimator.forward_kinematics.force_samples")
     delay = behaviour.operator.reaction_delay / behaviour.period
     if abs(delay - round(delay)) > 1e-9 * max(1.0, delay):
         raise SpftInputError(

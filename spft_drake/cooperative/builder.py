@@ -14,7 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LinearSystem, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    Demultiplexer,
+    LinearSystem,
+    LogVectorOutput,
+    MatrixGain,
+    Multiplexer,
+)
 
 from spft_drake.alignment.calibration_first import design_identification
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun, monitor_limits
@@ -28,10 +35,11 @@ from spft_drake.systems.cooperative_commander import CooperativeCommander
 from spft_drake.systems.cooperative_wrench import CooperativeWrenchSystem
 from spft_drake.systems.dynamic_compensation import DynamicCompensationSystem, history_length, setpoint_history
 from spft_drake.systems.fault_monitor import FaultMonitor, add_sample_window
-from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem
+from spft_drake.systems.forward_kinematics import ForwardKinematicsSystem, add_force_average
 from spft_drake.systems.gravity_compensation import GRAVITY_MODEL_SIZE, GravityCompensationSystem
 from spft_drake.systems.intention_recognition import IntentionRecognitionSystem
 from spft_drake.systems.pair_safety import FirstFault
+from spft_drake.systems.servo_motion import servo_motion
 from spft_drake.systems.simulated_operator import SimulatedOperator
 from spft_drake.systems.wrench_estimation import WrenchEstimationSystem
 from spft_drake.visualization.meshcat_wrench import add_wrench_arrow
@@ -122,7 +130,9 @@ def build_cooperative_diagram(
 def _add_estimators(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
     scenario, station = run.scenario, parts.station
     sensors = [m.sensors for m in run.cell.machines]
-    noise = [(s.load_cell_noise_std, s.load_cell_common_noise_std) for s in sensors]
+    # Each solve's forces average force_samples samples, each with its own noise.
+    scale = 1.0 / np.sqrt(scenario.estimator.forward_kinematics.force_samples)
+    noise = [(scale * s.load_cell_noise_std, scale * s.load_cell_common_noise_std) for s in sensors]
     cooperative = parts.cooperative_wrench = builder.AddSystem(
         CooperativeWrenchSystem(run.layout, list(run.names), list(run.geometries), run.operator_point, noise)
     )
@@ -140,7 +150,12 @@ def _add_estimators(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts:
         builder.Connect(
             station.GetOutputPort(f"{name}.limb_lengths_measured"), fk.GetInputPort("limb_lengths_measured")
         )
-        builder.Connect(station.GetOutputPort(f"{name}.limb_forces_measured"), fk.GetInputPort("limb_forces_measured"))
+        forces = station.GetOutputPort(f"{name}.limb_forces_measured")
+        builder.Connect(forces, fk.GetInputPort("limb_forces_measured"))
+        fk_config = scenario.estimator.forward_kinematics
+        average = add_force_average(builder, forces, fk_config, 1.0 / sensors[k].sample_rate, f"{name}.force_average")
+        if average is not None:
+            builder.Connect(average, fk.GetInputPort("limb_forces_average"))
         builder.Connect(fk.GetOutputPort("X_BP"), wrench.GetInputPort("X_BP"))
         builder.Connect(fk.GetOutputPort("limb_forces_sampled"), wrench.GetInputPort("limb_forces_measured"))
         builder.Connect(wrench.GetOutputPort("raw_wrench"), gravity.GetInputPort("raw_wrench"))
@@ -160,8 +175,6 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
     controller = parts.controller = builder.AddSystem(
         AlignmentController(run.leader_geometry, config, run.start_setpoints[0].copy(), pivot=run.in_leader(run.pivot))
     )
-    parts.push = _add_push_dynamics(builder, run, parts)
-    builder.Connect(parts.push, intention.GetInputPort("external_wrench"))
     builder.Connect(intention.GetOutputPort("intention"), controller.GetInputPort("intention"))
     builder.Connect(parts.fk[0].GetOutputPort("fk_status"), controller.GetInputPort("fk_status"))
     substeps = round(config.period / config.command_period)
@@ -184,6 +197,8 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
         builder.Connect(commander.GetOutputPort(f"{name}.limb_length_step"), ramp.get_input_port())
         builder.Connect(ramp.get_output_port(), parts.station.GetInputPort(f"{name}.limb_length_command"))
         parts.ramps.append(ramp)
+    parts.push = _add_push_dynamics(builder, run, parts)
+    builder.Connect(parts.push, intention.GetInputPort("external_wrench"))
 
 
 def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
@@ -315,18 +330,40 @@ def _add_push_dynamics(builder: DiagramBuilder, run: ResolvedCooperativeRun, par
         legs=False,
         leg_own_inertia=0.0,
     )
-    period = run.scenario.controller.period
+    controller = run.scenario.controller
+    period = controller.period
     samples = history_length(config, period)
-    history = builder.AddNamedSystem("setpoint_history", setpoint_history(run.start_setpoints[0], period, samples))
     dynamics = parts.dynamics = builder.AddNamedSystem(
         "push_dynamics", DynamicCompensationSystem(run.geometries[0], config, period, samples)
     )
     model = np.zeros(GRAVITY_MODEL_SIZE)
     model[:4] = [mass * run.geometries[0].gravity, *barycenter]
     source = builder.AddNamedSystem("assembly_mass", ConstantVectorSource(model))
-    builder.Connect(parts.controller.GetOutputPort("pose_setpoint"), history.get_input_port())
-    builder.Connect(history.get_output_port(), dynamics.GetInputPort("setpoint_history"))
-    builder.Connect(leader, dynamics.GetInputPort("external_wrench"))
     builder.Connect(source.get_output_port(), dynamics.GetInputPort("gravity_model"))
     builder.Connect(parts.fk[0].GetOutputPort("X_BP"), dynamics.GetInputPort("X_BP"))
+    if not config.servo_model:
+        history = builder.AddNamedSystem("setpoint_history", setpoint_history(run.start_setpoints[0], period, samples))
+        builder.Connect(parts.controller.GetOutputPort("pose_setpoint"), history.get_input_port())
+        builder.Connect(history.get_output_port(), dynamics.GetInputPort("setpoint_history"))
+        builder.Connect(leader, dynamics.GetInputPort("external_wrench"))
+        return dynamics.GetOutputPort("external_wrench")
+    # The motion from the servo model on every platform's commands; the legs' swing subtracted too.
+    n = len(run.names)
+    commands = builder.AddNamedSystem("leg_commands", Multiplexer([6] * n))
+    for k, ramp in enumerate(parts.ramps):
+        builder.Connect(ramp.get_output_port(), commands.get_input_port(k))
+    steps = round(config.delay / controller.command_period)
+    motion = builder.AddSystem(
+        servo_motion(run.servo_response(), run.start_setpoints[0], controller.command_period, steps)
+    )
+    builder.Connect(commands.get_output_port(), motion.get_input_port())
+    split = builder.AddNamedSystem("servo_motion_parts", Demultiplexer([18, 6]))
+    builder.Connect(motion.get_output_port(), split.get_input_port())
+    builder.Connect(split.get_output_port(0), dynamics.GetInputPort("motion"))
+    less_legs = builder.AddNamedSystem("push_less_legs", MatrixGain(np.hstack([np.eye(6), -np.eye(6)])))
+    both = builder.AddNamedSystem("push_and_legs", Multiplexer([6, 6]))
+    builder.Connect(leader, both.get_input_port(0))
+    builder.Connect(split.get_output_port(1), both.get_input_port(1))
+    builder.Connect(both.get_output_port(), less_legs.get_input_port())
+    builder.Connect(less_legs.get_output_port(), dynamics.GetInputPort("external_wrench"))
     return dynamics.GetOutputPort("external_wrench")

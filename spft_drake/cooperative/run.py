@@ -154,13 +154,34 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_internal_force_N": float(internal_force.max()),
         "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
         "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
-        # As an alignment run's ``wrench_error``: per sample and low-passed with the intention's filter.
-        "push_error": wrench_error_figures(
-            times, estimated_push, true_push, run.scenario.estimator.intention.filter_time_constant
-        ),
+        # As an alignment run's ``wrench_error``: per sample and low-passed with the intention's filter; and
+        # the error the load cells' noise alone leaves (the estimate's own standard errors).
+        "push_error": {
+            **wrench_error_figures(
+                times, estimated_push, true_push, run.scenario.estimator.intention.filter_time_constant
+            ),
+            "noise_floor": noise_floor(run, logs["push_std"][1]),
+        },
         "max_estimated_internal_force_N": float(
             np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
         ),
+    }
+
+
+def noise_floor(run: ResolvedCooperativeRun, push_std) -> dict:
+    """The RMS of ``|F|`` and ``|M|`` error the load cells' noise leaves in the push (from its standard errors
+    ``push_std``, one row per sample), per sample and through the intention's first-order filter (white
+    noise at the estimator's period: its variance times ``(1 - a) / (1 + a)``, ``a = exp(-period / tau)``)."""
+    estimator = run.scenario.estimator
+    tau, period = estimator.intention.filter_time_constant, estimator.forward_kinematics.sample_period
+    a = float(np.exp(-period / tau)) if tau > 0 else 0.0
+    factor = float(np.sqrt((1.0 - a) / (1.0 + a)))
+    force = float(np.sqrt(np.mean(np.sum(push_std[:, :3] ** 2, axis=1))))
+    torque = float(np.sqrt(np.mean(np.sum(push_std[:, 3:] ** 2, axis=1))))
+    return {
+        "force_rms_N": force,
+        "torque_rms_Nm": torque,
+        "low_passed": {"force_rms_N": factor * force, "torque_rms_Nm": factor * torque},
     }
 
 

@@ -18,6 +18,8 @@ from spft_drake.core.cooperative import (
 from spft_drake.core.fault_monitor import FaultMonitorConfig
 from spft_drake.core.geometry import PlatformGeometry, Workspace
 from spft_drake.core.gravity import MODEL_KINDS
+from spft_drake.core.platform_modes import spatial_inertia
+from spft_drake.core.servo_response import CarryingPlatform, ServoResponse, servo_response
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody import sdf_model
 from spft_drake.schema import choice, load_checked_file, number, vector
@@ -126,12 +128,44 @@ class ResolvedCooperativeRun:
                 self.X_P0C,
             )
         ]
-        for k, machine in enumerate(self.cell.machines):
+        for machine, X_P0P in zip(self.cell.machines, self.platforms_in_leader(), strict=True):
+            parts.append((machine.mass, machine.barycenter, machine.rotational_inertia, X_P0P))
+        return composite_inertia(parts)
+
+    def platforms_in_leader(self) -> list[np.ndarray]:
+        """Each platform's P in the first platform's P (4 x 4, nominal: fixed to each other by the component)."""
+        component = self.cell.component
+        frames = []
+        for k in range(len(self.cell.machines)):
             c = np.eye(4)
             c[:3, 3] = component.attachments[k]
-            X_CPk = np.linalg.inv(self.layout.X_PF[k] @ np.linalg.inv(c))
-            parts.append((machine.mass, machine.barycenter, machine.rotational_inertia, self.X_P0C @ X_CPk))
-        return composite_inertia(parts)
+            frames.append(self.X_P0C @ np.linalg.inv(self.layout.X_PF[k] @ np.linalg.inv(c)))
+        return frames
+
+    def servo_response(self) -> ServoResponse:
+        """The component on every platform's legs, at the start, in the first platform's P (nominal):
+        ``core.servo_response``, what ``estimator.dynamic_compensation.servo_model`` takes the motion from."""
+        component = self.cell.component
+        R, p = self.X_P0C[:3, :3], self.X_P0C[:3, 3]
+        inertia = R @ np.diag(sdf_model.box_inertia(component.mass, component.size)) @ R.T
+        load = spatial_inertia(component.mass, R @ np.asarray(component.barycenter, dtype=float) + p, inertia)
+        platforms = [
+            CarryingPlatform(
+                geometry,
+                start,
+                X_P0P,
+                machine.mass,
+                machine.barycenter,
+                machine.rotational_inertia,
+                machine.multibody.leg.kp,
+                machine.multibody.leg.kd,
+                machine.leg_own_inertia,
+            )
+            for geometry, start, X_P0P, machine in zip(
+                self.geometries, self.start_setpoints, self.platforms_in_leader(), self.cell.machines, strict=True
+            )
+        ]
+        return servo_response(platforms, load)
 
     def in_leader(self, point_C) -> np.ndarray:
         """A point of C in the first platform's P (nominal), m."""
@@ -146,8 +180,9 @@ def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrid
 
 def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), path=None) -> ResolvedCooperativeRun:
     """Resolve the cell, then the start (every platform where the component's start puts it) and the target."""
-    check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path)
     cell = resolve_cooperative(scenario.cell, folders=folders, path=path, prefix="cell.")
+    periods = [1.0 / m.sensors.sample_rate for m in cell.machines]
+    check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path, periods)
     layout = cooperative_layout(cell)
     geometries = tuple(m.nominal for m in cell.machines)
     nominal = np.asarray(scenario.cell.component_pose, dtype=float)

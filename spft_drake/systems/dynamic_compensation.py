@@ -76,6 +76,15 @@ class DynamicCompensationConfig:
             inertias about their own barycentres, perpendicular to the leg,
             kg·m^2 (the CAD's figure; 0 counts them as point masses; None,
             the default: the machine's multibody model's).
+        servo_model: Take the motion from a model of the load on the legs'
+            servos, driven by the commands the legs get (``core.servo_response``,
+            ``systems.servo_motion``), instead of the set-point ``delay`` back;
+            ``delay`` is then only the sensors' lag behind that motion (in
+            whole command periods: 2 ms on the simulated cell). For a
+            load whose lowest natural frequency on the legs is within a few
+            times the motion's (a long component on several platforms: ~30 Hz,
+            where the set-point's inertia is a third short at 14 Hz). Only the
+            cooperative run builds it.
         tracking_tolerance: Largest distance between the encoders' position
             (``X_BP``) and the delayed set-point for the set-point to count as
             the platform's motion, m. Beyond it the compensation is off.
@@ -87,6 +96,7 @@ class DynamicCompensationConfig:
     rotational_inertia: list[float] = vector([], length=(0, 9), ge=-1e6, le=1e6, unit="kg m^2")
     legs: bool = True
     leg_own_inertia: float | None = number(None, ge=0.0, le=1e3, unit="kg m^2", optional=True)
+    servo_model: bool = False
     tracking_tolerance: float = number(1.0e-3, gt=0.0, le=1.0, unit="m")
     angular_tracking_tolerance: float = number(3.5e-3, gt=0.0, le=1.0, unit="rad")
 
@@ -204,7 +214,7 @@ class DynamicCompensationSystem(LeafSystem):
         name: dynamic_compensation
         input_ports:
         - external_wrench
-        - setpoint_history
+        - setpoint_history (or motion)
         - gravity_model
         - X_BP
         output_ports:
@@ -219,6 +229,9 @@ class DynamicCompensationSystem(LeafSystem):
     (``GRAVITY_MODEL_SIZE``) is the gravity compensation's model in force;
     only its first four numbers, [w, C_x, C_y, C_z], are read (mass ``w / g``,
     barycenter C). ``X_BP`` (6) is the encoders' pose (forward kinematics).
+    With ``config.servo_model`` the port ``motion`` (18) replaces
+    ``setpoint_history``: ``[q; q'; q'']`` as ``systems.servo_motion`` gives it,
+    already ``delay`` back, and taken as it comes.
 
     ``inertial_wrench`` (6) is ``W_in + W_legs`` (``core.inertia``) for the
     set-point's motion ``config.delay`` seconds back, or zeros when the
@@ -256,7 +269,12 @@ class DynamicCompensationSystem(LeafSystem):
         self._legs = leg_constants(geometry, config.leg_own_inertia) if config.legs else None
         self._tolerances = (float(config.tracking_tolerance), float(config.angular_tracking_tolerance))
         self._wrench_port = self.DeclareVectorInputPort("external_wrench", 6)
-        self._history_port = self.DeclareVectorInputPort("setpoint_history", 6 * samples + 1)
+        self._servo = bool(config.servo_model)
+        if self._servo:
+            # The modelled motion [q; q'; q''] (``systems.servo_motion``), already ``delay`` back.
+            self._history_port = self.DeclareVectorInputPort("motion", 18)
+        else:
+            self._history_port = self.DeclareVectorInputPort("setpoint_history", 6 * samples + 1)
         self._model_port = self.DeclareVectorInputPort("gravity_model", GRAVITY_MODEL_SIZE)
         self._pose_port = self.DeclareVectorInputPort("X_BP", 6)
         motion = {
@@ -292,9 +310,13 @@ class DynamicCompensationSystem(LeafSystem):
 
     def _motion(self, context, h):
         """``motion`` of the evaluated history ``h``, the three motions as lists of six floats."""
-        n = self._samples
-        lag = self._config.delay - (context.get_time() - float(h[6 * n]))
-        q, qd, qdd = (_weights(n, self._period, round(lag * 1e9)) @ h[: 6 * n].reshape(n, 6)).tolist()
+        if self._servo:
+            values = h.tolist()
+            q, qd, qdd = values[:6], values[6:12], values[12:]
+        else:
+            n = self._samples
+            lag = self._config.delay - (context.get_time() - float(h[6 * n]))
+            q, qd, qdd = (_weights(n, self._period, round(lag * 1e9)) @ h[: 6 * n].reshape(n, 6)).tolist()
         x, y, z, a, b, c = self._pose_port.Eval(context).tolist()
         dx, dy, dz, da, db, dc = x - q[0], y - q[1], z - q[2], a - q[3], b - q[4], c - q[5]
         return q, qd, qdd, math.sqrt(dx * dx + dy * dy + dz * dz), max(abs(da), abs(db), abs(dc))
@@ -304,7 +326,7 @@ class DynamicCompensationSystem(LeafSystem):
         h = self._history_port.Eval(context)
         values = h.tolist()
         n6 = 6 * self._samples
-        if not any(map(operator.sub, values[6:n6], values[: n6 - 6])):
+        if not any(values[6:]) if self._servo else not any(map(operator.sub, values[6:n6], values[: n6 - 6])):
             return [0.0] * 6  # a set-point at rest: no motion to compensate (most of the time, and cheap)
         q, qd, qdd, ep, er = self._motion(context, h)
         if ep > self._tolerances[0] or er > self._tolerances[1]:

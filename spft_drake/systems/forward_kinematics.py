@@ -15,7 +15,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.primitives import LinearSystem
 
 from spft_drake.core.fk_solver import WARM_EVALUATION_SIZE, fk_solver
 from spft_drake.core.geometry import PlatformGeometry
@@ -67,12 +68,22 @@ class ForwardKinematicsConfig:
             Newton iteration per sample while the platform moves.
         max_iterations: Newton iteration limit per sample; bounds the worst
             case cost of one sample.
+        force_samples: Load-cell samples averaged into each solve's forces:
+            the one read with the lengths and the ``n - 1`` before it, at the
+            sensors' rate (``add_force_average``: a C++ shift register ahead
+            of this system). Each sample's noise is its own, so ``n`` samples
+            cut it by ``sqrt(n)``; the forces then date from ``(n - 1) / 2``
+            samples before the lengths. At most the samples between two
+            solves, and at most ``offset`` worth of samples, so that the first
+            solve averages samples the sensors have taken
+            (``force_average_problem``). 1: the one sample (as before).
     """
 
     sample_period: float = number(1e-3, gt=0.0, le=1.0, unit="s")
     offset: float = number(0.0, ge=0.0, le=1.0, unit="s")
     tolerance: float = number(1e-10, gt=0.0, le=1e-3, unit="m")
     max_iterations: int = integer(MAX_ITERATIONS, ge=1, le=1000)
+    force_samples: int = integer(1, ge=1, le=100)
 
     def log_lag(self) -> float:
         """How far a logged ``X_BP`` lags the logged encoders, s, at multiples of ``sample_period``.
@@ -97,6 +108,7 @@ class ForwardKinematicsSystem(LeafSystem):
         input_ports:
         - limb_lengths_measured
         - limb_forces_measured (optional)
+        - limb_forces_average (optional)
         output_ports:
         - X_BP
         - fk_status
@@ -128,7 +140,12 @@ class ForwardKinematicsSystem(LeafSystem):
     input is unconnected): ``G f`` from ``X_BP`` and these forces is the
     wrench of one sample, as ``spft estimate`` computes it from a log row.
     (``X_BP`` with the station's forces directly would pair each pose with
-    the forces of the next sample.)
+    the forces of the next sample.) With ``limb_forces_average`` connected
+    (``add_force_average``: the mean of the last ``config.force_samples``
+    samples), the periodic solves keep those instead; the solve at
+    initialization, and the output before a first solve, still take
+    ``limb_forces_measured`` (an average then would reach back before the
+    sensors' first sample).
     """
 
     def __init__(self, geometry: PlatformGeometry, config: ForwardKinematicsConfig | None = None):
@@ -172,6 +189,7 @@ class ForwardKinematicsSystem(LeafSystem):
         # so that G f pairs each pose with the forces read with its lengths.
         self._forces_port = self.DeclareVectorInputPort("limb_forces_measured", 6)
         self._forces_index = self.DeclareDiscreteState(BasicVector(np.full(6, math.nan)))
+        self._average_port = self.DeclareVectorInputPort("limb_forces_average", 6)
         self._pose_port = self.DeclareStateOutputPort("X_BP", self._pose_index)
         self._status_port = self.DeclareStateOutputPort("fk_status", self._status_index)
         self.DeclareVectorOutputPort(
@@ -180,7 +198,7 @@ class ForwardKinematicsSystem(LeafSystem):
             self._CalcForcesSampled,
             prerequisites_of_calc={self.discrete_state_ticket(self._forces_index), self._forces_port.ticket()},
         )
-        self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePose)
+        self.DeclareInitializationDiscreteUpdateEvent(self._UpdatePoseAtStart)
         # A solve at a sensor tick reads the sample shown entering it; at an offset, offset + k period and the
         # station's k' / sample_rate can round an ulp apart, and a solve an ulp late would read the tick's
         # new sample: offset solves come OFFSET_LEAD early (between two samples, always the intended one).
@@ -198,13 +216,18 @@ class ForwardKinematicsSystem(LeafSystem):
             forces = self._forces_port.Eval(context)  # no pose solved yet: the forces as they come
         output.SetFromVector(forces)
 
-    def _UpdatePose(self, context, discrete_state):
+    def _UpdatePoseAtStart(self, context, discrete_state):
+        self._UpdatePose(context, discrete_state, self._forces_port)
+
+    def _UpdatePose(self, context, discrete_state, forces_port=None):
         # discrete_state arrives holding the current state: a failed sample
         # leaves the pose group untouched.
         lengths = self._lengths_port.Eval(context)
         if self._encoder_offsets is not None:
             lengths = lengths - self._encoder_offsets
-        forces = self._forces_port.Eval(context) if self._forces_port.HasValue(context) else None
+        if forces_port is None:
+            forces_port = self._average_port if self._average_port.HasValue(context) else self._forces_port
+        forces = forces_port.Eval(context) if forces_port.HasValue(context) else None
         # All groups through one DiscreteValues: each get_discrete_state(i) costs ~2 us.
         state = context.get_discrete_state()
         q0 = state.value(self._pose_index)
@@ -243,3 +266,47 @@ class ForwardKinematicsSystem(LeafSystem):
             self._status_index,
             np.array([0.0 if pose is None else 1.0, FK_STATUS_CODES[code], iterations, residual, failures]),
         )
+
+
+def force_average_problem(config: ForwardKinematicsConfig, sensor_period: float) -> str | None:
+    """Why ``config.force_samples`` cannot be averaged at this sensor period (None: it can)."""
+    n = config.force_samples
+    if n == 1:
+        return None
+    between = round(config.sample_period / sensor_period)
+    first = round(config.offset / sensor_period)
+    most = min(between, first)
+    if n > most:
+        return (
+            f"{n} samples: at most the {between} between two solves and the {first} before the first"
+            f" (sample_period and offset over the sensors' {sensor_period!r} s): accepted range [1, {most}]"
+        )
+    return None
+
+
+def add_force_average(
+    builder: DiagramBuilder, forces: OutputPort, config: ForwardKinematicsConfig, sensor_period: float, name: str
+) -> OutputPort | None:
+    """The mean of the last ``config.force_samples`` load-cell samples, from one C++ LinearSystem, for
+    ``ForwardKinematicsSystem``'s ``limb_forces_average`` (None for one sample: nothing is added). Its updates
+    at the sensors' ticks keep the samples shown before each tick; the output adds the one shown now, so that a
+    solve between two ticks averages the newest ``n``.
+
+    Raises:
+        ValueError: ``force_average_problem``'s reason.
+    """
+    n = config.force_samples
+    problem = force_average_problem(config, sensor_period)
+    if problem is not None:
+        raise ValueError(f"ForwardKinematicsConfig.force_samples: {problem}")
+    if n == 1:
+        return None
+    kept = 6 * (n - 1)
+    A = np.zeros((kept, kept))
+    A[6:, :-6] = np.eye(kept - 6)
+    B = np.zeros((kept, 6))
+    B[:6] = np.eye(6)
+    C = np.tile(np.eye(6), (1, n - 1)) / n
+    average = builder.AddNamedSystem(name, LinearSystem(A, B, C, np.eye(6) / n, sensor_period))
+    builder.Connect(forces, average.get_input_port())
+    return average.get_output_port()
