@@ -20,6 +20,7 @@ from spft_drake.alignment.runner import HeldFor, run_chunks
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.cooperative import pose_matrix
+from spft_drake.core.kinematics import cross
 from spft_drake.fileio import atomic_write_text, json_text
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_STROKE_LIMIT, CONTROLLER_STATUS_WORKSPACE_LIMIT
 
@@ -192,7 +193,7 @@ def _push_at_operator_point(run: ResolvedCooperativeRun, poses, pushes) -> np.nd
     for i, (q, w) in enumerate(zip(poses, pushes, strict=True)):
         R = pose_matrix(q)[:3, :3]
         F, M = R.T @ w[:3], R.T @ w[3:]
-        out[i] = np.concatenate([F, M + np.cross(lever, F)])
+        out[i] = np.concatenate([F, M + cross(lever, F)])
     return out
 
 
@@ -201,7 +202,7 @@ def _leader_to_operator_point(run: ResolvedCooperativeRun, wrenches) -> np.ndarr
     R = run.X_P0C[:3, :3].T
     p = run.in_leader(run.operator_point)
     F = wrenches[:, :3]
-    M = wrenches[:, 3:] - np.cross(p, F)
+    M = wrenches[:, 3:] - cross(p, F)
     return np.hstack([F @ R.T, M @ R.T])
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.core.kinematics import cross, rotation_matrix
 from spft_drake.core.platform_modes import skew
 
 
@@ -54,9 +54,14 @@ def internal_wrench(wrenches, points) -> np.ndarray:
     by an invertible map on the left, which leaves its null space alone.
     """
     wrenches = np.asarray(wrenches, dtype=float)
-    G = grasp_matrix(points)
     h = wrenches.reshape(-1)
-    return (h - np.linalg.pinv(G) @ (G @ h)).reshape(wrenches.shape)
+    return (null_projector(grasp_matrix(points)) @ h).reshape(wrenches.shape)
+
+
+def null_projector(G: np.ndarray) -> np.ndarray:
+    """``I - G^+ G`` for a grasp matrix (full row rank: its identity blocks), with ``G^+ = G^T (G G^T)^-1``:
+    one 6 x 6 solve instead of an SVD."""
+    return np.eye(G.shape[1]) - G.T @ np.linalg.solve(G @ G.T, G)
 
 
 @dataclass(frozen=True)
@@ -141,8 +146,8 @@ def estimate_cooperative(layout: CooperativeLayout, X_BPs, wrenches, point, cova
     G = grasp_matrix(points, o)
     gravity = layout.weight * np.asarray(layout.gravity_direction, dtype=float)
     lever = R_WC @ (np.asarray(layout.barycenter, dtype=float) - np.asarray(point, dtype=float))
-    push_W = G @ h - np.concatenate([gravity, np.cross(lever, gravity)])
-    P = np.eye(6 * n) - np.linalg.pinv(G) @ G
+    push_W = G @ h - np.concatenate([gravity, cross(lever, gravity)])
+    P = null_projector(G)
     to_C = np.kron(np.eye(2 * n), R_WC.T)  # every 3-vector block into C
     push = to_C[:6, :6] @ push_W
     internal = (to_C @ (P @ h)).reshape(n, 6)

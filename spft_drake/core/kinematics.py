@@ -124,8 +124,9 @@ def inverse_kinematics(geometry: PlatformGeometry, q) -> np.ndarray:
     return np.sqrt(np.einsum("...ij,...ij->...i", L, L))
 
 
-def _cross(a, b):
-    """Row-wise cross product; np.cross costs ~10 us on 6x3 arrays."""
+def cross(a, b):
+    """Row-wise cross product, ``np.cross``'s numbers (the same products and differences): np.cross costs
+    ~10 us on 6x3 arrays and on single 3-vectors, this a few."""
     return a[..., [1, 2, 0]] * b[..., [2, 0, 1]] - a[..., [2, 0, 1]] * b[..., [1, 2, 0]]
 
 
@@ -135,7 +136,7 @@ def length_jacobian(geometry: PlatformGeometry, q) -> np.ndarray:
     L, RA, _ = leg_vectors(geometry, q)
     n = L / np.sqrt(np.einsum("...ij,...ij->...i", L, L))[..., None]
     E = angular_velocity_map(q[..., 3:])
-    return np.concatenate([n, _cross(RA, n) @ E], axis=-1)
+    return np.concatenate([n, cross(RA, n) @ E], axis=-1)
 
 
 def linearised_guess(geometry: PlatformGeometry, lengths) -> np.ndarray:

@@ -14,7 +14,7 @@ import struct
 import numpy as np
 
 from spft_drake.core.geometry import PlatformGeometry
-from spft_drake.core.kinematics import _cross, leg_vectors
+from spft_drake.core.kinematics import cross, leg_vectors
 
 
 def leg_directions(geometry: PlatformGeometry, q) -> np.ndarray:
@@ -27,7 +27,7 @@ def leg_directions(geometry: PlatformGeometry, q) -> np.ndarray:
 def screw_matrix(geometry: PlatformGeometry, q) -> np.ndarray:
     """G(q) (eq. 12), shape (6, 6) or (n, 6, 6); column i is [S_i; A_i x S_i]."""
     S = leg_directions(geometry, q)
-    return np.swapaxes(np.concatenate([S, _cross(geometry.A, S)], axis=-1), -1, -2)
+    return np.swapaxes(np.concatenate([S, cross(geometry.A, S)], axis=-1), -1, -2)
 
 
 def leg_directions_one(geometry: PlatformGeometry, q) -> tuple[tuple[float, float, float, float], ...]:

@@ -35,6 +35,7 @@ from pydrake.systems.framework import LeafSystem
 from spft_drake import MODELS_DIR
 from spft_drake.core import cooperative
 from spft_drake.core.cooperative import internal_wrench
+from spft_drake.core.kinematics import cross
 from spft_drake.errors import SpftInputError
 from spft_drake.multibody.plant import StewartModel, pose_from_transform
 from spft_drake.schema import load_typed_file, number, raise_first_problem, vector
@@ -187,7 +188,7 @@ def _attachment_wrenches(reactions, model: ComponentModel) -> np.ndarray:
         F = reactions[int(joint.index())]
         R_PF = X_PF.rotation().matrix()
         f_P = -(R_PF @ F.translational())
-        m_P = -(R_PF @ F.rotational()) + np.cross(X_PF.translation(), f_P)
+        m_P = -(R_PF @ F.rotational()) + cross(X_PF.translation(), f_P)
         out[k] = np.concatenate([f_P, m_P])
     return out
 
@@ -217,7 +218,7 @@ def wrenches_in_world(model: ComponentModel, X_WPs, wrenches) -> np.ndarray:
     for k, (X_WP, X_PF) in enumerate(zip(X_WPs, model.attachment_frames, strict=True)):
         R = X_WP.rotation().matrix()
         f, m_o1 = R @ wrenches[k][:3], R @ wrenches[k][3:]
-        out[k] = np.concatenate([f, m_o1 - np.cross(R @ X_PF.translation(), f)])
+        out[k] = np.concatenate([f, m_o1 - cross(R @ X_PF.translation(), f)])
     return out
 
 
@@ -305,4 +306,4 @@ class ComponentIO(LeafSystem):
         w = self._wrench(context)
         R = self._X_WC(context).rotation().matrix()
         lever = R @ (w[6:9] - np.asarray(self._model.data.reference_point, dtype=float))
-        output.SetFromVector(np.concatenate([w[0:3], w[3:6] + np.cross(lever, w[0:3])]))
+        output.SetFromVector(np.concatenate([w[0:3], w[3:6] + cross(lever, w[0:3])]))

@@ -18,6 +18,7 @@ from spft_drake.core.cooperative import (
     wrench_covariance,
 )
 from spft_drake.core.geometry import PlatformGeometry
+from spft_drake.core.kinematics import cross
 from spft_drake.core.wrench import screw_matrix
 
 
@@ -107,4 +108,4 @@ class CooperativeWrenchSystem(LeafSystem):
         R = X_P0C[:3, :3]
         F, M = R @ estimate.push[:3], R @ estimate.push[3:]
         p = R @ self._point + X_P0C[:3, 3]
-        return np.concatenate([F, M + np.cross(p, F)])
+        return np.concatenate([F, M + cross(p, F)])

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from spft_drake.core.kinematics import rotation_matrix
+from spft_drake.core.kinematics import cross, rotation_matrix
 from spft_drake.core.operator_model import (
     PROPORTIONAL,
     OperatorConfig,
@@ -338,7 +338,7 @@ class SimulatedOperator(LeafSystem):
                 if pivot is not None:
                     # The pivot's velocity: v + omega x (R c).
                     velocity = velocity.copy()
-                    velocity[:3] += np.cross(velocity[3:], rotation_matrix(q_seen[3:]) @ pivot)
+                    velocity[:3] += cross(velocity[3:], rotation_matrix(q_seen[3:]) @ pivot)
                 state, push = push_step(
                     state,
                     q_seen,
@@ -361,7 +361,7 @@ class SimulatedOperator(LeafSystem):
             R = rotation_matrix(q_now[3:])
             if self._operator_point is not None:
                 # The push's line through the operator point: its moment about o1 is (R p) x F.
-                wrench[3:] += np.cross(R @ self._operator_point, wrench[:3])
+                wrench[3:] += cross(R @ self._operator_point, wrench[:3])
             discrete_state.set_value(self._intended_index, wrench)
             discrete_state.set_value(self._wrench_index, wrench_at_point(wrench, R, self._handle))
         elif discrete_state.get_value(self._intended_index).any():
