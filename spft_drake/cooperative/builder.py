@@ -1,8 +1,10 @@
 """``build_cooperative_diagram``: the cooperative station, one estimator chain per platform, one motion law.
 
-Per platform (its ports prefixed with its name): forward kinematics, ``G f``
-and its own gravity compensation. Then ``cooperative_wrench`` (the push at
-the operator point and the internal wrench), one intention recogniser and
+Per platform (its ports prefixed with its name): forward kinematics (its
+forces averaged over ``force_samples``), ``G f`` and its own gravity
+compensation. Then ``cooperative_wrench`` (the push at the operator point and
+the internal wrench), the push less the moving assembly's inertia (on the
+servo model's motion, ``systems.servo_motion``), one intention recogniser and
 one alignment controller on the first platform's frame (its box shrunk so
 that every platform stays in its own), and ``cooperative_commander``, which
 commands every platform, through a 1 kHz ramp each, on the same tick.
@@ -317,8 +319,10 @@ def _filtered_push(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: 
 
 def _add_push_dynamics(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts):
     """The leader's wrench less the inertial wrench of everything that moves with the component
-    (``estimator.dynamic_compensation``): a single platform's dynamic compensation, run on the first
-    platform's set-point with the assembly's mass, barycentre and inertia in its P (``assembly_in_leader``)."""
+    (``estimator.dynamic_compensation``): a single platform's dynamic compensation, with the assembly's mass,
+    barycentre and inertia in the first platform's P (``assembly_in_leader``), on the motion of the servo model
+    (``servo_model``: ``ResolvedCooperativeRun.servo_response`` driven by every platform's ramp, the legs'
+    swing subtracted beside it) or else on the first platform's set-point."""
     leader = parts.cooperative_wrench.GetOutputPort("leader_wrench")
     config = run.scenario.estimator.dynamic_compensation
     if not config.enabled:
