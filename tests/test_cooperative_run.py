@@ -34,13 +34,13 @@ def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held
     assert summary["max_push_N"] > 60.0  # the hand did push past the intention's threshold
     # The push estimate follows the truth to the load cells' noise: per sample within a few per cent of the
     # error their noise alone leaves (the estimate's own standard errors), low-passed as the intention reads it
-    # within a third more for the force, a half for the moment. (The set-point's inertia instead of the servo
-    # model's leaves twice the noise per sample.)
+    # within 30 % for the force and 50 % for the moment (a 25 s run's low-passed RMS is itself uncertain by some
+    # 10 %). The set-point's inertia instead of the servo model's leaves 2.1 and 1.5 times the floor per sample.
     error, floor = summary["push_error"], summary["push_error"]["noise_floor"]
     assert error["force_rms_N"] < 1.15 * floor["force_rms_N"]
     assert error["torque_rms_Nm"] < 1.15 * floor["torque_rms_Nm"]
     assert error["low_passed"]["force_rms_N"] < 1.3 * floor["low_passed"]["force_rms_N"]
-    assert error["low_passed"]["torque_rms_Nm"] < 1.6 * floor["low_passed"]["torque_rms_Nm"]
+    assert error["low_passed"]["torque_rms_Nm"] < 1.5 * floor["low_passed"]["torque_rms_Nm"]
 
 
 def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it():

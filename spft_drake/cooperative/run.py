@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from spft_drake.alignment.metrics import wrench_error_figures
+from spft_drake.alignment.metrics import MODEL_SETTLE, wrench_error_figures
 from spft_drake.alignment.runner import HeldFor, run_chunks
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
@@ -140,6 +140,7 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     if "push_compensated" in logs:
         # What the intention read: the push less the moving assembly's inertia, at the first platform's o1.
         estimated_push = _leader_to_operator_point(run, logs["push_compensated"][1])
+    settled = times >= MODEL_SETTLE
     _, status = logs["controller_status"]
     return {
         "reason": reason,
@@ -155,13 +156,18 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_internal_force_N": float(internal_force.max()),
         "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
         "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
-        # As an alignment run's ``wrench_error``: per sample and low-passed with the intention's filter; and
-        # the error the load cells' noise alone leaves (the estimate's own standard errors).
+        # As an alignment run's ``wrench_error`` (from MODEL_SETTLE on: before the estimators' first solves the
+        # push is not yet the platforms', and the low-pass starts from the first sample): per sample and
+        # low-passed with the intention's filter; and the error the load cells' noise alone leaves (the
+        # estimate's own standard errors).
         "push_error": {
             **wrench_error_figures(
-                times, estimated_push, true_push, run.scenario.estimator.intention.filter_time_constant
+                times[settled],
+                estimated_push[settled],
+                true_push[settled],
+                run.scenario.estimator.intention.filter_time_constant,
             ),
-            "noise_floor": noise_floor(run, logs["push_std"][1]),
+            "noise_floor": noise_floor(run, logs["push_std"][1][settled]),
         },
         "max_estimated_internal_force_N": float(
             np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
