@@ -11,10 +11,12 @@ EXIT_OK, EXIT_NOT_ALIGNED, EXIT_FAULT = 0, 1, 3
 
 
 def _cmd_cooperative(args) -> int:
-    from spft_drake.cooperative.run import run_cooperative
+    from spft_drake.cooperative.run import HARDWARE_REFUSED, run_cooperative
     from spft_drake.cooperative.scenario import load_cooperative_run
 
     run = load_cooperative_run(args.scenario, overrides=args.set)
+    if run.scenario.hardware:
+        raise SpftInputError(HARDWARE_REFUSED, path=args.scenario, field="hardware")
     meshcat = None
     if not args.no_replay:
         from pydrake.geometry import Meshcat, MeshcatParams

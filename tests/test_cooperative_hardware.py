@@ -68,3 +68,64 @@ def test_two_machines_on_one_channel_are_refused():
     with pytest.raises(SpftInputError) as raised:
         MakeCooperativeHardwareStation(STATIONS, NAMES, drivers[:1], lcm=DrakeLcm("memq://"))
     assert raised.value.field == "drivers"
+
+
+HARDWARE = (
+    "hardware: true\n"
+    "drivers: [{status_channel: LEFT_STATUS, command_channel: LEFT_COMMAND},"
+    " {status_channel: RIGHT_STATUS, command_channel: RIGHT_COMMAND}]\n"
+    "target_pose_offset: [0.004, -0.003, 0.002, 0.0012, -0.0009, 0.006]\n"
+)
+
+
+@pytest.mark.sim
+def test_the_cooperative_alignment_drives_the_machines_over_the_bus():
+    """``hardware: true``: the same chains on the machines' stations, nothing of the plant read, and with the
+    simulated cell as the machines on an in-process bus (``MakeCooperativeFakeHardware``, the hand on its
+    side) the hand's push moves the component towards its target, both platforms together."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from spft_drake.cooperative.builder import build_cooperative_diagram
+    from spft_drake.cooperative.fake_hardware import MakeCooperativeFakeHardware
+    from spft_drake.cooperative.run import reference_error
+    from spft_drake.cooperative.scenario import load_cooperative_run
+
+    run = load_cooperative_run(overrides=HARDWARE)
+    lcm = DrakeLcm("memq://")
+    alignment = build_cooperative_diagram(run, lcm=lcm)
+    assert [alignment.get_input_port(i).get_name() for i in range(alignment.num_input_ports())] == ["reenable"]
+    names = {s.get_name() for s in alignment.GetSystems()}
+    assert not any(n.endswith("_true") for n in names) and "simulated_operator" not in names
+    builder = DiagramBuilder()
+    builder.AddSystem(alignment)
+    fake = builder.AddSystem(MakeCooperativeFakeHardware(run, lcm))
+    builder.ExportInput(alignment.GetInputPort("reenable"), "reenable")
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    diagram.GetInputPort("reenable").FixValue(context, [0.0])
+    pose = fake.GetOutputPort("component_pose_true")
+    internal = fake.GetOutputPort("internal_wrench_true")
+    fake_context = fake.GetMyContextFromRoot(context)
+    safety = alignment.GetSubsystemByName("pair_safety")
+    start = reference_error(run, pose.Eval(fake_context))[0]
+    simulator.Initialize()
+    squeeze = 0.0
+    for t in np.arange(0.5, 2.01, 0.1):
+        simulator.AdvanceTo(t)
+        squeeze = max(squeeze, np.linalg.norm(internal.Eval(fake_context).reshape(2, 6)[:, :3], axis=1).max())
+    # The hand started at 0.5 s; 1.5 s later the reference point has come most of the way.
+    assert reference_error(run, pose.Eval(fake_context))[0] < 0.4 * start
+    assert safety.GetOutputPort("faulted_platform").Eval(safety.GetMyContextFromRoot(context))[0] == 0.0
+    # Every machine followed the one motion law: what they squeeze into the component stays small.
+    assert squeeze < 15.0
+
+
+def test_spft_cooperative_refuses_the_machines_naming_the_field(tmp_path, capsys):
+    """The command simulates the cell (its summary reads the plant's truth): a run on machines is refused."""
+    from spft_drake.cli import main
+
+    out = tmp_path / "out"
+    assert main(["cooperative", "--set", HARDWARE, "--no-replay", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "'hardware'" in err and "Traceback" not in err and not out.exists()

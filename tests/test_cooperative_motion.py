@@ -188,6 +188,7 @@ def test_the_pair_reports_the_first_fault_and_is_armed_only_when_every_monitor_i
             "cell.platforms[1].station.faults[0].kind",
         ),
         ("target_pose_offset: [0, 0, 0, 0.05, 0, 0]\n", "target_pose_offset"),
+        ("hardware: true\n", "drivers"),  # on machines, one driver per platform
         # Five samples a solve, but only four are taken before the first (4 ms at 1 kHz).
         (
             "estimator: {forward_kinematics: {sample_period: 0.005, offset: 0.004, force_samples: 5}}\n",

@@ -224,53 +224,18 @@ def MakeFakeHardware(
     """
     from spft_drake.alignment.builder import make_simulated_operator
     from spft_drake.alignment.resolved_run import as_run
-    from spft_drake.hardware.hardware_station import station_period
     from spft_drake.stations.stewart_station import MakeStewartStation
 
     run = as_run(run)
     driver = run.scenario.driver
     station_config = run.station
-    period = station_period(station_config)
     if lcm is None:
         lcm = DrakeLcm(driver.lcm)
-    geometry = run.station_machine.nominal
 
     builder = DiagramBuilder()
     station = builder.AddSystem(MakeStewartStation(station_config, machine=run.station_machine, meshcat=meshcat))
     interface = builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
-    subscriber = builder.AddNamedSystem(
-        "command_subscriber",
-        LcmSubscriberSystem(
-            driver.command_channel, TolerantSerializer(stewart_command, driver.command_channel, no_command()), interface
-        ),
-    )
-    # Before the first command the legs hold the pose the station starts at (as the station's own
-    # PD does when its command input is the initial pose's lengths).
-    from spft_drake.stations.faults import LinkFaults
-
-    machine = builder.AddSystem(
-        FakeMachine(
-            geometry.readings_from_lengths(inverse_kinematics(geometry, run.station_machine.initial_pose)),
-            geometry.stroke,
-            period,
-            driver.fake_hardware,
-            link_faults=LinkFaults(station_config.faults, period),
-        )
-    )
-    builder.Connect(subscriber.get_output_port(), machine.GetInputPort("command_message"))
-    builder.Connect(station.GetOutputPort("limb_lengths_measured"), machine.GetInputPort("limb_lengths_measured"))
-    builder.Connect(station.GetOutputPort("limb_forces_measured"), machine.GetInputPort("limb_forces_measured"))
-    builder.Connect(machine.GetOutputPort("limb_length_command"), station.GetInputPort("limb_length_command"))
-    publisher = builder.AddNamedSystem(
-        "status_publisher",
-        LcmPublisherSystem(
-            driver.status_channel,
-            TolerantSerializer(stewart_status, driver.status_channel, no_status()),
-            interface,
-            publish_period=period,
-        ),
-    )
-    builder.Connect(machine.GetOutputPort("status_message"), publisher.get_input_port())
+    machine = add_fake_machine(builder, interface, station, station_config, run.station_machine, driver)
     builder.ExportInput(machine.GetInputPort("limb_faults"), "limb_faults")
 
     if with_operator:
@@ -286,6 +251,49 @@ def MakeFakeHardware(
     diagram = builder.Build()
     diagram.set_name("fake_hardware")
     return diagram
+
+
+def add_fake_machine(builder: DiagramBuilder, interface, station, station_config, machine, driver, prefix: str = ""):
+    """One machine's controller on the bus: its command subscriber, ``FakeMachine`` and status publisher, on
+    ``driver``'s channels, between the bus and ``station``'s ``<prefix>`` contract ports. Returns the
+    ``FakeMachine``. Before the first command the legs hold the pose the station starts at (as the station's
+    own PD does when its command input is the initial pose's lengths)."""
+    from spft_drake.hardware.hardware_station import station_period
+    from spft_drake.stations.faults import LinkFaults
+
+    period = station_period(station_config)
+    geometry = machine.nominal
+    subscriber = builder.AddNamedSystem(
+        f"{prefix}command_subscriber",
+        LcmSubscriberSystem(
+            driver.command_channel, TolerantSerializer(stewart_command, driver.command_channel, no_command()), interface
+        ),
+    )
+    fake = builder.AddNamedSystem(
+        f"{prefix}fake_machine",
+        FakeMachine(
+            geometry.readings_from_lengths(inverse_kinematics(geometry, machine.initial_pose)),
+            geometry.stroke,
+            period,
+            driver.fake_hardware,
+            link_faults=LinkFaults(station_config.faults, period),
+        ),
+    )
+    builder.Connect(subscriber.get_output_port(), fake.GetInputPort("command_message"))
+    for port in ("limb_lengths_measured", "limb_forces_measured"):
+        builder.Connect(station.GetOutputPort(f"{prefix}{port}"), fake.GetInputPort(port))
+    builder.Connect(fake.GetOutputPort("limb_length_command"), station.GetInputPort(f"{prefix}limb_length_command"))
+    publisher = builder.AddNamedSystem(
+        f"{prefix}status_publisher",
+        LcmPublisherSystem(
+            driver.status_channel,
+            TolerantSerializer(stewart_status, driver.status_channel, no_status()),
+            interface,
+            publish_period=period,
+        ),
+    )
+    builder.Connect(fake.GetOutputPort("status_message"), publisher.get_input_port())
+    return fake
 
 
 def wait_for_first_command(lcm: DrakeLcmInterface, channel: str, *, timeout: float, poll_ms: int = 100) -> bool:

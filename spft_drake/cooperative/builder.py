@@ -30,6 +30,7 @@ from spft_drake.cooperative.scenario import ResolvedCooperativeRun, monitor_limi
 from spft_drake.core.calibration_poses import calibration_poses
 from spft_drake.core.gravity import GravityModel
 from spft_drake.core.platform_modes import skew
+from spft_drake.hardware.cooperative_station import MakeCooperativeHardwareStation
 from spft_drake.stations.cooperative_station import MakeCooperativeStation
 from spft_drake.systems.alignment_controller import AlignmentController
 from spft_drake.systems.command_ramp import command_ramp
@@ -99,29 +100,46 @@ def build_cooperative_diagram(
     meshcat: Meshcat | None = None,
     with_operator: bool = True,
     internal_loop: bool | None = None,
+    lcm=None,
 ) -> Diagram:
     """Wire the cooperative alignment diagram (see the module docstring), named ``cooperative_alignment``.
 
+    With ``scenario.hardware`` the station is the machines' (``MakeCooperativeHardwareStation`` on
+    ``scenario.drivers``): no simulated hand, no truth logged, the markers on the estimated component pose,
+    and a ``reenable`` input (the motion law's and every fault monitor's: after a stop, or at start before
+    the machines report, a rising edge clears what is no longer there).
+
     Args:
         with_operator: The simulated operator pushes the component (False: the station's ``external_wrench`` is
-            the diagram's input).
+            the diagram's input). Not on hardware.
         internal_loop: Run the internal-wrench loop; None: as the scenario says.
+        lcm: On hardware, one bus for every machine (e.g. ``memq://`` with fake hardware in the process).
     """
     builder = DiagramBuilder()
     parts = CooperativeParts()
-    station = parts.station = builder.AddSystem(MakeCooperativeStation(run.cell, meshcat=meshcat))
+    hardware = run.scenario.hardware
+    if hardware:
+        stations = [placed.station for placed in run.cell.scenario.platforms]
+        cell = MakeCooperativeHardwareStation(stations, list(run.names), list(run.scenario.drivers), lcm=lcm)
+    else:
+        cell = MakeCooperativeStation(run.cell, meshcat=meshcat)
+    station = parts.station = builder.AddSystem(cell)
     _add_estimators(builder, run, parts)
     _add_motion(builder, run, parts, internal_loop)
     _add_safety(builder, run, parts)
-    if with_operator:
+    if hardware:
+        builder.ExportInput(parts.controller.GetInputPort("reenable"), "reenable")
+        for monitor in parts.monitors:
+            builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
+    elif with_operator:
         _add_operator(builder, run, parts)
     else:
         builder.ExportInput(station.GetInputPort("external_wrench"), "external_wrench")
     if meshcat is not None:
         _add_markers(builder, run, parts, meshcat)
     for name, (owner, port) in LOGGED.items():
-        if getattr(parts, owner) is None:
-            continue  # no fault monitor
+        if getattr(parts, owner) is None or (hardware and name.endswith("_true")):
+            continue  # no fault monitor; no truth on machines
         logger = LogVectorOutput(getattr(parts, owner).GetOutputPort(port), builder, run.scenario.log_period)
         logger.set_name(f"log_{name}")
     diagram = builder.Build()
@@ -203,20 +221,22 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
     builder.Connect(parts.push, intention.GetInputPort("external_wrench"))
 
 
-def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
+def make_simulated_operator(run: ResolvedCooperativeRun) -> SimulatedOperator:
     """The simulated operator, pushing the component's handle towards its target (all in C and W)."""
     scenario = run.scenario
-    operator = parts.operator = builder.AddSystem(
-        SimulatedOperator(
-            scenario.operator.behaviour,
-            run.target_pose.copy(),
-            scenario.operator.handle_point,
-            seed=scenario.operator.seed,
-            start_time=scenario.operator.start_delay,
-            operator_point_P=run.operator_point.copy(),
-            pivot_P=run.pivot.copy(),
-        )
+    return SimulatedOperator(
+        scenario.operator.behaviour,
+        run.target_pose.copy(),
+        scenario.operator.handle_point,
+        seed=scenario.operator.seed,
+        start_time=scenario.operator.start_delay,
+        operator_point_P=run.operator_point.copy(),
+        pivot_P=run.pivot.copy(),
     )
+
+
+def _add_operator(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: CooperativeParts) -> None:
+    operator = parts.operator = builder.AddSystem(make_simulated_operator(run))
     builder.Connect(parts.station.GetOutputPort("component_pose_true"), operator.GetInputPort("platform_pose_true"))
     builder.Connect(operator.GetOutputPort("external_wrench"), parts.station.GetInputPort("external_wrench"))
 
@@ -234,7 +254,10 @@ def _add_markers(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Co
     """Meshcat: the estimated push at the operator point (green) and each attachment's internal force (orange,
     ten times longer per newton), drawn on the component's true pose; the plant is drawn by the station."""
     visualization = run.cell.scenario.visualization
-    pose = parts.station.GetOutputPort("component_pose_true")
+    if run.scenario.hardware:
+        pose = parts.cooperative_wrench.GetOutputPort("component_pose")
+    else:
+        pose = parts.station.GetOutputPort("component_pose_true")
     n = len(run.names)
     arrows = [("push", parts.cooperative_wrench.GetOutputPort("push"), _moved_to_origin(run.operator_point, 6))]
     internal = parts.cooperative_wrench.GetOutputPort("internal_wrench")

@@ -21,8 +21,15 @@ from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.cooperative import pose_matrix
 from spft_drake.core.kinematics import cross
+from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text, json_text
 from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_STROKE_LIMIT, CONTROLLER_STATUS_WORKSPACE_LIMIT
+
+#: Why a run on machines is refused here (it reads the simulated cell's truth).
+HARDWARE_REFUSED = (
+    "spft cooperative simulates the cell; on the machines, build_cooperative_diagram(run, lcm=...) wires the same"
+    " chains to them (docs/cooperative.md): accepted value false"
+)
 
 #: How long a run goes on after a protective stop (the pair decelerates and holds), s.
 FAULT_HOLD = 0.5
@@ -47,8 +54,14 @@ def reference_error(run: ResolvedCooperativeRun, pose) -> tuple[float, float]:
 def run_cooperative(
     run: ResolvedCooperativeRun, *, output_dir: Path | None = None, internal_loop: bool | None = None, meshcat=None
 ) -> CooperativeResult:
-    """Simulate the run (see the module docstring); write its files (``write_outputs``) to ``output_dir`` if given."""
+    """Simulate the run (see the module docstring); write its files (``write_outputs``) to ``output_dir`` if given.
+
+    Raises:
+        SpftInputError: for a run on machines (``hardware: true``): this run reads the simulated cell's truth.
+    """
     scenario = run.scenario
+    if scenario.hardware:
+        raise SpftInputError(HARDWARE_REFUSED, field="hardware")
     diagram = build_cooperative_diagram(run, meshcat=meshcat, internal_loop=internal_loop)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()

@@ -21,6 +21,8 @@ from spft_drake.core.gravity import MODEL_KINDS
 from spft_drake.core.platform_modes import spatial_inertia
 from spft_drake.core.servo_response import CarryingPlatform, ServoResponse, servo_response
 from spft_drake.errors import SpftInputError
+from spft_drake.hardware.config import StewartDriverConfig
+from spft_drake.hardware.cooperative_station import check_drivers
 from spft_drake.multibody import sdf_model
 from spft_drake.schema import choice, load_checked_file, number, vector
 from spft_drake.stations.cooperative_scenario import (
@@ -62,6 +64,10 @@ class CooperativeRunScenario:
         position_tolerance, orientation_tolerance: Aligned when the reference point is this near its target
             and the component's angles as near.
         log_period: Logging period, s.
+        hardware: Build the cell's machines (one ``MakeHardwareStation`` each, on ``drivers``) instead of the
+            simulated cell: no simulated hand, nothing that reads the plant's truth.
+        drivers: With ``hardware``, each platform's link (LCM URL, channels, watchdog), in the cell's order;
+            no two machines on one channel.
     """
 
     cell: CooperativeScenario = dataclasses.field(default_factory=CooperativeScenario)
@@ -80,6 +86,8 @@ class CooperativeRunScenario:
     position_tolerance: float = number(0.1e-3, gt=0.0, le=0.1, unit="m")
     orientation_tolerance: float = number(math.radians(0.01), gt=0.0, le=0.5, unit="rad")
     log_period: float = number(0.005, gt=0.0, le=10.0, unit="s")
+    hardware: bool = False
+    drivers: list[StewartDriverConfig] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,6 +189,8 @@ def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrid
 def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), path=None) -> ResolvedCooperativeRun:
     """Resolve the cell, then the start (every platform where the component's start puts it) and the target."""
     cell = resolve_cooperative(scenario.cell, folders=folders, path=path, prefix="cell.")
+    if scenario.hardware:
+        check_drivers(list(cell.names), scenario.drivers, path=path)
     periods = [1.0 / m.sensors.sample_rate for m in cell.machines]
     check_chain_links(scenario.controller, scenario.estimator, scenario.operator.behaviour, path, periods)
     layout = cooperative_layout(cell)
