@@ -127,18 +127,16 @@ class ResolvedCooperativeRun:
         """(mass, barycentre, rotational inertia about it) of what moves with the component, in the first
         platform's P (nominal): the component and every platform's rigid system (platform, fixtures,
         payloads), each fixed to the component as the layout holds it. The legs are left out."""
-        component = self.cell.component
-        parts = [
-            (
-                component.mass,
-                component.barycenter,
-                np.diag(sdf_model.box_inertia(component.mass, component.size)),
-                self.X_P0C,
-            )
-        ]
+        parts = [self._component_part()]
         for machine, X_P0P in zip(self.cell.machines, self.platforms_in_leader(), strict=True):
             parts.append((machine.mass, machine.barycenter, machine.rotational_inertia, X_P0P))
         return composite_inertia(parts)
+
+    def _component_part(self) -> tuple:
+        """The component as ``composite_inertia`` takes a part: mass, barycentre and inertia in C, and C in P_0."""
+        component = self.cell.component
+        inertia = np.diag(sdf_model.box_inertia(component.mass, component.size))
+        return component.mass, component.barycenter, inertia, self.X_P0C
 
     def platforms_in_leader(self) -> list[np.ndarray]:
         """Each platform's P in the first platform's P (4 x 4, nominal: fixed to each other by the component)."""
@@ -153,10 +151,7 @@ class ResolvedCooperativeRun:
     def servo_response(self) -> ServoResponse:
         """The component on every platform's legs, at the start, in the first platform's P (nominal):
         ``core.servo_response``, what ``estimator.dynamic_compensation.servo_model`` takes the motion from."""
-        component = self.cell.component
-        R, p = self.X_P0C[:3, :3], self.X_P0C[:3, 3]
-        inertia = R @ np.diag(sdf_model.box_inertia(component.mass, component.size)) @ R.T
-        load = spatial_inertia(component.mass, R @ np.asarray(component.barycenter, dtype=float) + p, inertia)
+        load = spatial_inertia(*composite_inertia([self._component_part()]))
         platforms = [
             CarryingPlatform(
                 geometry,

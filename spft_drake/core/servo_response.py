@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import inverse_kinematics, pose_rate_to_twist
 from spft_drake.core.platform_modes import platform_modes, skew, spatial_inertia
 from spft_drake.core.wrench import screw_matrix
@@ -94,7 +95,7 @@ class CarryingPlatform:
         leg_own_inertia: Each leg's own rotational inertia about its barycentre, kg·m^2.
     """
 
-    geometry: object
+    geometry: PlatformGeometry
     pose: np.ndarray
     X_RP: np.ndarray
     mass: float
