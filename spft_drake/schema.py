@@ -344,21 +344,23 @@ def load_typed_file(schema, path, defaults, what: str, child: str | None = None)
         raise SpftInputError(f"not a valid {what}: {' '.join(str(e).split()) or type(e).__name__}", path=path)
 
 
-def load_checked_file(schema, path, what: str, *, overrides: str | None = None, child: str | None = None):
-    """(``schema`` loaded from ``path`` (its ``child`` key, if given) over its defaults, YAML ``overrides`` on top,
-    every field checked against its range; where it came from, for messages). SpftInputError names the file (or
-    ``<overrides>``) and the field."""
+def load_checked_file(schema, path, what: str, *, overrides: str | None = None, child: str | None = None, layers=()):
+    """(``schema`` loaded from ``path`` (its ``child`` key, if given) over its defaults, each file of ``layers``
+    laid over it (e.g. a machine-link file), YAML ``overrides`` on top, every field checked against its range;
+    where it came from, for messages). SpftInputError names the file (or ``<overrides>``) and the field."""
     from pydrake.common.yaml import yaml_load_typed
 
     from spft_drake.errors import SpftInputError
 
     scenario = load_typed_file(schema, path, schema(), what, child)
+    for layer in layers:
+        scenario = load_typed_file(schema, layer, scenario, what)
     if overrides:
         try:
             scenario = yaml_load_typed(schema=schema, data=overrides, defaults=scenario)
         except Exception as e:
             raise SpftInputError(f"not a valid {what}: {one_line(e)}", path="<overrides>")
-    where = f"{path} with overrides" if overrides else str(path)
+    where = " with ".join([str(path), *map(str, layers)] + (["overrides"] if overrides else []))
     raise_first_problem(scenario, path=where)
     return scenario, where
 

@@ -106,6 +106,24 @@ def test_the_loop_off_leaves_the_fixtures_where_the_layout_puts_them():
     assert not commander.GetOutputPort("corrections").Eval(context).any()
 
 
+def test_the_loop_holds_its_corrections_through_a_protective_stop():
+    """Stopped, every platform holds: the loop does not act on an internal estimate a fault may have spoilt."""
+    from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_PROTECTIVE_STOP, CONTROLLER_STATUS_SIZE
+
+    commander, context = _commander(InternalWrenchLoopConfig())
+    commander.GetInputPort("internal_wrench").FixValue(context, np.full(12, 50.0))
+    status = np.zeros(CONTROLLER_STATUS_SIZE)
+    commander.GetInputPort("controller_status").FixValue(context, status)
+    simulator = Simulator(commander, context)
+    simulator.AdvanceTo(0.0201)
+    held = commander.GetOutputPort("corrections").Eval(context).copy()
+    assert np.abs(held).max() > 0
+    status[CONTROLLER_STATUS_PROTECTIVE_STOP] = 1.0
+    commander.GetInputPort("controller_status").FixValue(context, status)
+    simulator.AdvanceTo(0.0401)
+    np.testing.assert_array_equal(commander.GetOutputPort("corrections").Eval(context), held)
+
+
 def test_the_cooperative_wrench_system_reports_the_push_for_the_first_platforms_intention():
     rng = np.random.default_rng(7)
     point = np.array([1.2, 0.0, 0.4])
@@ -141,6 +159,7 @@ def test_the_pair_reports_the_first_fault_and_is_armed_only_when_every_monitor_i
         FAULT_STATUS_DETECTED,
         FAULT_STATUS_FAULTED,
         FAULT_STATUS_SIZE,
+        FAULT_STATUS_TIME,
     )
     from spft_drake.systems.pair_safety import FirstFault, first_fault
 
@@ -161,6 +180,14 @@ def test_the_pair_reports_the_first_fault_and_is_armed_only_when_every_monitor_i
     assert k == 2 and combined[FAULT_STATUS_CAUSE] == 8
     combined, k = first_fault([status(True, True, 3, 1.30), status(True, True, 8, 1.21)])
     assert k == 2 and combined[FAULT_STATUS_CAUSE] == 8  # the one latched first
+    # Latched by the same check: the one whose sample showed it first, and of one sample a machine's own stop
+    # last (on machines one's fault makes the other hold: its monitor sees its stop in the same sample).
+    later, first = status(True, True, 13, 1.605), status(True, True, 15, 1.605)
+    later[FAULT_STATUS_TIME], first[FAULT_STATUS_TIME] = 1.603, 1.601
+    assert first_fault([later, first])[1] == 2 and first_fault([first, later])[1] == 1
+    held = status(True, True, 16, 1.605)  # station_machine_stop
+    held[FAULT_STATUS_TIME] = first[FAULT_STATUS_TIME]
+    assert first_fault([held, first])[1] == 2 and first_fault([first, held])[1] == 1
     system = FirstFault(["left", "right"])
     context = system.CreateDefaultContext()
     system.GetInputPort("left.fault_status").FixValue(context, status(True, True, 3, 1.30))

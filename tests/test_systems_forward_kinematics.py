@@ -285,7 +285,8 @@ def test_forces_sampled_are_those_read_with_the_solved_lengths(geometry, rng):
 
 def test_force_average_is_the_mean_of_the_last_samples_at_each_solve(geometry, rng):
     """In a diagram: a 5 ms solve 4 ms into each period keeps the mean of the 4 samples since the last
-    (the C++ average against numpy's mean of the samples fed), and before a first solve the sample itself."""
+    (the C++ average against numpy's mean of the samples fed), and before a first solve the sample itself; a
+    NaN sample spoils only the averages it is in."""
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, ZeroOrderHold
     from pydrake.trajectories import PiecewisePolynomial
@@ -295,6 +296,8 @@ def test_force_average_is_the_mean_of_the_last_samples_at_each_solve(geometry, r
     config = ForwardKinematicsConfig(sample_period=0.005, offset=0.004, force_samples=4)
     times = np.arange(0.0, 0.03, 0.001)
     samples = rng.normal(0.0, 50.0, (len(times), 6)) + 700.0
+    # As a machine's link shows its readings before its first status: a NaN, which must not stay.
+    samples[1, 2] = np.nan
     builder = DiagramBuilder()
     # The samples as a station shows them: taken at each 1 ms tick, shown until the next.
     trajectory = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, samples.T)))
@@ -319,6 +322,7 @@ def test_force_average_is_the_mean_of_the_last_samples_at_each_solve(geometry, r
         # The solve at 5k + 4 ms read the samples shown from 5k to 5k + 3 ms.
         expected = samples[5 * k : 5 * k + 4].mean(axis=0)
         np.testing.assert_allclose(fk.GetOutputPort("limb_forces_sampled").Eval(context), expected, rtol=1e-12)
+        assert np.isnan(expected[2]) == (k == 0)
 
 
 def test_force_average_refuses_windows_it_cannot_fill():

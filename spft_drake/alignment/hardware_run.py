@@ -8,7 +8,7 @@ simulated operator does), no truth loggers. It runs paced to the wall clock.
 Re-enable: the controller starts in a protective stop (no status yet) and
 leaves it only on an explicit re-enable. Starting the run is that explicit
 act the first time: once the station has reported OK, without a trip, for
-``_ENABLE_AFTER`` seconds, the run re-enables once. After a later trip it
+``ENABLE_AFTER`` seconds, the run re-enables once. After a later trip it
 says why and, on a terminal, re-enables when Enter is pressed (only once the
 station is OK again); otherwise the platform stays stopped until the time
 limit. A trip during the calibration run leaves the machine held for the
@@ -57,7 +57,7 @@ from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_MOVING, CO
 #: Simulated seconds between progress lines, stop checks and re-enable checks.
 _CHUNK = 0.1
 #: The start-up enable waits until the station has been OK, without a trip, this long (s).
-_ENABLE_AFTER = 0.3
+ENABLE_AFTER = 0.3
 
 
 #: What ``run_on_hardware`` produces: the same as ``simulate`` (summary, logs, files written).
@@ -98,6 +98,52 @@ def build_lockstep_diagram(run, lcm, *, with_loggers: bool = True):
     diagram = builder.Build()
     diagram.set_name("hardware_swap")
     return diagram
+
+
+class Reenable:
+    """The diagram's ``reenable`` input, set between chunks (see the module docstring).
+
+    Once at start-up, when every station has reported OK, without a new trip, for ``ENABLE_AFTER`` s; after a
+    later stop, on a line from a terminal (``from_stdin``), once every station is OK again. Each press is
+    one chunk long (the rising edge is what counts).
+
+    Args:
+        port: The diagram's ``reenable`` input port; context: the root Context.
+        statuses: One callable per station giving its ``station_status`` now.
+        from_stdin: Re-enable after a stop when a line is read from a terminal on stdin.
+    """
+
+    def __init__(self, port, context, statuses, from_stdin: bool):
+        self.port, self.context, self.statuses, self.from_stdin = port, context, list(statuses), from_stdin
+        self.enabled_once = self.pressed = False
+        self.ok_since = None
+        self.trips_seen = [0.0] * len(self.statuses)
+
+    def __call__(self, t: float, stopped: bool) -> None:
+        """Release the last press; press now if the controller is ``stopped`` and it is time to."""
+        if self.pressed:
+            self.port.FixValue(self.context, [0.0])
+            self.pressed = False
+        statuses = [status() for status in self.statuses]
+        ok = all(station_ok(status) for status in statuses)
+        trips = [float(status[STATION_STATUS_TRIPS]) for status in statuses]
+        steady = ok and trips == self.trips_seen
+        self.trips_seen = trips
+        self.ok_since = (t if self.ok_since is None else self.ok_since) if steady else None
+        if stopped and ok:
+            start_up = not self.enabled_once and self.ok_since is not None and t - self.ok_since >= ENABLE_AFTER - 1e-9
+            if start_up or (self.enabled_once and self.from_stdin and _stdin_line_ready()):
+                self.port.FixValue(self.context, [1.0])
+                self.pressed = self.enabled_once = True
+
+
+def stops_after_enable(controller_status) -> int:
+    """Protective stops in a logged ``controller_status`` (rows) after the first enable: the first stop is the
+    start-up one (no status yet)."""
+    stop = np.asarray(controller_status)[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
+    enables = np.flatnonzero(stop[:-1] & ~stop[1:])
+    later = stop[enables[0] + 1 :] if enables.size else stop[:0]
+    return int(np.count_nonzero(later[1:] & ~later[:-1]))
 
 
 def _stdin_line_ready() -> bool:
@@ -232,13 +278,18 @@ class _HardwareChecks:
         self.calibration = alignment.GetSubsystemByName("calibration_run") if run.scenario.calibration.run else None
         monitored = alignment.HasSubsystemNamed("fault_monitor")
         self.monitor = alignment.GetSubsystemByName("fault_monitor") if monitored else None
-        self.reenable = diagram.GetInputPort("reenable")
         self.fake = diagram.GetSubsystemByName("fake_hardware") if in_process else None
         self.failure = None
         self.calibration_void = False
-        self.faults_reported, self.trips_seen = 0, 0.0
-        self.enabled_once = self.pressed = False
-        self.ok_since = self.stopped_reported = None
+        self.faults_reported = 0
+        self.stopped_reported = None
+        status = self.station.GetOutputPort("station_status")
+        self.enable = Reenable(
+            diagram.GetInputPort("reenable"),
+            context,
+            [lambda: status.Eval(self.station_context)],
+            reenable_from_stdin,
+        )
         self.aligned_hold = HeldFor(
             self._aligned, run.scenario.hold_after_aligned, "aligned", on_start=self._say_aligned
         )
@@ -261,13 +312,10 @@ class _HardwareChecks:
         status = self.station.GetOutputPort("station_status").Eval(self.station_context)
         controller_status = self.controller.GetOutputPort("controller_status").Eval(self.controller_context)
         stopped = controller_status[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
-        if self.pressed:
-            self.reenable.FixValue(self.context, [0.0])
-            self.pressed = False
         latest = latched_fault(self.monitor, self.context) if self.monitor is not None else (0, "")
         if stopped != self.stopped_reported:
             self.stopped_reported = stopped
-            if stopped and self.enabled_once:
+            if stopped and self.enable.enabled_once:
                 hint = " press Enter to re-enable once it is OK" if self.reenable_from_stdin else ""
                 # The cause as latched when it happened (the status now may be OK again already).
                 cause = latest[1] if latest[0] > self.faults_reported else f"station {describe_station_status(status)}"
@@ -275,14 +323,7 @@ class _HardwareChecks:
                 self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP: {cause};{hint}")
             elif not stopped:
                 self.say(f"  t = {t:6.1f} s  enabled")
-        steady = station_ok(status) and status[STATION_STATUS_TRIPS] == self.trips_seen
-        self.trips_seen = status[STATION_STATUS_TRIPS]
-        self.ok_since = (t if self.ok_since is None else self.ok_since) if steady else None
-        if stopped and station_ok(status):
-            start_up = not self.enabled_once and self.ok_since is not None and t - self.ok_since >= _ENABLE_AFTER - 1e-9
-            if start_up or (self.enabled_once and self.reenable_from_stdin and _stdin_line_ready()):
-                self.reenable.FixValue(self.context, [1.0])
-                self.pressed = self.enabled_once = True
+        self.enable(t, stopped)
         # The link is back but the station still holds: the source moved on (the calibration run).
         held_for_good = self.sender.is_holding(self.sender_context) and status[STATION_STATUS_FRESH] > 0.5
         if (
@@ -358,12 +399,7 @@ def _summary(run, logs, checks: _HardwareChecks, in_process) -> dict:
     q_est = checks.fk.GetOutputPort("X_BP").Eval(checks.fk_context).copy()
     ep, er = pose_errors(q_est[None, :], target)
     status = checks.station.GetOutputPort("station_status").Eval(checks.station_context).copy()
-    _, controller_status = logs["controller_status"]
-    stop = controller_status[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
-    # The first stop is the start-up one (no status yet); count the stops after the first enable.
-    enables = np.flatnonzero(stop[:-1] & ~stop[1:])
-    later = stop[enables[0] + 1 :] if enables.size else stop[:0]
-    stops = int(np.count_nonzero(later[1:] & ~later[:-1]))
+    stops = stops_after_enable(logs["controller_status"][1])
     summary = {
         "hardware": True,
         "in_process": in_process,

@@ -30,13 +30,15 @@ def low_pass(t, x, time_constant: float) -> np.ndarray:
     return y
 
 
-def wrench_error_figures(t, estimated, true, time_constant: float) -> dict:
+def wrench_error_figures(t, estimated, true, time_constant: float, counted=None) -> dict:
     """Peak and RMS of the force and torque error, per sample and low-passed (as the intention filters it).
 
     The per-sample figures are dominated by load-cell noise (~14 N on |F|
     per sample with the paper-sized noise); low-passed with the intention's
     time constant, both estimate and truth, they show the bias the
     controller acts on (model error, motion) with the noise averaged down.
+    ``counted`` (booleans, one per sample; None: all) picks the samples the
+    figures count; the low-pass runs through every sample.
     """
 
     def peak_rms(err):
@@ -50,8 +52,10 @@ def wrench_error_figures(t, estimated, true, time_constant: float) -> dict:
             "torque_rms_Nm": float(np.sqrt(np.mean(m**2))),
         }
 
-    figures = peak_rms(estimated - true)
-    figures["low_passed"] = peak_rms(low_pass(t, estimated, time_constant) - low_pass(t, true, time_constant))
+    counted = slice(None) if counted is None else np.asarray(counted, dtype=bool)
+    figures = peak_rms((estimated - true)[counted])
+    low_passed = low_pass(t, estimated, time_constant) - low_pass(t, true, time_constant)
+    figures["low_passed"] = peak_rms(low_passed[counted])
     figures["low_pass_time_constant_s"] = time_constant
     return figures
 

@@ -65,15 +65,22 @@ class BusRecorder:
 
     def write_lcm_log(self, path: Path) -> Path:
         """Every message in ``lcm-logger``'s file format."""
-        import lcm
+        return write_bus_log(path, [self])
 
-        path = Path(path)
-        with atomic_output(path) as tmp:
-            os.unlink(tmp)  # EventLog creates the file itself
-            log = lcm.EventLog(tmp, "w", overwrite=True)
-            try:
-                for utime, channel, data in self._events:
-                    log.write_event(utime, channel, data)
-            finally:
-                log.close()
-        return path
+
+def write_bus_log(path: Path, recorders) -> Path:
+    """Every message the ``recorders`` kept (several machines' channels: one log), in arrival order, in
+    ``lcm-logger``'s file format."""
+    import lcm
+
+    path = Path(path)
+    events = sorted((event for recorder in recorders for event in recorder._events), key=lambda e: e[0])
+    with atomic_output(path) as tmp:
+        os.unlink(tmp)  # EventLog creates the file itself
+        log = lcm.EventLog(tmp, "w", overwrite=True)
+        try:
+            for utime, channel, data in events:
+                log.write_event(utime, channel, data)
+        finally:
+            log.close()
+    return path

@@ -52,6 +52,7 @@ LOGGED = {
     "component_pose_true": ("station", "component_pose_true"),
     "internal_wrench_true": ("station", "internal_wrench_true"),
     "external_wrench_true": ("station", "external_wrench_true"),
+    "component_pose": ("cooperative_wrench", "component_pose"),
     "push": ("cooperative_wrench", "push"),
     "push_std": ("cooperative_wrench", "push_std"),
     "internal_wrench": ("cooperative_wrench", "internal_wrench"),
@@ -106,14 +107,17 @@ def build_cooperative_diagram(
 
     With ``scenario.hardware`` the station is the machines' (``MakeCooperativeHardwareStation`` on
     ``scenario.drivers``): no simulated hand, no truth logged, the markers on the estimated component pose,
-    and a ``reenable`` input (the motion law's and every fault monitor's: after a stop, or at start before
-    the machines report, a rising edge clears what is no longer there).
+    the motion law watching the cell's station status (``hardware.cooperative_station.AllStations``: it starts
+    in a protective stop, and any machine not OK stops it, as every machine holds), and a ``reenable`` input
+    (the motion law's and every fault monitor's: at start once the machines report, a rising edge clears
+    what is no longer there).
 
     Args:
         with_operator: The simulated operator pushes the component (False: the station's ``external_wrench`` is
             the diagram's input). Not on hardware.
         internal_loop: Run the internal-wrench loop; None: as the scenario says.
-        lcm: On hardware, one bus for every machine (e.g. ``memq://`` with fake hardware in the process).
+        lcm: On hardware, one bus for every machine (e.g. ``memq://`` with fake hardware in the process), or one
+            per platform; None: each driver's own.
     """
     builder = DiagramBuilder()
     parts = CooperativeParts()
@@ -128,6 +132,8 @@ def build_cooperative_diagram(
     _add_motion(builder, run, parts, internal_loop)
     _add_safety(builder, run, parts)
     if hardware:
+        # The cell's station status for the motion law: a machine not OK stops them all, the start waits for all.
+        builder.Connect(station.GetOutputPort("station_status"), parts.controller.GetInputPort("station_status"))
         builder.ExportInput(parts.controller.GetInputPort("reenable"), "reenable")
         for monitor in parts.monitors:
             builder.ConnectInput("reenable", monitor.GetInputPort("reenable"))
@@ -210,6 +216,7 @@ def _add_motion(builder: DiagramBuilder, run: ResolvedCooperativeRun, parts: Coo
     builder.Connect(
         parts.cooperative_wrench.GetOutputPort("internal_wrench"), commander.GetInputPort("internal_wrench")
     )
+    builder.Connect(controller.GetOutputPort("controller_status"), commander.GetInputPort("controller_status"))
     context = commander.CreateDefaultContext()
     for name in run.names:
         start = commander.GetOutputPort(f"{name}.limb_length_command").Eval(context)
@@ -345,19 +352,25 @@ def _add_push_dynamics(builder: DiagramBuilder, run: ResolvedCooperativeRun, par
     (``estimator.dynamic_compensation``): a single platform's dynamic compensation, with the assembly's mass,
     barycentre and inertia in the first platform's P (``assembly_in_leader``), on the motion of the servo model
     (``servo_model``: ``ResolvedCooperativeRun.servo_response`` driven by every platform's ramp, the legs'
-    swing subtracted beside it) or else on the first platform's set-point."""
+    swing subtracted beside it) or else on the first platform's set-point. On machines the motion is taken
+    the link's lag further back."""
     leader = parts.cooperative_wrench.GetOutputPort("leader_wrench")
     config = run.scenario.estimator.dynamic_compensation
     if not config.enabled:
         return leader
     mass, barycenter, inertia = run.assembly_in_leader()
+    controller = run.scenario.controller
+    # On machines the link adds its lag (fault_monitor.link_lag samples: the command out, the status back)
+    # between the ramps' commands and the forces read.
+    sample_period = 1.0 / run.cell.machines[0].sensors.sample_rate
+    link = run.scenario.fault_monitor.link_lag * sample_period if run.scenario.hardware else 0.0
     config = dataclasses.replace(
         config,
         rotational_inertia=config.rotational_inertia or inertia.ravel().tolist(),
         legs=False,
         leg_own_inertia=0.0,
+        delay=config.delay + link,
     )
-    controller = run.scenario.controller
     period = controller.period
     samples = history_length(config, period)
     dynamics = parts.dynamics = builder.AddNamedSystem(

@@ -23,12 +23,16 @@ from spft_drake.core.cooperative import pose_matrix
 from spft_drake.core.kinematics import cross
 from spft_drake.errors import SpftInputError
 from spft_drake.fileio import atomic_write_text, json_text
-from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_STROKE_LIMIT, CONTROLLER_STATUS_WORKSPACE_LIMIT
+from spft_drake.systems.alignment_controller import (
+    CONTROLLER_STATUS_PROTECTIVE_STOP,
+    CONTROLLER_STATUS_STROKE_LIMIT,
+    CONTROLLER_STATUS_WORKSPACE_LIMIT,
+)
 
 #: Why a run on machines is refused here (it reads the simulated cell's truth).
 HARDWARE_REFUSED = (
-    "spft cooperative simulates the cell; on the machines, build_cooperative_diagram(run, lcm=...) wires the same"
-    " chains to them (docs/cooperative.md): accepted value false"
+    "this run simulates the cell (its summary reads the plant's truth); on the machines, run"
+    " 'spft cooperative --hardware' (run_cooperative_on_hardware): accepted value false"
 )
 
 #: How long a run goes on after a protective stop (the pair decelerates and holds), s.
@@ -153,11 +157,14 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     if "push_compensated" in logs:
         # What the intention read: the push less the moving assembly's inertia, at the first platform's o1.
         estimated_push = _leader_to_operator_point(run, logs["push_compensated"][1])
-    settled = times >= MODEL_SETTLE
     _, status = logs["controller_status"]
+    # Judged while the motion law is enabled (the low-pass runs through the rest): on machines the start waits
+    # for the links, and in a stop the ramps run on against machines that hold.
+    settled = (times >= MODEL_SETTLE) & np.isfinite(estimated_push).all(axis=1)  # on machines, NaN before a status
+    enabled = ~(status[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5)[settled]
     return {
         "reason": reason,
-        "faults": _faults(run, logs),
+        "faults": faults(run, logs),
         # The motion law's limits (the box that keeps every platform in its own, the strokes): ever met?
         "workspace_limit_hit": bool((status[:, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5).any()),
         "stroke_limit_hit": bool((status[:, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5).any()),
@@ -170,22 +177,36 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_internal_force_while_pushing_N": float(internal_force[moving].max()) if moving.any() else 0.0,
         "internal_to_push_ratio": float(internal_force.max() / push_force.max()) if push_force.max() > 0 else None,
         # As an alignment run's ``wrench_error`` (from MODEL_SETTLE on: before the estimators' first solves the
-        # push is not yet the platforms', and the low-pass starts from the first sample): per sample and
-        # low-passed with the intention's filter; and the error the load cells' noise alone leaves (the
-        # estimate's own standard errors).
-        "push_error": {
-            **wrench_error_figures(
-                times[settled],
-                estimated_push[settled],
-                true_push[settled],
-                run.scenario.estimator.intention.filter_time_constant,
-            ),
-            "noise_floor": noise_floor(run, logs["push_std"][1][settled]),
-        },
-        "max_estimated_internal_force_N": float(
-            np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2).max()
+        # push is not yet the platforms', and the low-pass starts from the first sample; and while the motion law
+        # is not in a protective stop): per sample and low-passed with the intention's filter; and the error the
+        # load cells' noise alone leaves (the estimate's own standard errors). None: no such sample (a run on
+        # machines that ended before it was enabled).
+        "push_error": (
+            {
+                **wrench_error_figures(
+                    times[settled],
+                    estimated_push[settled],
+                    true_push[settled],
+                    run.scenario.estimator.intention.filter_time_constant,
+                    counted=enabled,
+                ),
+                "noise_floor": noise_floor(run, logs["push_std"][1][settled][enabled]),
+            }
+            if enabled.any()
+            else None
+        ),
+        # NaN rows (on machines, before the links' first statuses) left out.
+        "max_estimated_internal_force_N": largest_finite(
+            np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2)
         ),
     }
+
+
+def largest_finite(values) -> float | None:
+    """The largest finite value; None when there is none."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(values.max()) if values.size else None
 
 
 def noise_floor(run: ResolvedCooperativeRun, push_std) -> dict:
@@ -225,7 +246,7 @@ def _leader_to_operator_point(run: ResolvedCooperativeRun, wrenches) -> np.ndarr
     return np.hstack([F @ R.T, M @ R.T])
 
 
-def _faults(run: ResolvedCooperativeRun, logs: dict) -> list[dict]:
+def faults(run: ResolvedCooperativeRun, logs: dict) -> list[dict]:
     """The fault the pair's safety latched, if any: which platform, its cause, limb and time."""
     from spft_drake.core.fault_monitor import (
         FAULT_CAUSES,

@@ -35,6 +35,9 @@ from spft_drake.stations.cooperative_scenario import (
 from spft_drake.systems.alignment_controller import AlignmentControllerConfig
 from spft_drake.systems.cooperative_commander import InternalWrenchLoopConfig
 
+#: The machines' links ``spft cooperative --hardware`` lays over the scenario.
+DEFAULT_DRIVER_FILE = COOPERATIVE_SCENARIO.parent / "cooperative_hardware.yaml"
+
 
 def _operator() -> OperatorScenario:
     return OperatorScenario(handle_point=[1.2, 0.0, 0.4])
@@ -175,9 +178,18 @@ class ResolvedCooperativeRun:
         return self.X_P0C[:3, :3] @ np.asarray(point_C, dtype=float) + self.X_P0C[:3, 3]
 
 
-def load_cooperative_run(filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None):
-    """Load, check and resolve a cooperative run scenario; SpftInputError names the file, the field and the range."""
-    scenario, where = load_checked_file(CooperativeRunScenario, filename, "cooperative scenario", overrides=overrides)
+def load_cooperative_run(
+    filename: Path | str = COOPERATIVE_SCENARIO, *, overrides: str | None = None, driver_file: Path | str | None = None
+):
+    """Load, check and resolve a cooperative run scenario; SpftInputError names the file, the field and the range.
+
+    ``driver_file`` is a partial scenario laid over the file before ``overrides`` (e.g.
+    ``DEFAULT_DRIVER_FILE``: ``hardware: true`` and one ``drivers`` entry per platform).
+    """
+    layers = () if driver_file is None else (driver_file,)
+    scenario, where = load_checked_file(
+        CooperativeRunScenario, filename, "cooperative scenario", overrides=overrides, layers=layers
+    )
     return resolve_cooperative_run(scenario, folders=[Path(filename).resolve().parent], path=where)
 
 
@@ -230,7 +242,8 @@ def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), pat
 
 def monitor_limits(run: ResolvedCooperativeRun, k: int, check_period: float):
     """Platform k's fault monitor's numbers: its machine, the motion law's caps at the pivot, as far from its o1
-    as the pivot is (the first platform's torque limit at the operator point)."""
+    as the pivot is (the first platform's torque limit at the operator point); on machines the legs' readings
+    lag their commands by the link too."""
     from spft_drake.core.fault_monitor import monitor_limits as limits
 
     scenario, machine = run.scenario, run.cell.machines[k]
@@ -253,6 +266,7 @@ def monitor_limits(run: ResolvedCooperativeRun, k: int, check_period: float):
         torque_threshold=intention.torque_threshold,
         leg_stiffness=machine.multibody.leg.kp or None,
         leg_damping=machine.multibody.leg.kd,
+        hardware=scenario.hardware,
         load_cell_noise=sensors.load_cell_noise_std,
         torque_point=run.in_leader(run.operator_point) if k == 0 else (0.0, 0.0, 0.0),
     )

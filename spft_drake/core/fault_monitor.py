@@ -161,7 +161,9 @@ class FaultMonitorConfig:
             a PD on position with zero desired rate trails a ramp by kd/kp),
             plus ``link_lag`` on the hardware path.
         link_lag: Samples the bus adds on the hardware path (command out,
-            status back), for the derived ``command_lag``.
+            status back), for the derived ``command_lag`` (and a cooperative
+            cell's dynamic compensation on machines, which takes the motion
+            that much further back).
         tracking_margin: Added to every encoder tolerance, m.
         speed_margin: Factor on the fastest limb speed the commands ask for.
         flat_samples: A load-cell reading repeated exactly this many samples

@@ -36,6 +36,7 @@ def MakeHardwareStation(
     driver: StewartDriverConfig | None = None,
     *,
     lcm: DrakeLcmInterface | None = None,
+    sender_status: bool = False,
 ) -> Diagram:
     """Build the hardware station (see the module docstring for its ports).
 
@@ -46,6 +47,9 @@ def MakeHardwareStation(
         lcm: The bus to use instead of a new ``DrakeLcm(driver.lcm)``: pass
             one ``DrakeLcm("memq://")`` to this station and to the fake
             hardware to run both in one process.
+        sender_status: Export the command sender's ``station_status`` as the input
+            ``sender_station_status`` instead of feeding it this station's own: the machines of a cell hold
+            together, on the cell's status (``hardware.cooperative_station``).
 
     Returns:
         The Diagram, named ``stewart_station`` like the simulated one.
@@ -72,7 +76,10 @@ def MakeHardwareStation(
     watchdog = builder.AddSystem(StatusWatchdog(period, driver.watchdog))
     builder.Connect(subscriber.get_output_port(), watchdog.GetInputPort("status_message"))
     sender = builder.AddSystem(CommandSender(period))
-    builder.Connect(watchdog.GetOutputPort("station_status"), sender.GetInputPort("station_status"))
+    if sender_status:
+        builder.ExportInput(sender.GetInputPort("station_status"), "sender_station_status")
+    else:
+        builder.Connect(watchdog.GetOutputPort("station_status"), sender.GetInputPort("station_status"))
     publisher = builder.AddNamedSystem(
         "command_publisher",
         LcmPublisherSystem(

@@ -73,6 +73,16 @@ def station_ok(status) -> bool:
     )
 
 
+def cell_station_status(statuses) -> np.ndarray:
+    """One ``station_status`` for several machines (a cell's): fresh only if every one is, each fault or stop
+    flag if any machine's is, and the trips summed (so a trip on any is a new trip)."""
+    statuses = np.asarray([np.asarray(s, dtype=float) for s in statuses])
+    out = statuses.max(axis=0)
+    out[STATION_STATUS_FRESH] = statuses[:, STATION_STATUS_FRESH].min()
+    out[STATION_STATUS_TRIPS] = statuses[:, STATION_STATUS_TRIPS].sum()
+    return out
+
+
 def describe_station_status(status) -> str:
     """One phrase saying why a status is not OK (``"ok"`` when it is), for progress lines."""
     reasons = [

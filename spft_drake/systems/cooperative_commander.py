@@ -19,6 +19,7 @@ from spft_drake.core.cooperative import CooperativeLayout, platform_setpoints, p
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import inverse_kinematics
 from spft_drake.schema import number
+from spft_drake.systems.alignment_controller import CONTROLLER_STATUS_PROTECTIVE_STOP, CONTROLLER_STATUS_SIZE
 
 
 @dataclass
@@ -53,6 +54,7 @@ class CooperativeCommander(LeafSystem):
         input_ports:
         - pose_setpoint
         - internal_wrench
+        - controller_status
         output_ports:
         - <name>.limb_length_command
         - <name>.limb_length_step
@@ -61,6 +63,9 @@ class CooperativeCommander(LeafSystem):
     ``pose_setpoint`` (6) is the first platform's set-point (its alignment
     controller's), P in its B; ``internal_wrench`` (6 N), optional, the
     cooperative estimate's (in C, at each attachment; unconnected: no loop).
+    ``controller_status`` (optional) is the alignment controller's: while it
+    is in a protective stop the corrections hold, so that every platform
+    holds too (a fault may make the internal estimate wrong).
     Every ``period`` each platform's command becomes the lengths (as its
     encoders read them) that put its fixture on the component where the
     first platform's set-point puts it, moved by that platform's correction;
@@ -87,6 +92,7 @@ class CooperativeCommander(LeafSystem):
         self._n = n = len(names)
         self._setpoint_port = self.DeclareVectorInputPort("pose_setpoint", 6)
         self._internal_port = self.DeclareVectorInputPort("internal_wrench", 6 * n)
+        self._status_port = self.DeclareVectorInputPort("controller_status", CONTROLLER_STATUS_SIZE)
         commands = self._commands(np.asarray(initial_setpoint, dtype=float), np.zeros((n, 6)))
         self._command_indices, self._step_indices = [], []
         for name, command in zip(names, commands, strict=True):
@@ -111,7 +117,11 @@ class CooperativeCommander(LeafSystem):
     def _Update(self, context, discrete_state):
         corrections = context.get_discrete_state(self._corrections_index).get_value().reshape(self._n, 6)
         config = self._config
-        if config.enabled and self._internal_port.HasValue(context):
+        stopped = (
+            self._status_port.HasValue(context)
+            and self._status_port.Eval(context)[CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5
+        )
+        if config.enabled and not stopped and self._internal_port.HasValue(context):
             internal = self._internal_port.Eval(context).reshape(self._n, 6)
             if np.all(np.isfinite(internal)):
                 rates = np.hstack([config.force_gain * internal[:, :3], config.moment_gain * internal[:, 3:]])

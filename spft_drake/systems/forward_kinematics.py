@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.primitives import LinearSystem
+from pydrake.systems.primitives import Adder, Gain, ZeroOrderHold
 
 from spft_drake.core.fk_solver import WARM_EVALUATION_SIZE, fk_solver
 from spft_drake.core.geometry import PlatformGeometry
@@ -287,10 +287,13 @@ def force_average_problem(config: ForwardKinematicsConfig, sensor_period: float)
 def add_force_average(
     builder: DiagramBuilder, forces: OutputPort, config: ForwardKinematicsConfig, sensor_period: float, name: str
 ) -> OutputPort | None:
-    """The mean of the last ``config.force_samples`` load-cell samples, from one C++ LinearSystem, for
-    ``ForwardKinematicsSystem``'s ``limb_forces_average`` (None for one sample: nothing is added). Its updates
-    at the sensors' ticks keep the samples shown before each tick; the output adds the one shown now, so that a
-    solve between two ticks averages the newest ``n``.
+    """The mean of the last ``config.force_samples`` load-cell samples, in C++ (a chain of ``ZeroOrderHold`` s
+    at the sensors' period, an ``Adder`` and a ``Gain``), for ``ForwardKinematicsSystem``'s
+    ``limb_forces_average`` (None for one sample: nothing is added). The delays' updates at the sensors' ticks
+    keep the samples shown before each tick; the sum adds the one shown now, so that a solve between two ticks
+    averages the newest ``n``. A hold copies its sample (a shift register as a matrix product would multiply
+    it by zeros, and keep it): a NaN the machine's link shows before its first status leaves the average
+    ``n`` samples later.
 
     Raises:
         ValueError: ``force_average_problem``'s reason.
@@ -301,12 +304,14 @@ def add_force_average(
         raise ValueError(f"ForwardKinematicsConfig.force_samples: {problem}")
     if n == 1:
         return None
-    kept = 6 * (n - 1)
-    A = np.zeros((kept, kept))
-    A[6:, :-6] = np.eye(kept - 6)
-    B = np.zeros((kept, 6))
-    B[:6] = np.eye(6)
-    C = np.tile(np.eye(6), (1, n - 1)) / n
-    average = builder.AddNamedSystem(name, LinearSystem(A, B, C, np.eye(6) / n, sensor_period))
-    builder.Connect(forces, average.get_input_port())
+    total = builder.AddNamedSystem(f"{name}.sum", Adder(n, 6))
+    builder.Connect(forces, total.get_input_port(0))
+    older = forces
+    for k in range(1, n):
+        delay = builder.AddNamedSystem(f"{name}.delay_{k}", ZeroOrderHold(sensor_period, 6))
+        builder.Connect(older, delay.get_input_port())
+        older = delay.get_output_port()
+        builder.Connect(older, total.get_input_port(k))
+    average = builder.AddNamedSystem(name, Gain(1.0 / n, 6))
+    builder.Connect(total.get_output_port(), average.get_input_port())
     return average.get_output_port()

@@ -3,7 +3,8 @@
 The platforms of a cooperative cell share one motion law (the component's),
 so one protective stop decelerates them together, under control. This
 system hands that law the status of the first platform whose monitor
-latched a fault (by the check that latched it), or, while none has, the
+latched a fault (by the check that latched it, then by the sample that
+showed it, a machine's own stop last: ``_order``), or, while none has, the
 first platform's with ``armed`` only once every monitor is armed.
 """
 
@@ -13,10 +14,13 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from spft_drake.core.fault_monitor import (
+    FAULT_CAUSES,
     FAULT_STATUS_ARMED,
+    FAULT_STATUS_CAUSE,
     FAULT_STATUS_DETECTED,
     FAULT_STATUS_FAULTED,
     FAULT_STATUS_SIZE,
+    FAULT_STATUS_TIME,
 )
 
 
@@ -25,11 +29,23 @@ def first_fault(statuses) -> tuple[np.ndarray, int]:
     statuses = [np.asarray(s, dtype=float) for s in statuses]
     faulted = [k for k, s in enumerate(statuses) if s[FAULT_STATUS_FAULTED] > 0.5]
     if faulted:
-        k = min(faulted, key=lambda i: (_time(statuses[i][FAULT_STATUS_DETECTED]), i))
+        k = min(faulted, key=lambda i: _order(statuses[i], i))
         return statuses[k].copy(), k + 1
     out = statuses[0].copy()
     out[FAULT_STATUS_ARMED] = float(all(s[FAULT_STATUS_ARMED] > 0.5 for s in statuses))
     return out, 0
+
+
+#: ``FAULT_CAUSES``' code of a machine's own protective stop.
+_MACHINE_STOP = next(code for code, (name, _) in FAULT_CAUSES.items() if name == "station_machine_stop")
+
+
+def _order(status, i: int) -> tuple:
+    """Which fault came first: the one latched first; latched by the same check, the one whose sample showed it
+    first; and then a machine's own stop last. On machines a fault of one makes every machine hold (told
+    ``enable: false``), and the others' monitors see their machines' own stops in the same status sample."""
+    machine_stop = int(status[FAULT_STATUS_CAUSE]) == _MACHINE_STOP
+    return _time(status[FAULT_STATUS_DETECTED]), _time(status[FAULT_STATUS_TIME]), machine_stop, i
 
 
 def _time(t: float) -> float:
