@@ -66,3 +66,14 @@ def paper_calibration(tmp_path_factory):
     path = tmp_path_factory.mktemp("cal") / "calibration.yaml"
     save_calibration(path, identify_gravity(poses, wrenches))
     return path
+
+
+def pytest_collection_modifyitems(config, items):
+    """The files with simulation tests first, each file's tests in their order: ``make test`` hands whole
+    files to its workers (pytest-xdist ``--dist loadfile``) in this order, so the long files start early and
+    the unit-test files fill the workers' last minutes instead of one long file running on alone."""
+    files: dict = {}
+    for item in items:
+        files.setdefault(item.path, []).append(item)
+    heavy = {path for path, tests in files.items() if any(t.get_closest_marker("sim") for t in tests)}
+    items[:] = [t for path in sorted(files, key=lambda p: p not in heavy) for t in files[path]]

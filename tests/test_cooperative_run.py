@@ -41,6 +41,11 @@ def test_two_platforms_align_the_component_by_hand_with_the_internal_wrench_held
     assert error["torque_rms_Nm"] < 1.15 * floor["torque_rms_Nm"]
     assert error["low_passed"]["force_rms_N"] < 1.3 * floor["low_passed"]["force_rms_N"]
     assert error["low_passed"]["torque_rms_Nm"] < 1.5 * floor["low_passed"]["torque_rms_Nm"]
+    # The internal wrench estimate follows the plant's (its constraint forces) to its own noise floor too,
+    # at every attachment, while the component moves.
+    internal = summary["internal_error"]
+    assert internal["force_rms_N"] < 1.15 * internal["noise_floor"]["force_rms_N"]
+    assert internal["torque_rms_Nm"] < 1.15 * internal["noise_floor"]["torque_rms_Nm"]
 
 
 def test_a_misplaced_base_strains_the_component_until_the_loop_relieves_it():

@@ -6,7 +6,9 @@ within the tolerances of the target for ``hold_after_aligned``, or at
 point, the largest internal wrench the plant saw (truth) against the largest
 push, and how well the push the intention read (the estimate less the moving assembly's inertia, when
 ``estimator.dynamic_compensation`` is on) followed the truth (``push_error``, as an alignment run's
-``wrench_error``: per 5 ms log row, and low-passed with the intention's filter).
+``wrench_error``: per 5 ms log row, and low-passed with the intention's filter), and how well the
+internal wrench estimate followed the plant's, from its constraint forces (``internal_error``); each beside
+the error the load cells' noise alone leaves.
 """
 
 from dataclasses import dataclass
@@ -199,6 +201,35 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
         "max_estimated_internal_force_N": largest_finite(
             np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2)
         ),
+        # The internal wrench estimated against the plant's (its constraint forces), over the same samples.
+        "internal_error": (
+            internal_error(poses, internal, estimated_internal, logs["internal_wrench_std"][1], settled, enabled)
+            if enabled.any()
+            else None
+        ),
+    }
+
+
+def internal_error(poses, truth, estimated, std, settled, enabled) -> dict:
+    """RMS over the samples of each attachment's internal force and moment error (the estimate in C against
+    the plant's truth, in W, turned into C at the true pose), the largest of the attachments, beside its noise
+    floor (the estimate's own standard errors)."""
+    rows = np.flatnonzero(settled)[enabled]
+    n = truth.shape[1] // 6
+    error = np.empty((len(rows), n, 6))
+    for i, row in enumerate(rows):
+        R = pose_matrix(poses[row])[:3, :3]
+        error[i] = estimated[row].reshape(n, 6) - (truth[row].reshape(2 * n, 3) @ R).reshape(n, 6)
+    sigma = std[rows].reshape(len(rows), n, 6)
+
+    def rms(values, part):
+        return float(np.sqrt(np.mean(np.sum(values[:, :, part] ** 2, axis=2), axis=0)).max())
+
+    force, moment = slice(0, 3), slice(3, 6)
+    return {
+        "force_rms_N": rms(error, force),
+        "torque_rms_Nm": rms(error, moment),
+        "noise_floor": {"force_rms_N": rms(sigma, force), "torque_rms_Nm": rms(sigma, moment)},
     }
 
 
