@@ -77,3 +77,20 @@ def pytest_collection_modifyitems(config, items):
         files.setdefault(item.path, []).append(item)
     heavy = {path for path, tests in files.items() if any(t.get_closest_marker("sim") for t in tests)}
     items[:] = [t for path in sorted(files, key=lambda p: p not in heavy) for t in files[path]]
+
+
+@pytest.fixture
+def plate_cell(tmp_path):
+    """A cell no shipped file has: three platforms, each base turned about the vertical, under a 600 kg plate
+    whose barycentre is off its centre. Writes ``plate.yaml`` into ``tmp_path`` and returns the ``cell:``
+    section (YAML text) that uses it."""
+    (tmp_path / "plate.yaml").write_text(
+        "mass: 600.0\nsize: [3.0, 2.0, 0.2]\nbarycenter: [0.1, -0.05, 0.1]\n"
+        "attachments:\n  - [-1.2, -0.7, 0.0]\n  - [1.2, -0.6, 0.0]\n  - [0.1, 0.8, 0.0]\n"
+        "reference_point: [1.5, 0.0, 0.1]\n"
+    )
+    platforms = "".join(
+        f"    - {{name: {n}, base_pose: [{x}, {y}, 0, {a}, 0, 0], station: {{fixtures: true}}}}\n"
+        for n, x, y, a in (("a", -1.2, -0.7, 0.4), ("b", 1.2, -0.6, -1.9), ("c", 0.1, 0.8, 2.6))
+    )
+    return f"cell:\n  component: plate.yaml\n  component_pose: [0, 0, 1.155, 0, 0, 0]\n  platforms:\n{platforms}"

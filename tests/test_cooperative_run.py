@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from spft_drake.cooperative.run import run_cooperative
+from spft_drake.cooperative.run import reference_error, run_cooperative
 from spft_drake.cooperative.scenario import load_cooperative_run
 
 pytestmark = pytest.mark.sim
@@ -112,3 +112,23 @@ def test_a_fault_on_either_platform_stops_both_under_control():
     late = internal[t > 1.2].reshape(-1, 2, 6)
     assert np.linalg.norm(late[:, :, :3], axis=2).max() < 50.0  # nothing squeezed on the way
     assert result.summary["reason"] != "aligned"
+
+
+def test_three_turned_platforms_move_a_plate_from_a_scenario_that_gives_only_its_cell(tmp_path, plate_cell):
+    """A cell no shipped file has (three platforms, each base turned, a 600 kg plate off-centre), in a scenario
+    that states only the cell and the target: the chain is the shipped one's (``cooperative.yaml``), and the push
+    the intention reads follows the plant's (noise-free sensors: what is left is the model's). A single
+    platform's set-point compensation, the estimator's own default, left 40-50 N of the plate's inertia in it
+    and the plate buzzed in place."""
+    (tmp_path / "run.yaml").write_text(
+        plate_cell + "operator: {handle_point: [1.5, 0.0, 0.3]}\n"
+        "target_pose_offset: [0.003, -0.002, 0.001, 0.0, 0.0, 0.002]\nmax_alignment_time: 1.2\n"
+    )
+    run = load_cooperative_run(tmp_path / "run.yaml")
+    assert run.scenario.estimator.dynamic_compensation.servo_model  # the shipped chain, not the bare defaults
+    summary = run_cooperative(run).summary
+    assert not summary["faults"] and summary["max_push_N"] > 60.0
+    start = reference_error(run, run.start_pose)[0]
+    assert summary["final_position_error_m"] < 0.8 * start
+    assert summary["push_error"]["force_rms_N"] < 8.0
+    assert summary["internal_error"]["force_rms_N"] < 2.0

@@ -177,21 +177,8 @@ def test_the_estimate_splits_push_and_internal_wrench_as_the_plant_does(seed):
     np.testing.assert_allclose(nominal.push[:3], expected[:3], atol=1.0)
 
 
-def test_three_platforms_turned_on_their_bases_carry_a_plate(tmp_path):
-    # A cell no shipped file has: three platforms, each base turned about the vertical, under a 600 kg plate
-    # whose barycentre is off its centre.
-    (tmp_path / "plate.yaml").write_text(
-        "mass: 600.0\nsize: [3.0, 2.0, 0.2]\nbarycenter: [0.1, -0.05, 0.1]\n"
-        "attachments:\n  - [-1.2, -0.7, 0.0]\n  - [1.2, -0.6, 0.0]\n  - [0.1, 0.8, 0.0]\n"
-        "reference_point: [1.5, 0.0, 0.1]\n"
-    )
-    platforms = "".join(
-        f"    - {{name: {n}, base_pose: [{x}, {y}, 0, {a}, 0, 0], station: {{fixtures: true}}}}\n"
-        for n, x, y, a in (("a", -1.2, -0.7, 0.4), ("b", 1.2, -0.6, -1.9), ("c", 0.1, 0.8, 2.6))
-    )
-    (tmp_path / "cell.yaml").write_text(
-        f"cell:\n  component: plate.yaml\n  component_pose: [0, 0, 1.155, 0, 0, 0]\n  platforms:\n{platforms}"
-    )
+def test_three_platforms_turned_on_their_bases_carry_a_plate(tmp_path, plate_cell):
+    (tmp_path / "cell.yaml").write_text(plate_cell)
     run = load_cooperative_scenario(tmp_path / "cell.yaml")
     station = MakeCooperativeStation(run)
     rng = np.random.default_rng(9)

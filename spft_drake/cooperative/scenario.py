@@ -1,6 +1,8 @@
 """The cooperative alignment scenario: the cell, the estimator and controller chain, the operator, the target."""
 
+import copy
 import dataclasses
+import functools
 import math
 from pathlib import Path
 
@@ -39,6 +41,31 @@ from spft_drake.systems.cooperative_commander import InternalWrenchLoopConfig
 DEFAULT_DRIVER_FILE = COOPERATIVE_SCENARIO.parent / "cooperative_hardware.yaml"
 
 
+@functools.cache
+def _shipped_chain() -> dict:
+    """The estimator, motion-law, internal-wrench and fault-monitor sections of ``diagrams/cooperative.yaml``,
+    each over its dataclass's defaults: the defaults of a cooperative run, so that a scenario that gives its
+    own cell and leaves the chain out gets the chain tuned for a heavy component on several platforms (the
+    servo-model compensation above all: a single platform's set-point compensation makes such a component
+    buzz on its legs), from the one file that states it."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    sections = {
+        "estimator": EstimatorConfig,
+        "controller": AlignmentControllerConfig,
+        "internal_wrench": InternalWrenchLoopConfig,
+        "fault_monitor": FaultMonitorConfig,
+    }
+    return {
+        name: yaml_load_typed(schema=schema, filename=str(COOPERATIVE_SCENARIO), child_name=name, defaults=schema())
+        for name, schema in sections.items()
+    }
+
+
+def _shipped(name: str):
+    return lambda: copy.deepcopy(_shipped_chain()[name])
+
+
 def _operator() -> OperatorScenario:
     return OperatorScenario(handle_point=[1.2, 0.0, 0.4])
 
@@ -50,6 +77,8 @@ class CooperativeRunScenario:
     Attributes:
         cell: The platforms and the component (``stations.cooperative_scenario``).
         estimator: Each platform's FK and gravity compensation, and the intention (as an alignment run's).
+            This section's, ``controller``'s, ``internal_wrench``'s and ``fault_monitor``'s defaults are
+            ``diagrams/cooperative.yaml``'s: a scenario that leaves them out gets the shipped cell's chain.
         gravity_model: Each platform's own gravity model, fitted to its design (platform and fixtures,
             legs included for "extended") without the component: what calibrating it before the component
             was mounted gives, noise-free.
@@ -74,11 +103,11 @@ class CooperativeRunScenario:
     """
 
     cell: CooperativeScenario = dataclasses.field(default_factory=CooperativeScenario)
-    estimator: EstimatorConfig = dataclasses.field(default_factory=EstimatorConfig)
+    estimator: EstimatorConfig = dataclasses.field(default_factory=_shipped("estimator"))
     gravity_model: str = choice("extended", MODEL_KINDS)
-    controller: AlignmentControllerConfig = dataclasses.field(default_factory=AlignmentControllerConfig)
-    internal_wrench: InternalWrenchLoopConfig = dataclasses.field(default_factory=InternalWrenchLoopConfig)
-    fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=FaultMonitorConfig)
+    controller: AlignmentControllerConfig = dataclasses.field(default_factory=_shipped("controller"))
+    internal_wrench: InternalWrenchLoopConfig = dataclasses.field(default_factory=_shipped("internal_wrench"))
+    fault_monitor: FaultMonitorConfig = dataclasses.field(default_factory=_shipped("fault_monitor"))
     operator: OperatorScenario = dataclasses.field(default_factory=_operator)
     operator_point: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
     pivot: list[float] = vector([], length=(0, 3), ge=-50.0, le=50.0, unit="m")
