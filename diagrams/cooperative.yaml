@@ -86,10 +86,12 @@ controller:
     translation_gain: 2.5e-4
     rotation_gain: 5.0e-4
     max_speed: 0.02
-    # Turning about the reference point moves the far platform 2.5 m away: its
-    # speed and acceleration stay within max_speed and max_acceleration at
-    # 0.008 rad/s and 0.02 rad/s^2 (a single platform's 0.0349 and 0.0873
-    # would swing it at 85 mm/s, and the operator's reaction overshoots).
+    # Turning about the reference point moves the far platform 2.8 m away. The
+    # run caps both angular limits at the translational ones over that
+    # distance (here 0.0071 rad/s and 0.0177 rad/s^2), so that no platform
+    # moves faster than max_speed and max_acceleration: a single platform's
+    # 0.0349 and 0.0873 would swing it at 99 mm/s, and the operator's reaction
+    # overshoots.
     max_angular_speed: 0.008
     max_acceleration: 0.05
     max_angular_acceleration: 0.02

@@ -230,3 +230,25 @@ def test_a_bad_cooperative_run_names_the_field(override, field):
     with pytest.raises(SpftInputError) as raised:
         load_cooperative_run(overrides=override)
     assert raised.value.field == field
+
+
+def test_turning_moves_no_platform_faster_than_the_law_moves_the_pivot(tmp_path, plate_cell):
+    """The angular limits are capped at the translational ones over the farthest platform's distance from the
+    pivot: a single platform's 2 deg/s would swing the far platform of the shipped cell at 99 mm/s."""
+    from spft_drake.cooperative.scenario import load_cooperative_run
+
+    fast = "controller: {admittance: {max_angular_speed: 0.0349, max_angular_acceleration: 0.0873}}\n"
+    (tmp_path / "plate_run.yaml").write_text(plate_cell + fast)
+    for run in (load_cooperative_run(overrides=fast), load_cooperative_run(tmp_path / "plate_run.yaml")):
+        a = run.scenario.controller.admittance
+        X_WC = run.layout.component_pose(pose_matrix(run.start_setpoints[0]))
+        pivot = X_WC[:3, :3] @ run.pivot + X_WC[:3, 3]
+        reach = max(
+            np.linalg.norm((run.layout.X_WB[k] @ pose_matrix(q))[:3, 3] - pivot)
+            for k, q in enumerate(run.start_setpoints)
+        )
+        assert a.max_angular_speed == pytest.approx(a.max_speed / reach, rel=1e-9)
+        assert a.max_angular_acceleration == pytest.approx(a.max_acceleration / reach, rel=1e-9)
+    # A limit already below the cap is kept.
+    slow = load_cooperative_run(overrides="controller: {admittance: {max_angular_speed: 0.001}}\n")
+    assert slow.scenario.controller.admittance.max_angular_speed == 0.001

@@ -264,9 +264,32 @@ def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), pat
     c0 = np.eye(4)
     c0[:3, 3] = component.attachments[0]
     X_P0C = layout.X_PF[0] @ np.linalg.inv(c0)
+    scenario = dataclasses.replace(scenario, controller=_angular_limits_for_reach(scenario.controller, layout, pivot))
     return ResolvedCooperativeRun(
         scenario, cell, layout, geometries, leader, setpoints, start, target, operator_point, pivot, X_P0C
     )
+
+
+def _angular_limits_for_reach(controller: AlignmentControllerConfig, layout, pivot_C) -> AlignmentControllerConfig:
+    """The motion law's angular speed and acceleration limits, each at most its translational limit over the
+    farthest platform's distance from the pivot (its o1 with the component as laid out): turning the component
+    then moves no platform faster than the law moves the pivot."""
+    reach = 0.0
+    for X_PF, c in zip(layout.X_PF, layout.attachments, strict=True):
+        # o1 of platform k in C: its attachment frame F (at c, turned as C) back to its P.
+        X_CF = np.eye(4)
+        X_CF[:3, 3] = c
+        o1 = (X_CF @ np.linalg.inv(X_PF))[:3, 3]
+        reach = max(reach, float(np.linalg.norm(o1 - np.asarray(pivot_C))))
+    a = controller.admittance
+    if reach <= 0.0:
+        return controller
+    capped = dataclasses.replace(
+        a,
+        max_angular_speed=min(a.max_angular_speed, a.max_speed / reach),
+        max_angular_acceleration=min(a.max_angular_acceleration, a.max_acceleration / reach),
+    )
+    return dataclasses.replace(controller, admittance=capped)
 
 
 def monitor_limits(run: ResolvedCooperativeRun, k: int, check_period: float):
