@@ -192,14 +192,16 @@ def test_the_run_on_machines_enables_moves_both_and_stops_both(tmp_path):
 
 
 def test_without_the_machines_statuses_nothing_is_enabled():
-    """No machine on the bus: the links never settle, the run never enables, and says where the stations are."""
+    """No machine on the bus: the links never settle, the run never enables, and says where the stations are.
+    Paced faster than this computer runs the diagram, it says it cannot keep up."""
     from spft_drake.cooperative.hardware_run import run_cooperative_on_hardware
     from spft_drake.cooperative.scenario import load_cooperative_run
 
-    run = load_cooperative_run(overrides=HARDWARE + "max_alignment_time: 0.5\n")
+    run = load_cooperative_run(overrides=HARDWARE + "max_alignment_time: 2.2\n")
     said = []
-    summary = run_cooperative_on_hardware(run, lcm=DrakeLcm("memq://"), realtime_rate=0.0, progress=said.append)
+    summary = run_cooperative_on_hardware(run, lcm=DrakeLcm("memq://"), realtime_rate=100.0, progress=said.append)
     assert not any(line.endswith("enabled") for line in said)
+    assert any("cannot keep up with the machines" in line for line in said)
     assert summary["reason"] == "timed out" and not summary["converged"] and summary["protective_stops"] == 0
     assert all(status["fresh"] == 0.0 for status in summary["stations"].values())
     assert summary["max_estimated_internal_force_N"] is None  # no estimate without readings

@@ -137,7 +137,7 @@ def run_cooperative_on_hardware(
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
     diagram.GetInputPort("reenable").FixValue(context, [0.0])
-    checks = _Checks(run, diagram, alignment, context, say, in_process)
+    checks = _Checks(run, diagram, alignment, context, say, in_process, realtime_rate)
     links = ", ".join(
         f"{name} on {bus.get_lcm_url()} ({d.status_channel} / {d.command_channel})"
         for name, bus, d in zip(run.names, buses, scenario.drivers, strict=True)
@@ -192,8 +192,9 @@ def _buses(drivers, lcm) -> list:
 class _Checks:
     """What the run looks at between chunks: the start-up enable, the stops, alignment, progress."""
 
-    def __init__(self, run, diagram, alignment, context, say, in_process: bool):
+    def __init__(self, run, diagram, alignment, context, say, in_process: bool, realtime_rate: float):
         self.run, self.context, self.say = run, context, say
+        self.realtime_rate, self.wall0 = realtime_rate, None
 
         def port(system, name):
             port = system.GetOutputPort(name)
@@ -230,7 +231,7 @@ class _Checks:
         if stopped != self.stopped_reported:
             self.stopped_reported = stopped
             if stopped and self.enable.enabled_once:
-                self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP, both platforms: {self._cause()}")
+                self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP, both platforms: {self._cause()}{self._lagging(t)}")
             elif not stopped:
                 self.say(f"  t = {t:6.1f} s  enabled")
         if not (stopped and self.enable.enabled_once):
@@ -270,12 +271,30 @@ class _Checks:
     def _say_aligned(self, t: float) -> None:
         self.say(f"  t = {t:6.1f} s  aligned")
 
+    def _lagging(self, t: float) -> str:
+        """A note when the run falls behind the wall clock it is paced to: the machines' statuses then come
+        faster than the diagram reads them, and their links trip (a sequence gap, stale)."""
+        if self.wall0 is None:
+            self.wall0 = (time.perf_counter(), t)
+            return ""
+        wall, start = time.perf_counter() - self.wall0[0], self.wall0[1]
+        rate = (t - start) / wall if wall > 0 else math.inf
+        if self.realtime_rate <= 0 or rate >= 0.95 * self.realtime_rate:
+            return ""
+        return (
+            f" (the diagram runs at {rate:.2f}x the wall clock on this computer: it cannot keep up with the"
+            " machines; benchmarks/bench_cooperative_hardware.py measures it)"
+        )
+
     def _progress(self, t: float) -> None:
         distance, angle = reference_error(self.run, self.pose_estimated())
         n = len(self.run.names)
         internal = np.linalg.norm(self.internal().reshape(n, 6)[:, :3], axis=1).max()
         said = f"internal force {internal:6.1f} N" if math.isfinite(internal) else "no estimate yet"
-        self.say(f"  t = {t:6.1f} s  estimated error {distance * 1e3:8.3f} mm, {math.degrees(angle):7.4f} deg; {said}")
+        self.say(
+            f"  t = {t:6.1f} s  estimated error {distance * 1e3:8.3f} mm, {math.degrees(angle):7.4f} deg;"
+            f" {said}{self._lagging(t)}"
+        )
 
 
 def _logs(diagram, alignment, context, in_process: bool) -> dict:

@@ -1,0 +1,165 @@
+"""Can the cooperative diagram keep up with the cell's machines? Its wall time per simulated second, on a bus.
+
+    .venv/bin/python benchmarks/bench_cooperative_hardware.py [--seconds 2] [--rounds 3]
+
+On machines the diagram (``build_cooperative_diagram`` with ``hardware: true``)
+runs paced to the wall clock, its stations reading a status and sending a
+command every millisecond per machine: it must run faster than real time.
+``spft cooperative --hardware --in-process`` cannot tell, since the simulated
+cell (the plant) steps in the same process. Here the machines are echoes that
+cost little: per platform, the fake hardware's ``FakeMachine`` (the same
+subscriber, command handling and status publisher as ``spft fake-hardware``)
+over a station whose legs read back the command applied, through a 1 ms
+zero-order hold, and whose load cells read the simulated cell's forces at the
+start, held. Cases, on one ``memq://`` bus:
+
+- "cell: echoes": the echoes publishing their statuses, no diagram;
+- "cell: diagram + echoes": the cooperative diagram on them. Its law is not
+  enabled (no re-enable): every system runs, nothing moves, as a cell stands
+  between two pushes;
+- the baseline, the same two for one platform: ``spft simulate --hardware``'s
+  alignment diagram (from a calibration file) on one echo.
+
+Each diagram's own cost is the difference. Each case runs ``--rounds`` times,
+alternating; the table gives the median wall time per simulated second and the
+diagram's real-time factor (simulated seconds per wall second: above 1 keeps up).
+Not a test: it asserts nothing about time.
+"""
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.lcm import LcmInterfaceSystem
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
+
+from spft_drake.alignment.fake_hardware import add_fake_machine
+from spft_drake.cooperative.builder import build_cooperative_diagram
+from spft_drake.cooperative.scenario import DEFAULT_DRIVER_FILE, load_cooperative_run
+from spft_drake.hardware.hardware_station import station_period
+from spft_drake.stations.cooperative_station import MakeCooperativeStation
+
+
+def _echoes(lcm, machines):
+    """``FakeMachine`` on its channels over an echo station, per ``(prefix, station scenario, machine, driver,
+    forces)`` of ``machines`` (see the module docstring)."""
+    builder = DiagramBuilder()
+    echo = DiagramBuilder()
+    for prefix, station_config, _, _, forces in machines:
+        hold = echo.AddNamedSystem(f"{prefix}legs", ZeroOrderHold(station_period(station_config), 6))
+        echo.ExportInput(hold.get_input_port(), f"{prefix}limb_length_command")
+        echo.ExportOutput(hold.get_output_port(), f"{prefix}limb_lengths_measured")
+        cells = echo.AddNamedSystem(f"{prefix}load_cells", ConstantVectorSource(forces))
+        echo.ExportOutput(cells.get_output_port(), f"{prefix}limb_forces_measured")
+    station = builder.AddNamedSystem("echo_station", echo.Build())
+    interface = builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
+    for prefix, station_config, machine, driver, _ in machines:
+        add_fake_machine(builder, interface, station, station_config, machine, driver, prefix=prefix)
+    return builder.Build()
+
+
+def _cell_echoes(run, lcm):
+    cell = MakeCooperativeStation(run.cell)
+    context = cell.CreateDefaultContext()
+    platforms = zip(run.names, run.cell.scenario.platforms, run.cell.machines, run.scenario.drivers, strict=True)
+    return _echoes(
+        lcm,
+        [
+            (
+                f"{name}.",
+                placed.station,
+                machine,
+                driver,
+                cell.GetOutputPort(f"{name}.limb_forces_measured").Eval(context),
+            )
+            for name, placed, machine, driver in platforms
+        ],
+    )
+
+
+def _single_echo(run, lcm):
+    from spft_drake.stations.stewart_station import MakeStewartStation
+
+    station = MakeStewartStation(run.station, machine=run.station_machine)
+    forces = station.GetOutputPort("limb_forces_measured").Eval(station.CreateDefaultContext())
+    return _echoes(lcm, [("", run.station, run.station_machine, run.scenario.driver, forces)])
+
+
+def _case(run, with_diagram: bool, single=None):
+    """The cell's echoes (and its diagram); with ``single``, that alignment run's machine and diagram."""
+    lcm = DrakeLcm("memq://")
+    builder = DiagramBuilder()
+    builder.AddSystem(_single_echo(single, lcm) if single is not None else _cell_echoes(run, lcm))
+    if with_diagram:
+        if single is not None:
+            from spft_drake.alignment.builder import build_alignment_diagram
+
+            alignment = builder.AddSystem(build_alignment_diagram(single, lcm=lcm))
+        else:
+            alignment = builder.AddSystem(build_cooperative_diagram(run, lcm=lcm))
+        builder.ExportInput(alignment.GetInputPort("reenable"), "reenable")
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    if with_diagram:
+        context = simulator.get_mutable_context()
+        for i in range(diagram.num_input_ports()):
+            # reenable and stop_request low: nothing re-enables, nothing asks to stop.
+            diagram.get_input_port(i).FixValue(context, np.zeros(diagram.get_input_port(i).size()))
+    simulator.Initialize()
+    simulator.AdvanceTo(0.2)  # the links settle
+    return simulator
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per round")
+    parser.add_argument("--rounds", type=int, default=3)
+    args = parser.parse_args()
+    import tempfile
+
+    from spft_drake.alignment.calibration_first import design_calibrated
+    from spft_drake.alignment.hardware_run import hardware_run
+    from spft_drake.alignment.resolved_run import load_alignment_scenario
+
+    run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
+    # The baseline: one platform's alignment diagram on its machine (spft simulate --hardware), from a
+    # calibration file of its design (no calibration run: the same kind of seconds).
+    folder = tempfile.mkdtemp(prefix="bench_cooperative_hardware_")
+    single = hardware_run(design_calibrated(load_alignment_scenario(), Path(folder)))
+    cases = {
+        "one platform: echo": (False, single),
+        "one platform: diagram + echo": (True, single),
+        "cell: echoes": (False, None),
+        "cell: diagram + echoes": (True, None),
+    }
+    simulators = {name: _case(run, flag, one) for name, (flag, one) in cases.items()}
+    times = {name: [] for name in cases}
+    for _ in range(args.rounds):
+        for name, simulator in simulators.items():
+            t0 = simulator.get_context().get_time()
+            start = time.perf_counter()
+            simulator.AdvanceTo(t0 + args.seconds)
+            times[name].append((time.perf_counter() - start) / args.seconds)
+    median = {name: statistics.median(t) for name, t in times.items()}
+    station = run.cell.scenario.platforms[0].station
+    print(f"statuses and commands every {station_period(station) * 1e3:g} ms per machine; {args.rounds} rounds")
+    print(f"{'case':32s} {'wall s per simulated s':>24s}")
+    for name in cases:
+        print(f"{name:32s} {median[name]:24.3f}")
+    own_single = median["one platform: diagram + echo"] - median["one platform: echo"]
+    own_cell = median["cell: diagram + echoes"] - median["cell: echoes"]
+    print(f"{'one platform: the diagram':32s} {own_single:24.3f}   real-time factor {1.0 / own_single:.2f}")
+    print(
+        f"{f'cell of {len(run.names)}: the diagram':32s} {own_cell:24.3f}   real-time factor {1.0 / own_cell:.2f}"
+        f"   ({own_cell / own_single:.2f} x one platform's)"
+    )
+    print("a real-time factor above 1 keeps up with the machines")
+
+
+if __name__ == "__main__":
+    main()
