@@ -150,7 +150,7 @@ def test_the_run_on_machines_enables_moves_both_and_stops_both(tmp_path):
     enabled = [float(line.split()[2]) for line in said if line.endswith("enabled")]
     # The links settle (0.1 s), then every machine must be OK for ENABLE_AFTER before the one start-up enable.
     assert len(enabled) == 1 and 0.1 + ENABLE_AFTER <= enabled[0] < fault_at
-    assert "PROTECTIVE STOP, both platforms" in text and "the right platform's monitor" in text
+    assert "PROTECTIVE STOP, every platform" in text and "the right platform's monitor" in text
     assert summary["reason"] == "fault" and summary["faults"][0]["platform"] == "right"
     assert summary["faults"][0]["cause"] == "station_limb_flag" and summary["protective_stops"] == 1
     start = reference_error(run, run.start_pose)[0]

@@ -231,7 +231,7 @@ class _Checks:
         if stopped != self.stopped_reported:
             self.stopped_reported = stopped
             if stopped and self.enable.enabled_once:
-                self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP, both platforms: {self._cause()}{self._lagging(t)}")
+                self.say(f"  t = {t:6.1f} s  PROTECTIVE STOP, every platform: {self._cause()}{self._lagging(t)}")
             elif not stopped:
                 self.say(f"  t = {t:6.1f} s  enabled")
         if not (stopped and self.enable.enabled_once):
