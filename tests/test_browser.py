@@ -266,7 +266,7 @@ def test_each_key_pushes_the_component_along_its_axis_and_twists_it_about_the_pi
         browser.execute_script("document.querySelector('.close-button').click()")  # "Open Controls"
         session.wait_simulated(1.0)
         for _, code, _, _ in PUSH_KEYS:
-            _press_for(browser, session, code.removeprefix("Key").lower(), 1.0)
+            _press_for(browser, session, code.removeprefix("Key").lower(), 0.6)
             session.wait_simulated(1.3)  # let go: the platform comes to rest before the next key
     finally:
         code = session.end()

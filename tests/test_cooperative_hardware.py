@@ -197,7 +197,7 @@ def test_without_the_machines_statuses_nothing_is_enabled():
     from spft_drake.cooperative.hardware_run import run_cooperative_on_hardware
     from spft_drake.cooperative.scenario import load_cooperative_run
 
-    run = load_cooperative_run(overrides=HARDWARE + "max_alignment_time: 2.2\n")
+    run = load_cooperative_run(overrides=HARDWARE + "max_alignment_time: 0.5\n")
     said = []
     summary = run_cooperative_on_hardware(run, lcm=DrakeLcm("memq://"), realtime_rate=100.0, progress=said.append)
     assert not any(line.endswith("enabled") for line in said)

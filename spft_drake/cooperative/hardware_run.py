@@ -65,6 +65,8 @@ from spft_drake.systems.alignment_controller import (
 
 #: Simulated seconds between progress lines, stop checks and re-enable checks.
 _CHUNK = 0.1
+#: Simulated seconds over which the run judges whether it keeps pace with the wall clock.
+_PACE_AFTER = 0.3
 #: The truth the in-process run logs from the simulated cell.
 _TRUTH = ("component_pose_true", "internal_wrench_true", "external_wrench_true")
 
@@ -194,7 +196,7 @@ class _Checks:
 
     def __init__(self, run, diagram, alignment, context, say, in_process: bool, realtime_rate: float):
         self.run, self.context, self.say = run, context, say
-        self.realtime_rate, self.wall0 = realtime_rate, None
+        self.realtime_rate, self.wall0, self.lagging = realtime_rate, None, False
 
         def port(system, name):
             port = system.GetOutputPort(name)
@@ -223,7 +225,7 @@ class _Checks:
         self.aligned_hold = HeldFor(self._aligned, scenario.hold_after_aligned, "aligned", on_start=self._say_aligned)
 
     def after_chunk(self) -> list:
-        return [self._stops, self._stopped_for_good, self.aligned_hold, every(2.0, self._progress)]
+        return [self._pace, self._stops, self._stopped_for_good, self.aligned_hold, every(2.0, self._progress)]
 
     def _stops(self, t: float) -> None:
         """Say each protective stop (which platform, why) and the enable; press re-enable at start-up."""
@@ -271,30 +273,37 @@ class _Checks:
     def _say_aligned(self, t: float) -> None:
         self.say(f"  t = {t:6.1f} s  aligned")
 
-    def _lagging(self, t: float) -> str:
-        """A note when the run falls behind the wall clock it is paced to: the machines' statuses then come
-        faster than the diagram reads them, and their links trip (a sequence gap, stale)."""
+    def _pace(self, t: float) -> None:
+        """Say once when the run falls behind the wall clock it is paced to (judged over at least
+        ``_PACE_AFTER`` simulated s): the machines' statuses then come faster than the diagram reads them,
+        and their links trip (a sequence gap, stale)."""
+        if self.realtime_rate <= 0 or self.lagging:
+            return
         if self.wall0 is None:
             self.wall0 = (time.perf_counter(), t)
-            return ""
+            return
         wall, start = time.perf_counter() - self.wall0[0], self.wall0[1]
-        rate = (t - start) / wall if wall > 0 else math.inf
-        if self.realtime_rate <= 0 or rate >= 0.95 * self.realtime_rate:
-            return ""
-        return (
-            f" (the diagram runs at {rate:.2f}x the wall clock on this computer: it cannot keep up with the"
-            " machines; benchmarks/bench_cooperative_hardware.py measures it)"
-        )
+        if t - start < _PACE_AFTER - 1e-9 or wall <= 0:
+            return
+        rate = (t - start) / wall
+        if rate < 0.95 * self.realtime_rate:
+            self.lagging = True
+            self.say(
+                f"  t = {t:6.1f} s  the diagram runs at {rate:.2f}x the wall clock here, paced to"
+                f" {self.realtime_rate:g}x: it cannot keep up with the machines, whose links will trip"
+                " (benchmarks/bench_cooperative_hardware.py)"
+            )
+
+    def _lagging(self, t: float) -> str:
+        """A note for a stop while the run lags (see ``_pace``)."""
+        return " (the diagram lags the wall clock)" if self.lagging else ""
 
     def _progress(self, t: float) -> None:
         distance, angle = reference_error(self.run, self.pose_estimated())
         n = len(self.run.names)
         internal = np.linalg.norm(self.internal().reshape(n, 6)[:, :3], axis=1).max()
         said = f"internal force {internal:6.1f} N" if math.isfinite(internal) else "no estimate yet"
-        self.say(
-            f"  t = {t:6.1f} s  estimated error {distance * 1e3:8.3f} mm, {math.degrees(angle):7.4f} deg;"
-            f" {said}{self._lagging(t)}"
-        )
+        self.say(f"  t = {t:6.1f} s  estimated error {distance * 1e3:8.3f} mm, {math.degrees(angle):7.4f} deg; {said}")
 
 
 def _logs(diagram, alignment, context, in_process: bool) -> dict:
