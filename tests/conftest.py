@@ -71,7 +71,8 @@ def paper_calibration(tmp_path_factory):
 def pytest_collection_modifyitems(config, items):
     """The files with simulation tests first, each file's tests in their order: ``make test`` hands whole
     files to its workers (pytest-xdist ``--dist loadfile``) in this order, so the long files start early and
-    the unit-test files fill the workers' last minutes instead of one long file running on alone."""
+    the unit-test files fill the workers' last minutes instead of one long file running on alone (on 2 cores:
+    333 s against 371 s in collection order; the slow-marked files first as well gave 346 s)."""
     files: dict = {}
     for item in items:
         files.setdefault(item.path, []).append(item)
