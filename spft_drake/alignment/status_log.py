@@ -40,6 +40,11 @@ class BusRecorder:
         self._events.append((int(time.time() * 1e6), channel, bytes(data)))
 
     @property
+    def events(self) -> list[tuple[int, str, bytes]]:
+        """Every message kept so far: (arrival on this host's clock, us; channel; bytes)."""
+        return self._events
+
+    @property
     def statuses(self) -> int:
         """Status messages received so far."""
         return sum(1 for _, channel, _ in self._events if channel == self.status_channel)
@@ -74,7 +79,7 @@ def write_bus_log(path: Path, recorders) -> Path:
     import lcm
 
     path = Path(path)
-    events = sorted((event for recorder in recorders for event in recorder._events), key=lambda e: e[0])
+    events = sorted((event for recorder in recorders for event in recorder.events), key=lambda e: e[0])
     with atomic_output(path) as tmp:
         os.unlink(tmp)  # EventLog creates the file itself
         log = lcm.EventLog(tmp, "w", overwrite=True)

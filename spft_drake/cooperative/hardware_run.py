@@ -39,7 +39,17 @@ from spft_drake.alignment.hardware_run import Reenable, stops_after_enable
 from spft_drake.alignment.runner import HeldFor, every, run_chunks
 from spft_drake.alignment.status_log import BusRecorder, write_bus_log
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
-from spft_drake.cooperative.run import FAULT_HOLD, faults, largest_finite, reference_error, summarize
+from spft_drake.cooperative.fake_hardware import TRUTH_PORTS, MakeCooperativeFakeHardware
+from spft_drake.cooperative.run import (
+    FAULT_HOLD,
+    collect_logs,
+    largest_attachment_force,
+    largest_finite,
+    law_summary,
+    reference_error,
+    summarize,
+    write_table,
+)
 from spft_drake.cooperative.scenario import ResolvedCooperativeRun
 from spft_drake.core.fault_monitor import (
     FAULT_STATUS_CAUSE,
@@ -59,16 +69,12 @@ from spft_drake.stations.contract import (
 from spft_drake.systems.alignment_controller import (
     CONTROLLER_STATUS_MOVING,
     CONTROLLER_STATUS_PROTECTIVE_STOP,
-    CONTROLLER_STATUS_STROKE_LIMIT,
-    CONTROLLER_STATUS_WORKSPACE_LIMIT,
 )
 
 #: Simulated seconds between progress lines, stop checks and re-enable checks.
 _CHUNK = 0.1
 #: Simulated seconds over which the run judges whether it keeps pace with the wall clock.
 _PACE_AFTER = 0.3
-#: The truth the in-process run logs from the simulated cell.
-_TRUTH = ("component_pose_true", "internal_wrench_true", "external_wrench_true")
 
 
 def build_lockstep_diagram(run: ResolvedCooperativeRun, lcm) -> Diagram:
@@ -78,13 +84,11 @@ def build_lockstep_diagram(run: ResolvedCooperativeRun, lcm) -> Diagram:
     ``reenable``, and the truth (``component_pose_true``, ``internal_wrench_true``, ``external_wrench_true``)
     logged as ``log_<name>`` on the fake hardware's side.
     """
-    from spft_drake.cooperative.fake_hardware import MakeCooperativeFakeHardware
-
     builder = DiagramBuilder()
     alignment = builder.AddSystem(build_cooperative_diagram(run, lcm=lcm))
     fake = builder.AddSystem(MakeCooperativeFakeHardware(run, lcm))
     builder.ExportInput(alignment.GetInputPort("reenable"), "reenable")
-    for name in _TRUTH:
+    for name in TRUTH_PORTS:
         LogVectorOutput(fake.GetOutputPort(name), builder, run.scenario.log_period).set_name(f"log_{name}")
     diagram = builder.Build()
     diagram.set_name("cooperative_swap")
@@ -184,11 +188,14 @@ def _buses(drivers, lcm) -> list:
     if lcm is not None:
         return [lcm] * len(drivers)
     made = {}
-    for driver in drivers:
-        key = (driver.lcm.lcm_url, driver.lcm.channel_suffix, driver.lcm.defer_initialization)
+
+    def bus(params):
+        key = (params.lcm_url, params.channel_suffix, params.defer_initialization)
         if key not in made:
-            made[key] = DrakeLcm(driver.lcm)
-    return [made[(d.lcm.lcm_url, d.lcm.channel_suffix, d.lcm.defer_initialization)] for d in drivers]
+            made[key] = DrakeLcm(params)
+        return made[key]
+
+    return [bus(driver.lcm) for driver in drivers]
 
 
 class _Checks:
@@ -300,26 +307,17 @@ class _Checks:
 
     def _progress(self, t: float) -> None:
         distance, angle = reference_error(self.run, self.pose_estimated())
-        n = len(self.run.names)
-        internal = np.linalg.norm(self.internal().reshape(n, 6)[:, :3], axis=1).max()
+        internal = largest_attachment_force(self.internal()[None, :], len(self.run.names))[0]
         said = f"internal force {internal:6.1f} N" if math.isfinite(internal) else "no estimate yet"
         self.say(f"  t = {t:6.1f} s  estimated error {distance * 1e3:8.3f} mm, {math.degrees(angle):7.4f} deg; {said}")
 
 
 def _logs(diagram, alignment, context, in_process: bool) -> dict:
     """name -> (times, rows): the diagram's loggers (no truth on machines), and in process the cell's truth."""
-    logs = {}
-    names = [(alignment, name) for name in LOGGED] + ([(diagram, name) for name in _TRUTH] if in_process else [])
-    for owner, name in names:
-        if owner.HasSubsystemNamed(f"log_{name}"):
-            log = owner.GetSubsystemByName(f"log_{name}").FindLog(context)
-            logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    logs = collect_logs(alignment, context, LOGGED)
+    if in_process:
+        logs.update(collect_logs(diagram, context, TRUTH_PORTS))
     return logs
-
-
-def _largest_force(rows, n: int) -> np.ndarray:
-    """Per row of stacked per-attachment wrenches, the largest attachment's force, N."""
-    return np.linalg.norm(rows.reshape(len(rows), n, 6)[:, :, :3], axis=2).max(axis=1)
 
 
 def _summary(run: ResolvedCooperativeRun, logs: dict, checks: _Checks, reason: str, t_end: float, in_process) -> dict:
@@ -334,17 +332,8 @@ def _summary(run: ResolvedCooperativeRun, logs: dict, checks: _Checks, reason: s
         summary = summarize(run, logs, t_end, reason, checks.aligned_hold.first)
         summary["final_pose_true"] = logs["component_pose_true"][1][-1].tolist()
     else:
-        _, status = logs["controller_status"]
-        summary = {
-            "reason": reason,
-            "faults": faults(run, logs),
-            "workspace_limit_hit": bool((status[:, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5).any()),
-            "stroke_limit_hit": bool((status[:, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5).any()),
-            "t_end_s": float(t_end),
-            "aligned_at_s": checks.aligned_hold.first,
-            "final_position_error_m": distance_e,
-            "final_orientation_error_rad": angle_e,
-        }
+        summary = law_summary(run, logs, t_end, reason, checks.aligned_hold.first)
+        summary.update({"final_position_error_m": distance_e, "final_orientation_error_rad": angle_e})
     summary.update(
         {
             "hardware": True,
@@ -359,7 +348,7 @@ def _summary(run: ResolvedCooperativeRun, logs: dict, checks: _Checks, reason: s
             },
             "station_trips": float(sum(status()[STATION_STATUS_TRIPS] for status in checks.statuses)),
             # Before the machines' first statuses there is no estimate (NaN).
-            "max_estimated_internal_force_N": largest_finite(_largest_force(logs["internal_wrench"][1], n)),
+            "max_estimated_internal_force_N": largest_finite(largest_attachment_force(logs["internal_wrench"][1], n)),
         }
     )
     distance, angle = summary["final_position_error_m"], summary["final_orientation_error_rad"]
@@ -381,20 +370,17 @@ def _write(out: Path, summary: dict, logs: dict, recorders, run, diagram, in_pro
     out.mkdir(parents=True, exist_ok=True)
     n = len(run.names)
     t, poses = logs["component_pose"]
-    columns = [t, poses, logs["push"][1], _largest_force(logs["internal_wrench"][1], n)]
+    columns = [t, poses, logs["push"][1], largest_attachment_force(logs["internal_wrench"][1], n)]
     header = ["t", *HARDWARE_LOG_COLUMNS]
     if in_process:
-        columns += [logs["component_pose_true"][1], _largest_force(logs["internal_wrench_true"][1], n)]
+        columns += [logs["component_pose_true"][1], largest_attachment_force(logs["internal_wrench_true"][1], n)]
         header += TRUTH_LOG_COLUMNS
-    table = np.column_stack(columns)
     outputs = {
-        "cooperative_log": out / "cooperative_log.csv",
+        "cooperative_log": write_table(out / "cooperative_log.csv", header, columns),
         "bus_log": write_bus_log(out / "bus.lcm", recorders),
         "diagram_dot": out / "diagram.dot",
         "summary": out / "summary.json",
     }
-    lines = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in table]
-    atomic_write_text(outputs["cooperative_log"], "\n".join(lines) + "\n")
     for name, recorder in zip(run.names, recorders, strict=True):
         outputs[f"limb_log_{name}"] = recorder.write_limb_log(out / f"limb_log_{name}.csv")
     atomic_write_text(outputs["diagram_dot"], diagram.GetGraphvizString(max_depth=2 if in_process else 1))

@@ -93,17 +93,35 @@ def run_cooperative(
         meshcat.StartRecording(frames_per_second=32.0)
     simulator.Initialize()
     t, reason = run_chunks(simulator, chunk=0.05, t_end=scenario.max_alignment_time, after=checks)
-    logs = {}
-    for name in LOGGED:
-        if not diagram.HasSubsystemNamed(f"log_{name}"):
-            continue
-        log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
-        logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    logs = collect_logs(diagram, context, LOGGED)
     summary = summarize(run, logs, t, reason or "timed out", hold.first)
     result = CooperativeResult(summary, logs)
     if output_dir is not None:
         write_outputs(result, Path(output_dir), meshcat)
     return result
+
+
+def collect_logs(diagram, context, names) -> dict:
+    """name -> (times, rows) of each ``log_<name>`` logger ``diagram`` has, as ``context`` holds them."""
+    logs = {}
+    for name in names:
+        if diagram.HasSubsystemNamed(f"log_{name}"):
+            log = diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
+            logs[name] = (log.sample_times().copy(), log.data().T.copy())
+    return logs
+
+
+def largest_attachment_force(rows, n: int) -> np.ndarray:
+    """Per row of ``n`` stacked attachment wrenches [f; m], the largest attachment's |f|, N."""
+    return np.linalg.norm(rows.reshape(len(rows), n, 6)[:, :, :3], axis=2).max(axis=1)
+
+
+def write_table(path: Path, header, columns) -> Path:
+    """A CSV of the columns side by side (each row a float's ``repr``), written whole or not at all."""
+    table = np.column_stack(columns)
+    lines = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in table]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path
 
 
 #: The columns of ``cooperative_log.csv``, after ``t``.
@@ -125,18 +143,11 @@ def write_outputs(result: CooperativeResult, out: Path, meshcat=None) -> list[Pa
     logs = result.logs
     t, poses = logs["component_pose_true"]
     n = logs["internal_wrench_true"][1].shape[1] // 6
-
-    def largest(rows):
-        return np.linalg.norm(rows.reshape(len(rows), n, 6)[:, :, :3], axis=2).max(axis=1)
-
-    table = np.column_stack(
-        [t, poses, logs["external_wrench_true"][1], logs["push"][1]]
-        + [largest(logs["internal_wrench_true"][1]), largest(logs["internal_wrench"][1])]
-    )
-    lines = [",".join(["t", *LOG_COLUMNS])] + [",".join(repr(float(v)) for v in row) for row in table]
-    paths = [out / "summary.json", out / "cooperative_log.csv"]
+    columns = [t, poses, logs["external_wrench_true"][1], logs["push"][1]] + [
+        largest_attachment_force(logs[name][1], n) for name in ("internal_wrench_true", "internal_wrench")
+    ]
+    paths = [out / "summary.json", write_table(out / "cooperative_log.csv", ["t", *LOG_COLUMNS], columns)]
     atomic_write_text(paths[0], json_text(result.summary))
-    atomic_write_text(paths[1], "\n".join(lines) + "\n")
     if meshcat is not None:
         paths.append(write_recording_html(meshcat, out / "replay.html"))
     return paths
@@ -151,7 +162,7 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     _, estimated_push = logs["push"]
     _, estimated_internal = logs["internal_wrench"]
     n = len(run.names)
-    internal_force = np.linalg.norm(internal.reshape(len(internal), n, 6)[:, :, :3], axis=2).max(axis=1)
+    internal_force = largest_attachment_force(internal, n)
     push_force = np.linalg.norm(pushes[:, :3], axis=1)
     moving = push_force > 1.0
     true_push = _push_at_operator_point(run, poses, pushes)
@@ -159,19 +170,13 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
     if "push_compensated" in logs:
         # What the intention read: the push less the moving assembly's inertia, at the first platform's o1.
         estimated_push = _leader_to_operator_point(run, logs["push_compensated"][1])
-    _, status = logs["controller_status"]
+    status = logs["controller_status"][1]
     # Judged while the motion law is enabled (the low-pass runs through the rest): on machines the start waits
     # for the links, and in a stop the ramps run on against machines that hold.
     settled = (times >= MODEL_SETTLE) & np.isfinite(estimated_push).all(axis=1)  # on machines, NaN before a status
     enabled = ~(status[:, CONTROLLER_STATUS_PROTECTIVE_STOP] > 0.5)[settled]
     return {
-        "reason": reason,
-        "faults": faults(run, logs),
-        # The motion law's limits (the box that keeps every platform in its own, the strokes): ever met?
-        "workspace_limit_hit": bool((status[:, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5).any()),
-        "stroke_limit_hit": bool((status[:, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5).any()),
-        "t_end_s": float(t_end),
-        "aligned_at_s": None if aligned_at is None else float(aligned_at),
+        **law_summary(run, logs, t_end, reason, aligned_at),
         "final_position_error_m": distance,
         "final_orientation_error_rad": angle,
         "max_push_N": float(push_force.max()),
@@ -198,15 +203,27 @@ def summarize(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str
             else None
         ),
         # NaN rows (on machines, before the links' first statuses) left out.
-        "max_estimated_internal_force_N": largest_finite(
-            np.linalg.norm(estimated_internal.reshape(len(estimated_internal), n, 6)[:, :, :3], axis=2)
-        ),
+        "max_estimated_internal_force_N": largest_finite(largest_attachment_force(estimated_internal, n)),
         # The internal wrench estimated against the plant's (its constraint forces), over the same samples.
         "internal_error": (
             internal_error(poses, internal, estimated_internal, logs["internal_wrench_std"][1], settled, enabled)
             if enabled.any()
             else None
         ),
+    }
+
+
+def law_summary(run: ResolvedCooperativeRun, logs: dict, t_end: float, reason: str, aligned_at) -> dict:
+    """What the run's own logs say, on machines as in simulation: why it ended, the fault the pair latched,
+    whether the motion law met its limits (the box that keeps every platform in its own, the strokes)."""
+    status = logs["controller_status"][1]
+    return {
+        "reason": reason,
+        "faults": faults(run, logs),
+        "workspace_limit_hit": bool((status[:, CONTROLLER_STATUS_WORKSPACE_LIMIT] > 0.5).any()),
+        "stroke_limit_hit": bool((status[:, CONTROLLER_STATUS_STROKE_LIMIT] > 0.5).any()),
+        "t_end_s": float(t_end),
+        "aligned_at_s": None if aligned_at is None else float(aligned_at),
     }
 
 

@@ -26,7 +26,7 @@ from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.hardware.cooperative_station import check_drivers
 from spft_drake.multibody import sdf_model
-from spft_drake.schema import choice, load_checked_file, number, vector
+from spft_drake.schema import choice, load_checked_file, load_typed_file, number, vector
 from spft_drake.stations.cooperative_scenario import (
     COOPERATIVE_SCENARIO,
     CooperativeScenario,
@@ -48,8 +48,6 @@ def _shipped_chain() -> dict:
     own cell and leaves the chain out gets the chain tuned for a heavy component on several platforms (the
     servo-model compensation above all: a single platform's set-point compensation makes such a component
     buzz on its legs), from the one file that states it."""
-    from pydrake.common.yaml import yaml_load_typed
-
     sections = {
         "estimator": EstimatorConfig,
         "controller": AlignmentControllerConfig,
@@ -57,7 +55,7 @@ def _shipped_chain() -> dict:
         "fault_monitor": FaultMonitorConfig,
     }
     return {
-        name: yaml_load_typed(schema=schema, filename=str(COOPERATIVE_SCENARIO), child_name=name, defaults=schema())
+        name: load_typed_file(schema, COOPERATIVE_SCENARIO, schema(), "cooperative scenario", child=name)
         for name, schema in sections.items()
     }
 
@@ -264,23 +262,19 @@ def resolve_cooperative_run(scenario: CooperativeRunScenario, *, folders=(), pat
     c0 = np.eye(4)
     c0[:3, 3] = component.attachments[0]
     X_P0C = layout.X_PF[0] @ np.linalg.inv(c0)
-    scenario = dataclasses.replace(scenario, controller=_angular_limits_for_reach(scenario.controller, layout, pivot))
-    return ResolvedCooperativeRun(
+    run = ResolvedCooperativeRun(
         scenario, cell, layout, geometries, leader, setpoints, start, target, operator_point, pivot, X_P0C
     )
+    return dataclasses.replace(run, scenario=dataclasses.replace(scenario, controller=_angular_limits_for_reach(run)))
 
 
-def _angular_limits_for_reach(controller: AlignmentControllerConfig, layout, pivot_C) -> AlignmentControllerConfig:
+def _angular_limits_for_reach(run: ResolvedCooperativeRun) -> AlignmentControllerConfig:
     """The motion law's angular speed and acceleration limits, each at most its translational limit over the
-    farthest platform's distance from the pivot (its o1 with the component as laid out): turning the component
-    then moves no platform faster than the law moves the pivot."""
-    reach = 0.0
-    for X_PF, c in zip(layout.X_PF, layout.attachments, strict=True):
-        # o1 of platform k in C: its attachment frame F (at c, turned as C) back to its P.
-        X_CF = np.eye(4)
-        X_CF[:3, 3] = c
-        o1 = (X_CF @ np.linalg.inv(X_PF))[:3, 3]
-        reach = max(reach, float(np.linalg.norm(o1 - np.asarray(pivot_C))))
+    farthest platform's distance (its o1) from the pivot: turning the component then moves no platform faster
+    than the law moves the pivot."""
+    pivot = run.in_leader(run.pivot)
+    reach = max(float(np.linalg.norm(X_P0P[:3, 3] - pivot)) for X_P0P in run.platforms_in_leader())
+    controller = run.scenario.controller
     a = controller.admittance
     if reach <= 0.0:
         return controller

@@ -68,7 +68,7 @@ class AllStations(LeafSystem):
         self.DeclareVectorOutputPort("station_status", STATION_STATUS_SIZE, self._CalcStatus)
 
     def _CalcStatus(self, context, output):
-        output.SetFromVector(cell_station_status([port.Eval(context) for port in self._ports]))
+        output.SetFromVector(cell_station_status([port.Eval(context).tolist() for port in self._ports]))
 
 
 def MakeCooperativeHardwareStation(

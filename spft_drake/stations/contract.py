@@ -73,13 +73,14 @@ def station_ok(status) -> bool:
     )
 
 
-def cell_station_status(statuses) -> np.ndarray:
+def cell_station_status(statuses) -> list[float]:
     """One ``station_status`` for several machines (a cell's): fresh only if every one is, each fault or stop
-    flag if any machine's is, and the trips summed (so a trip on any is a new trip)."""
-    statuses = np.asarray([np.asarray(s, dtype=float) for s in statuses])
-    out = statuses.max(axis=0)
-    out[STATION_STATUS_FRESH] = statuses[:, STATION_STATUS_FRESH].min()
-    out[STATION_STATUS_TRIPS] = statuses[:, STATION_STATUS_TRIPS].sum()
+    flag if any machine's is, and the trips summed (so a trip on any is a new trip). Plain Python on a few
+    short lists: the cell's command senders read it every millisecond."""
+    columns = list(zip(*(list(map(float, s)) for s in statuses), strict=True))
+    out = [max(column) for column in columns]
+    out[STATION_STATUS_FRESH] = min(columns[STATION_STATUS_FRESH])
+    out[STATION_STATUS_TRIPS] = sum(columns[STATION_STATUS_TRIPS])
     return out
 
 
