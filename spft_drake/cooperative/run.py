@@ -112,7 +112,7 @@ def collect_logs(diagram, context, names) -> dict:
 
 
 def largest_attachment_force(rows, n: int) -> np.ndarray:
-    """Per row of ``n`` stacked attachment wrenches [f; m], the largest attachment's |f|, N."""
+    """Per row of ``n`` stacked attachment wrenches [f; m], the largest attachment's force ``|f|``, N."""
     return np.linalg.norm(rows.reshape(len(rows), n, 6)[:, :, :3], axis=2).max(axis=1)
 
 
