@@ -91,7 +91,7 @@ def test_on_machines_the_diagram_reads_nothing_of_the_plant():
     assert not any(n.endswith("_true") for n in names) and "simulated_operator" not in names
     # The motion law watches every machine: one station status for the cell.
     station = alignment.GetSubsystemByName("cooperative_station")
-    assert station.HasSubsystemNamed("all_stations") and station.HasOutputPort("station_status")
+    assert station.HasSubsystemNamed("machine_link") and station.HasOutputPort("station_status")
 
 
 def test_the_cell_status_is_ok_only_when_every_machine_is():

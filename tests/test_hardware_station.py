@@ -91,7 +91,7 @@ def test_simulated_and_hardware_stations_expose_identical_ports(station_scenario
     assert status.size == STATION_STATUS_SIZE and station_ok(status)
     # Every subsystem of the hardware station is named.
     names = {s.get_name() for s in hw.GetSystems()}
-    assert {"lcm_interface", "status_subscriber", "status_watchdog", "command_sender", "command_publisher"} == names
+    assert names == {"machine_link"}
 
 
 def test_the_alignment_diagram_is_wired_the_same_on_both_stations(tmp_path):
@@ -255,7 +255,7 @@ def test_a_source_that_does_not_stop_is_held_after_a_link_failure(station_scenar
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     source.get_input_port().FixValue(source.GetMyMutableContextFromRoot(context), np.full(6, 1e-5))
-    sender = station.GetSubsystemByName("command_sender")
+    link = station.GetSubsystemByName("machine_link")
     simulator.Initialize()
     for k in range(160):
         if not 120 <= k < 130:  # ten statuses lost, after the link was established (0.1 s)
@@ -269,7 +269,7 @@ def test_a_source_that_does_not_stop_is_held_after_a_link_failure(station_scenar
     # Everything after the failure is the last enabled command, enabled again once the link is back;
     # the source is 3e-4 m further by the end, and the machine never follows it.
     assert all(m.limb_length_commands == last_on.limb_length_commands for m in after)
-    assert any(m.enable for m in after) and sender.is_holding(sender.GetMyContextFromRoot(context))
+    assert any(m.enable for m in after) and link.is_holding(link.GetMyContextFromRoot(context))
     assert (
         source.get_output_port().Eval(source.GetMyContextFromRoot(context))[0] - last_on.limb_length_commands[0] > 2e-4
     )

@@ -138,5 +138,5 @@ def test_a_fault_during_calibration_holds_the_machine_for_the_rest_of_the_run():
     np.testing.assert_array_equal(applied[61:], np.broadcast_to(applied[61], applied[61:].shape))
     assert np.abs(planned[-1] - applied[-1]).max() > 1e-4
     station = alignment.GetSubsystemByName("stewart_station")
-    sender = station.GetSubsystemByName("command_sender")
-    assert sender.is_holding(sender.GetMyContextFromRoot(context))
+    link = station.GetSubsystemByName("machine_link")
+    assert link.is_holding(link.GetMyContextFromRoot(context))

@@ -1,17 +1,15 @@
-"""The hardware station's watchdog and command sender, driven tick by tick through their ports.
+"""The machine link's rules, the watchdog and the command sender, driven tick by tick.
 
-Each test gives the status the LCM subscriber would hold at each tick (a
-machine publishing at 1 kHz, with the fault under test), reads the outputs
-at that tick and applies the periodic update as the simulator does. The
-whole hardware diagram against a scripted machine on the bus is
-``tests/test_hardware_watchdog.py``.
+Each test gives the newest status the link would have received at each tick
+(a machine publishing at 1 kHz, with the fault under test) and reads that
+tick's verdict, as ``MachineLink`` does. The whole hardware diagram against a
+scripted machine on the bus is ``tests/test_hardware_watchdog.py``.
 """
 
 import math
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
 
 from spft_drake.hardware.config import WatchdogConfig
 from spft_drake.hardware.messages import LIMB_END_STOP, LIMB_FAULT, LIMB_SATURATED, no_status, status_message
@@ -35,23 +33,25 @@ SETTLE_TICKS = round(SETTLE / DT)
 
 
 class Watchdog:
-    """A StatusWatchdog alone; ``tick(msg)`` shows it the subscriber's message at the next tick."""
+    """A StatusWatchdog alone; ``tick(msg)`` shows it the newest message at the next tick."""
 
     def __init__(self, **config):
-        self.system = StatusWatchdog(DT, WatchdogConfig(**config))
-        self.context = self.system.CreateDefaultContext()
+        self.rules = StatusWatchdog(DT, WatchdogConfig(**config))
+        self.memory = self.rules.initial_memory()
         self.k = -1
         self.msg = no_status()
 
     def tick(self, msg=None):
-        """Advances one tick (keeping the last message if None); returns (status, lengths, forces) read then."""
+        """Advances one tick (keeping the last message if None); returns (status, lengths, forces) read then
+        (the readings are NaN until the link is established, as ``MachineLink`` gives them)."""
         self.k += 1
         self.msg = self.msg if msg is None else msg
-        self.context.SetTime(self.k * DT)
-        self.system.GetInputPort("status_message").FixValue(self.context, AbstractValue.Make(self.msg))
-        out = tuple(self.system.GetOutputPort(name).Eval(self.context).copy() for name in PORTS)
-        self.context.SetDiscreteState(self.system.EvalUniquePeriodicDiscreteUpdate(self.context))
-        return out
+        status, self.memory = self.rules.assess(self.memory, self.msg, self.k * DT)
+        if StatusWatchdog.established(self.memory):
+            lengths, forces = np.array(self.msg.limb_lengths), np.array(self.msg.limb_forces)
+        else:
+            lengths = forces = np.full(6, math.nan)
+        return np.array(status), lengths, forces
 
     def machine(self, sequence=None, *, utime=None, flags=(0,) * 6, stop=False, lengths=LENGTHS, forces=FORCES):
         """The machine's status published at this tick (sequence = tick number unless given)."""
@@ -71,9 +71,6 @@ class Watchdog:
         raise AssertionError("never established")
 
 
-PORTS = ("station_status", "limb_lengths_measured", "limb_forces_measured")
-
-
 def test_the_constructor_rejects_a_bad_period_or_config():
     for period in (0.0, -DT, math.nan, math.inf):
         with pytest.raises(ValueError, match="period must be positive and finite"):
@@ -82,7 +79,6 @@ def test_the_constructor_rejects_a_bad_period_or_config():
             CommandSender(period)
     with pytest.raises(ValueError, match="max_status_age must be at least one status period"):
         StatusWatchdog(DT, WatchdogConfig(max_status_age=0.5 * DT))
-    assert StatusWatchdog(DT).get_name() == "status_watchdog" and CommandSender(DT).get_name() == "command_sender"
     w = Watchdog()
     status = w.tick()[0]
     assert status.size == STATION_STATUS_SIZE and status[STATION_STATUS_STALE] == 1.0
@@ -108,9 +104,9 @@ def test_the_link_is_established_after_settle_time_of_good_statuses_and_reads_th
     # The first status at tick 1; fresh from the tick settle_time after it, and no trip counted before.
     assert fresh == [0.0] * SETTLE_TICKS + [1.0] * 3
     assert all(not s[STATION_STATUS_STALE] for s, _, _ in statuses)
-    # The readings follow from the tick after (they read the remembered verdict): NaN until then.
-    assert all(np.isnan(lengths).all() for _, lengths, _ in statuses[: SETTLE_TICKS + 1])
-    _, lengths, forces = statuses[SETTLE_TICKS + 1]
+    # The readings come with the first fresh verdict: NaN until then.
+    assert all(np.isnan(lengths).all() for _, lengths, _ in statuses[:SETTLE_TICKS])
+    _, lengths, forces = statuses[SETTLE_TICKS]
     np.testing.assert_array_equal(lengths, LENGTHS)
     np.testing.assert_array_equal(forces, FORCES)
     assert all(s[STATION_STATUS_TRIPS] == 0.0 for s, _, _ in statuses)
@@ -268,25 +264,26 @@ def test_a_clock_drifting_slowly_is_followed_and_one_running_away_is_caught():
 
 
 class Sender:
-    """A CommandSender alone; ``tick(command, ok)`` reads the message at the next tick, then updates."""
+    """A CommandSender alone; ``tick(command, ok)`` gives the message of the next tick, then latches."""
 
     def __init__(self, period=DT, **kwargs):
-        self.system = CommandSender(period, **kwargs)
-        self.context = self.system.CreateDefaultContext()
+        self.rules = CommandSender(period, **kwargs)
+        self.latch = self.rules.initial_latch()
         self.period = period
         self.k = -1
 
+    def holding(self):
+        return CommandSender.is_holding(self.latch)
+
     def tick(self, command, ok=True, *, flag=None):
         self.k += 1
-        self.context.SetTime(self.k * self.period)
-        status = np.zeros(STATION_STATUS_SIZE)
+        status = [0.0] * STATION_STATUS_SIZE
         status[STATION_STATUS_FRESH] = float(ok)
         if flag is not None:
             status[flag] = 1.0
-        self.system.GetInputPort("limb_length_command").FixValue(self.context, np.asarray(command, dtype=float))
-        self.system.GetInputPort("station_status").FixValue(self.context, status)
-        msg = self.system.GetOutputPort("command_message").Eval(self.context)
-        self.context.SetDiscreteState(self.system.EvalUniquePeriodicDiscreteUpdate(self.context))
+        command = [float(c) for c in command]
+        msg = self.rules.message(self.latch, command, status, self.k * self.period)
+        self.latch = self.rules.latch(self.latch, command, status)
         return np.array(msg.limb_length_commands), msg.enable, msg
 
 
@@ -311,7 +308,7 @@ def test_before_the_link_was_ever_good_nothing_is_latched():
     for k in range(3):
         command, enable, _ = s.tick(LENGTHS + k * 1e-3, ok=False)
         np.testing.assert_array_equal(command, LENGTHS + k * 1e-3)
-        assert not enable and not s.system.is_holding(s.context)
+        assert not enable and not s.holding()
 
 
 @pytest.mark.parametrize("flag", [None, STATION_STATUS_FAULT, STATION_STATUS_CLOCK])
@@ -323,17 +320,17 @@ def test_a_link_failure_holds_the_last_enabled_command_until_the_input_comes_bac
     moving = [held + k * 1e-4 for k in range(1, 6)]
     # The link fails: that tick's message is not enabled (the machine holds on its side) and the sender
     # latches; the source goes on, the machine is sent the held command.
-    assert not s.tick(moving[0], ok=flag is not None, flag=flag)[1] and s.system.is_holding(s.context)
+    assert not s.tick(moving[0], ok=flag is not None, flag=flag)[1] and s.holding()
     for c in moving[1:3]:
         command, enable, _ = s.tick(c, ok=flag is not None, flag=flag)
         np.testing.assert_array_equal(command, held)
-        assert not enable and s.system.is_holding(s.context)
+        assert not enable and s.holding()
     command, enable, _ = s.tick(moving[3])  # good again, the input elsewhere: still held, now enabled
     np.testing.assert_array_equal(command, held)
-    assert enable and s.system.is_holding(s.context)
+    assert enable and s.holding()
     command, enable, _ = s.tick(held + 5e-7)  # back within the tolerance: released
     np.testing.assert_array_equal(command, held)
-    assert enable and not s.system.is_holding(s.context)
+    assert enable and not s.holding()
     command, enable, _ = s.tick(moving[4])
     np.testing.assert_array_equal(command, moving[4])
     assert enable
@@ -364,11 +361,11 @@ def test_the_default_release_tolerance_is_a_nanometre():
     s.tick(LENGTHS)
     s.tick(LENGTHS, ok=False)
     s.tick(LENGTHS + 1e-3, ok=False)
-    assert s.system.is_holding(s.context)
+    assert s.holding()
     s.tick(LENGTHS + 1e-6)  # a micrometre off: still held
-    assert s.system.is_holding(s.context)
+    assert s.holding()
     s.tick(LENGTHS + 1e-10)
-    assert not s.system.is_holding(s.context)
+    assert not s.holding()
 
 
 def test_while_held_nothing_new_is_recorded_and_a_command_not_finite_never_is():

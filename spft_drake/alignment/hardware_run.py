@@ -273,8 +273,8 @@ class _HardwareChecks:
         self.station, self.station_context = sub("stewart_station")
         self.controller, self.controller_context = sub("alignment_controller")
         self.fk, self.fk_context = sub("forward_kinematics")
-        self.sender = self.station.GetSubsystemByName("command_sender")
-        self.sender_context = self.sender.GetMyContextFromRoot(context)
+        self.link = self.station.GetSubsystemByName("machine_link")
+        self.link_context = self.link.GetMyContextFromRoot(context)
         self.calibration = alignment.GetSubsystemByName("calibration_run") if run.scenario.calibration.run else None
         monitored = alignment.HasSubsystemNamed("fault_monitor")
         self.monitor = alignment.GetSubsystemByName("fault_monitor") if monitored else None
@@ -325,7 +325,7 @@ class _HardwareChecks:
                 self.say(f"  t = {t:6.1f} s  enabled")
         self.enable(t, stopped)
         # The link is back but the station still holds: the source moved on (the calibration run).
-        held_for_good = self.sender.is_holding(self.sender_context) and status[STATION_STATUS_FRESH] > 0.5
+        held_for_good = self.link.is_holding(self.link_context) and status[STATION_STATUS_FRESH] > 0.5
         if (
             self.calibration is not None
             and held_for_good

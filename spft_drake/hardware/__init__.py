@@ -4,10 +4,13 @@
   and a serializer that rejects bad messages instead of raising.
 - ``config``: the scenario's ``driver:`` section (LCM URL, channels,
   watchdog, fake hardware).
-- ``watchdog``: ``StatusWatchdog`` and ``CommandSender``, the hardware
-  station's two Python systems.
+- ``watchdog``: ``StatusWatchdog`` and ``CommandSender``, the link's rules
+  (plain Python state machines).
+- ``link``: ``MachineLink``, the one system that runs them for one machine
+  or a cell, every status period.
 - ``hardware_station``: ``MakeHardwareStation``, the station contract
-  (``spft_drake.stations.contract``) over LCM.
+  (``spft_drake.stations.contract``) over LCM;
+  ``cooperative_station``: a cell's machines, their ports prefixed.
 
 A run on the machine (``spft_drake.alignment.hardware_run``), the fake
 machine behind the same link (``spft_drake.alignment.fake_hardware``) and

@@ -1,32 +1,29 @@
 """``MakeCooperativeHardwareStation``: several machines, one driver each, with the cooperative station's ports.
 
 The hardware side of ``stations.cooperative_station``: one
-``MakeHardwareStation`` per platform, each on its own channels (its
-``StewartDriverConfig``), its station contract exported under the
+``hardware.link.MachineLink`` for all the machines, each on its own channels
+(its ``StewartDriverConfig``), its station contract exported under the
 platform's name (``left.limb_length_command``, ``left.limb_lengths_measured``,
 ``left.limb_forces_measured``, ``left.station_status``), so that the same
 chains read them. No simulation-only port: the component's truth and the
 hand's ``external_wrench`` exist only in the simulated cell.
 
-The machines hold together: every machine's command sender watches the
-cell's status (``AllStations``, exported as ``station_status``), so a link
-or limb fault on one makes each sender latch the command of the same tick
-and send ``enable: false``; the one holding while the other finished its
-ramp would squeeze the component (about 230 N for a 5 ms segment here).
+The machines hold together: every machine's commands go out on the cell's
+status (``stations.contract.cell_station_status``, exported as
+``station_status``), so a link or limb fault on one makes each latch the
+command of the same tick and send ``enable: false``; the one holding while
+the other finished its ramp would squeeze the component (about 230 N for a
+5 ms segment here).
 """
 
-from pydrake.lcm import DrakeLcmInterface
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.lcm import DrakeLcm, DrakeLcmInterface
+from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
-from spft_drake.hardware.hardware_station import MakeHardwareStation
-from spft_drake.stations.contract import (
-    STATION_INPUT_PORTS,
-    STATION_OUTPUT_PORTS,
-    STATION_STATUS_SIZE,
-    cell_station_status,
-)
+from spft_drake.hardware.hardware_station import checked_driver, station_period
+from spft_drake.hardware.link import MachineLink
+from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
 
 
 def check_drivers(names: list[str], drivers: list[StewartDriverConfig], *, path=None) -> None:
@@ -48,29 +45,6 @@ def check_drivers(names: list[str], drivers: list[StewartDriverConfig], *, path=
             seen[channel] = f"{names[k]} platform's {field}"
 
 
-class AllStations(LeafSystem):
-    """``stations.contract.cell_station_status`` of the machines' statuses: the cell's, which every machine's
-    command sender holds on and the one motion law watches.
-
-    .. pydrake_system::
-
-        name: all_stations
-        input_ports:
-        - <name>.station_status
-        output_ports:
-        - station_status
-    """
-
-    def __init__(self, names: list[str]):
-        super().__init__()
-        self.set_name("all_stations")
-        self._ports = [self.DeclareVectorInputPort(f"{n}.station_status", STATION_STATUS_SIZE) for n in names]
-        self.DeclareVectorOutputPort("station_status", STATION_STATUS_SIZE, self._CalcStatus)
-
-    def _CalcStatus(self, context, output):
-        output.SetFromVector(cell_station_status([port.Eval(context).tolist() for port in self._ports]))
-
-
 def MakeCooperativeHardwareStation(
     stations,
     names: list[str],
@@ -88,23 +62,24 @@ def MakeCooperativeHardwareStation(
             None: each driver's own.
     """
     check_drivers(names, drivers)
-    buses = lcm if isinstance(lcm, list | tuple) else [lcm] * len(names)
-    builder = DiagramBuilder()
-    cell = builder.AddSystem(AllStations(names))
-    machines = []
-    for name, station, driver, bus in zip(names, stations, drivers, buses, strict=True):
-        machine = builder.AddNamedSystem(
-            f"{name}.stewart_station", MakeHardwareStation(station, driver, lcm=bus, sender_status=True)
+    period = station_period(stations[0])
+    if any(station_period(station) != period for station in stations):
+        raise SpftInputError(
+            "the cell's machines share one status and command period: "
+            + ", ".join(f"{n} {station_period(s) * 1e3:g} ms" for n, s in zip(names, stations, strict=True)),
+            field="sensors.sample_rate",
         )
+    drivers = [checked_driver(driver, period) for driver in drivers]
+    buses = lcm if isinstance(lcm, list | tuple) else [lcm] * len(names)
+    buses = [DrakeLcm(driver.lcm) if bus is None else bus for driver, bus in zip(drivers, buses, strict=True)]
+    builder = DiagramBuilder()
+    link = builder.AddSystem(MachineLink(period, drivers, buses, [f"{name}." for name in names]))
+    for name in names:
         for port in STATION_INPUT_PORTS:
-            builder.ExportInput(machine.GetInputPort(port), f"{name}.{port}")
+            builder.ExportInput(link.GetInputPort(f"{name}.{port}"), f"{name}.{port}")
         for port in STATION_OUTPUT_PORTS:
-            builder.ExportOutput(machine.GetOutputPort(port), f"{name}.{port}")
-        builder.Connect(machine.GetOutputPort("station_status"), cell.GetInputPort(f"{name}.station_status"))
-        machines.append(machine)
-    for machine in machines:
-        builder.Connect(cell.get_output_port(), machine.GetInputPort("sender_station_status"))
-    builder.ExportOutput(cell.get_output_port(), "station_status")
+            builder.ExportOutput(link.GetOutputPort(f"{name}.{port}"), f"{name}.{port}")
+    builder.ExportOutput(link.GetOutputPort("station_status"), "station_status")
     diagram = builder.Build()
     diagram.set_name("cooperative_station")
     return diagram

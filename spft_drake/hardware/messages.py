@@ -12,8 +12,9 @@ regenerates them (a test checks they match the ``.lcm`` files).
 ``stewart_command`` (diagram -> machine, once per command period): ``utime``,
 ``sequence``, ``limb_length_commands`` (m), ``enable`` (false: hold position).
 
-``TolerantSerializer`` is what the LCM subscriber systems use instead of
-Drake's ``PySerializer``: a message that does not decode (garbled, truncated,
+``TolerantSerializer`` is what the machine link (``hardware.link``) and the
+fake hardware's LCM subscriber systems decode with, instead of Drake's
+``PySerializer``: a message that does not decode (garbled, truncated,
 another type on the channel) is rejected with a log line and the last good
 message stays, instead of an exception that would end the simulation.
 """
@@ -173,9 +174,10 @@ class TolerantSerializer(SerializerInterface):
     def CreateDefaultValue(self):
         return AbstractValue.Make(self._lcm_type.decode(self._default.encode()))
 
-    def Deserialize(self, buffer, abstract_value):
+    def decode(self, buffer):
+        """The message in ``buffer``, or None (logged) if it does not decode as ``lcm_type``."""
         try:
-            message = self._lcm_type.decode(bytes(buffer))
+            return self._lcm_type.decode(bytes(buffer))
         except Exception as e:  # lcm-gen raises ValueError (fingerprint), struct.error (short), ...
             self._rejected += 1
             if self._rejected <= _LOG_FIRST or self._rejected % _LOG_EVERY == 0:
@@ -188,8 +190,12 @@ class TolerantSerializer(SerializerInterface):
                     " ".join(str(e).split()) or type(e).__name__,
                     self._rejected,
                 )
-            return
-        abstract_value.set_value(message)
+            return None
+
+    def Deserialize(self, buffer, abstract_value):
+        message = self.decode(buffer)
+        if message is not None:
+            abstract_value.set_value(message)
 
     def Serialize(self, abstract_value):
         message = abstract_value.get_value()
