@@ -91,7 +91,7 @@ def test_simulated_and_hardware_stations_expose_identical_ports(station_scenario
     assert status.size == STATION_STATUS_SIZE and station_ok(status)
     # Every subsystem of the hardware station is named.
     names = {s.get_name() for s in hw.GetSystems()}
-    assert names == {"machine_link"}
+    assert names == {"machine_link", "machine_link_ports"}
 
 
 def test_the_alignment_diagram_is_wired_the_same_on_both_stations(tmp_path):

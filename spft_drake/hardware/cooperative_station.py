@@ -22,7 +22,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from spft_drake.errors import SpftInputError
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.hardware.hardware_station import checked_driver, station_period
-from spft_drake.hardware.link import MachineLink
+from spft_drake.hardware.link import add_machine_link
 from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
 
 
@@ -73,13 +73,13 @@ def MakeCooperativeHardwareStation(
     buses = lcm if isinstance(lcm, list | tuple) else [lcm] * len(names)
     buses = [DrakeLcm(driver.lcm) if bus is None else bus for driver, bus in zip(drivers, buses, strict=True)]
     builder = DiagramBuilder()
-    link = builder.AddSystem(MachineLink(period, drivers, buses, [f"{name}." for name in names]))
+    link, ports = add_machine_link(builder, period, drivers, buses, [f"{name}." for name in names])
     for name in names:
         for port in STATION_INPUT_PORTS:
             builder.ExportInput(link.GetInputPort(f"{name}.{port}"), f"{name}.{port}")
         for port in STATION_OUTPUT_PORTS:
-            builder.ExportOutput(link.GetOutputPort(f"{name}.{port}"), f"{name}.{port}")
-    builder.ExportOutput(link.GetOutputPort("station_status"), "station_status")
+            builder.ExportOutput(ports[f"{name}.{port}"], f"{name}.{port}")
+    builder.ExportOutput(ports["station_status"], "station_status")
     diagram = builder.Build()
     diagram.set_name("cooperative_station")
     return diagram

@@ -5,7 +5,8 @@ exactly the ports of the station contract (``spft_drake.stations.contract``),
 on a ``DrakeLcm`` whose URL the scenario gives (``driver.lcm``, a
 ``DrakeLcmParams``).
 
-Inside: one ``hardware.link.MachineLink``, which pumps the bus every status
+Inside: one ``hardware.link.MachineLink`` (and the ``Demultiplexer`` of its
+state into the ports), which pumps the bus every status
 period, judges the newest ``spft_lcm.stewart_status`` on
 ``driver.status_channel`` (the watchdog) and publishes the
 ``spft_lcm.stewart_command`` of the tick on ``driver.command_channel``. The
@@ -18,7 +19,7 @@ from pydrake.lcm import DrakeLcm, DrakeLcmInterface
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from spft_drake.hardware.config import StewartDriverConfig
-from spft_drake.hardware.link import MachineLink
+from spft_drake.hardware.link import add_machine_link
 from spft_drake.stations.contract import STATION_INPUT_PORTS, STATION_OUTPUT_PORTS
 
 
@@ -61,11 +62,11 @@ def MakeHardwareStation(
     period = station_period(scenario)
     driver = checked_driver(driver, period)
     builder = DiagramBuilder()
-    link = builder.AddSystem(MachineLink(period, [driver], [DrakeLcm(driver.lcm) if lcm is None else lcm]))
+    link, ports = add_machine_link(builder, period, [driver], [DrakeLcm(driver.lcm) if lcm is None else lcm])
     for name in STATION_INPUT_PORTS:
         builder.ExportInput(link.GetInputPort(name), name)
     for name in STATION_OUTPUT_PORTS:
-        builder.ExportOutput(link.GetOutputPort(name), name)
+        builder.ExportOutput(ports[name], name)
     diagram = builder.Build()
     diagram.set_name("stewart_station")
     return diagram

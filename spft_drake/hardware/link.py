@@ -15,8 +15,9 @@ abstract-value copies, the watchdog's and the sender's ports and updates),
 and the interface system adds a simulator step for each message it pumps:
 the link alone was 0.34 s per simulated second per machine on a 2-core VM,
 and a two-platform cell could not keep real time. Here it is one periodic
-discrete update for all machines; the measured ports are state output
-ports (no Python when they are read).
+discrete update for all machines, and one write of its state; the measured
+ports are that state, split by a C++ ``Demultiplexer`` (no Python when they
+are read).
 
 Timing, at the tick j (time t_j = j * period), in one periodic discrete update:
 
@@ -45,14 +46,14 @@ effect of an update event here: the link exists to have it.
 
 import math
 
-import numpy as np
 from pydrake.lcm import DrakeLcmInterface
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.hardware.messages import TolerantSerializer, no_status, stewart_status
-from spft_drake.hardware.watchdog import MEMORY_SIZE, CommandSender, StatusWatchdog
-from spft_drake.stations.contract import cell_station_status
+from spft_drake.hardware.watchdog import LATCH_SIZE, MEMORY_SIZE, CommandSender, StatusWatchdog
+from spft_drake.stations.contract import STATION_STATUS_SIZE, cell_station_status
 
 
 class _Machine:
@@ -83,20 +84,21 @@ class MachineLink(LeafSystem):
         input_ports:
         - <prefix>limb_length_command
         output_ports:
-        - <prefix>limb_lengths_measured
-        - <prefix>limb_forces_measured
-        - <prefix>station_status
-        - station_status (a cell's)
+        - link_state
 
     Per machine (``prefix`` "" for a single platform, ``"left."`` ... for a
-    cell): ``limb_length_command`` (6, m) in; ``limb_lengths_measured`` (6,
-    m) and ``limb_forces_measured`` (6, N, tension positive), the newest
-    status's readings, NaN until its link is established; its
-    ``station_status`` (``STATION_STATUS_SIZE``, ``watchdog.StatusWatchdog``).
-    A cell also has ``station_status``, ``cell_station_status`` of its
-    machines': every machine's commands go out on it, so a fault on one
-    makes each latch the command of the same tick and send ``enable:
-    false``. See the module docstring for the timing.
+    cell): ``limb_length_command`` (6, m) in. ``link_state`` is its whole
+    state, one vector (one write per tick): per machine, in order, its
+    ``limb_lengths_measured`` (6, m) and ``limb_forces_measured`` (6, N,
+    tension positive), the newest status's readings, NaN until its link is
+    established; its ``station_status`` (``STATION_STATUS_SIZE``,
+    ``watchdog.StatusWatchdog``); the watchdog's memory and the sender's
+    latch; then the cell's ``station_status``, ``cell_station_status`` of
+    the machines' (a single machine's own): every machine's commands go out
+    on it, so a fault on one makes each latch the command of the same tick
+    and send ``enable: false``. ``add_machine_link`` splits it into the
+    station's ports (a C++ ``Demultiplexer``). See the module docstring for
+    the timing.
     """
 
     def __init__(self, period: float, drivers: list[StewartDriverConfig], buses, prefixes: list[str] | None = None):
@@ -118,58 +120,80 @@ class MachineLink(LeafSystem):
         self._period = float(period)
         self._machines = [_Machine(p, d, b, period) for p, d, b in zip(prefixes, drivers, buses, strict=True)]
         self._buses = list({id(b): b for b in buses}.values())
-        self._commands, self._memory, self._lengths, self._forces, self._status = [], [], [], [], []
+        self._commands = [self.DeclareVectorInputPort(f"{m.prefix}limb_length_command", 6) for m in self._machines]
+        state, statuses = [], []
         for m in self._machines:
-            self._commands.append(self.DeclareVectorInputPort(f"{m.prefix}limb_length_command", 6))
-            memory = m.watchdog.initial_memory() + m.sender.initial_latch()
-            self._memory.append(self.DeclareDiscreteState(BasicVector(memory)))
-            self._lengths.append(self.DeclareDiscreteState(np.full(6, math.nan)))
-            self._forces.append(self.DeclareDiscreteState(np.full(6, math.nan)))
-            # Before the first tick: the verdict on no status yet (stale).
-            before, _ = m.watchdog.assess(m.watchdog.initial_memory(), no_status(), 0.0)
-            self._status.append(self.DeclareDiscreteState(BasicVector(before)))
-            self.DeclareStateOutputPort(f"{m.prefix}limb_lengths_measured", self._lengths[-1])
-            self.DeclareStateOutputPort(f"{m.prefix}limb_forces_measured", self._forces[-1])
-            self.DeclareStateOutputPort(f"{m.prefix}station_status", self._status[-1])
-        self._cell = self._status[0]
-        if len(self._machines) > 1:
-            self._cell = self.DeclareDiscreteState(BasicVector(cell_station_status([before] * len(prefixes))))
-            self.DeclareStateOutputPort("station_status", self._cell)
+            # Before the first tick: no readings, the verdict on no status yet (stale).
+            status, _ = m.watchdog.assess(m.watchdog.initial_memory(), no_status(), 0.0)
+            state += [math.nan] * 12 + status + m.watchdog.initial_memory() + m.sender.initial_latch()
+            statuses.append(status)
+        state += cell_station_status(statuses)
+        self._cell = len(state) - STATION_STATUS_SIZE
+        self.DeclareStateOutputPort("link_state", self.DeclareDiscreteState(BasicVector(state)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Tick)
         self.set_name("machine_link")
+
+    @staticmethod
+    def block_sizes() -> list[int]:
+        """One machine's part of ``link_state``: lengths, forces, station status, memory and latch."""
+        return [6, 6, STATION_STATUS_SIZE, MEMORY_SIZE + LATCH_SIZE]
 
     def _Tick(self, context, discrete):
         t = context.get_time()
         for bus in self._buses:
             bus.HandleSubscriptions(0)
-        memories, statuses = [], []
-        for m, index in zip(self._machines, self._memory, strict=True):
-            memory = context.get_discrete_state(index).get_value().tolist()
-            status, watchdog_memory = m.watchdog.assess(memory[:MEMORY_SIZE], m.newest, t)
-            memories.append((watchdog_memory, memory[MEMORY_SIZE:]))
-            statuses.append(status)
+        state = context.get_discrete_state(0).get_value().tolist()
         # The commands go out on the cell's verdict that the diagram reads at this tick (the last tick's),
         # as the controller does: the two stop, and hold, at the same tick.
-        verdict = context.get_discrete_state(self._cell).get_value().tolist()
+        verdict = state[self._cell :]
+        new, statuses = [], []
         for k, m in enumerate(self._machines):
-            watchdog_memory, latch = memories[k]
+            block = state[k * _BLOCK : (k + 1) * _BLOCK]
+            status, memory = m.watchdog.assess(block[_MEMORY:_LATCH], m.newest, t)
+            latch = block[_LATCH:]
             command = self._commands[k].Eval(context).tolist()
             message = m.sender.message(latch, command, verdict, t)
             m.bus.Publish(channel=m.driver.command_channel, buffer=message.encode(), time_sec=t)
-            latch = m.sender.latch(latch, command, verdict)
-            discrete.get_mutable_vector(self._memory[k]).SetFromVector(watchdog_memory + latch)
-            discrete.get_mutable_vector(self._status[k]).SetFromVector(statuses[k])
-            if StatusWatchdog.established(watchdog_memory):
-                discrete.get_mutable_vector(self._lengths[k]).SetFromVector(m.newest.limb_lengths)
-                discrete.get_mutable_vector(self._forces[k]).SetFromVector(m.newest.limb_forces)
-        if len(self._machines) > 1:
-            discrete.get_mutable_vector(self._cell).SetFromVector(cell_station_status(statuses))
+            newest = m.newest
+            readings = [*newest.limb_lengths, *newest.limb_forces] if StatusWatchdog.established(memory) else block[:12]
+            new += readings + status + memory + m.sender.latch(latch, command, verdict)
+            statuses.append(status)
+        new += cell_station_status(statuses)
+        discrete.get_mutable_vector(0).SetFromVector(new)
 
     def is_holding(self, context, machine: int = 0) -> bool:
         """Whether the machine's command sender holds a latched command in this Context."""
-        memory = context.get_discrete_state(self._memory[machine]).get_value()
-        return CommandSender.is_holding(memory[MEMORY_SIZE:])
+        latch = context.get_discrete_state(0).get_value()[machine * _BLOCK + _LATCH : (machine + 1) * _BLOCK]
+        return CommandSender.is_holding(latch)
 
     def rejected(self, machine: int = 0) -> int:
         """How many statuses did not decode so far on the machine's channel (a diagnostic)."""
         return self._machines[machine].serializer.rejected
+
+
+# One machine's block of the link's state: [lengths (6), forces (6), status, watchdog memory, latch].
+_MEMORY = 12 + STATION_STATUS_SIZE
+_LATCH = _MEMORY + MEMORY_SIZE
+_BLOCK = _LATCH + LATCH_SIZE
+
+
+def add_machine_link(builder: DiagramBuilder, period: float, drivers, buses, prefixes=None) -> tuple:
+    """A ``MachineLink`` and the ``Demultiplexer`` that splits its state into the station's ports.
+
+    Returns:
+        (the link, {port name: OutputPort}): per machine ``<prefix>limb_lengths_measured``,
+        ``<prefix>limb_forces_measured`` and ``<prefix>station_status``; with prefixes, the cell's
+        ``station_status`` as well.
+    """
+    link = builder.AddSystem(MachineLink(period, drivers, buses, prefixes))
+    prefixes = [""] if prefixes is None else list(prefixes)
+    sizes = MachineLink.block_sizes() * len(prefixes) + [STATION_STATUS_SIZE]
+    split = builder.AddNamedSystem("machine_link_ports", Demultiplexer(sizes))
+    builder.Connect(link.get_output_port(), split.get_input_port())
+    ports = {}
+    for k, prefix in enumerate(prefixes):
+        for j, name in enumerate(("limb_lengths_measured", "limb_forces_measured", "station_status")):
+            ports[f"{prefix}{name}"] = split.get_output_port(4 * k + j)
+    if prefixes != [""]:
+        ports["station_status"] = split.get_output_port(4 * len(prefixes))
+    return link, ports
