@@ -39,6 +39,7 @@ from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
 from spft_drake.alignment.fake_hardware import add_fake_machine
+from spft_drake.alignment.runner import pace
 from spft_drake.cooperative.builder import build_cooperative_diagram
 from spft_drake.cooperative.scenario import DEFAULT_DRIVER_FILE, load_cooperative_run
 from spft_drake.hardware.hardware_station import station_period
@@ -115,11 +116,79 @@ def _case(run, with_diagram: bool, single=None):
     return simulator
 
 
+def _echo_process(url: str, seconds: float) -> None:
+    """The cell's echoes alone on ``url``, paced to the wall clock (the other process of ``--paced``)."""
+    run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
+    simulator = Simulator(_cell_echoes(run, DrakeLcm(url)))
+    simulator.set_target_realtime_rate(1.0)  # (spinning too, the two processes would take both cores here)
+    simulator.Initialize()
+    simulator.AdvanceTo(seconds)
+
+
+def _paced(seconds: float, url: str) -> None:
+    """The cell's diagram paced to the wall clock against its echoes in another process, over UDP: first by
+    spinning (``WallClockPacer``, as ``spft cooperative --hardware`` paces), then by Drake's sleeping pacing."""
+    import subprocess
+    import sys
+
+    from spft_drake.stations.contract import STATION_STATUS_FRESH, STATION_STATUS_TRIPS
+
+    run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
+    diagram = build_cooperative_diagram(run, lcm=DrakeLcm(url))
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    for i in range(diagram.num_input_ports()):
+        diagram.get_input_port(i).FixValue(context, np.zeros(diagram.get_input_port(i).size()))
+    station = diagram.GetSubsystemByName("cooperative_station")
+    status = station.GetOutputPort("station_status")
+    echo = subprocess.Popen([sys.executable, __file__, "--echo-process", url, "--seconds", str(2 * seconds + 8.0)])
+    print(
+        f"the cell's diagram paced to the wall clock for {seconds:g} s against its echoes in another process ({url}):"
+    )
+    try:
+        time.sleep(2.0)  # the echoes built and publishing
+        for name in ("spinning (WallClockPacer, as the runs on machines pace)", "sleeping (Drake's own pacing)"):
+            if name.startswith("spinning"):
+                pacer = pace(simulator, 1.0)
+                simulator.Initialize()
+            else:
+                simulator.clear_monitor()
+                simulator.set_target_realtime_rate(1.0)
+                simulator.ResetStatistics()
+            t0 = context.get_time()
+            simulator.AdvanceTo(t0 + 0.5)  # the links settle
+            trips = status.Eval(station.GetMyContextFromRoot(context))[STATION_STATUS_TRIPS]
+            wall, cpu, waited = time.perf_counter(), time.thread_time(), pacer.waited
+            simulator.AdvanceTo(t0 + 0.5 + seconds)
+            wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
+            final = status.Eval(station.GetMyContextFromRoot(context))
+            work = (wall - (pacer.waited - waited)) / wall if name.startswith("spinning") else cpu / wall
+            print(
+                f"  {name}: worked {work:.0%} of the wall time; link"
+                f" {'fresh' if final[STATION_STATUS_FRESH] > 0.5 else 'NOT fresh'} at the end,"
+                f" {final[STATION_STATUS_TRIPS] - trips:.0f} trips"
+            )
+    finally:
+        echo.wait(timeout=60)
+    print("(a diagram that falls behind its machines trips on sequence gaps and clock skew)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per round")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--paced",
+        metavar="URL",
+        help="instead: the cell's diagram paced to the wall clock against its echoes in another process on this"
+        " LCM URL (e.g. udpm://239.255.76.67:7671?ttl=0) for --seconds",
+    )
+    parser.add_argument("--echo-process", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.echo_process:
+        return _echo_process(args.echo_process, args.seconds)
+    if args.paced:
+        return _paced(args.seconds, args.paced)
     import tempfile
 
     from spft_drake.alignment.calibration_first import design_calibrated

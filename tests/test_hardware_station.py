@@ -42,8 +42,10 @@ from spft_drake.stations.contract import (
     LIMB_SATURATED,
     SIMULATED_STATION_STATUS,
     STATION_STATUS_FRESH,
+    STATION_STATUS_SEQUENCE_GAP,
     STATION_STATUS_SIZE,
     STATION_STATUS_STALE,
+    STATION_STATUS_TRIPS,
     station_ok,
     station_port_names,
 )
@@ -227,6 +229,47 @@ def test_garbled_and_wrong_type_messages_are_rejected_with_a_log_line(station_sc
         simulator.AdvanceTo((k + 1) * DT)
     assert status.Eval(context)[STATION_STATUS_FRESH] == 1.0
     np.testing.assert_array_equal(lengths.Eval(context), good + 1e-3)
+
+
+def test_statuses_that_come_together_are_no_gap_and_a_lost_one_among_them_is(station_scenario):
+    """A diagram that was busy reads the statuses that came meanwhile at one tick: checked along their
+    sequence, not only the newest against the last one read."""
+    lcm = DrakeLcm("memq://")
+    config = load_alignment_scenario().driver.watchdog
+    station = MakeHardwareStation(station_scenario, lcm=lcm)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    station.GetInputPort("limb_length_command").FixValue(context, np.full(6, 1.0))
+    status = station.GetOutputPort("station_status")
+    simulator.Initialize()
+    seq, k = 0, 0
+
+    def statuses(count, lose=()):
+        nonlocal seq
+        for j in range(count):
+            if j not in lose:
+                lcm.Publish("SPFT_STATUS", status_message(k * DT, seq, np.full(6, 1.0), np.zeros(6)).encode())
+            seq += 1
+
+    settle = round(config.settle_time / DT) + 5
+    for k in range(settle):
+        statuses(1)
+        simulator.AdvanceTo((k + 1) * DT)
+    assert status.Eval(context)[STATION_STATUS_FRESH] == 1.0
+    # Four ticks' statuses at once, more than max_sequence_skip + 1 of them (the newest alone would be a gap).
+    burst = config.max_sequence_skip + 3
+    for k in range(settle, settle + 3):
+        statuses(burst)
+        simulator.AdvanceTo((k + 1) * DT)
+        assert status.Eval(context)[STATION_STATUS_FRESH] == 1.0, k
+    assert status.Eval(context)[STATION_STATUS_TRIPS] == 0.0
+    # More than max_sequence_skip lost in the middle of a burst: a gap, one trip.
+    k = settle + 3
+    statuses(burst + 1, lose=range(1, config.max_sequence_skip + 2))
+    simulator.AdvanceTo((k + 1) * DT)
+    simulator.AdvanceTo((k + 2) * DT)  # read the tick after it was pumped
+    after = status.Eval(context)
+    assert after[STATION_STATUS_SEQUENCE_GAP] == 1.0 and after[STATION_STATUS_TRIPS] == 1.0
 
 
 def test_serializer_refuses_to_publish_another_type():

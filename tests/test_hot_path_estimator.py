@@ -13,7 +13,7 @@ from spft_drake.core.intention import IntentionThresholds, Motion, decide_one, r
 
 
 def _fresh_directions(geometry, q):
-    wrench._LAST_DIRECTIONS = (None, None, None)
+    wrench._LAST_DIRECTIONS.clear()
     return wrench.leg_directions_one(geometry, q)
 
 
@@ -29,6 +29,18 @@ def test_the_kept_leg_directions_are_those_of_a_fresh_computation(geometry, rng)
     wrench.leg_directions_one(geometry, q)
     q[3:] = -0.0
     assert wrench.leg_directions_one(geometry, q) == _fresh_directions(geometry, q)
+
+
+def test_each_geometry_keeps_its_own_last_directions_and_screw_matrix_one_is_screw_matrix(geometry, rng):
+    # A cell's platforms ask in turn: each keeps its answer.
+    other = dataclasses.replace(geometry, A=np.asarray(geometry.A) + 0.01)
+    q, p = geometry.sample_workspace(2, rng)
+    mine, theirs = wrench.leg_directions_one(geometry, q), wrench.leg_directions_one(other, p)
+    assert wrench.leg_directions_one(geometry, q) is mine and wrench.leg_directions_one(other, p) is theirs
+    for pose in geometry.sample_workspace(6, rng):
+        np.testing.assert_allclose(
+            wrench.screw_matrix_one(geometry, pose), wrench.screw_matrix(geometry, pose), rtol=0, atol=1e-12
+        )
 
 
 def test_leg_wrench_one_is_leg_wrench_of_one_sample(geometry, rng):

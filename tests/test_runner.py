@@ -81,3 +81,31 @@ def test_every_calls_once_per_period_from_its_first_time():
     for t in (0.5, 1.0, 1.5, 2.9, 3.0, 3.1, 5.5):
         assert check(t) is None
     assert calls == [1.0, 3.0, 5.5]
+
+
+def test_the_wall_clock_pacer_never_lets_the_simulation_run_ahead_of_the_clock():
+    import time
+
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ZeroOrderHold
+
+    from spft_drake.alignment.runner import WallClockPacer, pace
+
+    hold = ZeroOrderHold(1e-3, 1)
+    simulator = Simulator(hold)
+    hold.get_input_port().FixValue(simulator.get_mutable_context(), [0.0])
+    assert pace(simulator, 0.0) is None  # not paced
+    pacer = pace(simulator, 10.0)
+    assert isinstance(pacer, WallClockPacer) and pacer.work_fraction() is None
+    start = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(0.5)
+    # 0.5 simulated s at 10x the wall clock: at least 50 ms of wall time, almost all of it waited (a 1 kHz
+    # zero-order hold costs microseconds a step), one paced step per millisecond.
+    assert time.perf_counter() - start >= 0.05 - 1e-4
+    assert pacer.waited > 0.0 and pacer.steps >= 500
+    assert 0.0 <= pacer.work_fraction() < 1.0
+    pacer.restart()
+    assert pacer.work_fraction() is None
+    with pytest.raises(ValueError, match="rate"):
+        WallClockPacer(0.0)

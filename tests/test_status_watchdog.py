@@ -41,12 +41,13 @@ class Watchdog:
         self.k = -1
         self.msg = no_status()
 
-    def tick(self, msg=None):
-        """Advances one tick (keeping the last message if None); returns (status, lengths, forces) read then
-        (the readings are NaN until the link is established, as ``MachineLink`` gives them)."""
+    def tick(self, msg=None, between=()):
+        """Advances one tick (keeping the last message if None; ``between``: the sequences that came before it
+        since the last tick); returns (status, lengths, forces) read then (the readings are NaN until the
+        link is established, as ``MachineLink`` gives them)."""
         self.k += 1
         self.msg = self.msg if msg is None else msg
-        status, self.memory = self.rules.assess(self.memory, self.msg, self.k * DT)
+        status, self.memory = self.rules.assess(self.memory, self.msg, self.k * DT, between)
         if StatusWatchdog.established(self.memory):
             lengths, forces = np.array(self.msg.limb_lengths), np.array(self.msg.limb_forces)
         else:
@@ -65,8 +66,12 @@ class Watchdog:
 
     def established(self):
         """Publishes until the link is established; the tick count it took."""
+        return self.established_with(self.machine)
+
+    def established_with(self, status):
+        """Publishes ``status()`` each tick until the link is established; the tick count it took."""
         for n in range(1, 10 * SETTLE_TICKS):
-            if self.tick(self.machine())[0][STATION_STATUS_FRESH]:
+            if self.tick(status())[0][STATION_STATUS_FRESH]:
                 return n
         raise AssertionError("never established")
 
@@ -136,6 +141,19 @@ def test_a_hiccup_during_start_up_restarts_the_settle_and_counts_no_trip(bad):
     assert w.tick(w.machine())[0][STATION_STATUS_TRIPS] == 0.0
 
 
+def test_a_status_that_waited_in_the_queue_at_start_up_does_not_anchor_the_clock():
+    # The first status read waited in the bus's queue while both sides started: against their arrival, the
+    # stamps after it are 50 ms later than its own (five times max_clock_skew). The link is established on
+    # them; anchored on the first, every status after it was a clock fault and the link never came up.
+    w = Watchdog()
+    w.tick(w.machine(utime=0.0))
+    n = w.established_with(lambda: w.machine(utime=(w.k + 1) * DT + 0.05))
+    assert n <= SETTLE_TICKS + 1
+    assert w.tick(w.machine(utime=(w.k + 1) * DT + 0.05))[0][STATION_STATUS_CLOCK] == 0.0
+    # Once established the check is on: the same jump again is a fault.
+    assert w.tick(w.machine(utime=(w.k + 1) * DT + 0.10))[0][STATION_STATUS_CLOCK] == 1.0
+
+
 def test_with_no_settle_time_the_first_good_status_establishes_the_link():
     w = Watchdog(settle_time=0.0)
     w.tick()
@@ -185,6 +203,27 @@ def test_a_sequence_gap_is_a_skip_beyond_max_sequence_skip_or_a_step_back(skip):
     # A machine that restarted (its sequence back to 0) is a gap too.
     back = w.tick(w.machine(sequence=0))[0]
     assert back[STATION_STATUS_SEQUENCE_GAP] == 1.0 and back[STATION_STATUS_TRIPS] == 2.0
+
+
+def test_statuses_read_several_at_once_are_checked_along_their_sequence():
+    # A diagram busy for a few periods reads the statuses that came meanwhile at one tick: in sequence they
+    # are no gap, however many; a break anywhere among them is one, until the next status in sequence.
+    w = Watchdog(max_sequence_skip=0)
+    w.established()
+    seq = int(w.msg.sequence)
+    read = w.tick(w.machine(sequence=seq + 5), between=[seq + 1, seq + 2, seq + 3, seq + 4])[0]
+    assert read[STATION_STATUS_SEQUENCE_GAP] == 0.0 and read[STATION_STATUS_FRESH] == 1.0
+    seq += 5
+    broken = w.tick(w.machine(sequence=seq + 4), between=[seq + 1, seq + 3])[0]  # seq + 2 lost
+    assert broken[STATION_STATUS_SEQUENCE_GAP] == 1.0 and broken[STATION_STATUS_TRIPS] == 1.0
+    seq += 4
+    assert w.tick()[0][STATION_STATUS_SEQUENCE_GAP] == 1.0
+    assert w.tick(w.machine(sequence=seq + 1))[0][STATION_STATUS_SEQUENCE_GAP] == 0.0
+    # The same statuses read one at a time: the same verdicts.
+    v = Watchdog(max_sequence_skip=0)
+    v.established()
+    seq = int(v.msg.sequence)
+    assert all(v.tick(v.machine(sequence=seq + k))[0][STATION_STATUS_FRESH] == 1.0 for k in range(1, 6))
 
 
 @pytest.mark.parametrize(

@@ -39,7 +39,7 @@ from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.resolved_run import as_run
 from spft_drake.alignment.run_bag import RUN_BAG, write_run_bag
-from spft_drake.alignment.runner import HeldFor, every, run_chunks
+from spft_drake.alignment.runner import HeldFor, every, pace, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulation import SimulationResult, logged_signals
 from spft_drake.alignment.status_log import BusRecorder
@@ -204,7 +204,7 @@ def run_on_hardware(
     # The machine's statuses (and the commands) as received: the run's limb log and bus log.
     recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel)
     simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(realtime_rate)
+    pacer = pace(simulator, realtime_rate)
     context = simulator.get_mutable_context()
     diagram.GetInputPort("reenable").FixValue(context, [0.0])
     checks = _HardwareChecks(run, diagram, alignment, context, say, in_process, reenable_from_stdin)
@@ -225,6 +225,8 @@ def run_on_hardware(
     wall = time.perf_counter() - wall0
     sim_time = context.get_time()
     say(f"  ran {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
+    if pacer is not None and pacer.work_fraction() is not None:
+        say(f"  the diagram worked {pacer.work_fraction():.0%} of the wall time, and waited for the clock the rest")
 
     # On hardware the builder made no truth loggers: these are the contract's signals only.
     logs = logged_signals(alignment, context)
@@ -241,6 +243,8 @@ def run_on_hardware(
             "simulated_time_s": sim_time,
             "wall_time_s": wall,
             "real_time_factor": sim_time / wall if wall > 0 else math.nan,
+            # Paced: the share of the wall time the diagram worked (the rest it waited for the clock).
+            "work_fraction": pacer.work_fraction() if pacer is not None else None,
             "lcm_url": url,
             "calibration_void": checks.calibration_void,
         }

@@ -6,10 +6,14 @@ fault monitor, the calibration run, the operator, the clock. The loop is
 here once; each runner gives it the checks it needs, in order, and the first
 check that names a reason ends the run. The chunk is coarse (tens of
 milliseconds) so the look costs nothing per step; a ``Simulator`` monitor
-would run Python after every step.
+would run Python after every step (only the ``WallClockPacer`` of a run on
+machines does, where it has to).
 """
 
+import time
 from collections.abc import Callable, Iterable
+
+from pydrake.systems.framework import EventStatus
 
 #: A check: called with the simulated time; a reason (a non-empty string) ends the run.
 Check = Callable[[float], str | None]
@@ -93,3 +97,65 @@ def every(period: float, action, *, first: float = 0.0, slack: float = 0.0) -> C
             action(t)
 
     return check
+
+
+class WallClockPacer:
+    """Keeps a Simulator at (not ahead of) the wall clock by spinning after each step, instead of sleeping.
+
+    A run on machines exchanges a status and a command with each every
+    millisecond, with half of that millisecond to spare or less. Drake's own
+    pacing (``set_target_realtime_rate``) sleeps until the next step is due;
+    on the 2-core VM here the work after each sleep then took about 1.8 times
+    as long as back to back (the core goes cold), and a cell's diagram paced
+    that way was busy 85-95 % of the wall time and its links tripped. This
+    waits on the core, so each step runs at its flat-out cost; the price is
+    one core kept busy for the run.
+
+    Use: ``simulator.set_monitor(WallClockPacer(rate))`` (Drake calls the
+    monitor after every step); the clock starts at the first call.
+
+    Attributes:
+        rate: Simulated seconds per wall second.
+        waited: Wall seconds spent waiting for the clock so far.
+        steps: Steps paced so far.
+    """
+
+    def __init__(self, rate: float = 1.0):
+        if not rate > 0:
+            raise ValueError(f"rate must be positive, got {rate!r}")
+        self.rate = float(rate)
+        self.waited = 0.0
+        self.steps = 0
+        self._start = None
+
+    def __call__(self, context) -> EventStatus:
+        now = time.perf_counter()
+        if self._start is None:
+            self._start = (now, context.get_time())
+        due = self._start[0] + (context.get_time() - self._start[1]) / self.rate
+        if now < due:
+            while time.perf_counter() < due:
+                pass
+            self.waited += time.perf_counter() - now
+        self.steps += 1
+        return EventStatus.Succeeded()
+
+    def restart(self) -> None:
+        """Start the clock again at the next step (after a wait outside the simulation)."""
+        self._start = None
+
+    def work_fraction(self) -> float | None:
+        """The share of the wall time since the start spent working, not waiting (None: not started)."""
+        if self._start is None:
+            return None
+        wall = time.perf_counter() - self._start[0]
+        return 1.0 - self.waited / wall if wall > 0 else None
+
+
+def pace(simulator, realtime_rate: float) -> WallClockPacer | None:
+    """Pace ``simulator`` to ``realtime_rate`` times the wall clock with a ``WallClockPacer`` (0: not paced)."""
+    if realtime_rate <= 0:
+        return None
+    pacer = WallClockPacer(realtime_rate)
+    simulator.set_monitor(pacer)
+    return pacer

@@ -37,15 +37,26 @@ def leg_directions_one(geometry: PlatformGeometry, q) -> tuple[tuple[float, floa
     """
     pose = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
     # G f, the gravity model and the fault monitor all ask at the same pose (X_BP) each sample: the
-    # last answer is kept, keyed by the pose's bytes (so -0.0 and NaN payloads are told apart).
-    global _LAST_DIRECTIONS
+    # last answer is kept per geometry (a cell's platforms ask in turn), keyed by the pose's bytes (so
+    # -0.0 and NaN payloads are told apart).
     key = _POSE_BYTES(*pose)
-    last = _LAST_DIRECTIONS  # one read: another thread may replace it meanwhile
-    if last[0] is geometry and last[1] == key:
+    last = _LAST_DIRECTIONS.get(id(geometry))  # one read: another thread may replace it meanwhile
+    if last is not None and last[0] is geometry and last[1] == key:
         return last[2]
     legs = tuple(_directions(_float_joints(geometry)[2], *pose))
-    _LAST_DIRECTIONS = (geometry, key, legs)
+    _LAST_DIRECTIONS[id(geometry)] = (geometry, key, legs)
     return legs
+
+
+def screw_matrix_one(geometry: PlatformGeometry, q) -> np.ndarray:
+    """``screw_matrix`` at one pose from ``leg_directions_one`` (the per-sample path, and its kept answer)."""
+    columns = [
+        (sx, sy, sz, ay * sz - az * sy, az * sx - ax * sz, ax * sy - ay * sx)
+        for (ax, ay, az), (sx, sy, sz, _) in zip(
+            platform_joints(geometry), leg_directions_one(geometry, q), strict=True
+        )
+    ]
+    return np.array(columns).T
 
 
 def _directions(joints, x, y, z, a, b, c):
@@ -68,8 +79,8 @@ def _directions(joints, x, y, z, a, b, c):
 
 
 _POSE_BYTES = struct.Struct("6d").pack
-# (geometry, pose bytes, directions) of the last leg_directions_one call, replaced whole.
-_LAST_DIRECTIONS: tuple = (None, None, None)
+# Per geometry (by id): (geometry, pose bytes, directions) of its last leg_directions_one call, replaced whole.
+_LAST_DIRECTIONS: dict[int, tuple] = {}
 
 
 def platform_joints(geometry: PlatformGeometry) -> list[list[float]]:

@@ -67,12 +67,21 @@ class _Machine:
         self.sender = CommandSender(period)
         self.serializer = TolerantSerializer(stewart_status, driver.status_channel, no_status())
         self.newest = no_status()
+        self.between: list[int] = []  # the sequences received since the last tick, before the newest
+        self.unread = False  # whether the newest came since the last tick
         self.subscription = bus.Subscribe(channel=driver.status_channel, handler=self._on_status)
 
     def _on_status(self, data: bytes) -> None:
         message = self.serializer.decode(data)
         if message is not None:
-            self.newest = message
+            if self.unread:
+                self.between.append(self.newest.sequence)
+            self.newest, self.unread = message, True
+
+    def take(self) -> tuple:
+        """(the newest status, the sequences received before it since the last call)."""
+        between, self.between, self.unread = self.between, [], False
+        return self.newest, between
 
 
 class MachineLink(LeafSystem):
@@ -149,12 +158,12 @@ class MachineLink(LeafSystem):
         new, statuses = [], []
         for k, m in enumerate(self._machines):
             block = state[k * _BLOCK : (k + 1) * _BLOCK]
-            status, memory = m.watchdog.assess(block[_MEMORY:_LATCH], m.newest, t)
+            newest, between = m.take()
+            status, memory = m.watchdog.assess(block[_MEMORY:_LATCH], newest, t, between)
             latch = block[_LATCH:]
             command = self._commands[k].Eval(context).tolist()
             message = m.sender.message(latch, command, verdict, t)
             m.bus.Publish(channel=m.driver.command_channel, buffer=message.encode(), time_sec=t)
-            newest = m.newest
             readings = [*newest.limb_lengths, *newest.limb_forces] if StatusWatchdog.established(memory) else block[:12]
             new += readings + status + memory + m.sender.latch(latch, command, verdict)
             statuses.append(status)

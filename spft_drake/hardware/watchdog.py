@@ -65,9 +65,10 @@ class StatusWatchdog:
     - stale once no new status (a new sequence number) has come for
       ``max_status_age`` or longer: dropped, delayed or garbled messages, or
       none yet;
-    - sequence gap when the newest status's sequence is more than
-      ``1 + max_sequence_skip`` past the one before it, or not past it
-      (a machine that restarted); it stays until the next status in sequence;
+    - sequence gap when a status's sequence is more than
+      ``1 + max_sequence_skip`` past the one received before it, or not
+      past it (a machine that restarted); it stays until the next status in
+      sequence;
     - fresh = not stale and no gap;
     - fault when a limb has one of ``stop_on_limb_flags``, or a reading is
       not finite;
@@ -75,7 +76,10 @@ class StatusWatchdog:
     - clock when the newest status's time stamp went back, or differs from
       its arrival by more than ``max_clock_skew`` from the recent average
       of that difference (a frozen or racing machine clock); it stays until
-      a status whose stamp is sane;
+      a status whose stamp is sane. Until the link is established only a
+      stamp back in time counts, and the average follows the stamps: the
+      first statuses read can have waited in the bus's queue while both
+      sides started, and anchoring on them would fault every status after;
     - trips counts the ticks at which the station went from OK (fresh, no
       fault, no stop) to not OK.
 
@@ -116,23 +120,35 @@ class StatusWatchdog:
         """Whether the link was established at the tick that left this memory."""
         return memory[_ESTABLISHED] > 0.5
 
-    def assess(self, memory, msg, t: float) -> tuple[list[float], list[float]]:
-        """(station_status, memory after this tick) at time t (s), the newest status being ``msg``."""
+    def assess(self, memory, msg, t: float, between=()) -> tuple[list[float], list[float]]:
+        """(station_status, memory after this tick) at time t (s), the newest status being ``msg``.
+
+        ``between``: the sequence numbers of the statuses that came since the last tick before ``msg``,
+        oldest first (a diagram that was busy for a few periods reads several at once): a gap is a step
+        out of range anywhere along them, not a status the diagram read late.
+        """
         seq, previous, arrival, trips, was_ok, ok_since, established, utime, offset, clock_bad = memory
         have = msg.sequence >= 0
         if have and msg.sequence != seq:
-            previous, seq, arrival = seq, float(msg.sequence), t
+            chain = ([seq] if seq >= 0 else []) + [float(s) for s in between] + [float(msg.sequence)]
+            broken = any(not (1 <= b - a <= self._max_step) for a, b in zip(chain[:-1], chain[1:], strict=True))
+            # A break anywhere stays a gap until the next status in sequence (a step of 0 is one).
+            previous = float(msg.sequence) if broken else chain[-2] if len(chain) > 1 else -1.0
+            seq, arrival = float(msg.sequence), t
             # The machine's clock: never back, and in step with the arrivals (against their recent
             # average offset, which follows a clock's slow drift).
             machine_time = msg.utime * 1e-6
             skew = t - machine_time
-            clock_bad = float(
-                (not math.isnan(utime) and machine_time < utime)
-                or (not math.isnan(offset) and abs(skew - offset) > self._max_skew)
-            )
+            back = not math.isnan(utime) and machine_time < utime
+            if established > 0.5:
+                clock_bad = float(back or (not math.isnan(offset) and abs(skew - offset) > self._max_skew))
+                if not clock_bad:
+                    offset = skew if math.isnan(offset) else offset + self._clock_alpha * (skew - offset)
+            else:
+                # Start-up: the reference follows the stamps (the first statuses read may have waited in the
+                # bus's queue while both sides started); only a stamp back in time is a fault.
+                clock_bad, offset = float(back), skew
             utime = machine_time
-            if not clock_bad:
-                offset = skew if math.isnan(offset) else offset + self._clock_alpha * (skew - offset)
         stale = not (arrival <= t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
         gap = previous >= 0 and not (1 <= seq - previous <= self._max_step)
         fault = have and (

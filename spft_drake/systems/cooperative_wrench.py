@@ -19,7 +19,7 @@ from spft_drake.core.cooperative import (
 )
 from spft_drake.core.geometry import PlatformGeometry
 from spft_drake.core.kinematics import cross
-from spft_drake.core.wrench import screw_matrix
+from spft_drake.core.wrench import screw_matrix_one
 
 
 class CooperativeWrenchSystem(LeafSystem):
@@ -96,7 +96,7 @@ class CooperativeWrenchSystem(LeafSystem):
         poses = [pose_matrix(port.Eval(context)) for port in self._pose_ports]
         wrenches = [port.Eval(context) for port in self._wrench_ports]
         covariances = [
-            wrench_covariance(screw_matrix(g, port.Eval(context)), *noise)
+            wrench_covariance(screw_matrix_one(g, port.Eval(context)), *noise)
             for g, port, noise in zip(self._geometries, self._pose_ports, self._noise, strict=True)
         ]
         estimate = estimate_cooperative(self._layout, poses, wrenches, self._point, covariances)
