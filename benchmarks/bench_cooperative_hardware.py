@@ -117,12 +117,33 @@ def _case(run, with_diagram: bool, single=None):
 
 
 def _echo_process(url: str, seconds: float) -> None:
-    """The cell's echoes alone on ``url``, paced to the wall clock (the other process of ``--paced``)."""
+    """The cell's machines for ``--paced``, in their own process on ``url``: plain loops, as a machine's
+    controller runs, each period publishing each machine's status (the start's lengths and forces, in
+    sequence, stamped by its own clock), sleeping to the next period's deadline in between (a late one
+    is caught up, not skipped). Commands are read and dropped."""
+    from spft_drake.hardware.messages import status_message
+
     run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
-    simulator = Simulator(_cell_echoes(run, DrakeLcm(url)))
-    simulator.set_target_realtime_rate(1.0)  # (spinning too, the two processes would take both cores here)
-    simulator.Initialize()
-    simulator.AdvanceTo(seconds)
+    cell = MakeCooperativeStation(run.cell)
+    context = cell.CreateDefaultContext()
+    machines = [
+        (
+            driver.status_channel,
+            cell.GetOutputPort(f"{name}.limb_lengths_measured").Eval(context).tolist(),
+            cell.GetOutputPort(f"{name}.limb_forces_measured").Eval(context).tolist(),
+        )
+        for name, driver in zip(run.names, run.scenario.drivers, strict=True)
+    ]
+    period = station_period(run.cell.scenario.platforms[0].station)
+    lcm = DrakeLcm(url)
+    start = time.perf_counter()
+    for k in range(round(seconds / period)):
+        wait = start + k * period - time.perf_counter()
+        if wait > 0:
+            time.sleep(wait)
+        for channel, lengths, forces in machines:
+            lcm.Publish(channel=channel, buffer=status_message(k * period, k, lengths, forces).encode())
+        lcm.HandleSubscriptions(0)
 
 
 def _paced(seconds: float, url: str) -> None:
@@ -150,8 +171,10 @@ def _paced(seconds: float, url: str) -> None:
         for name in ("spinning (WallClockPacer, as the runs on machines pace)", "sleeping (Drake's own pacing)"):
             if name.startswith("spinning"):
                 pacer = pace(simulator, 1.0)
+                station.GetSubsystemByName("machine_link").follow(pacer)  # as the runs on machines do
                 simulator.Initialize()
             else:
+                station.GetSubsystemByName("machine_link").follow(None)
                 simulator.clear_monitor()
                 simulator.set_target_realtime_rate(1.0)
                 simulator.ResetStatistics()

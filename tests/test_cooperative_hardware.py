@@ -202,6 +202,7 @@ def test_without_the_machines_statuses_nothing_is_enabled():
     summary = run_cooperative_on_hardware(run, lcm=DrakeLcm("memq://"), realtime_rate=100.0, progress=said.append)
     assert not any(line.endswith("enabled") for line in said)
     assert any("cannot keep up with the machines" in line for line in said)
+    assert summary["work_fraction"] > 0.9  # it never waited for the clock
     assert summary["reason"] == "timed out" and not summary["converged"] and summary["protective_stops"] == 0
     assert all(status["fresh"] == 0.0 for status in summary["stations"].values())
     assert summary["max_estimated_internal_force_N"] is None  # no estimate without readings

@@ -272,6 +272,37 @@ def test_statuses_that_come_together_are_no_gap_and_a_lost_one_among_them_is(sta
     assert after[STATION_STATUS_SEQUENCE_GAP] == 1.0 and after[STATION_STATUS_TRIPS] == 1.0
 
 
+def test_a_paced_link_dates_each_status_by_when_it_came(station_scenario):
+    """``MachineLink.follow``: with a clock, a status's age is counted from when it came (the host's clock as
+    the simulation's), not from the tick that read it; without, from the tick."""
+
+    class Clock:  # every status came 4 ms after the simulated time of the tick that reads it
+        def __init__(self, context):
+            self.context = context
+
+        def simulated_time(self, wall):
+            return self.context.get_time() + 0.004
+
+    stale = {}
+    for followed in (False, True):
+        lcm = DrakeLcm("memq://")
+        station = MakeHardwareStation(station_scenario, lcm=lcm)
+        simulator = Simulator(station)
+        context = simulator.get_mutable_context()
+        station.GetInputPort("limb_length_command").FixValue(context, np.full(6, 1.0))
+        if followed:
+            station.GetSubsystemByName("machine_link").follow(Clock(context))
+        simulator.Initialize()
+        settle = round(load_alignment_scenario().driver.watchdog.settle_time / DT) + 5
+        for k in range(settle):
+            lcm.Publish("SPFT_STATUS", status_message(k * DT, k, np.full(6, 1.0), np.zeros(6)).encode())
+            simulator.AdvanceTo((k + 1) * DT)
+        assert station.GetOutputPort("station_status").Eval(context)[STATION_STATUS_FRESH] == 1.0
+        simulator.AdvanceTo((settle + 4) * DT)  # four ticks with no new status
+        stale[followed] = station.GetOutputPort("station_status").Eval(context)[STATION_STATUS_STALE]
+    assert stale == {False: 1.0, True: 0.0}
+
+
 def test_serializer_refuses_to_publish_another_type():
     serializer = TolerantSerializer(stewart_command, "SPFT_COMMAND")
     from pydrake.common.value import AbstractValue
@@ -316,3 +347,31 @@ def test_a_source_that_does_not_stop_is_held_after_a_link_failure(station_scenar
     assert (
         source.get_output_port().Eval(source.GetMyContextFromRoot(context))[0] - last_on.limb_length_commands[0] > 2e-4
     )
+
+
+def test_the_receiver_keeps_every_status_between_two_pumps_on_a_real_bus():
+    """``hardware.bus.Receiver``: DrakeLcm keeps one message per subscription between pumps on udpm://; the
+    receiver keeps them all, in order (and on memq:// DrakeLcm itself does)."""
+    import time
+
+    from spft_drake.hardware.bus import Receiver
+
+    for url in ("udpm://239.255.76.67:7669?ttl=0", "memq://"):
+        bus = DrakeLcm(url)
+        got, drake = [], []
+        receiver = Receiver(bus)
+        receiver.subscribe("SPFT_TEST", lambda data, got=got: got.append(lcm_status.decode(data).sequence))
+        bus.Subscribe(
+            channel="SPFT_TEST", handler=lambda data, drake=drake: drake.append(lcm_status.decode(data).sequence)
+        )
+        receiver.pump()
+        for k in range(10):
+            bus.Publish(channel="SPFT_TEST", buffer=status_message(k * DT, k, np.ones(6), np.zeros(6)).encode())
+        deadline = time.monotonic() + 2.0
+        while len(got) < 10 and time.monotonic() < deadline:
+            time.sleep(0.01)
+            receiver.pump()
+        assert got == list(range(10)), url
+        # What Drake's own subscription kept meanwhile: all on memq, one or so of the ten on udpm (the point
+        # of the receiver).
+        assert len(drake) == 10 if url == "memq://" else len(drake) < 10, (url, drake)

@@ -41,13 +41,13 @@ class Watchdog:
         self.k = -1
         self.msg = no_status()
 
-    def tick(self, msg=None, between=()):
+    def tick(self, msg=None, between=(), arrived=None):
         """Advances one tick (keeping the last message if None; ``between``: the sequences that came before it
         since the last tick); returns (status, lengths, forces) read then (the readings are NaN until the
         link is established, as ``MachineLink`` gives them)."""
         self.k += 1
         self.msg = self.msg if msg is None else msg
-        status, self.memory = self.rules.assess(self.memory, self.msg, self.k * DT, between)
+        status, self.memory = self.rules.assess(self.memory, self.msg, self.k * DT, between, arrived)
         if StatusWatchdog.established(self.memory):
             lengths, forces = np.array(self.msg.limb_lengths), np.array(self.msg.limb_forces)
         else:
@@ -425,3 +425,26 @@ def test_while_held_nothing_new_is_recorded_and_a_command_not_finite_never_is():
     command, enable, _ = s.tick(LENGTHS + 2e-3, ok=False)
     np.testing.assert_array_equal(command, LENGTHS)
     assert not enable
+
+
+def test_statuses_dated_by_their_arrival_are_as_old_as_the_bus_made_them():
+    # A paced run's tick j ran 4 ms late (after a busy one) and the next ones catch up at once, with no new
+    # status: dated by the ticks, the status read at j is stale three ticks on; dated by when it came (4 ms
+    # after t_j, as the clock runs), it is not, and the clock's skew is that of the bus.
+    by_tick, by_arrival = Watchdog(), Watchdog()
+    for w in (by_tick, by_arrival):
+        w.established()
+    for w, arrived in ((by_tick, None), (by_arrival, (by_arrival.k + 1) * DT + 0.004)):
+        late = w.machine(utime=(w.k + 1) * DT + 0.004)  # stamped when sent: 4 ms after t_j
+        w.tick(late, arrived=arrived)
+        catching_up = [w.tick()[0] for _ in range(4)]
+        stale = [s[STATION_STATUS_STALE] for s in catching_up]
+        clock = [s[STATION_STATUS_CLOCK] for s in catching_up]
+        if arrived is None:
+            assert stale == [0.0, 0.0, 1.0, 1.0] and all(c == 0.0 for c in clock)  # 4 ms off: within the skew
+        else:
+            assert stale == [0.0, 0.0, 0.0, 0.0] and all(c == 0.0 for c in clock)
+    # A link that went quiet is stale max_status_age after its last status came, either way.
+    for _ in range(3):
+        quiet = by_arrival.tick()[0]
+    assert quiet[STATION_STATUS_STALE] == 1.0

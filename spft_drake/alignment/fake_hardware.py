@@ -24,7 +24,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
 from spft_drake.core.geometry import StrokeLimits
@@ -354,6 +354,8 @@ def run_fake_hardware(
     # first command at once (the diagram's watchdog is waiting for it).
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
+    if recorder is not None:  # (its bus is pumped by no machine link here)
+        simulator.set_monitor(lambda _context: (recorder.pump(), EventStatus.Succeeded())[1])
     context = simulator.get_mutable_context()
     machine = diagram.GetSubsystemByName("fake_machine")
     machine_context = machine.GetMyContextFromRoot(context)

@@ -39,7 +39,7 @@ from spft_drake.alignment.builder import build_alignment_diagram
 from spft_drake.alignment.metrics import pose_errors
 from spft_drake.alignment.resolved_run import as_run
 from spft_drake.alignment.run_bag import RUN_BAG, write_run_bag
-from spft_drake.alignment.runner import HeldFor, every, pace, run_chunks
+from spft_drake.alignment.runner import HeldFor, WallClockPacer, every, pace, run_chunks
 from spft_drake.alignment.safety_report import latched_fault, run_safety_summary
 from spft_drake.alignment.simulation import SimulationResult, logged_signals
 from spft_drake.alignment.status_log import BusRecorder
@@ -204,7 +204,7 @@ def run_on_hardware(
     # The machine's statuses (and the commands) as received: the run's limb log and bus log.
     recorder = BusRecorder(lcm, driver.status_channel, driver.command_channel)
     simulator = Simulator(diagram)
-    pacer = pace(simulator, realtime_rate)
+    pacer = pace_machines(simulator, realtime_rate, alignment.GetSubsystemByName("stewart_station"))
     context = simulator.get_mutable_context()
     diagram.GetInputPort("reenable").FixValue(context, [0.0])
     checks = _HardwareChecks(run, diagram, alignment, context, say, in_process, reenable_from_stdin)
@@ -225,8 +225,7 @@ def run_on_hardware(
     wall = time.perf_counter() - wall0
     sim_time = context.get_time()
     say(f"  ran {sim_time:.1f} s in {wall:.1f} s wall ({sim_time / wall:.2f}x real time)")
-    if pacer is not None and pacer.work_fraction() is not None:
-        say(f"  the diagram worked {pacer.work_fraction():.0%} of the wall time, and waited for the clock the rest")
+    say_pace(say, pacer)
 
     # On hardware the builder made no truth loggers: these are the contract's signals only.
     logs = logged_signals(alignment, context)
@@ -261,6 +260,21 @@ def run_on_hardware(
         f" {summary['protective_stops']}; station trips: {summary['station_trips']:g}"
     )
     return result
+
+
+def pace_machines(simulator, realtime_rate: float, station) -> WallClockPacer | None:
+    """Pace a run on machines to the wall clock (``runner.pace``: spinning), its link dating the statuses
+    by when they come (``MachineLink.follow``); None at ``realtime_rate`` 0 (not paced)."""
+    pacer = pace(simulator, realtime_rate)
+    if pacer is not None:
+        station.GetSubsystemByName("machine_link").follow(pacer)
+    return pacer
+
+
+def say_pace(say, pacer: WallClockPacer | None) -> None:
+    """Say how much of the wall time a paced run worked."""
+    if pacer is not None and pacer.work_fraction() is not None:
+        say(f"  the diagram worked {pacer.work_fraction():.0%} of the wall time, and waited for the clock the rest")
 
 
 class _HardwareChecks:

@@ -140,6 +140,12 @@ class WallClockPacer:
         self.steps += 1
         return EventStatus.Succeeded()
 
+    def simulated_time(self, wall: float) -> float | None:
+        """The simulated time that a wall time (``time.perf_counter``) is due at (None: not started, or NaN)."""
+        if self._start is None or wall != wall:
+            return None
+        return self._start[1] + (wall - self._start[0]) * self.rate
+
     def restart(self) -> None:
         """Start the clock again at the next step (after a wait outside the simulation)."""
         self._start = None

@@ -1,9 +1,10 @@
 """What crosses the machine link, recorded as received: a limb log of the statuses and an LCM log of the bus.
 
 ``BusRecorder`` subscribes to the status and command channels of a
-``DrakeLcmInterface`` (beside the diagram's own subscribers: the bus hands
-every message to each) and keeps every message as it arrived. At the end it
-writes
+``DrakeLcmInterface`` through its ``hardware.bus.Receiver`` (beside the
+diagram's own subscribers: the bus hands every message to each; the machine
+link pumps it every tick, ``spft fake-hardware`` every step) and keeps every
+message as it arrived. At the end it writes
 
 - ``limb_log.csv``: one row per status message, in the format the offline
   CLI reads (``logio``'s LCM columns: ``t`` is the machine's ``utime``,
@@ -22,6 +23,7 @@ import time
 from pathlib import Path
 
 from spft_drake.fileio import atomic_output
+from spft_drake.hardware.bus import receiver
 from spft_drake.hardware.lcmtypes.spft_lcm import stewart_status
 from spft_drake.logio import LimbLog, StatusRows, write_log
 
@@ -32,9 +34,15 @@ class BusRecorder:
     def __init__(self, lcm, status_channel: str, command_channel: str | None = None):
         self.status_channel = status_channel
         self._events: list[tuple[int, str, bytes]] = []
-        lcm.Subscribe(channel=status_channel, handler=lambda data: self._on(status_channel, data))
+        # Through the bus's one Receiver (pumped by the machine link): every message, not one per pump.
+        bus = self._receiver = receiver(lcm)
+        bus.subscribe(status_channel, lambda data: self._on(status_channel, data))
         if command_channel:
-            lcm.Subscribe(channel=command_channel, handler=lambda data: self._on(command_channel, data))
+            bus.subscribe(command_channel, lambda data: self._on(command_channel, data))
+
+    def pump(self) -> None:
+        """Take what came since the last pump (where no machine link pumps the bus)."""
+        self._receiver.pump()
 
     def _on(self, channel: str, data: bytes) -> None:
         self._events.append((int(time.time() * 1e6), channel, bytes(data)))

@@ -35,8 +35,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from spft_drake.alignment.hardware_run import Reenable, stops_after_enable
-from spft_drake.alignment.runner import HeldFor, every, pace, run_chunks
+from spft_drake.alignment.hardware_run import Reenable, pace_machines, say_pace, stops_after_enable
+from spft_drake.alignment.runner import HeldFor, every, run_chunks
 from spft_drake.alignment.status_log import BusRecorder, write_bus_log
 from spft_drake.cooperative.builder import LOGGED, build_cooperative_diagram
 from spft_drake.cooperative.fake_hardware import TRUTH_PORTS, MakeCooperativeFakeHardware
@@ -140,7 +140,7 @@ def run_cooperative_on_hardware(
         for bus, driver in zip(buses, scenario.drivers, strict=True)
     ]
     simulator = Simulator(diagram)
-    pacer = pace(simulator, realtime_rate)
+    pacer = pace_machines(simulator, realtime_rate, alignment.GetSubsystemByName("cooperative_station"))
     context = simulator.get_mutable_context()
     diagram.GetInputPort("reenable").FixValue(context, [0.0])
     checks = _Checks(run, diagram, alignment, context, say, in_process, realtime_rate)
@@ -162,8 +162,7 @@ def run_cooperative_on_hardware(
         say("spft cooperative --hardware: interrupted")
     wall = time.perf_counter() - wall0
     say(f"  ran {t:.1f} s in {wall:.1f} s wall ({t / wall:.2f}x real time)")
-    if pacer is not None and pacer.work_fraction() is not None:
-        say(f"  the diagram worked {pacer.work_fraction():.0%} of the wall time, and waited for the clock the rest")
+    say_pace(say, pacer)
     logs = _logs(diagram, alignment, context, in_process)
     summary = _summary(run, logs, checks, reason or "timed out", t, in_process)
     summary.update(

@@ -21,9 +21,10 @@ are read).
 
 Timing, at the tick j (time t_j = j * period), in one periodic discrete update:
 
-- the bus is pumped (``HandleSubscriptions(0)``): the newest status received
-  on each channel is the one judged (older ones between two ticks are
-  skipped, as a subscriber system would);
+- the bus is pumped (``hardware.bus.Receiver``, which keeps every status
+  received since the last tick: Drake's own subscriptions keep one): the
+  newest status received on each channel is the one judged, and the gap
+  check runs along all of them;
 - each machine is sent the command of tick j: the ``limb_length_command``
   input as it was after tick j-1, on the cell's verdict that the diagram
   reads at tick j (the state of tick j-1), as the controller does, so that
@@ -45,11 +46,13 @@ effect of an update event here: the link exists to have it.
 """
 
 import math
+import time
 
 from pydrake.lcm import DrakeLcmInterface
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer
 
+from spft_drake.hardware.bus import receiver
 from spft_drake.hardware.config import StewartDriverConfig
 from spft_drake.hardware.messages import TolerantSerializer, no_status, stewart_status
 from spft_drake.hardware.watchdog import LATCH_SIZE, MEMORY_SIZE, CommandSender, StatusWatchdog
@@ -69,19 +72,20 @@ class _Machine:
         self.newest = no_status()
         self.between: list[int] = []  # the sequences received since the last tick, before the newest
         self.unread = False  # whether the newest came since the last tick
-        self.subscription = bus.Subscribe(channel=driver.status_channel, handler=self._on_status)
+        self.arrived = math.nan  # when the newest came, on the host's clock (time.perf_counter), s
+        receiver(bus).subscribe(driver.status_channel, self._on_status)
 
     def _on_status(self, data: bytes) -> None:
         message = self.serializer.decode(data)
         if message is not None:
             if self.unread:
                 self.between.append(self.newest.sequence)
-            self.newest, self.unread = message, True
+            self.newest, self.unread, self.arrived = message, True, time.perf_counter()
 
     def take(self) -> tuple:
-        """(the newest status, the sequences received before it since the last call)."""
+        """(the newest status, the sequences received before it since the last call, when it came)."""
         between, self.between, self.unread = self.between, [], False
-        return self.newest, between
+        return self.newest, between, self.arrived
 
 
 class MachineLink(LeafSystem):
@@ -128,7 +132,8 @@ class MachineLink(LeafSystem):
             raise ValueError(f"one prefix, driver and bus per machine: {prefixes!r}, {len(drivers)}, {len(buses)}")
         self._period = float(period)
         self._machines = [_Machine(p, d, b, period) for p, d, b in zip(prefixes, drivers, buses, strict=True)]
-        self._buses = list({id(b): b for b in buses}.values())
+        self._receivers = [receiver(b) for b in {id(b): b for b in buses}.values()]
+        self._clock = None
         self._commands = [self.DeclareVectorInputPort(f"{m.prefix}limb_length_command", 6) for m in self._machines]
         state, statuses = [], []
         for m in self._machines:
@@ -149,8 +154,8 @@ class MachineLink(LeafSystem):
 
     def _Tick(self, context, discrete):
         t = context.get_time()
-        for bus in self._buses:
-            bus.HandleSubscriptions(0)
+        for bus in self._receivers:
+            bus.pump()
         state = context.get_discrete_state(0).get_value().tolist()
         # The commands go out on the cell's verdict that the diagram reads at this tick (the last tick's),
         # as the controller does: the two stop, and hold, at the same tick.
@@ -158,8 +163,9 @@ class MachineLink(LeafSystem):
         new, statuses = [], []
         for k, m in enumerate(self._machines):
             block = state[k * _BLOCK : (k + 1) * _BLOCK]
-            newest, between = m.take()
-            status, memory = m.watchdog.assess(block[_MEMORY:_LATCH], newest, t, between)
+            newest, between, arrived = m.take()
+            arrived = None if self._clock is None else self._clock.simulated_time(arrived)
+            status, memory = m.watchdog.assess(block[_MEMORY:_LATCH], newest, t, between, arrived)
             latch = block[_LATCH:]
             command = self._commands[k].Eval(context).tolist()
             message = m.sender.message(latch, command, verdict, t)
@@ -169,6 +175,17 @@ class MachineLink(LeafSystem):
             statuses.append(status)
         new += cell_station_status(statuses)
         discrete.get_mutable_vector(0).SetFromVector(new)
+
+    def follow(self, clock) -> None:
+        """Date the statuses by when they came, on ``clock`` (a ``runner.WallClockPacer``: the host's clock
+        as the paced simulation's), instead of by the tick that reads them.
+
+        Unpaced (in process, in tests) a status is dated by its tick. Paced to machines, a tick can run
+        late (after a busy one) and the next ones catch up at once: dated by the ticks, the statuses that
+        came meanwhile would look as old as the ticks are apart, and stale; dated by their arrival, they
+        are as old as the bus made them.
+        """
+        self._clock = clock
 
     def is_holding(self, context, machine: int = 0) -> bool:
         """Whether the machine's command sender holds a latched command in this Context."""

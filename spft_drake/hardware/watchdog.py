@@ -120,12 +120,17 @@ class StatusWatchdog:
         """Whether the link was established at the tick that left this memory."""
         return memory[_ESTABLISHED] > 0.5
 
-    def assess(self, memory, msg, t: float, between=()) -> tuple[list[float], list[float]]:
+    def assess(
+        self, memory, msg, t: float, between=(), arrived: float | None = None
+    ) -> tuple[list[float], list[float]]:
         """(station_status, memory after this tick) at time t (s), the newest status being ``msg``.
 
         ``between``: the sequence numbers of the statuses that came since the last tick before ``msg``,
         oldest first (a diagram that was busy for a few periods reads several at once): a gap is a step
         out of range anywhere along them, not a status the diagram read late.
+        ``arrived``: when ``msg`` came, on the simulation's clock (after t when this tick runs late);
+        None: at this tick. A run paced to the wall clock gives it (``MachineLink.follow``), so that the
+        age of a status and its clock's skew are the bus's, not how late the diagram's ticks ran.
         """
         seq, previous, arrival, trips, was_ok, ok_since, established, utime, offset, clock_bad = memory
         have = msg.sequence >= 0
@@ -134,11 +139,11 @@ class StatusWatchdog:
             broken = any(not (1 <= b - a <= self._max_step) for a, b in zip(chain[:-1], chain[1:], strict=True))
             # A break anywhere stays a gap until the next status in sequence (a step of 0 is one).
             previous = float(msg.sequence) if broken else chain[-2] if len(chain) > 1 else -1.0
-            seq, arrival = float(msg.sequence), t
+            seq, arrival = float(msg.sequence), t if arrived is None else arrived
             # The machine's clock: never back, and in step with the arrivals (against their recent
             # average offset, which follows a clock's slow drift).
             machine_time = msg.utime * 1e-6
-            skew = t - machine_time
+            skew = arrival - machine_time
             back = not math.isnan(utime) and machine_time < utime
             if established > 0.5:
                 clock_bad = float(back or (not math.isnan(offset) and abs(skew - offset) > self._max_skew))
@@ -149,7 +154,7 @@ class StatusWatchdog:
                 # bus's queue while both sides started); only a stamp back in time is a fault.
                 clock_bad, offset = float(back), skew
             utime = machine_time
-        stale = not (arrival <= t + _TIME_SLACK and t - arrival < self._max_age - _TIME_SLACK)
+        stale = not (t - arrival < self._max_age - _TIME_SLACK)  # (NaN, none yet: stale)
         gap = previous >= 0 and not (1 <= seq - previous <= self._max_step)
         fault = have and (
             any(flag & self._mask for flag in msg.limb_flags)
