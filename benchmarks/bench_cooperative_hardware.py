@@ -23,6 +23,16 @@ start, held. Cases, on one ``memq://`` bus:
 Each diagram's own cost is the difference. Each case runs ``--rounds`` times,
 alternating; the table gives the median wall time per simulated second and the
 diagram's real-time factor (simulated seconds per wall second: above 1 keeps up).
+
+    .venv/bin/python benchmarks/bench_cooperative_hardware.py --paced URL [--seconds 10]
+
+instead runs the cell's diagram paced to the wall clock against its machines in
+another process on the LCM URL (e.g. ``udpm://239.255.76.67:7671?ttl=0``):
+plain 1 kHz loops publishing each machine's status, as a machine's controller
+runs. It is paced first as the runs on machines are (spinning,
+``WallClockPacer``), then by Drake's sleeping pacing, and says for each the share
+of the wall time the diagram worked and how often its links tripped.
+
 Not a test: it asserts nothing about time.
 """
 

@@ -264,7 +264,7 @@ def run_on_hardware(
 
 def pace_machines(simulator, realtime_rate: float, station) -> WallClockPacer | None:
     """Pace a run on machines to the wall clock (``runner.pace``: spinning), its link dating the statuses
-    by when they come (``MachineLink.follow``); None at ``realtime_rate`` 0 (not paced)."""
+    by when it takes them from the bus (``MachineLink.follow``); None at ``realtime_rate`` 0 (not paced)."""
     pacer = pace(simulator, realtime_rate)
     if pacer is not None:
         station.GetSubsystemByName("machine_link").follow(pacer)

@@ -7,7 +7,8 @@
 - ``watchdog``: ``StatusWatchdog`` and ``CommandSender``, the link's rules
   (plain Python state machines).
 - ``link``: ``MachineLink``, the one system that runs them for one machine
-  or a cell, every status period.
+  or a cell, every status period; ``bus``: the ``Receiver`` it (and the bus
+  recorder) receives through, which keeps every message between two ticks.
 - ``hardware_station``: ``MakeHardwareStation``, the station contract
   (``spft_drake.stations.contract``) over LCM;
   ``cooperative_station``: a cell's machines, their ports prefixed.

@@ -72,7 +72,7 @@ class _Machine:
         self.newest = no_status()
         self.between: list[int] = []  # the sequences received since the last tick, before the newest
         self.unread = False  # whether the newest came since the last tick
-        self.arrived = math.nan  # when the newest came, on the host's clock (time.perf_counter), s
+        self.arrived = math.nan  # when the link took the newest from the bus, host's clock (perf_counter), s
         receiver(bus).subscribe(driver.status_channel, self._on_status)
 
     def _on_status(self, data: bytes) -> None:
@@ -83,7 +83,7 @@ class _Machine:
             self.newest, self.unread, self.arrived = message, True, time.perf_counter()
 
     def take(self) -> tuple:
-        """(the newest status, the sequences received before it since the last call, when it came)."""
+        """(the newest status, the sequences received before it since the last call, when it was taken)."""
         between, self.between, self.unread = self.between, [], False
         return self.newest, between, self.arrived
 
@@ -177,13 +177,15 @@ class MachineLink(LeafSystem):
         discrete.get_mutable_vector(0).SetFromVector(new)
 
     def follow(self, clock) -> None:
-        """Date the statuses by when they came, on ``clock`` (a ``runner.WallClockPacer``: the host's clock
-        as the paced simulation's), instead of by the tick that reads them.
+        """Date the statuses by when the link took them from the bus, on ``clock`` (a
+        ``runner.WallClockPacer``: the host's clock as the paced simulation's), instead of by the simulated
+        time of the tick that reads them. (The bus hands a status over at the tick's pump, so that is at
+        most the tick's lateness plus one period after it came.)
 
         Unpaced (in process, in tests) a status is dated by its tick. Paced to machines, a tick can run
-        late (after a busy one) and the next ones catch up at once: dated by the ticks, the statuses that
-        came meanwhile would look as old as the ticks are apart, and stale; dated by their arrival, they
-        are as old as the bus made them.
+        late (after a busy one) and the next ones catch up at once: dated by the ticks, the statuses would
+        look as old as the ticks are apart, and stale; dated on the clock, they are as old as the bus and
+        the link's pumps made them.
         """
         self._clock = clock
 
