@@ -129,8 +129,8 @@ def _case(run, with_diagram: bool, single=None):
 def _echo_process(url: str, seconds: float) -> None:
     """The cell's machines for ``--paced``, in their own process on ``url``: plain loops, as a machine's
     controller runs, each period publishing each machine's status (the start's lengths and forces, in
-    sequence, stamped by its own clock), sleeping to the next period's deadline in between (a late one
-    is caught up, not skipped). Commands are read and dropped."""
+    sequence, stamped when sent by its own clock, so that a late period shows), sleeping to the next
+    period's deadline in between (a late one is caught up, not skipped). Commands are read and dropped."""
     from spft_drake.hardware.messages import status_message
 
     run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
@@ -147,13 +147,23 @@ def _echo_process(url: str, seconds: float) -> None:
     period = station_period(run.cell.scenario.platforms[0].station)
     lcm = DrakeLcm(url)
     start = time.perf_counter()
+    last, gaps = None, []
     for k in range(round(seconds / period)):
         wait = start + k * period - time.perf_counter()
         if wait > 0:
             time.sleep(wait)
+        sent = time.perf_counter() - start  # its clock: when it sends (a late period shows)
+        if last is not None and sent > 2.5:  # (after the diagram's start)
+            gaps.append(sent - last)
+        last = sent
         for channel, lengths, forces in machines:
-            lcm.Publish(channel=channel, buffer=status_message(k * period, k, lengths, forces).encode())
+            lcm.Publish(channel=channel, buffer=status_message(sent, k, lengths, forces).encode())
         lcm.HandleSubscriptions(0)
+    late = sum(gap > 3 * period for gap in gaps)
+    print(
+        f"  (the machines' own process: {late} of {len(gaps)} statuses came more than 3 periods after the one"
+        f" before, the longest {max(gaps) * 1e3:.1f} ms: a link that silent is stale whoever is late)"
+    )
 
 
 def _paced(seconds: float, url: str) -> None:
