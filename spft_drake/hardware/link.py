@@ -37,12 +37,14 @@ Timing, at the tick j (time t_j = j * period), in one periodic discrete update:
 
 So a status is read by the diagram at the tick after the one that pumped
 it, as Drake's subscriber systems would give it (they update after the
-tick at which the interface system pumped the bus).
+tick at which the interface system pumped the bus). A status is dated by
+that tick, or, on a run paced to the wall clock (``follow``), by when the
+pump took it.
 
-A status is decoded as it arrives (``messages.TolerantSerializer``: one that
-does not decode is logged and skipped, so a run of bad ones looks like
-silence and goes stale). The command goes out from the update, the one side
-effect of an update event here: the link exists to have it.
+A status is decoded as the pump takes it (``messages.TolerantSerializer``:
+one that does not decode is logged and skipped, so a run of bad ones looks
+like silence and goes stale). The command goes out from the update, the one
+side effect of an update event here: the link exists to have it.
 """
 
 import math
