@@ -37,7 +37,10 @@ Not a test: it asserts nothing about time.
 """
 
 import argparse
+import json
+import math
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
@@ -126,11 +129,14 @@ def _case(run, with_diagram: bool, single=None):
     return simulator
 
 
-def _echo_process(url: str, seconds: float) -> None:
+def _echo_process(url: str, seconds: float, late_file: str | None = None) -> None:
     """The cell's machines for ``--paced``, in their own process on ``url``: plain loops, as a machine's
     controller runs, each period publishing each machine's status (the start's lengths and forces, in
     sequence, stamped when sent by its own clock, so that a late period shows), sleeping to the next
-    period's deadline in between (a late one is caught up, not skipped). Commands are read and dropped."""
+    period's deadline in between (a late one is caught up, not skipped). Commands are read and dropped.
+    Its late periods (more than 3 periods after the one before: ``time.perf_counter`` of both) go to
+    ``late_file`` as JSON (on Linux both processes read one monotonic clock)."""
+
     from spft_drake.hardware.messages import status_message
 
     run = load_cooperative_run(driver_file=DEFAULT_DRIVER_FILE)
@@ -147,23 +153,20 @@ def _echo_process(url: str, seconds: float) -> None:
     period = station_period(run.cell.scenario.platforms[0].station)
     lcm = DrakeLcm(url)
     start = time.perf_counter()
-    last, gaps = None, []
+    last, late = None, []
     for k in range(round(seconds / period)):
         wait = start + k * period - time.perf_counter()
         if wait > 0:
             time.sleep(wait)
-        sent = time.perf_counter() - start  # its clock: when it sends (a late period shows)
-        if last is not None and sent > 2.5:  # (after the diagram's start)
-            gaps.append(sent - last)
-        last = sent
-        for channel, lengths, forces in machines:
-            lcm.Publish(channel=channel, buffer=status_message(sent, k, lengths, forces).encode())
+        now = time.perf_counter()
+        if last is not None and now - last > 3 * period:
+            late.append((last, now))
+        last = now
+        for channel, lengths, forces in machines:  # stamped by its clock when sent (a late period shows)
+            lcm.Publish(channel=channel, buffer=status_message(now - start, k, lengths, forces).encode())
         lcm.HandleSubscriptions(0)
-    late = sum(gap > 3 * period for gap in gaps)
-    print(
-        f"  (the machines' own process: {late} of {len(gaps)} statuses came more than 3 periods after the one"
-        f" before, the longest {max(gaps) * 1e3:.1f} ms: a link that silent is stale whoever is late)"
-    )
+    if late_file:
+        Path(late_file).write_text(json.dumps(late))
 
 
 def _paced(seconds: float, url: str) -> None:
@@ -182,7 +185,13 @@ def _paced(seconds: float, url: str) -> None:
         diagram.get_input_port(i).FixValue(context, np.zeros(diagram.get_input_port(i).size()))
     station = diagram.GetSubsystemByName("cooperative_station")
     status = station.GetOutputPort("station_status")
-    echo = subprocess.Popen([sys.executable, __file__, "--echo-process", url, "--seconds", str(2 * seconds + 8.0)])
+    late_file = Path(tempfile.mkdtemp(prefix="bench_paced_")) / "machines_late.json"
+    echo = subprocess.Popen(
+        [sys.executable, __file__, "--echo-process", url, "--seconds", str(2 * seconds + 8.0), "--late", str(late_file)]
+    )
+    # The spinning run's steps once settled: (wall time, how late against the clock, s), and when its links
+    # tripped.
+    steps, trip_times, recording = [], [], [False]
     print(
         f"the cell's diagram paced to the wall clock for {seconds:g} s against its echoes in another process ({url}):"
     )
@@ -192,6 +201,8 @@ def _paced(seconds: float, url: str) -> None:
             if name.startswith("spinning"):
                 pacer = pace(simulator, 1.0)
                 station.GetSubsystemByName("machine_link").follow(pacer)  # as the runs on machines do
+                link = station.GetMyContextFromRoot(context)
+                simulator.set_monitor(_recording(pacer, status, link, steps, trip_times, recording))
                 simulator.Initialize()
             else:
                 station.GetSubsystemByName("machine_link").follow(None)
@@ -202,7 +213,9 @@ def _paced(seconds: float, url: str) -> None:
             simulator.AdvanceTo(t0 + 0.5)  # the links settle
             trips = status.Eval(station.GetMyContextFromRoot(context))[STATION_STATUS_TRIPS]
             wall, cpu, waited = time.perf_counter(), time.thread_time(), pacer.waited
+            recording[0] = True
             simulator.AdvanceTo(t0 + 0.5 + seconds)
+            recording[0] = False
             wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
             final = status.Eval(station.GetMyContextFromRoot(context))
             work = (wall - (pacer.waited - waited)) / wall if name.startswith("spinning") else cpu / wall
@@ -211,9 +224,56 @@ def _paced(seconds: float, url: str) -> None:
                 f" {'fresh' if final[STATION_STATUS_FRESH] > 0.5 else 'NOT fresh'} at the end,"
                 f" {final[STATION_STATUS_TRIPS] - trips:.0f} trips"
             )
+            simulator.clear_monitor()
     finally:
         echo.wait(timeout=60)
-    print("(a diagram that falls behind its machines trips on sequence gaps and clock skew)")
+    _attribute(steps, trip_times, json.loads(late_file.read_text()) if late_file.exists() else [])
+
+
+def _recording(pacer, status, station_context, steps, trip_times, recording):
+    """The pacer as a monitor that also records, while ``recording[0]``, each step's lateness and the times
+    at which the links trip (one or both machines: one event)."""
+    from spft_drake.stations.contract import STATION_STATUS_TRIPS
+
+    trips = [None]
+
+    def monitor(context):
+        now = time.perf_counter()
+        due = pacer.simulated_time(now)
+        verdict = pacer(context)
+        count = status.Eval(station_context)[STATION_STATUS_TRIPS]
+        if recording[0] and due is not None:
+            steps.append((now, due - context.get_time()))
+            if trips[0] is not None and count > trips[0]:
+                trip_times.append(now)
+        trips[0] = count
+        return verdict
+
+    return monitor
+
+
+def _attribute(steps, trip_times, machines_late, window: float = 0.006) -> None:
+    """Whose were the spinning run's trips: how late the diagram's steps were before each, and whether the
+    machines' own process paused over 3 periods within ``window`` s of it."""
+    if not steps:
+        return
+    steps = np.array(steps)
+    late = steps[:, 1] * 1e3
+    print(
+        f"  spinning, the diagram's steps against the clock: median {np.median(late):.2f} ms late, 99th percentile"
+        f" {np.percentile(late, 99):.2f} ms, 99.9th {np.percentile(late, 99.9):.2f} ms"
+    )
+    worst, theirs = [], 0
+    for t in trip_times:
+        before = steps[(steps[:, 0] > t - window) & (steps[:, 0] <= t), 1]
+        worst.append(before.max() * 1e3 if before.size else math.nan)
+        theirs += any(a - window <= t <= b + window for a, b in machines_late)
+    if trip_times:
+        print(
+            f"  its {len(trip_times)} trip events: {theirs} within {window * 1e3:g} ms of a pause of the machines' own"
+            f" process (of {len(machines_late)} it had over 3 periods); the diagram's steps in the"
+            f" {window * 1e3:g} ms before a trip were at most {np.nanmax(worst):.1f} ms late"
+        )
 
 
 def main() -> None:
@@ -227,13 +287,12 @@ def main() -> None:
         " LCM URL (e.g. udpm://239.255.76.67:7671?ttl=0) for --seconds",
     )
     parser.add_argument("--echo-process", metavar="URL", help=argparse.SUPPRESS)
+    parser.add_argument("--late", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.echo_process:
-        return _echo_process(args.echo_process, args.seconds)
+        return _echo_process(args.echo_process, args.seconds, args.late)
     if args.paced:
         return _paced(args.seconds, args.paced)
-    import tempfile
-
     from spft_drake.alignment.calibration_first import design_calibrated
     from spft_drake.alignment.hardware_run import hardware_run
     from spft_drake.alignment.resolved_run import load_alignment_scenario
