@@ -354,8 +354,13 @@ def run_fake_hardware(
     # first command at once (the diagram's watchdog is waiting for it).
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime_rate)
-    if recorder is not None:  # (its bus is pumped by no machine link here)
-        simulator.set_monitor(lambda _context: (recorder.pump(), EventStatus.Succeeded())[1])
+    if recorder is not None:
+
+        def take_recorded(_context):  # every step: no machine link pumps the recorder's bus here
+            recorder.pump()
+            return EventStatus.Succeeded()
+
+        simulator.set_monitor(take_recorded)
     context = simulator.get_mutable_context()
     machine = diagram.GetSubsystemByName("fake_machine")
     machine_context = machine.GetMyContextFromRoot(context)
