@@ -24,10 +24,10 @@ pytestmark = pytest.mark.sim
 
 @pytest.fixture(scope="module")
 def overrides(paper_calibration):
-    """A short alignment (2 mm and 0.2 deg, from a calibration file) as --set text."""
+    """A short alignment (1 mm and 0.1 deg, from a calibration file) as --set text."""
     return f"""
 calibration: {{run: false, file: {paper_calibration}}}
-target_pose_offset: [0.002, 0.0, 0.0, 0.0, 0.0, 0.0035]
+target_pose_offset: [0.001, 0.0, 0.0, 0.0, 0.0, 0.00175]
 operator: {{start_delay: 0.2}}
 max_alignment_time: 15.0
 hold_after_aligned: 0.3
