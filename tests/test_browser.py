@@ -240,9 +240,10 @@ def test_a_person_pushes_below_and_above_the_threshold_and_stops_it(browser, tmp
     assert np.ptp(sx[at_rest:cleared]) < 1e-9
     assert summary["stops"] and summary["stops"][0]["cause"] == "stop button"
 
-    # 4. After re-enable, key A moves it back.
+    # 4. After re-enable, key A moves it back. (Pressed right after the click, its push can reach the log in
+    # the very sample at which the stop request clears: not during the stop.)
     back = np.flatnonzero(np.isclose(fx, -KEY_FORCE) & (other == 0))
-    assert back.size > 50 and back[0] > cleared
+    assert back.size > 50 and back[0] >= cleared
     assert sx[-1] < sx[back[0]] - 3e-3
     assert summary["faults"] == []
     print(f"browser session: {took:.1f} s wall, real-time factor {summary['real_time_factor']:.2f}")
