@@ -52,7 +52,7 @@ from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
 from spft_drake.alignment.fake_hardware import add_fake_machine
-from spft_drake.alignment.runner import pace
+from spft_drake.alignment.hardware_run import pace_machines
 from spft_drake.cooperative.builder import build_cooperative_diagram
 from spft_drake.cooperative.scenario import DEFAULT_DRIVER_FILE, load_cooperative_run
 from spft_drake.hardware.hardware_station import station_period
@@ -199,8 +199,7 @@ def _paced(seconds: float, url: str) -> None:
         time.sleep(2.0)  # the echoes built and publishing
         for name in ("spinning (WallClockPacer, as the runs on machines pace)", "sleeping (Drake's own pacing)"):
             if name.startswith("spinning"):
-                pacer = pace(simulator, 1.0)
-                station.GetSubsystemByName("machine_link").follow(pacer)  # as the runs on machines do
+                pacer = pace_machines(simulator, 1.0, station)  # as the runs on machines pace
                 link = station.GetMyContextFromRoot(context)
                 simulator.set_monitor(_recording(pacer, status, link, steps, trip_times, recording))
                 simulator.Initialize()

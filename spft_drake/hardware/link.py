@@ -152,7 +152,7 @@ class MachineLink(LeafSystem):
     @staticmethod
     def block_sizes() -> list[int]:
         """One machine's part of ``link_state``: lengths, forces, station status, memory and latch."""
-        return [6, 6, STATION_STATUS_SIZE, MEMORY_SIZE + LATCH_SIZE]
+        return list(_BLOCK_SIZES)
 
     def _Tick(self, context, discrete):
         t = context.get_time()
@@ -202,9 +202,10 @@ class MachineLink(LeafSystem):
 
 
 # One machine's block of the link's state: [lengths (6), forces (6), status, watchdog memory, latch].
-_MEMORY = 12 + STATION_STATUS_SIZE
+_BLOCK_SIZES = (6, 6, STATION_STATUS_SIZE, MEMORY_SIZE + LATCH_SIZE)
+_MEMORY = sum(_BLOCK_SIZES[:3])  # where the watchdog's memory starts in a block, then the latch
 _LATCH = _MEMORY + MEMORY_SIZE
-_BLOCK = _LATCH + LATCH_SIZE
+_BLOCK = sum(_BLOCK_SIZES)
 
 
 def add_machine_link(builder: DiagramBuilder, period: float, drivers, buses, prefixes=None) -> tuple:
